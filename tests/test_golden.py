@@ -1,0 +1,273 @@
+"""Golden outputs: a refactor changes no result.
+
+The files under ``tests/data/golden/`` were recorded from the code *before* the architecture change (issue 8:
+named state, one equation once) with ``python tests/test_golden.py --record``; this test recomputes every case and
+compares it with the recording to 1e-12 relative (NaN where NaN). Record again only for a change that is meant to
+change results, and say so in the commit.
+
+Cases: observations, rewards and ``info`` of the three registered envs for two seeds × 300 steps (plus the downhole
+sub and the ``measured`` / ``true`` observation modes), a stick-slip run of ``simulate_lumped``, the summaries of
+``reproduce case1`` and ``case2``, one replay of the shared Volve log, and the observer benchmark's ``--quick``
+table.
+"""
+
+from __future__ import annotations
+
+import argparse
+import csv
+import json
+import math
+import os
+import sys
+import tempfile
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import pytest
+
+GOLDEN = Path(__file__).parent / "data" / "golden"
+SHARED = Path(os.environ.get("DRILL_ENV_DATA") or Path(__file__).resolve().parents[2] / "shared" / "data")
+VOLVE_CSV = SHARED / "volve_f9a" / "F-9A_time_30s.csv"
+RTOL = 1e-12
+ATOL = 1e-300
+N_STEPS = 300
+ENV_CASES: dict[str, tuple[str, dict[str, Any]]] = {
+    "default": ("drill_env/RopControl-v0", {}),
+    "random": ("drill_env/RopControlRandom-v0", {}),
+    "connections": (
+        "drill_env/RopControlConnections-v0",
+        {"n_steps": 700, "action_center": (0.5, 0.5), "action_spread": 0.3},
+    ),  # 1st connection: 510 s
+    "downhole": ("drill_env/RopControl-v0", {"downhole": True}),
+    "measured": ("drill_env/RopControl-v0", {"observation": "measured"}),
+    "true": ("drill_env/RopControl-v0", {"observation": "true"}),
+}
+# timings and paths are not results
+VOLATILE = ("compute_s", "runtime_s", "read_s", "elapsed_s", "files", "cost_us_per_step", "_s_wall")
+
+
+def _env_kwargs(extra: dict[str, Any]) -> dict[str, Any]:
+    kw = dict(extra)
+    for k in ("n_steps", "action_center", "action_spread"):
+        kw.pop(k, None)
+    if kw.pop("downhole", False):
+        from drill_env.sensing import SensorConfig
+
+        kw["sensors"] = SensorConfig.paper(include_downhole=True)
+    return kw
+
+
+def env_case(name: str, seed: int) -> dict[str, np.ndarray]:
+    """Run ``N_STEPS`` seeded random actions (the episode may end earlier) and stack everything."""
+    import gymnasium as gym
+
+    import drill_env  # noqa: F401
+
+    env_id, extra = ENV_CASES[name]
+    env = gym.make(env_id, **_env_kwargs(extra)).unwrapped
+    rng = np.random.default_rng(1000 + seed)
+    obs, info0 = env.reset(seed=seed)
+    out: dict[str, list] = {"obs": [obs], "reward": [], "terminated": [], "truncated": []}
+    for k, v in info0.items():
+        if isinstance(v, (int, float, bool, np.number)):
+            out.setdefault(f"reset_info/{k}", []).append(float(v))
+    for _ in range(int(extra.get("n_steps", N_STEPS))):
+        c, w = np.asarray(extra.get("action_center", (0.0, 0.0))), float(extra.get("action_spread", 1.0))
+        a = (c + w * rng.uniform(-1.0, 1.0, size=2)).astype(np.float32)
+        obs, r, term, trunc, info = env.step(a)
+        out["obs"].append(obs)
+        out["reward"].append(r)
+        out["terminated"].append(float(term))
+        out["truncated"].append(float(trunc))
+        for k, v in info.items():
+            if isinstance(v, (int, float, bool, np.number)):
+                out.setdefault(f"info/{k}", []).append(float(v))
+        if term or trunc:
+            break
+    env.close()
+    return {k: np.asarray(v, dtype=np.float64) for k, v in out.items()}
+
+
+def lumped_case() -> dict[str, np.ndarray]:
+    from drill_env.physics import simulate_lumped
+
+    r = simulate_lumped(
+        duration_s=8.0, dt_s=1e-3, top_speed_m_per_s=0.01, rotary_speed_rad_per_s=10.0, rock_energy_pa=110e6,
+        axial_kick_m=1e-5, record_every=7,
+    )  # fmt: skip
+    return {
+        f: np.asarray(getattr(r, f), dtype=np.float64) for f in ("t", "x", "v", "phi", "omega", "wob", "tob")
+    }
+
+
+def _flatten(prefix: str, obj: Any, out: dict[str, Any]) -> None:
+    if any(v in prefix for v in VOLATILE):
+        return
+    if isinstance(obj, dict):
+        for k, v in obj.items():
+            _flatten(f"{prefix}/{k}" if prefix else str(k), v, out)
+    elif isinstance(obj, (list, tuple)):
+        if all(isinstance(v, (int, float, bool)) or v is None for v in obj):
+            out[prefix] = np.array([np.nan if v is None else float(v) for v in obj], dtype=np.float64)
+        else:
+            for j, v in enumerate(obj):
+                _flatten(f"{prefix}/{j}", v, out)
+    elif isinstance(obj, bool) or isinstance(obj, (int, float)):
+        out[prefix] = np.array([float(obj)])
+    elif isinstance(obj, str):
+        out[prefix] = obj
+    elif obj is None:
+        out[prefix] = np.array([np.nan])
+
+
+def summary_case(case: str) -> dict[str, Any]:
+    from drill_env.reproduce import case1, case2
+
+    with tempfile.TemporaryDirectory() as d:
+        s = (
+            case1.run(Path(d), progress=False)
+            if case == "case1"
+            else case2.run(Path(d), seed=0, progress=False)
+        )
+    out: dict[str, Any] = {}
+    _flatten("", json.loads(json.dumps(s, default=float)), out)
+    return out
+
+
+def _read_csv(path: Path) -> dict[str, Any]:
+    with path.open(newline="", encoding="utf-8") as f:
+        rows = list(csv.reader(f))
+    head, body = rows[0], rows[1:]
+    out: dict[str, Any] = {}
+    for j, name in enumerate(head):
+        col = [r[j] if j < len(r) else "" for r in body]
+        try:
+            out[name] = np.array([float(c) if c != "" else np.nan for c in col], dtype=np.float64)
+        except ValueError:
+            out[name] = "\n".join(col)
+    return out
+
+
+def replay_case() -> dict[str, Any]:
+    from drill_env.replay import replay
+
+    with tempfile.TemporaryDirectory() as d:
+        res = replay(VOLVE_CSV, "volve_f9a_time_30s", Path(d) / "out", figure=False)
+        out = {f"replay/{k}": v for k, v in _read_csv(res.files["replay_csv"]).items()}
+        out.update({f"segments/{k}": v for k, v in _read_csv(res.files["segments_csv"]).items()})
+        summary = json.loads(Path(res.files["summary_json"]).read_text(encoding="utf-8"))
+    _flatten("summary", summary, out)
+    return out
+
+
+def observer_bench_case() -> dict[str, Any]:
+    from drill_env.observer_bench.bench import benchmark_observers
+
+    with tempfile.TemporaryDirectory() as d:
+        benchmark_observers(Path(d), quick=True, workers=1, figures=False, progress=False)
+        table = _read_csv(Path(d) / "leaderboard.csv")
+    return {k: v for k, v in table.items() if not any(x in k for x in VOLATILE)}
+
+
+CASES: dict[str, Any] = {
+    **{f"env_{n}_seed{s}": (lambda n=n, s=s: env_case(n, s)) for n in ENV_CASES for s in (0, 1)},
+    "lumped_stick_slip": lumped_case,
+    "reproduce_case1": lambda: summary_case("case1"),
+    "reproduce_case2": lambda: summary_case("case2"),
+    "replay_volve_f9a": replay_case,
+    "observer_bench_quick": observer_bench_case,
+}
+
+
+def _save(name: str, data: dict[str, Any]) -> None:
+    GOLDEN.mkdir(parents=True, exist_ok=True)
+    arrays = {k: v for k, v in data.items() if isinstance(v, np.ndarray)}
+    texts = {k: v for k, v in data.items() if isinstance(v, str)}
+    np.savez_compressed(GOLDEN / f"{name}.npz", **arrays)
+    (GOLDEN / f"{name}.json").write_text(json.dumps({"texts": texts, "keys": sorted(data)}, indent=1) + "\n")
+
+
+def _load(name: str) -> dict[str, Any]:
+    with np.load(GOLDEN / f"{name}.npz") as z:
+        data: dict[str, Any] = {k: z[k] for k in z.files}
+    meta = json.loads((GOLDEN / f"{name}.json").read_text())
+    data.update(meta["texts"])
+    return data
+
+
+def compare(name: str, got: dict[str, Any], want: dict[str, Any]) -> list[str]:
+    """Differences between a recomputed case and its recording (empty if equal to RTOL, NaN where NaN)."""
+    errs = []
+    missing = sorted(set(want) - set(got))
+    if missing:
+        errs.append(f"{name}: keys missing now: {missing[:8]}")
+    for k in sorted(set(want) & set(got)):
+        w, g = want[k], got[k]
+        if isinstance(w, str) or isinstance(g, str):
+            if w != g:
+                errs.append(f"{name}/{k}: text differs")
+            continue
+        g = np.asarray(g, dtype=np.float64)
+        if g.shape != w.shape:
+            errs.append(f"{name}/{k}: shape {g.shape} != {w.shape}")
+            continue
+        nan_w, nan_g = np.isnan(w), np.isnan(g)
+        if not np.array_equal(nan_w, nan_g):
+            errs.append(f"{name}/{k}: NaN pattern differs at {np.flatnonzero(nan_w != nan_g)[:5]}")
+            continue
+        ok = ~nan_w
+        if not np.allclose(g[ok], w[ok], rtol=RTOL, atol=ATOL):
+            d = np.abs(g[ok] - w[ok]) / np.maximum(np.abs(w[ok]), 1e-300)
+            j = int(np.argmax(d))
+            errs.append(f"{name}/{k}: max rel diff {d[j]:.3g} at {j} ({g[ok][j]!r} vs {w[ok][j]!r})")
+    return errs
+
+
+def _needs_shared(name: str) -> bool:
+    return name == "replay_volve_f9a"
+
+
+@pytest.mark.parametrize("name", sorted(CASES))
+def test_golden(name: str) -> None:
+    if not (GOLDEN / f"{name}.npz").exists():
+        pytest.fail(f"golden recording {name} missing: run `python tests/test_golden.py --record`")
+    if _needs_shared(name) and not VOLVE_CSV.exists():
+        pytest.skip(f"shared real-log data not found at {VOLVE_CSV}")
+    if name == "replay_volve_f9a":
+        pytest.importorskip("pint", reason="the log readers need pint (extra `logs`)")
+    got = CASES[name]()
+    errs = compare(name, got, _load(name))
+    assert not errs, "\n".join(errs[:20])
+
+
+def test_golden_compare_detects_a_change() -> None:
+    """The comparison itself can fail: a 1e-10 relative change in one value is reported."""
+    want = {"a": np.array([1.0, np.nan, 3.0]), "t": "x"}
+    assert compare("c", dict(want), want) == []
+    assert compare("c", {"a": np.array([1.0, np.nan, 3.0 * (1 + 1e-10)]), "t": "x"}, want)
+    assert compare("c", {"a": np.array([1.0, 2.0, 3.0]), "t": "x"}, want)
+    assert compare("c", {"a": np.array([1.0, np.nan, 3.0]), "t": "y"}, want)
+    assert math.isclose(RTOL, 1e-12)
+
+
+def main(argv: list[str] | None = None) -> int:
+    ap = argparse.ArgumentParser(description="record or check the golden outputs")
+    ap.add_argument("--record", action="store_true", help="write tests/data/golden/ from the current code")
+    ap.add_argument("--only", nargs="*", default=None, help="case names")
+    args = ap.parse_args(argv)
+    bad = 0
+    for name in args.only or sorted(CASES):
+        data = CASES[name]()
+        if args.record:
+            _save(name, data)
+            print(f"recorded {name}: {len(data)} keys")
+        else:
+            errs = compare(name, data, _load(name))
+            bad += bool(errs)
+            print(f"{name}: {'OK' if not errs else chr(10).join(errs[:10])}")
+    return 1 if bad else 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
