@@ -22,6 +22,7 @@ from drill_env.estimation.rop_kf import (
     STATE_FIELDS,
     RopKalmanFilter,
     default_P0,
+    q_at_rate,
     rop_model,
 )
 
@@ -40,6 +41,7 @@ __all__ = [
     "kf_update",
     "kf_update_inplace",
     "observability_matrix",
+    "q_at_rate",
     "rop_model",
     "steady_state_gain",
     "validate_model",

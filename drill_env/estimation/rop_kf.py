@@ -49,6 +49,7 @@ __all__ = [
     "STATE_FIELDS",
     "RopKalmanFilter",
     "default_P0",
+    "q_at_rate",
     "rop_kf_run",
     "rop_model",
 ]
@@ -105,6 +106,14 @@ def rop_model(
     R = _cov("r", r, N_MEAS, PAPER_R_DIAG)
     F, Q, H, R = validate_model(F, Q, H, R, owner="rop_model")
     return F, H, Q, R
+
+
+def q_at_rate(Q: np.ndarray, dt_s: float) -> np.ndarray:
+    """The paper's Q is per 0.01 s step (Table 3): Q · Δt / 0.01 s keeps its per-second intensity at Δt.
+
+    The one place this scaling is written; the env, the replay and the observers call it.
+    """
+    return Q * (float(dt_s) / PAPER_DT_S)
 
 
 def default_P0() -> np.ndarray:

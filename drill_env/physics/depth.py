@@ -18,14 +18,61 @@ value, (X − U_top) − (W_s − W_ref)/K_a, which equals −(W − W_ref)/K_a 
 
 from __future__ import annotations
 
+import numba as nb
 import numpy as np
 
 from drill_env.params import DrillString
+
+# The equations are compiled once (numba, ``cache=True``) and work on floats inside the compiled env step and on
+# arrays from Python (replay, observer benchmark, reproduction): one implementation each.
 
 
 def string_compliance_m_per_n(string: DrillString) -> float:
     """Axial compliance Σ L_i/(E A_s,i) of the whole string (steel area, PHYSICS.md §B.3). # [m/N]"""
     return float(sum(s.length_m / (s.youngs_modulus_pa * s.steel_area_m2) for s in string.sections))
+
+
+@nb.njit(cache=True, inline="always")
+def measured_md(md_start_m, block_m, block_start_m):  # type: ignore[no-untyped-def]
+    """Measured (tally) depth: the depth at the start plus block travel since then. # [m]"""
+    return md_start_m + (block_m - block_start_m)
+
+
+@nb.njit(cache=True, inline="always")
+def md_tilde_c(md_measured_m, md_initial_m, dl_static_m):  # type: ignore[no-untyped-def]
+    """Paper eq. (35) compiled: MD̃ = MD_measured − MD_initial + ΔL_static. # [m]"""
+    return md_measured_m - md_initial_m + dl_static_m
+
+
+@nb.njit(cache=True, inline="always")
+def corrected_md_c(md_measured_m, dl_static_m, dl_dynamic_m):  # type: ignore[no-untyped-def]
+    """Paper eqs. (23)–(24) compiled: MD = MD_measured + ΔL_static + ΔL_dynamic. # [m]"""
+    return md_measured_m + dl_static_m + dl_dynamic_m
+
+
+@nb.njit(cache=True, inline="always")
+def dynamic_elongation_c(wob_n, wob_ref_n, compliance_m_per_n):  # type: ignore[no-untyped-def]
+    """Paper eq. (22) compiled: ΔL_dyn = −(W − W_ref) · Σ L/(EA). # [m]"""
+    return -(wob_n - wob_ref_n) * compliance_m_per_n
+
+
+@nb.njit(cache=True, inline="always")
+def dynamic_elongation_hookload_c(hookload_n, hookload_ref_n, wob_ref_n, compliance_m_per_n):  # type: ignore[no-untyped-def]
+    """Paper eq. (22) on hook load: with surface WOB = HL_ref − HL, −(W − W_ref)·c = (HL − (HL_ref − W_ref))·c.
+
+    ``hookload_ref_n`` is the off-bottom hook load the weight indicator is zeroed on. # [m]
+    """
+    return (hookload_n - (hookload_ref_n - wob_ref_n)) * compliance_m_per_n
+
+
+@nb.njit(cache=True, inline="always")
+def dynamic_elongation_lumped_c(x_m, u_top_m, submerged_weight_n, wob_ref_n, axial_stiffness_n_per_m):  # type: ignore[no-untyped-def]
+    """Spring-deflection fluctuation of the lumped string about its static value, compiled. # [m]"""
+    return (x_m - u_top_m) - (submerged_weight_n - wob_ref_n) / axial_stiffness_n_per_m
+
+
+def _arr(v: np.ndarray | float) -> np.ndarray:
+    return np.asarray(v, dtype=np.float64)
 
 
 def dynamic_elongation_from_force(
@@ -40,7 +87,7 @@ def dynamic_elongation_from_force(
     """
     if not compliance_m_per_n > 0.0:
         raise ValueError(f"compliance_m_per_n must be > 0 m/N, got {compliance_m_per_n!r}")
-    return -(np.asarray(wob_n, dtype=np.float64) - wob_ref_n) * compliance_m_per_n
+    return _arr(dynamic_elongation_c(_arr(wob_n), float(wob_ref_n), float(compliance_m_per_n)))
 
 
 def dynamic_elongation_lumped(
@@ -54,18 +101,24 @@ def dynamic_elongation_lumped(
 
     (X − U_top) − (W_s − W_ref)/K_a; equals −(W − W_ref)/K_a when the string is quasi-static.
     """
-    return (np.asarray(x_m) - np.asarray(u_top_m)) - (
-        submerged_weight_n - wob_ref_n
-    ) / axial_stiffness_n_per_m
+    return _arr(
+        dynamic_elongation_lumped_c(
+            _arr(x_m),
+            _arr(u_top_m),
+            float(submerged_weight_n),
+            float(wob_ref_n),
+            float(axial_stiffness_n_per_m),
+        )
+    )
 
 
 def corrected_md(
     md_measured_m: np.ndarray | float, dl_static_m: np.ndarray | float, dl_dynamic_m: np.ndarray | float
 ) -> np.ndarray:
     """Paper eqs. (23)–(24): MD = MD_measured + ΔL_static + ΔL_dynamic. # [m]"""
-    return np.asarray(md_measured_m, dtype=np.float64) + dl_static_m + dl_dynamic_m
+    return _arr(corrected_md_c(_arr(md_measured_m), _arr(dl_static_m), _arr(dl_dynamic_m)))
 
 
 def md_tilde(md_measured_m: np.ndarray | float, md_initial_m: float, dl_static_m: float) -> np.ndarray:
     """Paper eq. (35): MD̃ = MD_measured − MD_initial + ΔL_static (= Δz_bit − ΔL_dynamic), the KF's y1. # [m]"""
-    return np.asarray(md_measured_m, dtype=np.float64) - md_initial_m + dl_static_m
+    return _arr(md_tilde_c(_arr(md_measured_m), float(md_initial_m), float(dl_static_m)))
