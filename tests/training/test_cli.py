@@ -4,6 +4,10 @@ from __future__ import annotations
 
 from pathlib import Path
 
+import pytest
+
+pytest.importorskip("stable_baselines3", reason="needs stable-baselines3 and torch (extra `train`)")
+
 from drill_env.cli import main
 
 

@@ -10,6 +10,8 @@ import numpy as np
 import pytest
 from scipy import stats
 
+pytest.importorskip("stable_baselines3", reason="needs stable-baselines3 and torch (extra `train`)")
+
 from drill_env.envs.config import Scenario
 from training.evaluate import evaluate, markdown_table, parse_agent, t_interval
 

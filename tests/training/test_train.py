@@ -12,6 +12,9 @@ from pathlib import Path
 import numpy as np
 import pytest
 import yaml
+
+pytest.importorskip("stable_baselines3", reason="needs stable-baselines3 and torch (extra `train`)")
+
 from stable_baselines3.common.callbacks import BaseCallback
 
 from agents import SB3Agent

@@ -2,6 +2,10 @@
 
 from __future__ import annotations
 
+import pytest
+
+pytest.importorskip("stable_baselines3", reason="needs stable-baselines3 and torch (extra `train`)")
+
 import gymnasium as gym
 import numpy as np
 

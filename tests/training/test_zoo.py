@@ -3,6 +3,9 @@
 from __future__ import annotations
 
 import pytest
+
+pytest.importorskip("stable_baselines3", reason="needs stable-baselines3 and torch (extra `train`)")
+
 import torch
 import yaml
 

@@ -1,0 +1,40 @@
+"""Suite-wide: test modules that need an optional extra are skipped with a reason when it is not installed.
+
+Modules that import stable-baselines3 / torch / tensorboard (extra ``train``) or lasio / pint (extra ``logs``) at
+module level would otherwise fail at collection on a core install. Each such module also says so itself with
+``pytest.importorskip``; this hook is the safety net for any that do not, so a missing extra is always a *skip*
+with the install command, never a collection error. CI (``.ci/run``) installs every extra and runs everything.
+"""
+
+from __future__ import annotations
+
+import re
+
+import pytest
+
+# top-level import name -> extra that provides it
+OPTIONAL_MODULES = {
+    "stable_baselines3": "train",
+    "torch": "train",
+    "tensorboard": "train",
+    "rich": "train",
+    "lasio": "logs",
+    "pint": "logs",
+}
+_MISSING = re.compile(r"No module named '([A-Za-z0-9_]+)")
+
+
+def skip_reason(module: str) -> str:
+    extra = OPTIONAL_MODULES[module]
+    return f"needs {module} (extra `{extra}`: pip install -e '.[{extra}]' or uv run --extra {extra} pytest)"
+
+
+@pytest.hookimpl(wrapper=True)
+def pytest_make_collect_report(collector: pytest.Collector):
+    report = yield
+    if report.failed and isinstance(collector, pytest.Module):
+        m = _MISSING.search(str(report.longrepr))
+        if m and m.group(1) in OPTIONAL_MODULES:
+            report.outcome = "skipped"
+            report.longrepr = (str(collector.path), 0, f"Skipped: {skip_reason(m.group(1))}")
+    return report
