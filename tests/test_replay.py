@@ -177,9 +177,10 @@ def test_replay_options_and_errors(tmp_path: Path) -> None:
 
 def test_replay_uses_observer_registry_when_present(tmp_path: Path, monkeypatch) -> None:
     """A stand-in registry (pure Python: depth difference over one step) is found and stepped slot by slot."""
+    from drill_env.estimation.observers.base import Observer
     from drill_env.replay import available_observers
 
-    class Differ:
+    class Differ(Observer):
         state_fields = ("rop_m_per_s", "dz_bit_m")
 
         def __init__(self, dt_s: float) -> None:

@@ -4,7 +4,8 @@
   position, rebuilt from block travel while the string is out of the slips (hook load above block weight +
   margin, else the activity codes), relative to the first sample.
 * :func:`dynamic_elongation`: y2 = ΔL_dyn = −(W − W_ref)·L/(E·A) (eq. 22 with the fluctuating bit force only,
-  the sign of :func:`drill_env.physics.depth.dynamic_elongation_from_force`) on the on-bottom segments, with W
+  :func:`drill_env.physics.depth.dynamic_elongation_c`, the compiled eq. 22 also behind
+  ``dynamic_elongation_from_force``, here with a per-sample compliance) on the on-bottom segments, with W
   the WOB channel (or −hook load), W_ref its causal running mean over a window within the segment, L the bit
   depth and E·A of 5" drill pipe by default; 0 elsewhere. ``mode="zero"`` is the pseudo-measurement "no
   dynamic elongation", ``"nan"`` leaves y2 missing (the paper's model is then not observable: y1 alone sees
@@ -19,6 +20,7 @@ import numpy as np
 
 from drill_env.io.log import DrillingLog
 from drill_env.io.rigstate import RigState, RigStateRules, Segment, estimate_block_weight_n
+from drill_env.physics.depth import dynamic_elongation_c
 
 __all__ = ["DYN_MODES", "dynamic_elongation", "measured_depth", "pipe_ea_n"]
 
@@ -125,7 +127,8 @@ def dynamic_elongation(
         sl = slice(s.start_index, s.stop_index)
         w = force[sl]
         w_ref = _running_mean(log.time_s[sl], w, window_s)
-        y2[sl] = -(w - w_ref) * md_abs[sl] / ea_n  # eq. 22, fluctuating part (physics.depth sign convention)
+        # eq. 22, fluctuating part, compliance L/(E·A) per sample (the one implementation, physics.depth)
+        y2[sl] = dynamic_elongation_c(w, w_ref, md_abs[sl] / ea_n)
     n_fill = int(np.sum(~np.isfinite(y2) & np.isfinite(md_abs)))
     # a missing force sample (or depth) means "no known fluctuation": W = W_ref, y2 = 0 (counted in the report);
     # leaving y2 missing would make ROP unobservable for that step (module docstring)

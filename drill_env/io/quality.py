@@ -36,6 +36,7 @@ from drill_env.io.log import (
     QualityReport,
 )
 from drill_env.io.rigstate import RIG_CODE_TABLES, decode_rig_codes, valid_code_mask
+from drill_env.units import M_PER_H
 
 #: Plausible SI interval of each channel; values outside become NaN and are counted as out of range.
 DEFAULT_RANGES_SI: dict[str, tuple[float, float]] = {
@@ -46,7 +47,7 @@ DEFAULT_RANGES_SI: dict[str, tuple[float, float]] = {
     "wob": (-5.0e4, 1.0e6),  # [N] small negative values from tare drift are kept
     "rpm": (-0.5, 50.0),  # [rad/s] about -5 .. 477 rpm
     "torque": (-5.0e3, 1.5e5),  # [N·m]
-    "rop": (0.0, 500.0 / 3600.0),  # [m/s] 0 .. 500 m/h
+    "rop": (0.0, 500.0 / M_PER_H),  # [m/s] 0 .. 500 m/h
     "flow_in": (-1.0e-3, 0.2),  # [m³/s] 0 .. 3170 gpm
     "spp": (-2.0e5, 1.0e8),  # [Pa] 0 .. 14500 psi
 }

@@ -44,6 +44,7 @@ import numpy as np
 
 from drill_env.io.log import DrillingLog
 from drill_env.params._validate import check_range, non_negative, positive
+from drill_env.units import M_PER_H
 
 RIG_CODE_TABLES: tuple[str, ...] = ("wits", "volve", "rigstate")
 
@@ -177,7 +178,7 @@ class RigStateRules:
     block_weight_percentile: float = 5.0  # [%]
     slips_margin_n: float = 2.0e4  # [N]
     trip_speed_m_per_s: float = 0.05  # [m/s]
-    min_rop_m_per_s: float = 1.0 / 3600.0  # [m/s] 1 m/h
+    min_rop_m_per_s: float = 1.0 / M_PER_H  # [m/s] 1 m/h
     velocity_window_s: float = 30.0  # [s]
     flow_threshold_m3_per_s: float = 2.0e-3  # [m³/s]
     spp_threshold_pa: float = 1.0e6  # [Pa]

@@ -1,0 +1,71 @@
+"""``drill-env replay LOG --mapping MAP --out DIR [--observer NAME] ...`` (argparse; calls :func:`replay`)."""
+
+from __future__ import annotations
+
+import argparse
+
+from drill_env.replay.options import DYN_MODES, GATINGS, RIG_SOURCES
+
+__all__ = ["add_cli"]
+
+_DESCRIPTION = (
+    "Replay a real drilling log (CSV with a TOML mapping, WITSML 1.4.1.1, LAS 2.0) through an ROP observer "
+    "(default: the paper's Kalman filter, eqs. 30-47). Writes replay.csv, segments.csv, quality.json, "
+    "summary.json and replay.png to --out."
+)
+
+
+def _run(args: argparse.Namespace) -> int:
+    from drill_env.replay.pipeline import replay
+
+    res = replay(
+        args.log,
+        args.mapping,
+        args.out,
+        args.observer,
+        rig_source=args.rig_state,
+        dyn_elongation=args.dyn_elongation,
+        gating=args.gating,
+        dt_s=args.dt,
+        figure=not args.no_figure,
+    )
+    s = res.summary
+    a = s["agreement"]
+    print(
+        f"replay of {s['source']}: {s['n_samples']} samples, dt {s['dt_s']:.3g} s, {s['n_segments']} on-bottom "
+        f"segments ({100 * s['on_bottom_fraction']:.1f} % on bottom, rig state from {s['rig_state_source']}), "
+        f"{s['runtime_s']:.2f} s"
+    )
+    if a.get("n_segments"):
+        print(
+            f"  segments >= {a['min_duration_s']:g} s: estimate {a['rop_est_m_per_h']:.2f} m/h vs depth progress "
+            f"{a['rop_progress_m_per_h']:.2f} m/h (ratio {a['ratio_est_to_progress']:.3f})"
+        )
+    print(f"  written to {res.out_dir}: {', '.join(p.name for p in res.files.values())}")
+    return 0
+
+
+def add_cli(subparsers: argparse._SubParsersAction) -> argparse.ArgumentParser:
+    """Add ``replay LOG --mapping MAP --out DIR [--observer NAME]`` to the ``drill-env`` command line."""
+    p = subparsers.add_parser(
+        "replay",
+        help="replay a real drilling log (CSV+mapping, WITSML 1.4.1.1, LAS 2.0) through an ROP observer",
+        description=_DESCRIPTION,
+    )
+    p.add_argument("log", help="the data file")
+    p.add_argument("--mapping", default=None, help="mapping TOML or shipped name (optional for WITSML/LAS)")
+    p.add_argument("--out", required=True, help="output directory")
+    p.add_argument(
+        "--observer",
+        default="kf",
+        help="observer: kf (the paper's filter, default) or a name of drill_env.estimation.observers",
+    )
+    p.add_argument("--rig-state", default="auto", choices=RIG_SOURCES, help="rig-state source")
+    p.add_argument("--dyn-elongation", default="auto", choices=DYN_MODES, help="how y2 = ΔL_dyn is built")
+    p.add_argument("--gating", default="segments", choices=GATINGS, help="observer per segment or continuous")
+    p.add_argument(
+        "--dt", type=float, default=None, help="filter step [s] (default: median sampling interval)"
+    )
+    p.add_argument("--no-figure", action="store_true", help="do not draw replay.png")
+    p.set_defaults(func=_run)
+    return p

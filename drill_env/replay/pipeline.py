@@ -1,0 +1,266 @@
+"""The replay pipeline: read → rig state and segments → measurements (eqs. 22, 35) → observer → outputs."""
+
+from __future__ import annotations
+
+import time
+from collections.abc import Mapping
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from drill_env.io import DrillingLog, load_log, rig_state
+from drill_env.io.measurements import dynamic_elongation, measured_depth, pipe_ea_n
+from drill_env.io.rigstate import RigState, mask_segments
+from drill_env.physics.depth import corrected_md, md_tilde
+from drill_env.replay import observers as _obs
+from drill_env.replay.options import ReplayOptions, merge
+from drill_env.replay.segments import SEGMENT_COLUMNS, agreement, segment_rows
+from drill_env.replay.writers import write_columns, write_json, write_rows
+from drill_env.units import M_PER_H
+
+__all__ = ["ReplayResult", "replay", "replay_log"]
+
+_MAX_SLOTS = 20_000_000
+
+
+@dataclass
+class _GridStats:
+    n_chunks: int = 0
+    n_slots: int = 0
+    n_empty_slots: int = 0
+    n_collisions: int = 0
+    n_y1_missing: int = 0
+    n_y2_missing: int = 0
+
+
+def _run_chunk(
+    t: np.ndarray, ys: np.ndarray, dt_s: float, opts: ReplayOptions, st: _GridStats
+) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Bin one chunk onto the regular grid of step ``dt_s``, run the observer, read it back per sample."""
+    slot = np.rint((t - t[0]) / dt_s).astype(np.int64)
+    n_slots = int(slot[-1]) + 1
+    if n_slots > _MAX_SLOTS:
+        raise ValueError(f"replay: a chunk of {t[-1] - t[0]:.0f} s at dt {dt_s:g} s needs {n_slots} steps")
+    grid = np.full((n_slots, 2), np.nan)
+    grid[slot] = ys  # later samples in one slot replace earlier ones ...
+    fin = np.isfinite(ys[:, 0])
+    grid[slot[fin]] = ys[fin]  # ... but a sample with a depth is never replaced by one without
+    st.n_chunks += 1
+    st.n_slots += n_slots
+    st.n_empty_slots += n_slots - np.unique(slot).size
+    st.n_collisions += int(slot.size - np.unique(slot).size)
+    if opts.observer == _obs.KF_ALIAS:
+        rop, std, dl = _obs.run_kf(grid, dt_s, opts.q, opts.r, opts.scale_q_with_dt)
+    else:
+        rop, std, dl = _obs.run_registry(opts.observer, grid, dt_s)
+    return rop[slot], std[slot], dl[slot]
+
+
+@dataclass(frozen=True)
+class ReplayResult:
+    """What :func:`replay` wrote and measured.
+
+    Attributes:
+        out_dir: output folder.
+        files: name → path of the written files.
+        summary: the content of ``summary.json``.
+        segments: the rows of ``segments.csv`` as dicts.
+        log: the log as read.
+    """
+
+    out_dir: Path
+    files: Mapping[str, Path]
+    summary: dict[str, Any]
+    segments: tuple[Mapping[str, Any], ...]
+    log: DrillingLog
+
+
+def replay_log(
+    log: DrillingLog,
+    out_dir: str | Path,
+    observer: str | None = None,
+    *,
+    options: ReplayOptions | None = None,
+    **kwargs: Any,
+) -> ReplayResult:
+    """Replay an already-read :class:`DrillingLog` (see :mod:`drill_env.replay`).
+
+    Args:
+        log: the log.
+        out_dir: output folder (created).
+        observer: observer name (overrides ``options.observer``); None → ``options``' or ``"kf"``.
+        options: the settings; or give them as keywords (the fields of :class:`ReplayOptions`).
+        **kwargs: fields of :class:`ReplayOptions` when ``options`` is None.
+
+    Raises:
+        ValueError: an unknown or bad option, an observer that is not available, a log without depth.
+    """
+    t_start = time.perf_counter()
+    opts = merge(options, observer, kwargs)
+    if log.n_samples < 2:
+        raise ValueError(f"{log.source or 'log'}: replay needs at least 2 samples, got {log.n_samples}")
+    rules = opts.rules
+    out = Path(out_dir)
+    out.mkdir(parents=True, exist_ok=True)
+    ea = float(opts.ea_n) if opts.ea_n is not None else pipe_ea_n()
+    dt = float(opts.dt_s) if opts.dt_s is not None else float(log.quality.median_dt_s)
+    if not (np.isfinite(dt) and dt > 0):
+        raise ValueError(f"replay: sampling interval {dt!r} s is not a positive number")
+    _obs.check_observer(opts.observer, dt)  # fail early, before any work
+
+    states = rig_state(log, source=opts.rig_source, rules=rules)
+    codes = log.get("rig_state")
+    has_codes = codes is not None and bool(np.any(np.isfinite(codes)))
+    src = opts.rig_source
+    used_source = "codes" if src == "codes" or (src == "auto" and has_codes) else "rules"
+    gaps = np.array([g.index for g in log.quality.gaps], dtype=np.int64)
+    segments = mask_segments(
+        log.time_s,
+        states == RigState.DRILLING,
+        breaks=gaps,
+        min_samples=opts.min_segment_samples,
+        min_duration_s=opts.min_segment_s,
+    )
+    on_bottom = np.zeros(log.n_samples, bool)
+    seg_id = np.full(log.n_samples, -1, dtype=np.int64)
+    for k, s in enumerate(segments):
+        on_bottom[s.start_index : s.stop_index] = True
+        seg_id[s.start_index : s.stop_index] = k
+
+    md, md_source, md_absolute, notes = measured_depth(log, states, rules)
+    y2, dyn_used, n_y2_filled = dynamic_elongation(
+        log, md if md_absolute else None, segments, opts.dyn_elongation, opts.dyn_ref_window_s, ea
+    )
+    if dyn_used == "nan":
+        notes.append("y2 (ΔL_dyn) missing: ROP and β_d are not separately observable, ROP is biased low")
+    finite_md = np.flatnonzero(np.isfinite(md))
+    md0 = float(md[finite_md[0]]) if finite_md.size else 0.0
+    y1 = md_tilde(md, md0, opts.dl_static_m)  # eq. 35
+
+    rop, std, dl_dyn_est = (np.full(log.n_samples, np.nan) for _ in range(3))
+    st = _GridStats()
+    if opts.gating == "segments":
+        chunks = [(s.start_index, s.stop_index) for s in segments]
+    else:
+        y2 = np.where(on_bottom, y2, 0.0 if dyn_used != "nan" else np.nan)
+        chunks = [
+            (c.start_index, c.stop_index)
+            for c in mask_segments(log.time_s, np.ones(log.n_samples, bool), breaks=gaps)
+        ]
+    for a, b in chunks:
+        ys = np.column_stack([y1[a:b], y2[a:b]])
+        ok1 = np.flatnonzero(np.isfinite(ys[:, 0]))
+        st.n_y1_missing += int(b - a - ok1.size)
+        st.n_y2_missing += int(np.sum(~np.isfinite(ys[:, 1]) & np.isfinite(ys[:, 0])))
+        if ok1.size == 0:
+            continue
+        if opts.gating == "segments":
+            ys[:, 0] -= ys[ok1[0], 0]  # MD̃ re-zeroed at the segment start (the restart of the observer)
+        rop[a:b], std[a:b], dl_dyn_est[a:b] = _run_chunk(log.time_s[a:b], ys, dt, opts, st)
+    rop_h = rop * M_PER_H
+    cols: dict[str, np.ndarray] = {
+        "time_s": log.time_s,
+        "on_bottom": on_bottom.astype(np.int64),
+        "segment": seg_id,
+        "rig_state": states.astype(np.int64),
+        "md_measured_m": md,
+        # eqs. 23–24: MD = MD_measured + ΔL_static + ΔL_dyn (the observer's ΔL_dyn where it ran, else 0)
+        "md_corrected_m": corrected_md(
+            md, opts.dl_static_m, np.where(np.isfinite(dl_dyn_est), dl_dyn_est, 0.0)
+        ),
+        "dl_dyn_input_m": y2,
+        "dl_dyn_est_m": dl_dyn_est,
+        "rop_est_m_per_h": rop_h,
+        "rop_est_std_m_per_h": std * M_PER_H,
+    }
+    if log.get("hole_depth") is not None:
+        cols["hole_depth_m"] = log["hole_depth"]
+    if log.get("rop") is not None:
+        cols["rop_log_m_per_h"] = log["rop"] * M_PER_H
+    rows = segment_rows(log, segments, md, rop_h)
+    agree = agreement(rows, opts.compare_min_s)
+    files = {"replay_csv": out / "replay.csv", "segments_csv": out / "segments.csv"}
+    write_columns(files["replay_csv"], cols)
+    write_rows(files["segments_csv"], SEGMENT_COLUMNS, rows)
+
+    n_ob = int(on_bottom.sum())
+    summary: dict[str, Any] = {
+        "source": log.source,
+        "observer": opts.observer,
+        "dt_s": dt,
+        "gating": opts.gating,
+        "rig_state_source": used_source,
+        "md_source": md_source,
+        "md_absolute": md_absolute,
+        "dyn_elongation": dyn_used,
+        "dyn_ref_window_s": opts.dyn_ref_window_s,
+        "ea_n": ea,
+        "dl_static_m": opts.dl_static_m,
+        "scale_q_with_dt": opts.scale_q_with_dt,
+        "n_samples": log.n_samples,
+        "duration_s": log.duration_s,
+        "n_on_bottom": n_ob,
+        "on_bottom_fraction": n_ob / log.n_samples,
+        "n_segments": len(segments),
+        "agreement": agree,
+        "notes": notes,
+    }
+    quality = log.quality.to_dict()
+    quality["replay"] = {
+        "dt_s": dt,
+        "n_chunks": st.n_chunks,
+        "n_filter_steps": st.n_slots,
+        "n_empty_slots": st.n_empty_slots,
+        "n_slot_collisions": st.n_collisions,
+        "n_md_missing_in_chunks": st.n_y1_missing,
+        "n_dl_dyn_missing_with_md": st.n_y2_missing,
+        "n_dl_dyn_zero_filled": n_y2_filled,
+        "notes": notes,
+    }
+    files["quality_json"] = out / "quality.json"
+    write_json(files["quality_json"], quality)
+    if opts.figure:
+        from drill_env.render.replay import replay_figure
+
+        files["figure_png"] = replay_figure(out / "replay.png", Path(log.source).name, cols, rows)
+    summary["runtime_s"] = time.perf_counter() - t_start
+    summary["files"] = {k: str(v) for k, v in files.items()}
+    files["summary_json"] = out / "summary.json"
+    write_json(files["summary_json"], summary)
+    return ReplayResult(out, dict(files), summary, tuple(rows), log)
+
+
+def replay(
+    log_path: str | Path,
+    mapping_path: str | Path | Mapping[str, Any] | None = None,
+    out_dir: str | Path = "replay_out",
+    observer: str | None = None,
+    *,
+    options: ReplayOptions | None = None,
+    **kwargs: Any,
+) -> ReplayResult:
+    """Read a log (CSV with a mapping, WITSML 1.4.1.1, LAS 2.0) and replay it through an ROP observer.
+
+    Args:
+        log_path: the data file.
+        mapping_path: mapping TOML path, shipped name (``"pdc_sample1"``) or dict; optional for WITSML/LAS and
+            for files a shipped mapping matches by name.
+        out_dir: output folder (created).
+        observer: ``"kf"`` (the paper's filter, default) or a name of ``drill_env.estimation.observers``.
+        options: a :class:`ReplayOptions`; or give its fields as keywords (``rig_source``,
+            ``dyn_elongation``, ``gating``, ``dt_s``, ``q``, ``r``, ``dl_static_m``, ``min_segment_s``,
+            ``compare_min_s``, ``figure``, ...).
+
+    Returns:
+        :class:`ReplayResult` with the written files and the summary.
+    """
+    opts = merge(options, observer, kwargs)  # bad options fail before the file is read
+    t0 = time.perf_counter()
+    log = load_log(log_path, mapping_path)
+    read_s = time.perf_counter() - t0
+    res = replay_log(log, out_dir, options=opts)
+    res.summary["read_s"] = read_s
+    write_json(res.files["summary_json"], res.summary)
+    return res

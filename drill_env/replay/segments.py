@@ -1,0 +1,115 @@
+"""Per-segment results of a replay (``segments.csv``) and the estimate-vs-depth-progress agreement."""
+
+from __future__ import annotations
+
+from collections.abc import Mapping, Sequence
+from typing import Any
+
+import numpy as np
+
+from drill_env.io import DrillingLog
+from drill_env.io.rigstate import Segment
+from drill_env.units import M_PER_H
+
+__all__ = ["SEGMENT_COLUMNS", "agreement", "segment_rows"]
+
+#: Columns of ``segments.csv``.
+SEGMENT_COLUMNS = (
+    "segment",
+    "start_s",
+    "end_s",
+    "duration_s",
+    "n_samples",
+    "md_start_m",
+    "md_end_m",
+    "rop_est_mean_m_per_h",
+    "rop_hole_depth_m_per_h",
+    "progress_source",
+    "rop_log_mean_m_per_h",
+)
+
+
+def _first(v: np.ndarray) -> float:
+    ok = np.flatnonzero(np.isfinite(v))
+    return float(v[ok[0]]) if ok.size else float("nan")
+
+
+def _nanmean(v: np.ndarray) -> float:
+    ok = np.isfinite(v)
+    return float(np.mean(v[ok])) if ok.any() else float("nan")
+
+
+def segment_rows(
+    log: DrillingLog, segments: Sequence[Segment], md: np.ndarray, rop_est_h: np.ndarray
+) -> list[dict[str, Any]]:
+    """One dict per segment with the columns :data:`SEGMENT_COLUMNS`.
+
+    The depth-progress ROP is hole-depth progress over the segment (first to last finite sample), else
+    bit-depth progress (``progress_source`` says which).
+    """
+    hd, rop_log = log.get("hole_depth"), log.get("rop")
+    rows = []
+    for k, s in enumerate(segments):
+        sl = slice(s.start_index, s.stop_index)
+        t = log.time_s[sl]
+        prog, src = float("nan"), ""
+        for name, v in (("hole_depth", hd), ("bit_depth", md)):
+            if v is None:
+                continue
+            ok = np.flatnonzero(np.isfinite(v[sl]))
+            if ok.size >= 2 and t[ok[-1]] > t[ok[0]]:
+                prog = (v[sl][ok[-1]] - v[sl][ok[0]]) / (t[ok[-1]] - t[ok[0]]) * M_PER_H
+                src = name
+                break
+        est = rop_est_h[sl]
+        rl = rop_log[sl] * M_PER_H if rop_log is not None else np.full(t.size, np.nan)
+        row = {
+            "segment": k,
+            "start_s": s.start_s,
+            "end_s": s.end_s,
+            "duration_s": s.duration_s,
+            "n_samples": s.n_samples,
+            "md_start_m": _first(md[sl]),
+            "md_end_m": _first(md[sl][::-1]),
+            "rop_est_mean_m_per_h": _nanmean(est),
+            "rop_hole_depth_m_per_h": float(prog),
+            "progress_source": src,
+            "rop_log_mean_m_per_h": _nanmean(rl),
+        }
+        rows.append(row)
+    return rows
+
+
+def agreement(rows: Sequence[Mapping[str, Any]], min_duration_s: float = 0.0) -> dict[str, Any]:
+    """Duration-weighted mean ROP of the estimate, the progress and the log over segments ≥ ``min_duration_s``.
+
+    Returns the three weighted means [m/h], the ratio estimate/progress, the median of the per-segment relative
+    difference |est − progress|/progress, and how many segments were compared.
+    """
+    sel = [
+        r
+        for r in rows
+        if r["duration_s"] >= min_duration_s
+        and np.isfinite(r["rop_est_mean_m_per_h"])
+        and np.isfinite(r["rop_hole_depth_m_per_h"])
+        and r["duration_s"] > 0
+    ]
+    out: dict[str, Any] = {"min_duration_s": min_duration_s, "n_segments": len(sel)}
+    if not sel:
+        return out
+    w = np.array([r["duration_s"] for r in sel])
+    est = np.array([r["rop_est_mean_m_per_h"] for r in sel])
+    prog = np.array([r["rop_hole_depth_m_per_h"] for r in sel])
+    log = np.array([r["rop_log_mean_m_per_h"] for r in sel])
+    out["duration_s"] = float(w.sum())
+    out["rop_est_m_per_h"] = float(np.sum(w * est) / w.sum())
+    out["rop_progress_m_per_h"] = float(np.sum(w * prog) / w.sum())
+    out["ratio_est_to_progress"] = out["rop_est_m_per_h"] / out["rop_progress_m_per_h"]
+    pos = prog > 0.5
+    if pos.any():
+        out["median_rel_diff"] = float(np.median(np.abs(est[pos] - prog[pos]) / prog[pos]))
+    ok = np.isfinite(log)
+    if ok.any():
+        out["rop_log_m_per_h"] = float(np.sum(w[ok] * log[ok]) / w[ok].sum())
+        out["ratio_log_to_progress"] = out["rop_log_m_per_h"] / float(np.sum(w[ok] * prog[ok]) / w[ok].sum())
+    return out

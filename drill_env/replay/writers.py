@@ -1,0 +1,59 @@
+"""Writers of the replay outputs: CSV through the :mod:`csv` module (NaN is an empty cell), JSON."""
+
+from __future__ import annotations
+
+import csv
+import json
+from collections.abc import Mapping, Sequence
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+__all__ = ["json_default", "write_columns", "write_json", "write_rows"]
+
+
+def json_default(o: Any) -> Any:
+    """NumPy scalars and paths for :func:`json.dumps`."""
+    if isinstance(o, np.generic):
+        return o.item()
+    if isinstance(o, Path):
+        return str(o)
+    raise TypeError(f"not JSON-serialisable: {type(o).__name__}")
+
+
+def _cells(v: np.ndarray) -> np.ndarray:
+    """Text cells of a column: integers as they are, floats with 10 significant digits, NaN → empty."""
+    if v.dtype.kind in "iub":
+        return v.astype(str)
+    fin = np.isfinite(v)
+    return np.where(fin, np.char.mod("%.10g", np.where(fin, v, 0.0)), "")
+
+
+def _cell(v: Any) -> str:
+    if isinstance(v, float):
+        return "" if not np.isfinite(v) else f"{v:.10g}"
+    return str(v)
+
+
+def write_columns(path: Path, cols: Mapping[str, np.ndarray]) -> None:
+    """Equal-length columns to CSV, one row per index; NaN is an empty cell."""
+    body = np.column_stack([_cells(np.asarray(v)) for v in cols.values()])
+    with open(path, "w", encoding="utf-8", newline="") as fh:
+        w = csv.writer(fh, lineterminator="\n")
+        w.writerow(list(cols))
+        if body.size:
+            w.writerows(body.tolist())
+
+
+def write_rows(path: Path, names: Sequence[str], rows: Sequence[Mapping[str, Any]]) -> None:
+    """Dict rows to CSV with the columns ``names``; NaN is an empty cell."""
+    with open(path, "w", encoding="utf-8", newline="") as fh:
+        w = csv.writer(fh, lineterminator="\n")
+        w.writerow(list(names))
+        w.writerows([_cell(r[n]) for n in names] for r in rows)
+
+
+def write_json(path: Path, obj: Any) -> None:
+    """``obj`` as indented JSON."""
+    path.write_text(json.dumps(obj, indent=2, default=json_default), encoding="utf-8")
