@@ -5,7 +5,9 @@ policy class stored in the zip) and the observation-normalisation statistics sav
 ``training.train`` (``model.zip`` ↔ ``vecnormalize.pkl``, ``model_<steps>.zip`` ↔ ``vecnormalize_<steps>.pkl``,
 ``best_model.zip`` ↔ ``best_vecnormalize.pkl``), so ``predict`` takes raw env observations.
 
-The statistics file is a pickle (as SB3 writes it): load only files you trust.
+The statistics file is a pickle (as SB3 writes it), and SB3's zip holds pickled objects too: loading either can
+run arbitrary code, so load only files you trust. ``SB3Agent.load(path, vecnormalize=False)`` skips the
+statistics file (the policy then gets raw observations, right only for a model trained without normalisation).
 """
 
 from __future__ import annotations
@@ -89,11 +91,14 @@ class SB3Agent:
     ) -> SB3Agent:
         """Load a model zip (or a run folder: its ``model.zip``).
 
+        Load only files you trust: the statistics file is unpickled, and SB3 unpickles parts of the zip, so a
+        crafted file can run arbitrary code. Pass ``vecnormalize=False`` to skip the statistics file.
+
         Args:
             path: ``.zip`` file or run folder.
             algo: ``ppo`` / ``sac`` / ``td3`` …; inferred when None (:func:`infer_algo`).
-            vecnormalize: statistics file; None: the one beside the model if present (:func:`stats_path_for`);
-                False: none.
+            vecnormalize: statistics file; None / True: the one beside the model if present
+                (:func:`stats_path_for`); False: none (raw observations to the policy).
             device: torch device.
             label: display name (default: the algorithm).
         """

@@ -11,6 +11,49 @@ from pathlib import Path
 
 COMMANDS: dict[str, Callable[[argparse.Namespace], int]] = {}
 
+# top-level modules of the optional extras -> the extra (for a one-line "install this" message)
+_EXTRA_OF = {
+    "stable_baselines3": "train",
+    "torch": "train",
+    "tensorboard": "train",
+    "lasio": "logs",
+    "pint": "logs",
+}
+
+
+class OutputDirError(ValueError):
+    """The output folder cannot be created (one line: which folder and why)."""
+
+
+def make_output_dir(out: str | Path, option: str = "--out") -> Path:
+    """Create the output folder ``out`` (and its parents), or raise :class:`OutputDirError` saying why in one line.
+
+    Every command that writes files calls this before any work, so a bad ``--out`` costs nothing and prints
+    ``drill-env <cmd>: error: --out x: cannot create the output folder: <reason>`` instead of a traceback.
+    """
+    p = Path(out).expanduser()
+    try:
+        p.mkdir(parents=True, exist_ok=True)
+    except FileExistsError:
+        raise OutputDirError(
+            f"{option} {out}: cannot create the output folder: a file of that name exists"
+        ) from None
+    except NotADirectoryError:
+        parent = next((q for q in p.parents if q.exists() and not q.is_dir()), p.parent)
+        raise OutputDirError(f"{option} {out}: cannot create the output folder: {parent} is a file") from None
+    except PermissionError:
+        raise OutputDirError(f"{option} {out}: cannot create the output folder: permission denied") from None
+    except OSError as exc:
+        why = exc.strerror or str(exc)
+        if exc.errno == 2:  # ENOENT on a path that cannot hold folders, e.g. /proc/x
+            why = f"{p.parent} does not accept new folders ({why})"
+        raise OutputDirError(f"{option} {out}: cannot create the output folder: {why}") from None
+    if not p.is_dir():
+        raise OutputDirError(
+            f"{option} {out}: cannot create the output folder: it exists and is not a folder"
+        )
+    return p
+
 
 def _command(
     name: str,
@@ -30,7 +73,7 @@ def _print_summary(summary: dict, keys: Sequence[str]) -> None:
 
 @_command("reproduce")
 def _reproduce(args: argparse.Namespace) -> int:
-    out = Path(args.out)
+    out = make_output_dir(args.out)
     t0 = time.perf_counter()
     if args.case == "case1":
         from drill_env.reproduce import case1
@@ -51,7 +94,19 @@ def _reproduce(args: argparse.Namespace) -> int:
 def _demo(args: argparse.Namespace) -> int:
     from drill_env.demo import run_demo
 
-    run_demo(Path(args.out), seed=args.seed, progress=not args.no_progress)
+    run_demo(make_output_dir(args.out), seed=args.seed, progress=not args.no_progress)
+    return 0
+
+
+@_command("data")
+def _data(args: argparse.Namespace) -> int:
+    from drill_env import data
+
+    if args.name is None:
+        for n in data.names():
+            print(f"{n}\t{data.path(n)}")
+    else:
+        print(data.path(args.name))
     return 0
 
 
@@ -83,15 +138,32 @@ def build_parser() -> argparse.ArgumentParser:
     _add_module_commands(sub)
 
     r = sub.add_parser("reproduce", help="reproduce the paper's case studies (figures + summary.json)")
-    r.add_argument("case", choices=["case1", "case2"])
-    r.add_argument("--out", required=True, help="output directory")
-    r.add_argument("--seed", type=int, default=0, help="sensor-noise seed (case2)")
+    r.add_argument(
+        "case", choices=["case1", "case2"], help="case1: start-up transient; case2: 5500 s of operations"
+    )
+    r.add_argument("--out", required=True, help="output directory (created if absent)")
+    r.add_argument("--seed", type=int, default=0, help="sensor-noise seed (case2; default 0)")
     r.add_argument("--no-progress", action="store_true", help="no progress bar")
 
-    d = sub.add_parser("demo", help="the main job on built-in defaults: an episode of a baseline controller")
+    d = sub.add_parser(
+        "demo",
+        help="the main job on built-in defaults: an episode of a baseline controller",
+        description="One episode of the step-test ROP seeker on the default scenario: strip-chart figure, CSV log "
+        "of every step and summary.json. The first run compiles the numba kernels (about 10 s; cached after).",
+    )
     d.add_argument("--out", default="drill_env_demo", help="output directory (default: ./drill_env_demo)")
-    d.add_argument("--seed", type=int, default=0)
-    d.add_argument("--no-progress", action="store_true")
+    d.add_argument(
+        "--seed",
+        type=int,
+        default=0,
+        help="seed passed to env.reset (sensor noise); default 0",
+    )
+    d.add_argument("--no-progress", action="store_true", help="no progress bar")
+
+    a = sub.add_parser("data", help="list the drilling logs shipped with the package, or print one's path")
+    a.add_argument(
+        "name", nargs="?", default=None, help="dataset name (e.g. pdc_sample1); none: list them all"
+    )
     return p
 
 
@@ -103,6 +175,16 @@ def main(argv: Sequence[str] | None = None) -> int:
         return COMMANDS[args.command](args)
     except (ValueError, FileNotFoundError) as exc:
         print(f"drill-env {args.command}: error: {exc}", file=sys.stderr)
+        return 2
+    except ModuleNotFoundError as exc:
+        extra = _EXTRA_OF.get((exc.name or "").split(".")[0])
+        if extra is None:
+            raise
+        print(
+            f"drill-env {args.command}: error: needs {exc.name}, part of the `{extra}` extra: "
+            f"pip install -e '.[{extra}]' (or uv run --extra {extra} drill-env …)",
+            file=sys.stderr,
+        )
         return 2
 
 

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import csv
 import json
+from pathlib import Path
 
 from drill_env.cli import main
 
@@ -19,3 +20,33 @@ def test_demo_writes_figure_log_and_summary(tmp_path):
     assert len(rows) == s["steps"]
     assert {"rop_true_m_per_h", "rop_est_m_per_h", "obs_rop_m_per_h", "action_wob", "reward"} <= set(rows[0])
     assert (tmp_path / "demo_episode.png").stat().st_size > 20_000
+
+
+def test_bad_out_is_one_line_without_traceback(tmp_path, capsys):
+    """``--out`` at an existing file, under a file, or where folders cannot be made: exit 2 and one line."""
+    a_file = tmp_path / "a_file"
+    a_file.write_text("x")
+    cases = {
+        str(a_file): "a file of that name exists",
+        str(a_file / "sub"): "is a file",
+    }
+    commands = (
+        ["demo", "--no-progress"],
+        ["reproduce", "case1", "--no-progress"],
+        ["map", "--no-progress"],
+        ["benchmark-observers", "--quick", "--no-progress"],
+    )
+    for out, why in cases.items():
+        for cmd in commands:
+            assert main([*cmd, "--out", out]) == 2, cmd
+            err = capsys.readouterr().err.strip().splitlines()
+            assert len(err) == 1 and "cannot create the output folder" in err[0] and why in err[0], (cmd, err)
+            assert err[0].startswith(f"drill-env {cmd[0]}: error: --out {out}")
+
+
+def test_data_command_prints_shipped_log(capsys):
+    assert main(["data", "pdc_sample1"]) == 0
+    p = Path(capsys.readouterr().out.strip())
+    assert p.name == "SampleData1.csv" and p.is_file()
+    assert (p.parent / "LICENSE").is_file() and "Apache" in (p.parent / "NOTICE").read_text()
+    assert main(["data"]) == 0 and "pdc_sample1" in capsys.readouterr().out

@@ -29,6 +29,11 @@ def add_cli(subparsers: argparse._SubParsersAction) -> None:
     )
     train.add_arguments(t)
     t.set_defaults(func=_train)
-    e = subparsers.add_parser("evaluate", help="evaluate baselines and trained models on held-out seeds")
+    e = subparsers.add_parser(
+        "evaluate",
+        help="evaluate baselines and trained models on held-out seeds",
+        description="Evaluate baselines and trained SB3 models on held-out seeds (table, CSV, figures).",
+        epilog=evaluate.TRUST_NOTE,
+    )
     evaluate.add_arguments(e)
     e.set_defaults(func=_evaluate)

@@ -29,6 +29,7 @@ import argparse
 import csv
 import json
 import math
+import sys
 import time
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
@@ -69,8 +70,17 @@ class AgentResult:
     trajectory: dict[str, np.ndarray] = field(default_factory=dict)
 
 
-def parse_agent(spec: str) -> AgentSpec:
-    """``name`` (baseline), ``path`` (SB3 zip or run folder) or ``label=path`` / ``label=name``."""
+OBSERVATION_MODES = ("estimated", "measured", "true")
+RESERVED_ENV_KWARGS = ("num_envs", "vectorization_mode")  # set by the harness itself
+
+
+def parse_agent(spec: str, vecnormalize: bool = True) -> AgentSpec:
+    """``name`` (baseline), ``path`` (SB3 zip or run folder) or ``label=path`` / ``label=name``.
+
+    A model is loaded with :meth:`agents.SB3Agent.load`, which unpickles the ``vecnormalize.pkl`` found beside it
+    (and SB3 itself unpickles parts of the zip): load only files you trust. ``vecnormalize=False`` ignores the
+    statistics file (raw observations go to the policy).
+    """
     import agents
 
     label, _, target = spec.partition("=") if "=" in spec else ("", "", spec)
@@ -87,7 +97,7 @@ def parse_agent(spec: str) -> AgentSpec:
             label = p.parent.name if p.is_file() else p.name
 
         def sb3_factory(cfg: Any, p: Path = p, lab: str = label) -> Any:
-            return agents.SB3Agent.load(p, label=lab)
+            return agents.SB3Agent.load(p, label=lab, vecnormalize=None if vecnormalize else False)
 
         return AgentSpec(label, sb3_factory, True)
     raise ValueError(
@@ -201,18 +211,35 @@ def evaluate(
     env_kwargs: dict[str, Any] | None = None,
     figures: bool = True,
     progress: bool = True,
+    vecnormalize: bool = True,
 ) -> list[dict[str, Any]]:
     """Evaluate every agent; returns one row per agent (``<metric>`` mean and ``<metric>_ci95`` half-width) and
-    writes the files listed in the module docstring into ``out`` (when given)."""
+    writes the files listed in the module docstring into ``out`` (when given).
+
+    ``env_kwargs`` may hold ``observation`` (``estimated`` — the default —, ``measured`` or ``true``): what the
+    agents see; the regret runs always see ``true``. ``num_envs`` / ``vectorization_mode`` are the harness's own
+    and refused; other unknown options are refused by the env (ValueError naming them).
+    """
     from training.vec_env import env_config
 
-    specs = [s if isinstance(s, AgentSpec) else parse_agent(s) for s in agent_specs]
+    kw = dict(env_kwargs or {})
+    observation = str(kw.pop("observation", "estimated"))
+    if observation not in OBSERVATION_MODES:
+        raise ValueError(f"env option observation must be one of {OBSERVATION_MODES}, got {observation!r}")
+    reserved = sorted(set(kw) & set(RESERVED_ENV_KWARGS))
+    if reserved:
+        raise ValueError(f"env option(s) {reserved} are set by the evaluation harness (one env per seed)")
+    specs = [s if isinstance(s, AgentSpec) else parse_agent(s, vecnormalize) for s in agent_specs]
+    if out is not None:
+        from drill_env.cli import make_output_dir
+
+        make_output_dir(out)
     if not specs:
         raise ValueError("no agents to evaluate")
     if n_seeds < 1:
         raise ValueError(f"n_seeds must be >= 1, got {n_seeds}")
     seeds = list(range(seed_base, seed_base + n_seeds))
-    cfg = env_config(env_id, {**(env_kwargs or {}), "observation": "estimated"})
+    cfg = env_config(env_id, {**kw, "observation": observation})
     cfg_true = cfg.with_(observation="true")
     rows: list[dict[str, Any]] = []
     results: list[AgentResult] = []
@@ -223,10 +250,10 @@ def evaluate(
         it = tqdm(specs, desc="evaluate", unit="agent")
     for spec in it:
         t0 = time.perf_counter()
-        res = run_episodes(spec.factory(cfg), env_id, seeds, "estimated", env_kwargs)
+        res = run_episodes(spec.factory(cfg), env_id, seeds, observation, kw)
         res.label = spec.label
         if regret:
-            res_t = run_episodes(spec.factory(cfg_true), env_id, seeds, "true", env_kwargs, record=False)
+            res_t = run_episodes(spec.factory(cfg_true), env_id, seeds, "true", kw, record=False)
             res.per_episode["regret_m_per_h"] = (
                 res_t.per_episode["rop_true_m_per_h"] - res.per_episode["rop_true_m_per_h"]
             )
@@ -363,18 +390,29 @@ def _figures(out: Path, rows: Sequence[dict[str, Any]], results: Sequence[AgentR
 def add_arguments(p: argparse.ArgumentParser) -> argparse.ArgumentParser:
     p.add_argument(
         "--agents", nargs="+", default=None, metavar="AGENT",
-        help="baseline names, SB3 model paths or label=path (comma-separated also accepted; default: all baselines)",
+        help="baseline names, SB3 model paths or label=path (comma-separated also accepted; default: all "
+        "baselines). Model files are pickles: load only files you trust",
     )  # fmt: skip
-    p.add_argument("--env", default="drill_env/RopControl-v0")
-    p.add_argument("--seeds", type=int, default=16, help="number of held-out seeds")
+    p.add_argument("--env", default="drill_env/RopControl-v0", help="registered env id")
+    p.add_argument("--seeds", type=int, default=16, help="number of held-out seeds (default 16)")
     p.add_argument("--seed-base", type=int, default=DEFAULT_SEED_BASE, help="first held-out seed")
-    p.add_argument("--out", default="runs/eval", help="output folder")
+    p.add_argument("--out", default="runs/eval", help="output folder (default runs/eval)")
     p.add_argument("--no-regret", action="store_true", help="skip the observation='true' runs")
     p.add_argument(
-        "--env-kwargs", nargs="*", default=None, metavar="KEY=VALUE", help="env overrides (YAML values)"
+        "--env-kwargs",
+        nargs="*",
+        default=None,
+        metavar="KEY=VALUE",
+        help="env options (YAML values), e.g. observation=measured (what the agents see: estimated | measured "
+        "| true); unknown options are refused",
     )
-    p.add_argument("--no-figures", action="store_true")
-    p.add_argument("--no-progress", action="store_true")
+    p.add_argument(
+        "--no-vecnormalize",
+        action="store_true",
+        help="load models without the vecnormalize.pkl beside them (the policy gets raw observations)",
+    )
+    p.add_argument("--no-figures", action="store_true", help="tables only")
+    p.add_argument("--no-progress", action="store_true", help="no progress bar")
     return p
 
 
@@ -386,18 +424,31 @@ def run_from_args(args: argparse.Namespace) -> int:
     rows = evaluate(
         specs, args.env, n_seeds=args.seeds, seed_base=args.seed_base, out=args.out, regret=not args.no_regret,
         env_kwargs=_parse_kv(args.env_kwargs, "--env-kwargs"), figures=not args.no_figures,
-        progress=not args.no_progress,
+        progress=not args.no_progress, vecnormalize=not args.no_vecnormalize,
     )  # fmt: skip
     print(markdown_table(rows), end="")
     print(f"written to {args.out}")
     return 0
 
 
+TRUST_NOTE = (
+    "Model files are pickles (SB3's zip and the vecnormalize.pkl beside it): loading one can run code, so load "
+    "only files you trust."
+)
+
+
 def main(argv: Sequence[str] | None = None) -> int:
     p = add_arguments(
-        argparse.ArgumentParser(prog="python -m training.evaluate", description=__doc__.split("\n")[0])
+        argparse.ArgumentParser(
+            prog="python -m training.evaluate", description=__doc__.split("\n")[0], epilog=TRUST_NOTE
+        )
     )
-    return run_from_args(p.parse_args(argv))
+    args = p.parse_args(argv)
+    try:
+        return run_from_args(args)
+    except (ValueError, FileNotFoundError) as exc:
+        print(f"python -m training.evaluate: error: {exc}", file=sys.stderr)
+        return 2
 
 
 if __name__ == "__main__":  # pragma: no cover

@@ -39,8 +39,39 @@ import yaml
 
 from training import zoo
 
-ALGOS = ("ppo", "sac", "td3", "a2c")
+ALGOS = tuple(a for a in ("ppo", "sac", "td3", "a2c") if (zoo.HYPERPARAMS_DIR / f"{a}.yml").is_file())
+"""Algorithms offered by ``--algo``: those with a shipped hyperparameter file (``training/hyperparams/<algo>.yml``)."""
 RESUME_SEED_STRIDE = 7919
+ON_POLICY_DEFAULT_N_STEPS = {"ppo": 2048, "a2c": 5}  # SB3's defaults
+
+
+def planned_timesteps(algo: str, done: int, total: int, n_envs: int, algo_kwargs: dict[str, Any]) -> int:
+    """Where SB3 will stop when asked for ``total`` timesteps with ``done`` already run.
+
+    On-policy algorithms (PPO, A2C) collect whole rollouts of ``n_steps × n_envs`` steps before checking the
+    total, so the run ends at the next multiple of the rollout; off-policy ones (SAC, TD3) step all envs at once
+    and stop at the next multiple of ``n_envs``.
+    """
+    remaining = max(total - done, 0)
+    if algo in ON_POLICY_DEFAULT_N_STEPS:
+        chunk = int(algo_kwargs.get("n_steps", ON_POLICY_DEFAULT_N_STEPS[algo])) * n_envs
+    else:
+        chunk = n_envs
+    return done + -(-remaining // chunk) * chunk
+
+
+def rounding_note(algo: str, asked: int, planned: int, n_envs: int, algo_kwargs: dict[str, Any]) -> str:
+    """One line saying how ``asked`` timesteps became ``planned`` (empty when they agree)."""
+    if planned == asked:
+        return ""
+    if algo in ON_POLICY_DEFAULT_N_STEPS:
+        k = int(algo_kwargs.get("n_steps", ON_POLICY_DEFAULT_N_STEPS[algo]))
+        why = f"{algo.upper()} collects whole rollouts of n_steps {k} x {n_envs} envs = {k * n_envs} steps"
+        fix = f"ask for a multiple of {k * n_envs}, or set --hp n_steps=… / --n-envs …"
+    else:
+        why = f"{algo.upper()} steps all {n_envs} envs at once"
+        fix = f"ask for a multiple of {n_envs}"
+    return f"timesteps: asked for {asked}, will run {planned} ({why}; {fix})"
 
 
 @dataclass
@@ -122,6 +153,7 @@ def train(
     from stable_baselines3.common.vec_env import VecNormalize
 
     from agents.sb3_agent import algo_class
+    from drill_env.cli import make_output_dir
     from training.callbacks import (
         CheckpointCallback,
         DrillingMetricsCallback,
@@ -168,7 +200,7 @@ def train(
     k = len(resumes) + 1 if ckpt is not None else 0
     env_seed = seed + RESUME_SEED_STRIDE * k
     eval_seeds = [eval_seed + j for j in range(n_eval_episodes)]
-    out_dir.mkdir(parents=True, exist_ok=True)
+    make_output_dir(out_dir)
     cmd = (
         command
         if command is not None
@@ -230,6 +262,10 @@ def train(
     atomic_write_text(out_dir / "config.yml", yaml.safe_dump(zoo.describe(config), sort_keys=False))
 
     remaining = max(total - int(model.num_timesteps), 0)
+    planned = planned_timesteps(algo, int(model.num_timesteps), total, n, res["algo_kwargs"])
+    note = rounding_note(algo, total, planned, n, res["algo_kwargs"])
+    if note:
+        print(note, file=sys.stderr)
     stop = GracefulStop().install()
     callbacks: list[Any] = [
         CheckpointCallback(checkpoint_freq, ckpt_dir, keep=keep_checkpoints),
@@ -264,9 +300,22 @@ def train(
     vn = model.get_vec_normalize_env()
     vn_path = atomic_save_pickle_obj(vn.save, out_dir / "vecnormalize.pkl") if vn is not None else None
     seconds = time.perf_counter() - t0
+    evaluated = (eval_dir / "evaluations.npz").is_file()
+    if not evaluated:
+        eval_dir.mkdir(parents=True, exist_ok=True)
+        msg = (
+            f"No evaluation ran: --eval-freq {eval_freq} is more than the {int(model.num_timesteps)} timesteps of "
+            f"this run. The final model is {model_path}"
+            + (f" (observation statistics {vn_path})" if vn_path is not None else "")
+            + "; there is no best_model.zip.\n"
+        )
+        atomic_write_text(eval_dir / "NO_EVALUATION.txt", msg)
+        print(msg.strip(), file=sys.stderr)
     summary = {
         "timesteps": int(model.num_timesteps),
         "target_timesteps": total,
+        "rounding": note or None,
+        "evaluated": evaluated,
         "seconds_this_invocation": round(seconds, 1),
         "interrupted": stop.requested,
         "finished": stop.requested is None and int(model.num_timesteps) >= total,
@@ -279,10 +328,19 @@ def train(
 
 # ---------------------------------------------------------------------- command line
 def add_arguments(p: argparse.ArgumentParser) -> argparse.ArgumentParser:
-    p.add_argument("--algo", required=True, choices=ALGOS)
+    p.add_argument(
+        "--algo", required=True, choices=ALGOS, help="algorithm (those with a file in training/hyperparams/)"
+    )
     p.add_argument("--env", default="drill_env/RopControl-v0", help="registered env id")
-    p.add_argument("--seed", type=int, default=0)
-    p.add_argument("--timesteps", "-n", type=int, default=None, help="total timesteps (default: n_timesteps)")
+    p.add_argument("--seed", type=int, default=0, help="SB3 / torch seed; training env i gets seed + i")
+    p.add_argument(
+        "--timesteps",
+        "-n",
+        type=int,
+        default=None,
+        help="total timesteps (default: the YAML's n_timesteps); PPO rounds up to whole rollouts "
+        "(n_steps x n_envs) and says so",
+    )
     p.add_argument("--out", default=None, help="run folder (default runs/<algo>_<env>_s<seed>)")
     p.add_argument("--resume", action="store_true", help="continue from the newest checkpoint in --out")
     p.add_argument(
@@ -291,25 +349,27 @@ def add_arguments(p: argparse.ArgumentParser) -> argparse.ArgumentParser:
     p.add_argument(
         "--hp", nargs="*", default=None, metavar="KEY=VALUE", help="hyperparameter overrides (YAML)"
     )
-    p.add_argument("--n-envs", type=int, default=None)
+    p.add_argument(
+        "--n-envs", type=int, default=None, help="parallel training envs (default: the YAML's n_envs)"
+    )
     p.add_argument(
         "--env-kwargs",
         nargs="*",
         default=None,
         metavar="KEY=VALUE",
-        help="env overrides, e.g. observation=true",
+        help="env options (YAML values), e.g. observation=measured; unknown options are refused",
     )
     p.add_argument("--checkpoint-freq", type=int, default=100_000, help="timesteps between checkpoints")
-    p.add_argument("--keep-checkpoints", type=int, default=3)
+    p.add_argument("--keep-checkpoints", type=int, default=3, help="newest checkpoints kept (default 3)")
     p.add_argument("--eval-freq", type=int, default=100_000, help="timesteps between evaluations")
     p.add_argument("--eval-episodes", type=int, default=8, help="held-out evaluation episodes (one env each)")
     p.add_argument("--eval-seed", type=int, default=10_000, help="first held-out evaluation seed")
-    p.add_argument("--device", default="cpu")
+    p.add_argument("--device", default="cpu", help="torch device: cpu (default), cuda, cuda:1, mps …")
     p.add_argument(
         "--threads", type=int, default=1, help="torch threads (1: more contend on 2 cores, 40x slower)"
     )
-    p.add_argument("--no-progress", action="store_true")
-    p.add_argument("--verbose", type=int, default=0)
+    p.add_argument("--no-progress", action="store_true", help="no progress bar")
+    p.add_argument("--verbose", type=int, default=0, help="SB3 verbosity: 0 (default), 1 or 2")
     return p
 
 
@@ -350,7 +410,12 @@ def main(argv: Sequence[str] | None = None) -> int:
     p = add_arguments(
         argparse.ArgumentParser(prog="python -m training.train", description=__doc__.split("\n")[0])
     )
-    return run_from_args(p.parse_args(argv))
+    args = p.parse_args(argv)
+    try:
+        return run_from_args(args)
+    except (ValueError, FileNotFoundError) as exc:
+        print(f"python -m training.train: error: {exc}", file=sys.stderr)
+        return 2
 
 
 if __name__ == "__main__":  # pragma: no cover

@@ -4,7 +4,6 @@
 from __future__ import annotations
 
 import argparse
-from pathlib import Path
 
 __all__ = ["add_cli"]
 
@@ -16,10 +15,11 @@ def _names(text: str | None) -> list[str] | None:
 
 
 def _run(args: argparse.Namespace) -> int:
+    from drill_env.cli import make_output_dir
     from drill_env.observer_bench.bench import benchmark_observers
 
     res = benchmark_observers(
-        Path(args.out),
+        make_output_dir(args.out),
         quick=args.quick,
         workers=args.workers,
         n_seeds=args.seeds,
@@ -42,7 +42,7 @@ def add_cli(subparsers: argparse._SubParsersAction) -> None:
         "benchmark-observers",
         help="score every ROP observer on every scenario (leaderboard CSV + Markdown, figures)",
     )
-    p.add_argument("--out", required=True, help="output directory")
+    p.add_argument("--out", required=True, help="output directory (created if absent)")
     p.add_argument("--quick", action="store_true", help="short scenarios and one seed (< 1 min on 2 cores)")
     p.add_argument("--workers", type=int, default=None, help="processes (default: CPU count; 1 = in-process)")
     p.add_argument("--seeds", type=int, default=None, help="number of seeds (default 3, --quick 1)")

@@ -61,3 +61,17 @@ def test_parse_agent_errors(tmp_path: Path) -> None:
         parse_agent("no_such_agent")
     assert parse_agent("x=constant").label == "x"
     assert parse_agent("constant").uses_observation is False
+
+
+def test_env_kwargs_observation_and_reserved(tmp_path: Path) -> None:
+    """``observation`` is what the agents see (the harness no longer passes its own as well); the harness's own
+    options and bad modes are refused by name."""
+    rows = evaluate(["constant"], n_seeds=2, seed_base=3, env_kwargs={**SHORT, "observation": "measured"},
+                    progress=False, figures=False, regret=True)  # fmt: skip
+    assert rows[0]["n_seeds"] == 2 and rows[0]["rop_true_m_per_h"] > 0
+    with pytest.raises(ValueError, match="observation must be one of"):
+        evaluate(["constant"], n_seeds=1, env_kwargs={"observation": "raw"}, progress=False)
+    with pytest.raises(ValueError, match="num_envs"):
+        evaluate(["constant"], n_seeds=1, env_kwargs={"num_envs": 4}, progress=False)
+    with pytest.raises(ValueError, match="unknown environment option"):
+        evaluate(["constant"], n_seeds=1, env_kwargs={"not_an_option": 1}, progress=False)
