@@ -284,7 +284,17 @@ def test_replay_real_log(tmp_path: Path, rel: str, mapping: str, rig_source: str
 
 
 def test_replay_witsml_without_drilling(tmp_path: Path) -> None:
-    res = replay(_real("volve_f9a/witsml_GenTime2_00001.xml"), None, tmp_path, figure=False)
+    """The Volve P&A log: no drilling code, the bit never within 800 m of the hole bottom → a clear refusal."""
+    from drill_env.replay.diagnose import EmptyReplayError
+
+    log = _real("volve_f9a/witsml_GenTime2_00001.xml")
+    with pytest.raises(EmptyReplayError, match="no on-bottom segment") as err:
+        replay(log, None, tmp_path / "strict", figure=False)
+    msg = str(err.value)
+    assert "activity codes" in msg and "DRILLING" in msg and "wob" in msg and "allow-empty" in msg
+    s = json.loads((tmp_path / "strict" / "summary.json").read_text())
+    assert s["status"] == "empty" and any("no on-bottom segment" in n for n in s["notes"])
+    res = replay(log, None, tmp_path, figure=False, allow_empty=True)
     assert res.summary["n_segments"] == 0 and res.summary["rig_state_source"] == "codes"
     names, rows = _read(res.files["segments_csv"])
     assert SEGMENT_COLS <= set(names) and rows == []

@@ -68,7 +68,7 @@ from typing import Any
 from drill_env.io import units as _units
 from drill_env.io.log import CANONICAL_CHANNELS, MappingError
 from drill_env.io.quality import NullSpec, QualityOptions
-from drill_env.io.rigstate import RIG_CODE_TABLES
+from drill_env.io.rigcodes import RIG_CODE_TABLES
 
 if sys.version_info >= (3, 11):
     import tomllib

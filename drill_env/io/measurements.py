@@ -19,7 +19,7 @@ from collections.abc import Sequence
 import numpy as np
 
 from drill_env.io.log import DrillingLog
-from drill_env.io.rigstate import RigState, RigStateRules, Segment, estimate_block_weight_n
+from drill_env.io.rigstate import RigState, RigStateRules, Segment, slips_threshold
 from drill_env.physics.depth import dynamic_elongation_c
 
 __all__ = ["DYN_MODES", "dynamic_elongation", "measured_depth", "pipe_ea_n"]
@@ -36,12 +36,34 @@ def pipe_ea_n() -> float:
 
 
 def _slips_mask(log: DrillingLog, states: np.ndarray, rules: RigStateRules) -> tuple[np.ndarray, str]:
-    hk = log.get("hookload")
-    if hk is not None and np.any(np.isfinite(hk)):
-        bw = rules.block_weight_n or estimate_block_weight_n(log, rules.block_weight_percentile)
+    thr, _ = slips_threshold(log, rules)
+    if np.isfinite(thr):
         with np.errstate(invalid="ignore"):
-            return hk < bw + rules.slips_margin_n, f"hook load < {bw + rules.slips_margin_n:.0f} N"
+            return log["hookload"] < thr, f"hook load < {thr:.0f} N"
     return states == RigState.IN_SLIPS, "rig state IN_SLIPS"
+
+
+def _why_unusable(log: DrillingLog, name: str) -> str:
+    """``"absent"`` or what the reader found in a channel that has no finite value (from its quality report)."""
+    if log.get(name) is None:
+        return f"{name} absent"
+    q = log.quality.channels.get(name)
+    if q is None:
+        return f"{name} has no finite value"
+    parts = [
+        f"{k} {v}"
+        for k, v in (
+            ("null markers", q.n_null_marker),
+            ("empty", q.n_empty),
+            ("not a number", q.n_unparseable),
+            ("non-finite", q.n_nonfinite),
+            ("out of range", q.n_out_of_range),
+        )
+        if v
+    ]
+    return f"{name} (column {q.source!r}, unit {q.source_unit!r}) has no finite value of {q.n_total}" + (
+        f": {', '.join(parts)}" if parts else ""
+    )
 
 
 def measured_depth(
@@ -61,7 +83,9 @@ def measured_depth(
     blk = log.get("block_position")
     if blk is None or not np.any(np.isfinite(blk)):
         raise ValueError(
-            f"{log.source or 'log'}: replay needs bit_depth or block_position; the log has {sorted(log.channels)}"
+            f"{log.source or 'log'}: replay needs bit_depth or block_position with values: "
+            f"{_why_unusable(log, 'bit_depth')}; {_why_unusable(log, 'block_position')} "
+            "(check the column, its unit and the null markers in the mapping)"
         )
     slips, how = _slips_mask(log, states, rules)
     idx = np.flatnonzero(np.isfinite(blk))

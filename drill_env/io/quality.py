@@ -35,7 +35,7 @@ from drill_env.io.log import (
     Gap,
     QualityReport,
 )
-from drill_env.io.rigstate import RIG_CODE_TABLES, decode_rig_codes, valid_code_mask
+from drill_env.io.rigcodes import RIG_CODE_TABLES, decode_rig_codes, valid_code_mask
 from drill_env.units import M_PER_H
 
 #: Plausible SI interval of each channel; values outside become NaN and are counted as out of range.

@@ -13,6 +13,13 @@ _DESCRIPTION = (
     "(default: the paper's Kalman filter, eqs. 30-47). Writes replay.csv, segments.csv, quality.json, "
     "summary.json and replay.png to --out."
 )
+_EPILOG = (
+    "Off-bottom rows: with --gating segments (default) the estimate columns of replay.csv (rop_est_m_per_h, "
+    "rop_est_std_m_per_h, dl_dyn_est_m) are empty cells (NaN) by design, the observer runs on the on-bottom "
+    "segments only; with --gating continuous they are estimated everywhere. A replay that finds no on-bottom "
+    "segment, or whose estimate is NaN on every on-bottom sample, prints the reason (missing channels, the rule "
+    "that failed) on stderr, writes it to summary.json notes and exits with status 2; --allow-empty exits 0."
+)
 
 
 def _run(args: argparse.Namespace) -> int:
@@ -28,6 +35,7 @@ def _run(args: argparse.Namespace) -> int:
         gating=args.gating,
         dt_s=args.dt,
         figure=not args.no_figure,
+        allow_empty=args.allow_empty,
     )
     s = res.summary
     a = s["agreement"]
@@ -41,6 +49,8 @@ def _run(args: argparse.Namespace) -> int:
             f"  segments >= {a['min_duration_s']:g} s: estimate {a['rop_est_m_per_h']:.2f} m/h vs depth progress "
             f"{a['rop_progress_m_per_h']:.2f} m/h (ratio {a['ratio_est_to_progress']:.3f})"
         )
+    for n in s["notes"]:
+        print(f"  note: {n}")
     print(f"  written to {res.out_dir}: {', '.join(p.name for p in res.files.values())}")
     return 0
 
@@ -51,6 +61,7 @@ def add_cli(subparsers: argparse._SubParsersAction) -> argparse.ArgumentParser:
         "replay",
         help="replay a real drilling log (CSV+mapping, WITSML 1.4.1.1, LAS 2.0) through an ROP observer",
         description=_DESCRIPTION,
+        epilog=_EPILOG,
     )
     p.add_argument("log", help="the data file")
     p.add_argument("--mapping", default=None, help="mapping TOML or shipped name (optional for WITSML/LAS)")
@@ -67,5 +78,10 @@ def add_cli(subparsers: argparse._SubParsersAction) -> argparse.ArgumentParser:
         "--dt", type=float, default=None, help="filter step [s] (default: median sampling interval)"
     )
     p.add_argument("--no-figure", action="store_true", help="do not draw replay.png")
+    p.add_argument(
+        "--allow-empty",
+        action="store_true",
+        help="exit 0 even when no on-bottom segment is found (batch jobs); the reason stays in summary.json",
+    )
     p.set_defaults(func=_run)
     return p

@@ -58,6 +58,9 @@ class ReplayOptions:
         min_segment_s: drop shorter on-bottom segments. # [s]
         compare_min_s: segments at least this long enter the agreement in ``summary.json``. # [s]
         figure: write ``replay.png``.
+        allow_empty: return normally (batch jobs) when no on-bottom segment is found or the estimate is NaN on
+            every on-bottom sample; by default that writes the outputs, then raises
+            :class:`~drill_env.replay.diagnose.EmptyReplayError` with the reason (also in ``summary.json``).
     """
 
     observer: str = "kf"
@@ -76,6 +79,7 @@ class ReplayOptions:
     min_segment_s: float = 0.0  # [s]
     compare_min_s: float = 600.0  # [s]
     figure: bool = True
+    allow_empty: bool = False
 
     def __post_init__(self) -> None:
         o = "replay"
@@ -99,7 +103,7 @@ class ReplayOptions:
             check_range(o, "dt_s", self.dt_s, 0.0, MAX_DT_S, lo_open=True, unit="s")
         object.__setattr__(self, "q", _cov(o, "q", self.q))
         object.__setattr__(self, "r", _cov(o, "r", self.r))
-        for name in ("scale_q_with_dt", "figure"):
+        for name in ("scale_q_with_dt", "figure", "allow_empty"):
             if not isinstance(getattr(self, name), bool):
                 raise ValueError(f"{o}: {name} must be true or false, got {getattr(self, name)!r}")
         n = self.min_segment_samples

@@ -10,11 +10,13 @@ from typing import Any
 
 import numpy as np
 
-from drill_env.io import DrillingLog, load_log, rig_state
+from drill_env.io import DrillingLog, classify_by_rules, load_log, rig_state
+from drill_env.io.fallbacks import complete_for_rules
 from drill_env.io.measurements import dynamic_elongation, measured_depth, pipe_ea_n
 from drill_env.io.rigstate import RigState, mask_segments
 from drill_env.physics.depth import corrected_md, md_tilde
 from drill_env.replay import observers as _obs
+from drill_env.replay.diagnose import EmptyReplayError, explain_empty
 from drill_env.replay.options import ReplayOptions, merge
 from drill_env.replay.segments import SEGMENT_COLUMNS, agreement, segment_rows
 from drill_env.replay.writers import write_columns, write_json, write_rows
@@ -110,11 +112,16 @@ def replay_log(
         raise ValueError(f"replay: sampling interval {dt!r} s is not a positive number")
     _obs.check_observer(opts.observer, dt)  # fail early, before any work
 
-    states = rig_state(log, source=opts.rig_source, rules=rules)
     codes = log.get("rig_state")
     has_codes = codes is not None and bool(np.any(np.isfinite(codes)))
     src = opts.rig_source
     used_source = "codes" if src == "codes" or (src == "auto" and has_codes) else "rules"
+    if used_source == "rules":  # derive what the rules need from what the log has (io.fallbacks), say so
+        rlog, fallback_notes = complete_for_rules(log, rules)
+        states = classify_by_rules(rlog, rules)
+    else:
+        rlog, fallback_notes = log, []
+        states = rig_state(log, source=src, rules=rules)
     gaps = np.array([g.index for g in log.quality.gaps], dtype=np.int64)
     segments = mask_segments(
         log.time_s,
@@ -129,7 +136,8 @@ def replay_log(
         on_bottom[s.start_index : s.stop_index] = True
         seg_id[s.start_index : s.stop_index] = k
 
-    md, md_source, md_absolute, notes = measured_depth(log, states, rules)
+    md, md_source, md_absolute, md_notes = measured_depth(log, states, rules)
+    notes = fallback_notes + md_notes
     y2, dyn_used, n_y2_filled = dynamic_elongation(
         log, md if md_absolute else None, segments, opts.dyn_elongation, opts.dyn_ref_window_s, ea
     )
@@ -179,6 +187,12 @@ def replay_log(
         cols["hole_depth_m"] = log["hole_depth"]
     if log.get("rop") is not None:
         cols["rop_log_m_per_h"] = log["rop"] * M_PER_H
+    empty = explain_empty(
+        log, rlog, states, used_source, segments, rop_h[on_bottom], rules,
+        opts.min_segment_samples, opts.min_segment_s,
+    )  # fmt: skip
+    if empty is not None:
+        notes.append(empty)
     rows = segment_rows(log, segments, md, rop_h)
     agree = agreement(rows, opts.compare_min_s)
     files = {"replay_csv": out / "replay.csv", "segments_csv": out / "segments.csv"}
@@ -206,6 +220,12 @@ def replay_log(
         "n_segments": len(segments),
         "agreement": agree,
         "notes": notes,
+        "status": "empty" if empty is not None else "ok",
+        "estimate_off_bottom": (
+            "NaN (empty cell) by design: the observer runs on the on-bottom segments only"
+            if opts.gating == "segments"
+            else "estimated: the observer runs through the whole log with y2 = 0 off bottom"
+        ),
     }
     quality = log.quality.to_dict()
     quality["replay"] = {
@@ -229,6 +249,11 @@ def replay_log(
     summary["files"] = {k: str(v) for k, v in files.items()}
     files["summary_json"] = out / "summary.json"
     write_json(files["summary_json"], summary)
+    if empty is not None and not opts.allow_empty:
+        raise EmptyReplayError(
+            f"{empty} (outputs written to {out}; allow_empty=True / --allow-empty accepts an empty replay)",
+            summary,
+        )
     return ReplayResult(out, dict(files), summary, tuple(rows), log)
 
 
