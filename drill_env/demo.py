@@ -3,7 +3,8 @@
 One episode of a baseline controller (the step-test ROP seeker of :mod:`agents.rop_seeker`, which acts on the
 *estimated* ROP) on the default scenario of ``drill_env/RopControl-v0``. Writes into ``out``:
 
-* ``demo_episode.png`` — strip charts: depth (true and corrected), true vs estimated ROP, WOB and torque, bit speed;
+* ``demo_episode.png`` — strip charts: true vs estimated ROP, depth error of measured and corrected MD, WOB and
+  torque, RPM and stick-slip, rock strength and bit wear (:func:`drill_env.render.figures.demo_figure`);
 * ``demo_log.csv`` — one row per control step: time, action, setpoints, every observation entry, the reward and
   every ``info`` channel;
 * ``summary.json`` — metres drilled, mean true and estimated ROP, the estimator's ROP error, stick-slip time,
@@ -21,7 +22,8 @@ from typing import Any
 import numpy as np
 
 from drill_env.envs import OBS_FIELDS, DrillingEnv
-from drill_env.envs.render import StripChart
+
+COMPILE_NOTE_S = 2.0  # a first step slower than this was numba compiling (first run only; cached after)
 
 
 def _controller(name: str, env: DrillingEnv) -> Any:
@@ -51,23 +53,28 @@ def run_demo(
     obs, info = env.reset(seed=seed)
     depth0 = info["bit_depth_true_m"]
     n_steps = round(env.sim.duration[0] / env.dt)
-    chart = StripChart(max_points=n_steps + 1, size_px=(1400, 1000))
     rows: list[list[float]] = []
     info_keys: list[str] | None = None
     episode_start = np.array([True])
-    it: Any = range(n_steps)
-    if progress:
-        from tqdm.auto import tqdm
-
-        it = tqdm(it, desc="demo episode", unit="s")
     end = "time limit"
-    for _ in it:
+    bar: Any = None
+    for k in range(n_steps):
+        if k == 1 and progress:  # after the first step, which compiles the kernels on a first run: a sane ETA
+            from tqdm.auto import tqdm
+
+            bar = tqdm(total=n_steps, initial=1, desc="demo episode (1 s steps)", unit="step")
         action, _ = agent.predict(obs, episode_start=episode_start, deterministic=True)
         episode_start = np.array([False])
+        t_step = time.perf_counter()
         obs, reward, terminated, truncated, info = env.step(action)
+        if k == 0 and progress and time.perf_counter() - t_step > COMPILE_NOTE_S:
+            print(
+                f"demo: compiled the numba kernels in {time.perf_counter() - t_step:.0f} s (first run only)"
+            )
+        if bar is not None:
+            bar.update(1)
         if info_keys is None:
             info_keys = list(info)
-        chart.append(info)
         rows.append([*np.asarray(action, dtype=float).ravel().tolist(), *obs.tolist(), reward,
                      *(float(info[k]) for k in info_keys)])  # fmt: skip
         if terminated or truncated:
@@ -75,6 +82,8 @@ def run_demo(
                 "bit worn out" if info["worn_out"] else "torque trip" if info["torque_trip"] else "time limit"
             )
             break
+    if bar is not None:
+        bar.close()
     elapsed = time.perf_counter() - t0
     assert info_keys is not None
     header = ["action_wob", "action_rpm", *[f"obs_{f[0]}" for f in OBS_FIELDS], "reward", *info_keys]
@@ -102,17 +111,16 @@ def run_demo(
         "run_time_s": elapsed,
     }
     (out / "summary.json").write_text(json.dumps(summary, indent=2))
-    from matplotlib.backends.backend_agg import FigureCanvasAgg
-    from matplotlib.figure import Figure
+    from drill_env.render.figures import demo_figure
 
-    fig = Figure(figsize=(14, 10), dpi=100)
-    FigureCanvasAgg(fig)
-    chart._draw(fig)
-    fig.suptitle(
-        f"drill-env demo: {controller} on '{scenario}' (seed {seed}), {summary['metres_drilled']:.1f} m"
+    demo_figure(
+        col,
+        out / "demo_episode.png",
+        title=f"drill-env demo: {controller} on '{scenario}' (seed {seed}): {summary['metres_drilled']:.1f} m "
+        f"in {len(rows) / 60:.0f} min, ended by {end}",
+        wear_max_mm=1e3 * env.config.rig.wear.max_wear_flat_m,
+        torque_limit_knm=1e-3 * env.config.rig.torque_limit_nm,
     )
-    fig.tight_layout(rect=(0.0, 0.0, 1.0, 0.97))
-    fig.savefig(out / "demo_episode.png", dpi=100)
     print(
         f"demo: {controller} drilled {summary['metres_drilled']:.1f} m in {len(rows)} s "
         f"(mean true ROP {summary['mean_rop_true_m_per_h']:.1f} m/h, estimated {summary['mean_rop_est_m_per_h']:.1f}"

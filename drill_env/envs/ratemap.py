@@ -8,7 +8,8 @@ its setpoint for a whole episode. Scores per point, averaged over seeds:
   episode return rewards, so its argmax is the best constant setpoint;
 * ``rop_on_bottom_m_per_h`` — mean true ROP while the episode lasted;
 * ``stick_slip_index`` — mean stick-slip severity (ω_max − ω_min)/(2 ω_mean) of the bit;
-* ``terminated_fraction`` and ``mean_episode_s``.
+* ``terminated_fraction`` and ``mean_episode_s``; of the terminations, ``tripped_fraction`` (the string stalled:
+  step-mean torque over the trip limit) and ``worn_fraction`` (bit pulled worn out).
 """
 
 from __future__ import annotations
@@ -36,6 +37,8 @@ class RateMap:
     mean_episode_s: np.ndarray
     scenario: str
     seeds: tuple[int, ...]
+    tripped_fraction: np.ndarray | None = None  # (nw, nr) seeds that ended by a torque trip (stalled string)
+    worn_fraction: np.ndarray | None = None  # (nw, nr) seeds that ended with the bit worn out
 
     def best(self) -> dict[str, Any]:
         i, j = np.unravel_index(int(np.argmax(self.footage_rate_m_per_h)), self.footage_rate_m_per_h.shape)
@@ -81,6 +84,8 @@ def compute_map(
     depth = np.zeros(n)
     ssi = np.zeros(n)
     steps = np.zeros(n)
+    tripped = np.zeros(n, dtype=bool)
+    worn = np.zeros(n, dtype=bool)
     it: Any = range(n_steps)
     if progress:
         from tqdm.auto import tqdm
@@ -92,6 +97,8 @@ def compute_map(
         depth += np.where(alive, info["rop_true_m_per_h"], 0.0) * cfg.control_period_s / 3600.0
         ssi += np.where(alive, info["stick_slip_index"], 0.0)
         steps += alive
+        tripped |= alive & r.terminated & (np.asarray(info["torque_trip"]) > 0.5)
+        worn |= alive & r.terminated & (np.asarray(info["worn_out"]) > 0.5)
         alive &= ~r.terminated
         if not alive.any():
             break
@@ -111,6 +118,8 @@ def compute_map(
         mean_episode_s=grid(steps * cfg.control_period_s),
         scenario=sc.name,
         seeds=tuple(seeds),
+        tripped_fraction=grid(tripped.astype(float)),
+        worn_fraction=grid(worn.astype(float)),
     )
 
 
@@ -121,12 +130,13 @@ def write_map(m: RateMap, out_dir: str | Path) -> dict[str, Any]:
     with (out / "rate_map.csv").open("w", newline="") as fh:
         w = csv.writer(fh)
         w.writerow(["wob_kn", "rpm", "footage_rate_m_per_h", "rop_on_bottom_m_per_h", "stick_slip_index",
-                    "terminated_fraction", "mean_episode_s"])  # fmt: skip
+                    "terminated_fraction", "mean_episode_s", "tripped_fraction", "worn_fraction"])  # fmt: skip
         for i, wk in enumerate(m.wob_kn):
             for j, rp in enumerate(m.rpm):
                 w.writerow([f"{wk:.3f}", f"{rp:.3f}", f"{m.footage_rate_m_per_h[i, j]:.4f}",
                             f"{m.rop_on_bottom_m_per_h[i, j]:.4f}", f"{m.stick_slip_index[i, j]:.4f}",
-                            f"{m.terminated_fraction[i, j]:.3f}", f"{m.mean_episode_s[i, j]:.1f}"])  # fmt: skip
+                            f"{m.terminated_fraction[i, j]:.3f}", f"{m.mean_episode_s[i, j]:.1f}",
+                            _frac(m.tripped_fraction, i, j), _frac(m.worn_fraction, i, j)])  # fmt: skip
     best = m.best()
     summary = {"scenario": m.scenario, "seeds": list(m.seeds), "best_constant_setpoint": best}
     (out / "rate_map.json").write_text(json.dumps(summary, indent=2))
@@ -134,20 +144,44 @@ def write_map(m: RateMap, out_dir: str | Path) -> dict[str, Any]:
     return summary
 
 
+def _frac(a: np.ndarray | None, i: int, j: int) -> str:
+    return "" if a is None else f"{a[i, j]:.3f}"
+
+
 def _figure(m: RateMap, best: dict[str, Any], path: Path) -> None:
+    """Footage rate and stick-slip heat maps; cells where the string stalled (torque trip) are crossed, cells
+    where the bit wore out before the end are ringed, so a slow cell and a stalled one look different."""
     from drill_env.render.figures import plt_close, plt_figure
 
-    fig, axes = plt_figure(1, 2, figsize=(12, 4.8))
-    for ax, data, title, cmap in (
-        (axes[0, 0], m.footage_rate_m_per_h, "footage rate = metres drilled / episode [m/h]", "viridis"),
-        (axes[0, 1], m.stick_slip_index, "stick-slip severity (ω_max − ω_min)/(2 ω_mean)", "magma_r"),
-    ):
+    ww, rr = np.meshgrid(m.wob_kn, m.rpm, indexing="ij")
+    fig, axes = plt_figure(1, 2, figsize=(14, 5.6))
+    for ax, data, title, cbar, cmap in (
+        (axes[0, 0], m.footage_rate_m_per_h, "footage rate: metres drilled per hour of episode",
+         "footage rate [m/h]", "viridis"),
+        (axes[0, 1], m.stick_slip_index, "stick-slip severity of the bit", "(ω_max − ω_min) / (2 ω_mean) [−]",
+         "magma_r"),
+    ):  # fmt: skip
         im = ax.pcolormesh(m.rpm, m.wob_kn, data, shading="nearest", cmap=cmap)
-        fig.colorbar(im, ax=ax)
-        ax.plot(best["rpm"], best["wob_kn"], "w*", ms=14, mec="k", label="best constant setpoint")
+        fig.colorbar(im, ax=ax, label=cbar)
+        handles = []
+        if m.tripped_fraction is not None:
+            k = m.tripped_fraction > 0
+            handles.append(ax.scatter(rr[k], ww[k], marker="x", s=46, c="red", linewidths=1.6,
+                                      label="string stalled (torque trip) in ≥ 1 seed"))  # fmt: skip
+        if m.worn_fraction is not None:
+            k = m.worn_fraction > 0
+            handles.append(ax.scatter(rr[k], ww[k], marker="o", s=60, facecolors="none", edgecolors="deepskyblue",
+                                      linewidths=1.6, label="bit worn out before the end in ≥ 1 seed"))  # fmt: skip
+        (star,) = ax.plot(best["rpm"], best["wob_kn"], "w*", ms=15, mec="k", ls="none",
+                          label=f"best: {best['wob_kn']:.0f} kN, {best['rpm']:.0f} rpm, "
+                          f"{best['footage_rate_m_per_h']:.0f} m/h")  # fmt: skip
         ax.set(xlabel="RPM setpoint [rpm]", ylabel="WOB setpoint [kN]", title=title)
-        ax.legend(loc="lower right", fontsize=8)
-    fig.suptitle(f"ROP / dysfunction map, scenario '{m.scenario}', seeds {list(m.seeds)}")
-    fig.tight_layout()
+        ax.set_facecolor("0.85")
+        handles.append(star)
+    fig.legend(handles=handles, loc="lower center", ncol=3, fontsize=9, frameon=False)
+    fig.suptitle(
+        f"Constant WOB and RPM held for a whole episode: scenario '{m.scenario}', mean of seeds {list(m.seeds)}"
+    )
+    fig.tight_layout(rect=(0.0, 0.07, 1.0, 1.0))
     fig.savefig(path, dpi=110)
     plt_close(fig)
