@@ -4,7 +4,7 @@ A controller sees only the 12 observation channels (``drill_env.envs.OBS_FIELDS`
 internal state (its own setpoints, timers, filters) in arrays of length N, one row per env of the batch it is
 called with, and re-initialises the rows where ``episode_start`` is True. ``predict`` accepts a single observation
 (12,) or a batch (N, 12) and returns actions (2,) or (N, 2) in the env's [-1, 1] action box, mapped from WOB [N]
-and RPM [rpm] setpoints with :func:`drill_env.envs._common.setpoints_to_action`.
+and RPM [rpm] setpoints with :func:`drill_env.envs.spaces.setpoints_to_action`.
 
 If the batch size changes between calls the state is re-allocated and every row starts a new episode.
 """
@@ -17,9 +17,9 @@ from typing import Any, ClassVar
 
 import numpy as np
 
-from drill_env.envs._common import setpoints_to_action
-from drill_env.envs.batch import OBS_FIELDS
 from drill_env.envs.config import DrillingEnvConfig
+from drill_env.envs.observation import OBS_FIELDS, obs_fields
+from drill_env.envs.spaces import setpoints_to_action
 
 OBS_INDEX: dict[str, int] = {f[0]: i for i, f in enumerate(OBS_FIELDS)}
 I_ROP = OBS_INDEX["rop_m_per_h"]
@@ -29,9 +29,9 @@ I_TQ_STD = OBS_INDEX["surface_torque_std_knm"]
 I_RPM = OBS_INDEX["topdrive_rpm"]
 I_WOB_SET = OBS_INDEX["wob_setpoint_kn"]
 I_RPM_SET = OBS_INDEX["rpm_setpoint"]
-N_OBS = len(OBS_FIELDS)
+N_OBS = len(OBS_FIELDS)  # rows the controllers read (a downhole sub appends more, which they ignore)
 
-BIT_RADIUS_M = 0.108  # [m] 8.5" bit
+BIT_RADIUS_M = 0.108  # [m] 8.5" bit of the paper's Table 2 (the default of mse_from_obs only)
 
 
 def mse_from_obs(
@@ -108,6 +108,7 @@ class BaselineAgent:
         self.label = self.name
         self.wob_range_n = tuple(float(v) for v in self.config.rig.wob_range_n)
         self.rpm_range = tuple(float(v) for v in self.config.rig.rpm_range)
+        self.n_obs = len(obs_fields(self.config))
         self.n_envs = 0
         self.state: dict[str, np.ndarray] = {}
 
@@ -124,9 +125,10 @@ class BaselineAgent:
         obs = np.asarray(observation, dtype=np.float64)
         single = obs.ndim == 1
         obs2 = obs.reshape(-1, obs.shape[-1])
-        if obs2.shape[1] != N_OBS:
+        if obs2.shape[1] != self.n_obs:
             raise ValueError(
-                f"{type(self).__name__}.predict: observation must have {N_OBS} values, got {obs.shape}"
+                f"{type(self).__name__}.predict: observation must have {self.n_obs} values (the config's "
+                f"observation layout), got {obs.shape}"
             )
         n = obs2.shape[0]
         if n != self.n_envs:

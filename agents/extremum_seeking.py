@@ -27,8 +27,8 @@ import math
 import numpy as np
 
 from agents.base import I_ROP, I_TQ_STD, BaselineAgent, DrillerGuards, apply_guards, mse_from_obs
-from drill_env.envs._common import setpoints_to_action
 from drill_env.envs.config import DrillingEnvConfig
+from drill_env.envs.spaces import setpoints_to_action
 
 CONSTRAINTS = ("stick_slip", "mse")
 

@@ -41,7 +41,7 @@ class MseFounderAgent(BaselineAgent):
         mse_tol: relative MSE rise that marks the founder point. # [-]
         hold_windows: measurement windows spent just below a founder point before stepping WOB up again.
         max_rpm: highest RPM used. # [rpm]
-        bit_radius_m: for the bit area in MSE (8.5" bit). # [m]
+        bit_radius_m: for the bit area in MSE (None: the config's bit radius). # [m]
         guards: the driller's reflexes.
         config: env config (setpoint ranges).
     """
@@ -60,7 +60,7 @@ class MseFounderAgent(BaselineAgent):
         mse_tol: float = 0.08,
         hold_windows: int = 3,
         max_rpm: float = 180.0,
-        bit_radius_m: float = 0.108,
+        bit_radius_m: float | None = None,
         guards: DrillerGuards | None = None,
         config: DrillingEnvConfig | None = None,
     ) -> None:
@@ -75,7 +75,7 @@ class MseFounderAgent(BaselineAgent):
         self.mse_tol = float(mse_tol)
         self.hold_windows = int(hold_windows)
         self.max_rpm = float(max_rpm)
-        self.bit_radius_m = float(bit_radius_m)
+        self.bit_radius_m = float(self.config.model.bit.radius_m if bit_radius_m is None else bit_radius_m)
         self.guards = guards if guards is not None else DrillerGuards()
 
     def _new_state(self, n: int) -> dict[str, np.ndarray]:

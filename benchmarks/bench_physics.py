@@ -57,18 +57,22 @@ def compiled_rate(b: int, n_steps: int, repeats: int) -> tuple[float, float]:
         times.append(time.perf_counter() - t0)
     # regime check after the timing: fraction of time the bit is stuck (ω = 0), sampled every 10 substeps
     rec = step_batch(st, params, n_steps=20_000, record_every=10, **kw)
-    stuck = float(np.mean(rec[:, :, 3] <= 0.0))
+    stuck = float(np.mean(rec["omega"] <= 0.0))
     return b * n_steps / statistics.median(times), stuck
 
 
 def interpreted_run_batch() -> types.FunctionType:
     """``_run_batch`` with every compiled callee replaced by its Python source (same model, interpreted)."""
+    from drill_env.physics import lumped_state
+
     gb = dict(bitrock.__dict__)
     gb["wrap_index"] = bitrock.wrap_index.py_func
     g = dict(lumped.__dict__)
     for name in ("surface_below", "write_surface", "interface_law"):
         g[name] = types.FunctionType(getattr(bitrock, name).py_func.__code__, gb)
-    for name in ("substep_consts", "substep_c"):
+    for name in ("load_state", "store_state"):
+        g[name] = getattr(lumped_state, name).py_func
+    for name in ("substep_consts", "substep", "_record"):
         g[name] = types.FunctionType(getattr(lumped, name).py_func.__code__, g)
     return types.FunctionType(lumped._run_batch.py_func.__code__, g)
 
@@ -76,12 +80,33 @@ def interpreted_run_batch() -> types.FunctionType:
 def interpreted_rate(b: int, n_steps: int) -> float:
     st, params = make_batch(b)
     fn = interpreted_run_batch()
-    args = (params, np.full(b, EPS), np.full(b, V0), np.full(b, OM0), np.zeros(b), st.x, st.v, st.phi, st.omega,
-            st.u_top, st.theta_top, st.surf, st.last_old, st.phi_max, st.wob, st.tob, DT)  # fmt: skip
-    rec = np.empty((b, 0, 8))
+    rec = np.empty((b, 0), lumped.REC_DTYPE).view(np.recarray)
+    args = (params.view(np.recarray), np.full(b, EPS), np.full(b, V0), np.full(b, OM0), np.zeros(b),
+            st.rec.view(np.recarray), st.surf, DT)  # fmt: skip
     t0 = time.perf_counter()
     fn(*args, n_steps, 0, rec)
     return b * n_steps / (time.perf_counter() - t0)
+
+
+def simulate_vs_step_batch(duration_s: float, repeats: int) -> tuple[float, float]:
+    """substeps/s of ``simulate_lumped`` (recording every substep) and of ``step_batch`` (no recording) on the
+    same run (one string, from the same steady state plus kick)."""
+    kw = dict(
+        dt_s=DT, top_speed_m_per_s=V0, rotary_speed_rad_per_s=OM0, rock_energy_pa=EPS, axial_kick_m=1e-5
+    )
+    lumped.simulate_lumped(duration_s=1.0, **kw)  # compile
+    n = round(duration_s / DT)
+    t_sim, t_bat = [], []
+    for _ in range(repeats):
+        t0 = time.perf_counter()
+        lumped.simulate_lumped(duration_s=duration_s, record_every=1, **kw)
+        t_sim.append(time.perf_counter() - t0)
+        st, params = make_batch(1)
+        t0 = time.perf_counter()
+        step_batch(st, params, rock_energy_pa=np.full(1, EPS), top_speed_m_per_s=np.full(1, V0),
+                   rotary_speed_rad_per_s=np.full(1, OM0), dt_s=DT, n_steps=n)  # fmt: skip
+        t_bat.append(time.perf_counter() - t0)
+    return n / statistics.median(t_sim), n / statistics.median(t_bat)
 
 
 def case2_compute() -> dict[str, float]:
@@ -117,6 +142,9 @@ def main() -> None:
         rate, stuck = compiled_rate(b, max(1, n_total // b), repeats)
         slow = interpreted_rate(b, max(1, n_interp // b))
         print(f"{b:>6} {rate / 1e6:>24.2f} {slow / 1e6:>18.3f} {rate / slow:>8.0f} {stuck:>10.2f}")
+    sim, bat = simulate_vs_step_batch(20.0 if a.quick else 100.0, repeats)
+    print(f"simulate_lumped (records every substep) {sim / 1e6:.2f} M substeps/s vs step_batch (no records) "
+          f"{bat / 1e6:.2f} M/s on the same run: ratio {sim / bat:.2f} (target >= 0.8)")  # fmt: skip
     if not a.no_case2:
         c = case2_compute()
         print(f"paper Case 2 ({c['kf_steps']:.0f} KF steps; physics at 1e-3 s): physics {c['physics_s']:.3f} s, "

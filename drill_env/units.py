@@ -15,5 +15,6 @@ KN = 1e3  # [N per kN]
 KNM = 1e3  # [N·m per kN·m]
 MPA = 1e6  # [Pa per MPa]
 MM = 1e-3  # [m per mm]
+MM_PER_M = 1e3  # [mm per m]
 
-__all__ = ["KN", "KNM", "MM", "MPA", "M_PER_H", "RPM", "S_PER_H"]
+__all__ = ["KN", "KNM", "MM", "MM_PER_M", "MPA", "M_PER_H", "RPM", "S_PER_H"]

@@ -17,15 +17,21 @@ from typing import Any
 
 import gymnasium as gym
 import numpy as np
-from gymnasium import spaces
 from gymnasium.utils import seeding
 from stable_baselines3.common.vec_env import VecEnv
 
 import drill_env  # noqa: F401  (registers the env ids)
-from drill_env.envs._common import check_actions, make_config, rescale, scenario_from_options
-from drill_env.envs._kernels import BOOL_KEYS, INFO_KEYS, INT_KEYS
-from drill_env.envs.batch import OBS_HIGH, OBS_LOW, BatchDrillingSim
+from drill_env.envs.batch import BatchDrillingSim
 from drill_env.envs.config import DrillingEnvConfig
+from drill_env.envs.spaces import (
+    action_space,
+    check_actions,
+    info_keys_of,
+    make_config,
+    observation_space,
+    rescale,
+    scenario_from_options,
+)
 
 DRILLING_ENTRY_POINT = "drill_env.envs.drilling:DrillingEnv"
 
@@ -53,7 +59,7 @@ class DrillingSB3VecEnv(VecEnv):
         config: the env config (``env_config(env_id, kwargs)`` gives the registered one).
         seed: env i is seeded with ``seed + i`` at the first reset (None: fresh entropy).
         fixed_seeds: re-seed with the same seeds at every ``reset()`` (a fixed evaluation set).
-        info_keys: ``info`` keys copied per env and step (None: all of ``INFO_KEYS``).
+        info_keys: ``info`` keys copied per env and step (None: all the config reports).
     """
 
     def __init__(
@@ -67,20 +73,19 @@ class DrillingSB3VecEnv(VecEnv):
         if not isinstance(num_envs, (int, np.integer)) or num_envs < 1:
             raise ValueError(f"num_envs must be an integer >= 1, got {num_envs!r}")
         self.config = config if config is not None else DrillingEnvConfig()
-        obs_space = spaces.Box(OBS_LOW, OBS_HIGH, dtype=np.float32)
-        act_space = spaces.Box(-1.0, 1.0, shape=(2,), dtype=np.float32)
         self.render_mode = None
-        super().__init__(int(num_envs), obs_space, act_space)
+        super().__init__(int(num_envs), observation_space(self.config), action_space())
         self.sim = BatchDrillingSim(self.config, self.num_envs)
         self._scenario = self.config.scenario
         self._base_seed = seed
         self._fixed = bool(fixed_seeds)
         self._rngs = [seeding.np_random(None if seed is None else seed + i)[0] for i in range(self.num_envs)]
-        keys = INFO_KEYS if info_keys is None else tuple(info_keys)
-        bad = sorted(set(keys) - set(INFO_KEYS))
+        available = info_keys_of(self.config)
+        keys = available if info_keys is None else tuple(info_keys)
+        bad = sorted(set(keys) - set(available))
         if bad:
-            raise ValueError(f"unknown info keys {bad}; available: {list(INFO_KEYS)}")
-        self._info_cols = [(k, INFO_KEYS.index(k)) for k in keys]
+            raise ValueError(f"unknown info keys {bad}; available: {list(available)}")
+        self._info_keys = keys
         self._actions = np.zeros((self.num_envs, 2))
 
     # ------------------------------------------------------------------ VecEnv API
@@ -112,19 +117,8 @@ class DrillingSB3VecEnv(VecEnv):
         obs = res.obs.copy()
         term, trunc = res.terminated, res.truncated
         dones = term | trunc
-        table = res.info_table
-        assert table is not None  # BatchDrillingSim.step always fills it
-        infos: list[dict[str, Any]] = []
-        for i in range(self.num_envs):
-            row = table[i]
-            info = {k: float(row[j]) for k, j in self._info_cols}
-            for k in BOOL_KEYS:
-                if k in info:
-                    info[k] = info[k] > 0.5
-            for k in INT_KEYS:
-                if k in info:
-                    info[k] = int(info[k])
-            infos.append(info)
+        rows = res.info_table[list(self._info_keys)].tolist()  # Python floats, bools and ints per env
+        infos: list[dict[str, Any]] = [dict(zip(self._info_keys, row, strict=True)) for row in rows]
         if dones.any():
             ids = np.flatnonzero(dones)
             for e in ids:

@@ -6,17 +6,21 @@
 * :class:`DrillingEnvConfig`, :class:`Scenario`, :data:`SCENARIOS`, :class:`RewardWeights`.
 """
 
-from drill_env.envs._common import rescale, setpoints_to_action
-from drill_env.envs._kernels import INFO_KEYS
-from drill_env.envs.batch import OBS_FIELDS, OBS_FIELDS_DOWNHOLE, REWARD_TERMS, BatchDrillingSim
+from drill_env.envs.batch import BatchDrillingSim
 from drill_env.envs.config import SCENARIOS, DrillingEnvConfig, RewardWeights, Scenario, get_scenario
 from drill_env.envs.drilling import DrillingEnv
+from drill_env.envs.info import INFO_FIELDS, INFO_KEYS, PHASE_NAMES
+from drill_env.envs.observation import OBS_FIELDS, OBS_FIELDS_DOWNHOLE, obs_fields, obs_index
+from drill_env.envs.rewards import REWARD_TERMS
+from drill_env.envs.spaces import observation_space, rescale, setpoints_to_action
 from drill_env.envs.vector import DrillingVectorEnv
 
 __all__ = [
+    "INFO_FIELDS",
     "INFO_KEYS",
     "OBS_FIELDS",
     "OBS_FIELDS_DOWNHOLE",
+    "PHASE_NAMES",
     "REWARD_TERMS",
     "SCENARIOS",
     "BatchDrillingSim",
@@ -26,6 +30,9 @@ __all__ = [
     "RewardWeights",
     "Scenario",
     "get_scenario",
+    "obs_fields",
+    "obs_index",
+    "observation_space",
     "rescale",
     "setpoints_to_action",
 ]

@@ -6,13 +6,20 @@ from typing import Any
 
 import gymnasium as gym
 import numpy as np
-from gymnasium import spaces
 
-from drill_env.envs._common import check_actions, make_config, rescale, scenario_from_options
-from drill_env.envs._kernels import BOOL_KEYS, INFO_KEYS, INT_KEYS
-from drill_env.envs.batch import OBS_FIELDS, OBS_FIELDS_DOWNHOLE, BatchDrillingSim, obs_bounds
+from drill_env.envs.batch import BatchDrillingSim
 from drill_env.envs.config import DrillingEnvConfig
+from drill_env.envs.observation import OBS_FIELDS, OBS_FIELDS_DOWNHOLE
 from drill_env.envs.render import StripChart
+from drill_env.envs.spaces import (
+    action_space,
+    check_actions,
+    info_scalars,
+    make_config,
+    observation_space,
+    rescale,
+    scenario_from_options,
+)
 
 
 def _obs_table() -> str:
@@ -86,8 +93,8 @@ class DrillingEnv(gym.Env):
             )
         self.config = make_config(config, overrides)
         self.render_mode = render_mode
-        self.action_space = spaces.Box(-1.0, 1.0, shape=(2,), dtype=np.float32)
-        self.observation_space = spaces.Box(*obs_bounds(self.config), dtype=np.float32)
+        self.action_space = action_space()
+        self.observation_space = observation_space(self.config)
         self.sim = BatchDrillingSim(self.config, 1)
         self._scenario = self.config.scenario
         self._chart = StripChart()
@@ -103,7 +110,7 @@ class DrillingEnv(gym.Env):
         res = self.sim.observe_reset()
         self._chart.clear()
         self._needs_reset = False
-        info = {k: _scalar(v[0]) for k, v in res.info.items()}
+        info = info_scalars(res.info_table[0], res.info_keys)
         info["scenario"] = self.sim.scenario_names[0]
         return res.obs[0], info
 
@@ -114,7 +121,7 @@ class DrillingEnv(gym.Env):
         wob, rpm, clipped = rescale(a, self.config)
         self.sim.n_clipped += clipped
         res = self.sim.step(wob, rpm)
-        info = _info_row(res.info_table, self.sim.info_keys)
+        info = info_scalars(res.info_table[0], res.info_keys)
         terminated, truncated = bool(res.terminated[0]), bool(res.truncated[0])
         self._needs_reset = terminated or truncated
         if self.render_mode is not None:
@@ -134,26 +141,6 @@ class DrillingEnv(gym.Env):
 
     def close(self) -> None:
         self._chart.close()
-
-
-def _info_row(table: Any, keys: tuple[str, ...] = INFO_KEYS) -> dict[str, Any]:
-    """``info`` of env 0 as Python scalars from the step's info table (flags as bool, counts as int)."""
-    info = dict(zip(keys, table[0].tolist()[: len(keys)], strict=True))
-    for k in BOOL_KEYS:
-        info[k] = info[k] > 0.5
-    for k in INT_KEYS:
-        info[k] = int(info[k])
-    return info
-
-
-def _scalar(v: Any) -> Any:
-    if isinstance(v, np.bool_):
-        return bool(v)
-    if isinstance(v, np.integer):
-        return int(v)
-    if isinstance(v, np.floating):
-        return float(v)
-    return v
 
 
 DrillingEnv.__doc__ = (DrillingEnv.__doc__ or "").replace("{table}", _obs_table())

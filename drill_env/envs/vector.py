@@ -11,15 +11,21 @@ from __future__ import annotations
 from typing import Any
 
 import numpy as np
-from gymnasium import spaces
 from gymnasium.utils import seeding
 from gymnasium.vector import AutoresetMode, VectorEnv
 from gymnasium.vector.utils import batch_space
 
-from drill_env.envs._common import check_actions, make_config, rescale, scenario_from_options
-from drill_env.envs.batch import BatchDrillingSim, obs_bounds
+from drill_env.envs.batch import BatchDrillingSim
 from drill_env.envs.config import DrillingEnvConfig
 from drill_env.envs.render import StripChart
+from drill_env.envs.spaces import (
+    action_space,
+    check_actions,
+    make_config,
+    observation_space,
+    rescale,
+    scenario_from_options,
+)
 
 
 class DrillingVectorEnv(VectorEnv):
@@ -49,8 +55,8 @@ class DrillingVectorEnv(VectorEnv):
         self.config = make_config(config, overrides)
         self.num_envs = int(num_envs)
         self.render_mode = render_mode
-        self.single_action_space = spaces.Box(-1.0, 1.0, shape=(2,), dtype=np.float32)
-        self.single_observation_space = spaces.Box(*obs_bounds(self.config), dtype=np.float32)
+        self.single_action_space = action_space()
+        self.single_observation_space = observation_space(self.config)
         self.action_space = batch_space(self.single_action_space, self.num_envs)
         self.observation_space = batch_space(self.single_observation_space, self.num_envs)
         self.sim = BatchDrillingSim(self.config, self.num_envs)

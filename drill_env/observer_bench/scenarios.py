@@ -22,18 +22,10 @@ import numpy as np
 
 from drill_env.observer_bench.sensors import SensorModel, apply_sensors
 from drill_env.params import paper_table2
+from drill_env.physics.depth import dynamic_elongation_lumped
 from drill_env.physics.formation import Formation
-from drill_env.physics.lumped import (
-    P_CA,
-    P_CT,
-    P_KA,
-    P_KT,
-    P_WS,
-    LumpedState,
-    pack_params,
-    run_schedule,
-    set_steady_state,
-)
+from drill_env.physics.lumped import SCHEDULE_DTYPE, LumpedState, pack_params, run_schedule, set_steady_state
+from drill_env.physics.lumped_state import hookload_n, string_torque_nm
 from drill_env.reproduce.case2 import centred_mean
 
 __all__ = ["SCENARIOS", "Scenario", "ScenarioData", "scenario_names", "simulate_scenario"]
@@ -315,7 +307,7 @@ def _physics(prog: Programme, n: int) -> dict[str, np.ndarray]:
         rock_energy_pa=eps0,
     )  # fmt: skip
     x0 = float(st.x[0])
-    rec = np.empty((n, 9))
+    rec = np.empty(n, SCHEDULE_DTYPE)
     chunk = 100 if prog.eps is None else 5000
     eps_used = np.empty(n)
     for a in range(0, n, chunk):
@@ -330,23 +322,23 @@ def _physics(prog: Programme, n: int) -> dict[str, np.ndarray]:
             st, 0, row, rock_energy_pa=eps, top_speed_m_per_s=prog.v_top[idx],
             rotary_speed_rad_per_s=prog.om_top[idx], dt_s=DT_PHYS_S, substeps=substeps,
         )  # fmt: skip
-    x, u_top = rec[:, 0], rec[:, 6]
-    c = (row[P_WS] - ss["wob_n"]) / row[P_KA]
-    dl = (x - u_top) - c  # ΔL_dyn (case 2)
+    x, u_top = rec["x"], rec["u_top"]
+    ws, ka, ca, kt, ct = (float(row[k]) for k in ("ws", "ka", "ca", "kt", "ct"))
+    dl = dynamic_elongation_lumped(x, u_top, ws, ss["wob_n"], ka)  # ΔL_dyn (case 2)
     dz = x - x0
     v_top = prog.v_top[:n]
-    hookload = row[P_KA] * (x - u_top) + row[P_CA] * (rec[:, 1] - v_top)
-    torque = row[P_KT] * (rec[:, 7] - rec[:, 2]) + row[P_CT] * (prog.om_top[:n] - rec[:, 3])
+    hookload = hookload_n(ka, ca, x, u_top, rec["v"], v_top)
+    torque = string_torque_nm(kt, ct, rec["theta_top"], rec["phi"], prog.om_top[:n], rec["omega"])
     return {
         "raw": np.stack([u_top, hookload, torque, prog.om_top[:n]], axis=1),  # sensing's surface channels
-        "hl_offset": row[P_WS] - ss["wob_n"],
-        "ka": row[P_KA],
+        "hl_offset": ws - ss["wob_n"],
+        "ka": ka,
         "dz": dz,
         "dl": dl,
-        "rop": centred_mean(rec[:, 8], round(1.0 / SAMPLE_S)),
+        "rop": centred_mean(rec["v_mean"], round(1.0 / SAMPLE_S)),
         "eps": eps_used,
-        "omega": rec[:, 3],
-        "wob": rec[:, 4],
+        "omega": rec["omega"],
+        "wob": rec["wob"],
     }
 
 

@@ -67,12 +67,24 @@ class BitParams:
     @property
     def friction_force_n(self) -> float:
         """W_f = σ a l (paper eq. 19 with l the total wear-flat length). # [N]"""
-        return self.contact_strength_pa * self.radius_m * self.wear_flat_m
+        return self._friction()[0]
 
     @property
     def friction_torque_nm(self) -> float:
         """T_f = ½ μ γ a W_f. # [N·m]"""
-        return 0.5 * self.friction_mu * self.gamma * self.radius_m * self.friction_force_n
+        return self._friction()[1]
+
+    @property
+    def body_torque_per_n_m(self) -> float:
+        """½ μ γ a: torque per newton of wear-flat or blade-body contact force. # [m]"""
+        return self._friction()[2]
+
+    def _friction(self) -> tuple[float, float, float]:
+        from drill_env.physics.bitrock import wear_flat_friction
+
+        return wear_flat_friction(
+            self.contact_strength_pa, self.radius_m, self.wear_flat_m, self.friction_mu, self.gamma
+        )
 
     @property
     def beta(self) -> float:

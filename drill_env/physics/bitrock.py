@@ -146,6 +146,21 @@ def interface_law(
     return wc, tc, wf_n, tf_nm
 
 
+@nb.njit(cache=True, inline="always")
+def wear_flat_friction(
+    contact_strength_pa: float, radius_m: float, wear_flat_m: float, friction_mu: float, gamma: float
+) -> tuple[float, float, float]:
+    """Friction of the wear flats (paper eq. 19; PHYSICS.md §A.2): W_f = σ a l, T_f = ½ μ γ a W_f.
+
+    Returns (W_f [N], T_f [N·m], ½ μ γ a [m]: torque per newton of contact force, also used for blade-body
+    contact beyond the cutter exposure). The one implementation: the parameter presets, the env's bit wear and
+    every kernel call it.
+    """
+    wf = contact_strength_pa * radius_m * wear_flat_m
+    torque_per_n = 0.5 * friction_mu * gamma * radius_m
+    return wf, torque_per_n * wf, torque_per_n
+
+
 def steady_state(
     top_speed_m_per_s: float,
     rotary_speed_rad_per_s: float,

@@ -7,12 +7,26 @@ from __future__ import annotations
 import itertools
 from dataclasses import dataclass
 
+import numba as nb
 import numpy as np
 
 from drill_env.params._validate import check_range
 
 EPS_MIN_PA = 1e6  # [Pa] ε = 0 is degenerate (no cutting, L_* → ∞, PHYSICS.md §A.7)
 EPS_MAX_PA = 400e6  # [Pa]
+
+
+@nb.njit(cache=True, inline="always")
+def layer_value(tops_m: np.ndarray, values: np.ndarray, depth_m: float) -> float:
+    """Value of the layer containing ``depth_m``: the last layer whose top is ≤ depth (the first layer above its
+    top). ``tops_m`` ascending, padded with +inf after the last layer. The one layer lookup of the compiled env."""
+    k = 0
+    for j in range(1, tops_m.shape[0]):
+        if depth_m >= tops_m[j]:
+            k = j
+        else:
+            break
+    return values[k]
 
 
 @dataclass(frozen=True)

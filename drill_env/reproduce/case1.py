@@ -33,10 +33,8 @@ ROCK_ENERGY_PA = 60e6  # [Pa] mid-range of the paper's 0–110 MPa
 
 def set_rest_on_bottom(state: LumpedState, i: int, params_row: np.ndarray) -> None:
     """String at rest hanging with the bit just touching a flat hole bottom at X = 0 (zero WOB, zero torque)."""
-    from drill_env.physics.lumped import P_KA, P_WS
-
     state.x[i] = state.v[i] = state.phi[i] = state.omega[i] = 0.0
-    state.u_top[i] = -params_row[P_WS] / params_row[P_KA]
+    state.u_top[i] = -params_row["ws"] / params_row["ka"]
     state.theta_top[i] = 0.0
     state.surf[i, :] = 0.0
     state.last_old[i] = 0.0
@@ -64,7 +62,7 @@ def simulate_startup(
         substeps=substeps,
     )
     t = np.arange(1, k + 1) * substeps * dt_s
-    return {"t": t, "wob": rec[:, 4], "tob": rec[:, 5], "omega": rec[:, 3], "x": rec[:, 0]}
+    return {"t": t, "wob": rec["wob"], "tob": rec["tob"], "omega": rec["omega"], "x": rec["x"]}
 
 
 def run(out_dir: str | Path, *, progress: bool = True) -> dict[str, Any]:

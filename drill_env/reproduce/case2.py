@@ -32,7 +32,8 @@ import numpy as np
 from drill_env.estimation import RopKalmanFilter
 from drill_env.params import paper_table2
 from drill_env.physics.formation import paper_time_varying_rock_energy
-from drill_env.physics.lumped import P_KA, P_WS, LumpedState, pack_params, run_schedule, set_steady_state
+from drill_env.physics.depth import dynamic_elongation_lumped
+from drill_env.physics.lumped import SCHEDULE_DTYPE, LumpedState, pack_params, run_schedule, set_steady_state
 from drill_env.physics.static_elongation import static_elongation
 
 DURATION_S = 5500.0
@@ -92,7 +93,7 @@ def simulate(
     )
     x0, u0 = st.x[0], st.u_top[0]
     chunks = np.array_split(np.arange(n), 55)
-    rec = np.empty((n, 9))
+    rec = np.empty(n, SCHEDULE_DTYPE)
     it = chunks
     if progress:
         from tqdm.auto import tqdm
@@ -109,11 +110,12 @@ def simulate(
             dt_s=DT_PHYS_S,
             substeps=substeps,
         )
-    x, u_top, wob, v_mean = rec[:, 0], rec[:, 6], rec[:, 4], rec[:, 8]
+    x, u_top, wob, v_mean = rec["x"], rec["u_top"], rec["wob"], rec["v_mean"]
     wob_ref = ss["wob_n"]
-    dl_dyn_true = (x - u_top) - (row[P_WS] - wob_ref) / row[P_KA]
+    ws, ka = float(row["ws"]), float(row["ka"])
+    dl_dyn_true = dynamic_elongation_lumped(x, u_top, ws, wob_ref, ka)
     static = static_elongation(wob_n=wob_ref)
-    dl0 = static.total + ((x0 - u0) - (row[P_WS] - wob_ref) / row[P_KA])
+    dl0 = static.total + float(dynamic_elongation_lumped(x0, u0, ws, wob_ref, ka))
     z_true = MD_INITIAL_M + (x - x0)
     md_meas_true = (MD_INITIAL_M - dl0) + (u_top - u0)
     rng = np.random.default_rng(seed)
@@ -128,7 +130,7 @@ def simulate(
         "v_top": v_top,
         "om_top": om_top,
         "wob": wob,
-        "omega": rec[:, 3],
+        "omega": rec["omega"],
         "z_true": z_true,
         "md_meas": md_meas,
         "dl_dyn_true": dl_dyn_true,

@@ -2,12 +2,12 @@
 
 from __future__ import annotations
 
-import math
 from dataclasses import dataclass, field
 
-from drill_env.params._validate import check_range, non_negative, positive
+import numpy as np
 
-RPM = 2.0 * math.pi / 60.0  # [rad/s] per rpm
+from drill_env.params._validate import check_range, non_negative, positive
+from drill_env.units import M_PER_H
 
 
 @dataclass(frozen=True)
@@ -115,23 +115,30 @@ class RigParams:
         check_range(o, "torque_trip_factor", self.torque_trip_factor, 1.0, 10.0, lo_open=True)
 
 
-# Columns of the packed rig row read by the control-step kernel.
-R_J, R_KP, R_KI, R_TMAX, R_PMAX, R_AKP, R_AKI, R_VMAX, R_VUP, R_TAU = range(10)
-N_RIG = 10
+RIG_DTYPE = np.dtype(
+    [
+        ("td_inertia", "f8"),  # [kg·m²] J_td
+        ("td_kp", "f8"),  # [N·m·s/rad] speed-loop K_p
+        ("td_ki", "f8"),  # [N·m/rad] speed-loop K_i
+        ("td_max_torque", "f8"),  # [N·m] motor torque limit
+        ("td_max_power", "f8"),  # [W] motor power limit
+        ("ad_kp", "f8"),  # [(m/s)/N] autodriller K_p
+        ("ad_ki", "f8"),  # [(m/s²)/N] autodriller K_i
+        ("ad_max_feed", "f8"),  # [m/s] maximum block feed rate (the ROP limit)
+        ("ad_max_pickup", "f8"),  # [m/s] maximum upward block speed
+        ("ad_filter_s", "f8"),  # [s] hook-load filter time constant
+    ],
+    align=True,
+)
 
 
-def pack_rig(rig: RigParams) -> list[float]:
-    """Float row of the rig parameters for the compiled loop."""
+def pack_rig(rig: RigParams) -> np.ndarray:
+    """The :data:`RIG_DTYPE` record (0-d structured array) the compiled control loop reads."""
     td, ad = rig.top_drive, rig.autodriller
-    return [
-        td.inertia_kg_m2,
-        td.kp_nm_s_per_rad,
-        td.ki_nm_per_rad,
-        td.max_torque_nm,
-        td.max_power_w,
-        ad.kp_m_per_s_per_n,
-        ad.ki_m_per_s2_per_n,
-        ad.rop_limit_m_per_h / 3600.0,
-        ad.max_pickup_m_per_s,
-        ad.hookload_filter_s,
-    ]
+    r = np.zeros((), RIG_DTYPE)
+    r["td_inertia"], r["td_kp"], r["td_ki"] = td.inertia_kg_m2, td.kp_nm_s_per_rad, td.ki_nm_per_rad
+    r["td_max_torque"], r["td_max_power"] = td.max_torque_nm, td.max_power_w
+    r["ad_kp"], r["ad_ki"] = ad.kp_m_per_s_per_n, ad.ki_m_per_s2_per_n
+    r["ad_max_feed"] = ad.rop_limit_m_per_h / M_PER_H
+    r["ad_max_pickup"], r["ad_filter_s"] = ad.max_pickup_m_per_s, ad.hookload_filter_s
+    return r

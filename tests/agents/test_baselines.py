@@ -12,8 +12,8 @@ from stable_baselines3.common.vec_env import VecMonitor
 import agents
 import drill_env  # noqa: F401
 from agents.base import N_OBS, mse_from_obs
-from drill_env.envs._common import rescale
 from drill_env.envs.config import DrillingEnvConfig, Scenario
+from drill_env.envs.spaces import rescale
 from training.evaluate import run_episodes
 from training.vec_env import DrillingSB3VecEnv
 

@@ -163,14 +163,14 @@ def test_off_bottom_when_block_lifts_then_tags_bottom_again():
         st, row[None], top_speed_m_per_s=np.array([-0.2]), n_steps=3000, record_every=1, **kw
     )[0]
     assert st.x[0] < hole_bottom - 0.1  # well off bottom
-    assert np.all(rec_up[-500:, 4] == 0.0)  # no WOB off bottom
+    assert np.all(rec_up["wob"][-500:] == 0.0)  # no WOB off bottom
     rec_dn = step_batch(st, row[None], top_speed_m_per_s=np.array([0.2]), n_steps=6000, record_every=1, **kw)[
         0
     ]
-    assert rec_dn[-1, 4] > 0.0  # back on bottom and cutting
+    assert rec_dn["wob"][-1] > 0.0  # back on bottom and cutting
     # the hole bottom remembered by the rock surface: WOB is zero until the bit is back at the old depth
-    first_contact = np.argmax(rec_dn[:, 4] > 0.0)
-    assert rec_dn[first_contact, 0] >= hole_bottom - 2e-3
+    first_contact = np.argmax(rec_dn["wob"] > 0.0)
+    assert rec_dn["x"][first_contact] >= hole_bottom - 2e-3
 
 
 def test_wob_controlled_variant_reaches_rgd_steady_rop():
@@ -240,8 +240,8 @@ def test_batch_equals_single_strings():
             axial_kick_m=1e-5,
             record_every=10,
         )
-        np.testing.assert_array_equal(rec[i, :, 0], r.x[1:])
-        np.testing.assert_array_equal(rec[i, :, 5], r.tob[1:])
+        np.testing.assert_array_equal(rec[i]["x"], r.x[1:])
+        np.testing.assert_array_equal(rec[i]["tob"], r.tob[1:])
 
 
 @pytest.mark.parametrize(

@@ -1,14 +1,59 @@
-"""Pieces shared by the single and the vector env: action checks and rescaling, spaces, info conversion."""
+"""Spaces, actions and ``info`` conversion in one place: used by the single env, the native vector env, the SB3
+VecEnv (``training.vec_env``) and the agents.
+
+* :func:`observation_space`, :func:`action_space` — from a :class:`~drill_env.envs.config.DrillingEnvConfig`
+  (12 rows, 15 with a downhole sub: :mod:`drill_env.envs.observation`);
+* :func:`check_actions`, :func:`rescale`, :func:`setpoints_to_action` — the [-1, 1]² action box ↔ WOB [N], RPM;
+* :func:`info_arrays` (vector: one array per key) and :func:`info_scalars` (single env: Python scalars) from the
+  info records of :mod:`drill_env.envs.info`: floats, ``bool`` flags and ``int`` counts, the same keys and types at
+  reset and at every step.
+"""
 
 from __future__ import annotations
 
 from typing import Any
 
 import numpy as np
+from gymnasium import spaces
 
 from drill_env.envs.config import DrillingEnvConfig, get_scenario
+from drill_env.envs.info import info_keys
+from drill_env.envs.observation import obs_bounds, obs_fields, obs_index
+
+__all__ = [
+    "ACTION_HIGH",
+    "ACTION_LOW",
+    "action_space",
+    "check_actions",
+    "info_arrays",
+    "info_keys_of",
+    "info_scalars",
+    "make_config",
+    "obs_bounds",
+    "obs_fields",
+    "obs_index",
+    "observation_space",
+    "rescale",
+    "scenario_from_options",
+    "setpoints_to_action",
+]
 
 ACTION_LOW, ACTION_HIGH = -1.0, 1.0
+
+
+def observation_space(config: DrillingEnvConfig) -> spaces.Box:
+    """``Box(low, high, (12,) or (15,), float32)`` of a config (units per row in :data:`OBS_FIELDS`)."""
+    return spaces.Box(*obs_bounds(config), dtype=np.float32)
+
+
+def action_space() -> spaces.Box:
+    """``Box(-1, 1, (2,), float32)``: [WOB, RPM] setpoints, rescaled by :func:`rescale`."""
+    return spaces.Box(ACTION_LOW, ACTION_HIGH, shape=(2,), dtype=np.float32)
+
+
+def info_keys_of(config: DrillingEnvConfig) -> tuple[str, ...]:
+    """The ``info`` keys a config reports (downhole-sub entries only with a downhole sub)."""
+    return info_keys(config.sensors.include_downhole)
 
 
 def check_actions(actions: Any, n_envs: int, owner: str, *, single: bool = False) -> np.ndarray:
@@ -22,9 +67,8 @@ def check_actions(actions: Any, n_envs: int, owner: str, *, single: bool = False
         ) from None
     want = (2,) if single else (n_envs, 2)
     if a.shape != want:
-        shape = str(want)
         raise ValueError(
-            f"{owner}: action must have shape {shape} ([wob, rpm] in [-1, 1]), got shape {a.shape}"
+            f"{owner}: action must have shape {want} ([wob, rpm] in [-1, 1]), got shape {a.shape}"
         )
     if not np.all(np.isfinite(a)):
         raise ValueError(
@@ -51,6 +95,17 @@ def setpoints_to_action(wob_n: Any, rpm: Any, config: DrillingEnvConfig) -> np.n
     return np.stack([aw, ar], axis=-1).astype(np.float32)
 
 
+def info_arrays(table: np.ndarray, keys: tuple[str, ...]) -> dict[str, np.ndarray]:
+    """``info`` of a batch: one array per key from the (B,) info records (floats, bool flags, int counts)."""
+    return {k: table[k].copy() for k in keys}
+
+
+def info_scalars(record: np.void, keys: tuple[str, ...]) -> dict[str, Any]:
+    """``info`` of one env as Python scalars (float, bool, int) from its info record; ``keys`` is a prefix of the
+    record's fields (:func:`drill_env.envs.info.info_keys`)."""
+    return dict(zip(keys, record.item()[: len(keys)], strict=True))
+
+
 def make_config(config: DrillingEnvConfig | None, overrides: dict[str, Any]) -> DrillingEnvConfig:
     """The config with keyword overrides (``scenario=``, ``observation=``, …); unknown keys raise ValueError."""
     cfg = config if config is not None else DrillingEnvConfig()
@@ -64,6 +119,7 @@ def make_config(config: DrillingEnvConfig | None, overrides: dict[str, Any]) -> 
 
 
 def scenario_from_options(options: dict[str, Any] | None, default: Any) -> Any:
+    """The scenario named in ``reset(options={"scenario": …})``, else ``default``."""
     if options is None or "scenario" not in options:
         return default
     return get_scenario(options["scenario"])

@@ -1,0 +1,51 @@
+"""Reward terms, the stick-slip severity and the episode-end rules of one control step, compiled.
+
+    reward = reward_rop + reward_vibration + reward_torque + reward_bounce
+
+* ``reward_rop = rop · clip(ROP_obs, ±3600 m/h) / rop_scale`` while drilling (ROP_obs from the observation source);
+* ``reward_vibration = −vibration · SSI`` while drilling, SSI = (ω_max − ω_min)/(2 ω_mean) of the bit, capped;
+* ``reward_torque = −torque · (T̄ − T_lim)⁺ / T_lim``;
+* ``reward_bounce = −bounce · off-contact fraction`` while drilling.
+
+Termination: the bit is worn out (wear flat ≥ max) or the step-mean torque exceeds trip factor × limit; truncation
+at the scenario's duration. Changing the reward: the weights are :class:`~drill_env.envs.config.RewardWeights`;
+a new term is one line in :func:`reward_terms`, one field in :data:`drill_env.envs.info.INFO_FIELDS` and its name in
+:data:`REWARD_TERMS`.
+"""
+
+from __future__ import annotations
+
+import numba as nb
+
+from drill_env.units import M_PER_H
+
+REWARD_TERMS = ("rop", "vibration", "torque", "bounce")  # info["reward_<term>"]
+
+
+@nb.njit(cache=True, inline="always")
+def stick_slip_index(om_min, om_max, om_mean, cap):  # type: ignore[no-untyped-def]
+    """Stick-slip severity (ω_max − ω_min)/(2 ω_mean) over the step, capped (the cap also when ω̄ ≤ 0.1 rad/s)."""
+    ssi = (om_max - om_min) / (2.0 * max(om_mean, 1e-9)) if om_mean > 0.1 else cap
+    return min(ssi, cap)
+
+
+@nb.njit(cache=True, inline="always")
+def reward_terms(cfg, rop_obs_m_per_s, ssi, tq_mean_nm, off_contact_fraction, drilling):  # type: ignore[no-untyped-def]
+    """(reward_rop, reward_vibration, reward_torque, reward_bounce); ``cfg`` is the env's settings record."""
+    d = 1.0 if drilling else 0.0
+    lim = cfg.torque_limit_nm
+    r_rop = cfg.w_rop * min(max(rop_obs_m_per_s * M_PER_H, -3600.0), 3600.0) / cfg.rop_scale_m_per_h * d
+    r_vib = -cfg.w_vibration * ssi * d
+    r_tq = -cfg.w_torque * max(tq_mean_nm - lim, 0.0) / lim
+    r_b = -cfg.w_bounce * off_contact_fraction * d
+    return r_rop, r_vib, r_tq, r_b
+
+
+@nb.njit(cache=True, inline="always")
+def episode_end(cfg, wear_flat_m, tq_mean_nm, time_s, duration_s):  # type: ignore[no-untyped-def]
+    """(worn_out, torque_trip, terminated, truncated)."""
+    worn = wear_flat_m >= cfg.max_wear_flat_m
+    trip = tq_mean_nm > cfg.torque_trip_factor * cfg.torque_limit_nm
+    terminated = worn or trip
+    truncated = (time_s >= duration_s - 1e-9) and not terminated
+    return worn, trip, terminated, truncated
