@@ -9,8 +9,9 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass, field
+from typing import Any
 
-from drill_env.params._validate import check_range, positive
+from drill_env.params._validate import check_range, non_negative, positive
 
 GRAVITY_M_PER_S2 = 9.80665  # [m/s²] standard gravity
 
@@ -98,13 +99,26 @@ class PipeSection:
 
 @dataclass(frozen=True)
 class DrillString:
-    """A string of sections listed **from the bit upward** (BHA collars first, then pipe).
+    """A string of sections listed **from the bit upward** (BHA collars first, then pipe), with its mud and well.
+
+    One object feeds the static elongation, the torque & drag model, :func:`~drill_env.params.lumped_from_geometry`
+    and the distributed string (:func:`drill_env.physics.distributed_params.build_distributed`). The fields after
+    ``sections`` have defaults, so every string built before they existed describes the same string as before.
 
     Attributes:
         sections: the sections, bit first.
+        mud_density_kg_per_m3: mud density ρ_m, inside and outside the string, in [500, 3000]. # [kg/m³]
+        trajectory: the well path (a :class:`drill_env.physics.trajectory.Trajectory`); ``None`` is a vertical hole
+            down to the bit.
+        bit_md_m: measured depth of the bit; ``None`` puts the top of the string at the surface (bit MD = length). # [m]
+        block_weight_n: travelling-equipment weight included in the hook load, ≥ 0. # [N]
     """
 
     sections: tuple[PipeSection, ...] = field(default_factory=tuple)
+    mud_density_kg_per_m3: float = 1200.0  # [kg/m³]
+    trajectory: Any = None  # Trajectory | None (typed loosely: params never import physics at module level)
+    bit_md_m: float | None = None  # [m]
+    block_weight_n: float = 0.0  # [N]
 
     def __post_init__(self) -> None:
         if not isinstance(self.sections, tuple):
@@ -114,6 +128,39 @@ class DrillString:
         for i, s in enumerate(self.sections):
             if not isinstance(s, PipeSection):
                 raise ValueError(f"DrillString.sections[{i}] must be a PipeSection, got {type(s).__name__}")
+        check_range(
+            "DrillString", "mud_density_kg_per_m3", self.mud_density_kg_per_m3, 500.0, 3000.0, unit="kg/m³"
+        )
+        non_negative("DrillString", "block_weight_n", self.block_weight_n, "N")
+        length = sum(s.length_m for s in self.sections)
+        if self.trajectory is not None:
+            from drill_env.physics.trajectory import Trajectory  # lazy: physics imports params
+
+            if not isinstance(self.trajectory, Trajectory):
+                raise ValueError(
+                    f"DrillString.trajectory must be a Trajectory or None, got {type(self.trajectory).__name__}"
+                )
+        td = math.inf if self.trajectory is None else self.trajectory.td_m
+        if self.bit_md_m is not None:
+            check_range("DrillString", "bit_md_m", self.bit_md_m, length - 1e-6, td + 1e-6,
+                        unit="m (string length to trajectory TD)")  # fmt: skip
+        elif length > td + 1e-6:
+            raise ValueError(
+                f"DrillString.trajectory is shorter than the string: TD {td:g} m < string length {length:g} m"
+            )
+
+    @property
+    def bit_depth_md_m(self) -> float:
+        """MD of the bit: ``bit_md_m`` or the string length. # [m]"""
+        return self.length_m if self.bit_md_m is None else float(self.bit_md_m)
+
+    def well_trajectory(self) -> Any:
+        """``trajectory``, or a vertical hole to the bit when it is ``None`` (a Trajectory)."""
+        if self.trajectory is not None:
+            return self.trajectory
+        from drill_env.physics.trajectory import Trajectory  # lazy: physics imports params
+
+        return Trajectory.vertical(self.bit_depth_md_m)
 
     @property
     def length_m(self) -> float:
@@ -162,3 +209,20 @@ def reference_rgd_string(pipe_length_m: float = 1000.0, bha_length_m: float = 20
     bha = PipeSection(length_m=bha_length_m, od_m=2 * 0.0762, id_m=2 * 0.0286, kind="collar", **common)
     pipe = PipeSection(length_m=pipe_length_m, od_m=2 * 0.0635, id_m=2 * 0.054, kind="pipe", **common)
     return DrillString((bha, pipe))
+
+
+def physics_d5_string(
+    pipe_length_m: float = 4800.0, collar_length_m: float = 200.0, **kw: Any
+) -> DrillString:
+    """PHYSICS.md §D.5 example: 4,800 m of 5" × 4.25" pipe over 200 m of 6.5" × 2.8125" collars.
+
+    E = 207 GPa, G = 79.6 GPa, ρ_s = 7,850 kg/m³ (closed-form free-bit frequencies: axial 0.2225 / 0.6836 /
+    1.1719 Hz, torsional 0.1344 / 0.4168 / 0.7199 Hz). Extra keywords (``mud_density_kg_per_m3``,
+    ``trajectory``, ``bit_md_m``, ``block_weight_n``) go to :class:`DrillString`.
+    """
+    mat = {"youngs_modulus_pa": 2.07e11, "shear_modulus_pa": 7.96e10, "density_kg_per_m3": 7850.0}
+    collar = PipeSection(
+        length_m=collar_length_m, od_m=6.5 * 0.0254, id_m=2.8125 * 0.0254, kind="collar", **mat
+    )
+    pipe = PipeSection(length_m=pipe_length_m, od_m=5.0 * 0.0254, id_m=4.25 * 0.0254, kind="pipe", **mat)
+    return DrillString((collar, pipe), **kw)

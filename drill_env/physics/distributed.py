@@ -1,0 +1,327 @@
+"""Distributed axial–torsional drill string: N lumped elements, wellbore friction, hydraulics, bit–rock law at the bit.
+
+Equations (PHYSICS.md §D.1, Aarsnes & van de Wouw 2019; lumped-element form of Simulator4nDOF), for node i between
+elements i − 1 (above) and i (below), with element tension T_e = k_a,e (u_{e+1} − u_e) + c_a,e (v_{e+1} − v_e) and
+transmitted torque M_e = k_t,e (φ_e − φ_{e+1}) + c_t,e (ω_e − ω_{e+1}):
+
+    m_i v̇_i = T_i − T_{i−1} + w_b ΔTVD share + hydraulic share (eq. 6) − c_m,i v_i + f_a,i        (axial)
+    J_i ω̇_i = M_{i−1} − M_i − c_t,i ω_i + τ_f,i                                                 (torsional)
+
+with (f_a, τ_f) the combined Coulomb wellbore friction with stick of :mod:`.wellbore_friction` (normal force from
+the current element tensions, or the quasi-static profile), and at the bit node N, instead of the element below,
+the bit–rock interface law with its state-dependent delay: the **same** functions as the lumped model
+(:func:`~drill_env.physics.bitrock.interface_law`, the rock-surface memory :func:`~.bitrock.surface_below` /
+:func:`~.bitrock.write_surface`) and the same Karnopp stick logic (PHYSICS.md §A.2, §A.9). Top boundary: node 0
+moves with the block velocity V_top and the top-drive speed Ω_top. Hook load = T_0 + the top node's weight,
+hydraulic, friction and damping loads (+ block weight), surface torque = M_0 + its friction and damping torque,
+both from the strain at the top, i.e. after the waves have travelled (PHYSICS.md §D.3). Elongation as integrated
+strain u_N − u_0 (§D.3).
+
+Time stepping: semi-implicit (symplectic) Euler, forces from the positions and velocities at the start of the
+substep, velocities first, then positions, as the lumped model. It is stable for dt below
+:func:`~drill_env.physics.distributed_check.max_stable_dt_s` ≈ min Δs/c for the fastest (axial) wave
+(Courant–Friedrichs–Lewy; Gershgorin bound on the chain including the bit's cutting stiffness and damping).
+
+Public names: :func:`substep_c` (one string, one substep, compiled), :func:`step_batch_distributed` (batch kernel),
+:data:`REC_FIELDS`, :class:`SubstepOut`.
+"""
+
+from __future__ import annotations
+
+import math
+from typing import NamedTuple
+
+import numba as nb
+import numpy as np
+
+from drill_env.physics.bitrock import interface_law, surface_below, write_surface
+from drill_env.physics.distributed_params import NF_DYNAMIC
+from drill_env.physics.distributed_state import DistGrid, DistributedState
+from drill_env.physics.hydraulics import annular_flow_c, hydraulic_load_c
+from drill_env.physics.wellbore_friction import contact_friction_c, normal_force_c
+
+REC_FIELDS = ("x", "v", "phi", "omega", "wob", "tob", "hookload", "surface_torque", "elongation", "u_top",
+              "theta_top")  # fmt: skip
+
+
+class SubstepOut(NamedTuple):
+    """What one substep returns (besides the node arrays it advances in place)."""
+
+    x: float  # [m] bit position u_N
+    v: float  # [m/s] bit velocity
+    phi: float  # [rad] bit angle
+    omega: float  # [rad/s] bit angular velocity
+    wob: float  # [N] weight on bit (downhole)
+    tob: float  # [N·m] torque on bit
+    hookload: float  # [N] at the top, from the top element's strain
+    surface_torque: float  # [N·m] at the top drive
+    elongation: float  # [m] u_N − u_0
+    u_top: float  # [m]
+    theta_top: float  # [rad]
+    last_old: float  # [m] rock-surface memory: previous-pass value of the newest node
+    phi_max: float  # [rad] rock-surface memory frontier
+
+
+@nb.njit(cache=True)
+def node_hydraulic_loads_c(p, g: DistGrid, i: int, q: float, out: np.ndarray) -> None:  # type: ignore[no-untyped-def]
+    """Node shares of the eq. 6 load (A_o p_q − π d_o τ_0) Δs of string ``i`` at pump rate ``q``, into ``out``."""
+    out[:] = 0.0
+    for k in range(p.n_hyd):
+        gr, tau = annular_flow_c(q, g.h_dhole[i, k], g.h_do[i, k], p.rho_mud, p.rheo_model, p.pv, p.yp,
+                                 p.flow_index, p.consistency)  # fmt: skip
+        load = hydraulic_load_c(gr, tau, g.h_do[i, k]) * g.h_len[i, k]
+        out[g.h_top[i, k]] += 0.5 * load
+        out[g.h_bot[i, k]] += 0.5 * load
+
+
+@nb.njit(cache=True, inline="always")
+def _bit_contact(p, eps, f_drive, t_drive, x, v, phi, om, surf, last_old, phi_max, dt_m, dt_i, inv_h):  # type: ignore[no-untyped-def]
+    """Bit node: the lumped model's Karnopp logic (lumped.substep_c) with the drive force/torque of the string."""
+    d_n = x - surface_below(surf, last_old, phi, phi_max, inv_h)
+    wc, tc, wf, tf = interface_law(d_n, eps, p.n_blades, p.zeta, p.radius, p.wf, p.tf, p.exposure, p.body_k,
+                                   p.body_torque_per_n)  # fmt: skip
+    contact = d_n > 0.0
+    if contact:
+        om_free = om + dt_i * (t_drive - tc - tf)
+        if om_free > 0.0:
+            om_new = om_free
+            tob = tc + tf
+        else:
+            om_new = 0.0
+            tob = t_drive + om / dt_i
+    else:
+        om_new = om + dt_i * t_drive
+        tob = 0.0
+    if contact and om_new > 0.0:
+        v_free = v + dt_m * (f_drive - wc - wf)
+        if v_free >= 0.0:
+            v_new = v_free
+            wob = wc + wf
+        else:
+            v_nf = v + dt_m * (f_drive - wc)
+            if v_nf <= 0.0:
+                v_new = v_nf
+                wob = wc
+            else:
+                v_new = 0.0
+                wob = f_drive + v / dt_m
+    elif contact:
+        v_try = v + dt_m * f_drive
+        if v_try > 0.0:
+            v_new = 0.0
+            wob = f_drive + v / dt_m
+        else:
+            v_new = v_try
+            wob = 0.0
+    else:
+        v_new = v + dt_m * f_drive
+        wob = 0.0
+    return v_new, om_new, wob, tob
+
+
+@nb.njit(cache=True)
+def substep_c(  # type: ignore[no-untyped-def]
+    p,
+    g: DistGrid,
+    i: int,
+    u,
+    v,
+    phi,
+    om,
+    surf,
+    hl,
+    ten,
+    tor,
+    nrm,
+    last_old: float,
+    phi_max: float,
+    eps: float,
+    v_top: float,
+    om_top: float,
+    dt: float,
+    h: float,
+    inv_h: float,
+) -> SubstepOut:
+    """Advance string ``i`` by one substep: node rows ``u, v, phi, om`` (length N + 1) and ``surf`` in place.
+
+    Args:
+        p: the string's DIST_PARAM_DTYPE record. g: the batch's :class:`DistGrid`; i: the string's row.
+        hl: node hydraulic loads for the current pump rate (:func:`node_hydraulic_loads_c`). # [N]
+        ten, tor, nrm: scratch of length ≥ N (element tension, torque, half-element contact force).
+        last_old, phi_max: rock-surface memory scalars. eps: ε. # [Pa]
+        v_top, om_top: block velocity and top-drive speed (top boundary). # [m/s], [rad/s]
+        dt: substep; h, inv_h: memory node spacing and its inverse. # [s], [rad], [1/rad]
+    """
+    n = p.n_el
+    v[0] = v_top
+    om[0] = om_top
+    dyn = p.normal_mode == NF_DYNAMIC
+    for e in range(n):
+        ten[e] = g.ka[i, e] * (u[e + 1] - u[e]) + g.ca[i, e] * (v[e + 1] - v[e])
+        tor[e] = g.kt[i, e] * (phi[e] - phi[e + 1]) + g.ct[i, e] * (om[e] - om[e + 1])
+        if dyn:
+            nrm[e] = 0.5 * g.ds[i, e] * normal_force_c(ten[e], g.k_lat[i, e], g.k_hi[i, e], g.w_sin[i, e])
+        else:
+            nrm[e] = 0.0
+    sr = p.static_ratio
+    # interior nodes
+    for k in range(1, n):
+        mk, jk = g.m[i, k], g.j[i, k]
+        f = ten[k] - ten[k - 1] + g.grav[i, k] + hl[k] - g.cam[i, k] * v[k]
+        t = tor[k - 1] - tor[k] - g.ctm[i, k] * om[k]
+        vt = v[k] + dt * f / mk
+        wt = om[k] + dt * t / jk
+        c = g.n_static[i, k] + nrm[k - 1] + nrm[k]
+        if c > 0.0:
+            vt, wt, _, _ = contact_friction_c(v[k], om[k], vt, wt, c, g.mu[i, k], sr, g.r[i, k], mk, jk, dt)
+        v[k] = vt
+        om[k] = wt
+    # bit node: wellbore friction of its share (operator split), then the bit–rock law with Karnopp stick
+    mb, jb = g.m[i, n], g.j[i, n]
+    f = -ten[n - 1] + g.grav[i, n] + hl[n] - g.cam[i, n] * v[n]
+    t = tor[n - 1] - g.ctm[i, n] * om[n]
+    c = g.n_static[i, n] + nrm[n - 1]
+    if c > 0.0:
+        _, _, fa, tq = contact_friction_c(v[n], om[n], v[n] + dt * f / mb, om[n] + dt * t / jb, c, g.mu[i, n], sr,
+                                          g.r[i, n], mb, jb, dt)  # fmt: skip
+        f += fa
+        t += tq
+    x_old, ph_old = u[n], phi[n]
+    v_new, om_new, wob, tob = _bit_contact(p, eps, f, t, x_old, v[n], ph_old, om[n], surf, last_old, phi_max,
+                                           dt / mb, dt / jb, inv_h)  # fmt: skip
+    v[n] = v_new
+    om[n] = om_new
+    for k in range(n + 1):
+        u[k] += dt * v[k]
+        phi[k] += dt * om[k]
+    last_old, phi_max = write_surface(surf, last_old, phi_max, ph_old, x_old, phi[n], u[n], h, inv_h)
+    # the rig's view at the end of the substep: the top element's strain, plus the top node's own loads
+    ten0 = g.ka[i, 0] * (u[1] - u[0]) + g.ca[i, 0] * (v[1] - v_top)
+    tor0 = g.kt[i, 0] * (phi[0] - phi[1]) + g.ct[i, 0] * (om_top - om[1])
+    c0 = g.n_static[i, 0]
+    if dyn:
+        c0 += 0.5 * g.ds[i, 0] * normal_force_c(ten0, g.k_lat[i, 0], g.k_hi[i, 0], g.w_sin[i, 0])
+    fa0 = 0.0
+    tq0 = 0.0
+    if c0 > 0.0:
+        r0 = g.r[i, 0]
+        sp = math.sqrt(v_top * v_top + r0 * r0 * om_top * om_top)
+        if sp > 0.0:
+            cap = g.mu[i, 0] * c0
+            fa0 = -cap * v_top / sp
+            tq0 = -cap * r0 * r0 * om_top / sp
+    hook = ten0 + g.grav[i, 0] + hl[0] + fa0 - g.cam[i, 0] * v_top + p.block_weight
+    torque = tor0 - tq0 + g.ctm[i, 0] * om_top
+    return SubstepOut(u[n], v[n], phi[n], om[n], wob, tob, hook, torque, u[n] - u[0], u[0], phi[0], last_old,
+                      phi_max)  # fmt: skip
+
+
+@nb.njit(cache=True)
+def _run_batch(  # type: ignore[no-untyped-def]
+    params,
+    g: DistGrid,
+    u,
+    v,
+    phi,
+    om,
+    surf,
+    srec,
+    eps,
+    v_top,
+    om_top,
+    q,
+    dt: float,
+    n_steps: int,
+    record_every: int,
+    rec,
+) -> None:
+    """Advance B strings by ``n_steps`` substeps with constant inputs per string; record every k-th substep."""
+    n_rec = rec.shape[1]
+    e_max = u.shape[1] - 1
+    ten = np.empty(e_max)
+    tor = np.empty(e_max)
+    nrm = np.empty(e_max)
+    hl = np.empty(e_max + 1)
+    n_cells = surf.shape[1]
+    for i in range(u.shape[0]):
+        p = params[i]
+        inv_h = p.n_blades * n_cells / (2.0 * math.pi)
+        h = 1.0 / inv_h
+        node_hydraulic_loads_c(p, g, i, q[i], hl)
+        ui, vi, pi, oi, si = u[i], v[i], phi[i], om[i], surf[i]
+        lo, pm = srec[i].last_old, srec[i].phi_max
+        e, vt, ot = eps[i], v_top[i], om_top[i]
+        k = 0
+        cnt = 0
+        out = SubstepOut(ui[p.n_el], vi[p.n_el], pi[p.n_el], oi[p.n_el], srec[i].wob, srec[i].tob,
+                         srec[i].hookload, srec[i].surface_torque, srec[i].elongation, ui[0], pi[0], lo, pm)  # fmt: skip
+        for _ in range(n_steps):
+            out = substep_c(p, g, i, ui, vi, pi, oi, si, hl, ten, tor, nrm, lo, pm, e, vt, ot, dt, h, inv_h)
+            lo, pm = out.last_old, out.phi_max
+            if record_every > 0:
+                cnt += 1
+                if cnt == record_every:
+                    cnt = 0
+                    if k < n_rec:
+                        rk = rec[i, k]
+                        rk[0], rk[1], rk[2], rk[3], rk[4], rk[5] = (
+                            out.x,
+                            out.v,
+                            out.phi,
+                            out.omega,
+                            out.wob,
+                            out.tob,
+                        )
+                        rk[6], rk[7], rk[8] = out.hookload, out.surface_torque, out.elongation
+                        rk[9], rk[10] = out.u_top, out.theta_top
+                        k += 1
+        r = srec[i]
+        r.last_old, r.phi_max, r.wob, r.tob = lo, pm, out.wob, out.tob
+        r.hookload, r.surface_torque, r.elongation = out.hookload, out.surface_torque, out.elongation
+
+
+def step_batch_distributed(
+    state: DistributedState,
+    params: np.ndarray,
+    grid: DistGrid,
+    *,
+    rock_energy_pa: np.ndarray,
+    top_speed_m_per_s: np.ndarray,
+    rotary_speed_rad_per_s: np.ndarray,
+    dt_s: float,
+    n_steps: int,
+    pump_rate_m3_per_s: np.ndarray | None = None,
+    record_every: int = 0,
+) -> np.ndarray:
+    """Advance ``state`` in place by ``n_steps`` substeps with constant inputs per string (the batch kernel).
+
+    Args:
+        state: :class:`~drill_env.physics.distributed_state.DistributedState`, modified in place.
+        params, grid: from :func:`~drill_env.physics.distributed_state.stack_models`.
+        rock_energy_pa: ε per string. # [Pa]
+        top_speed_m_per_s: block velocity V_top per string. # [m/s]
+        rotary_speed_rad_per_s: top-drive speed Ω_top per string. # [rad/s]
+        dt_s: substep, inside :func:`~drill_env.physics.distributed_check.check_dt`'s range. # [s]
+        n_steps: substeps.
+        pump_rate_m3_per_s: pump rate per string (default 0). # [m³/s]
+        record_every: record every k-th substep (0: none).
+
+    Returns:
+        records (B, n_steps // record_every, 11) in the order of :data:`REC_FIELDS`.
+    """
+    b = state.n
+    n_rec = n_steps // record_every if record_every > 0 else 0
+    rec = np.empty((b, n_rec, len(REC_FIELDS)))
+    q = (
+        np.zeros(b)
+        if pump_rate_m3_per_s is None
+        else np.ascontiguousarray(pump_rate_m3_per_s, dtype=np.float64)
+    )
+
+    def arr(a: np.ndarray) -> np.ndarray:
+        return np.ascontiguousarray(np.broadcast_to(a, (b,)), dtype=np.float64)
+
+    _run_batch(params, grid, state.u, state.v, state.phi, state.omega, state.surf, state.rec, arr(rock_energy_pa),
+               arr(top_speed_m_per_s), arr(rotary_speed_rad_per_s), arr(q), float(dt_s), int(n_steps),
+               int(record_every), rec)  # fmt: skip
+    return rec

@@ -1,0 +1,399 @@
+"""Discretisation of a :class:`~drill_env.params.DrillString` into the distributed axial–torsional chain (PHYSICS.md §D).
+
+The string (pipe and, by default, the BHA collars) is cut into N elements, at most ``element_length_m`` long and
+never straddling a section joint; node 0 is the top (moved by the rig), node N the bit. Per element e (nodes e,
+e + 1): axial stiffness k_a = E A / Δs, torsional k_t = G J / Δs, its buoyed weight w_b ΔTVD, its curvature on the
+minimum-curvature well path (θ', sin θ φ' at the element's ends by finite difference of the unit tangents) and its
+annulus. Lumped masses (second-order lumped-mass finite differences of PHYSICS.md §D.1):
+
+* element mass ρ A Δs and inertia ρ J Δs split half/half between its nodes, except the top element, whose upper
+  node is held by the rig: it gives its lower node one third (Rayleigh's static-shape lumping, PHYSICS.md §A.7), so
+  a single element with a rigid BHA is exactly the lumped model, M = M_b + m/3, I = I_b + i/3;
+* weight and hydraulic loads split half/half (the consistent load of a linear element: the element tension is
+  then the exact tension at the element's midpoint, and the top node's half goes straight into the hook load);
+* ``bha="rigid"`` lumps the collars into the bit node (mass, inertia, weight, contact, hydraulics), as
+  :func:`~drill_env.params.lumped_from_geometry` does; ``bha="elements"`` (default) discretises them like pipe.
+
+Damping: ``damping="mud"`` is viscous drag per length on the absolute velocities, c = 2 ζ ω₁ × (mass or inertia
+per length) with ζ the ratio wanted at the first (discrete) natural frequency ω₁; ``damping="internal"`` is
+stiffness-proportional element damping c_e = 2 ζ k_e / ω₁ (the lumped model's relative damping when N = 1).
+
+Contact: the normal force of each element follows the element tension of the current substep
+(``normal_force="dynamic"``, default) or is fixed from the quasi-static tension profile of the reference operating
+point, rotating with ``reference_wob_n`` on the bit (``"static"``; the rigid BHA's contact always is).
+
+Public names: :class:`DistributedConfig`, :class:`DistributedModel`, :func:`build_distributed`,
+:func:`j_well_trajectory`, :data:`DIST_PARAM_DTYPE`.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+
+import numpy as np
+from numpy.typing import NDArray
+
+from drill_env.params import BitParams, DrillString
+from drill_env.params._validate import check_range, positive
+from drill_env.physics.hydraulics import MudRheology
+from drill_env.physics.trajectory import Trajectory
+from drill_env.physics.wellbore_friction import Wellbore
+
+N_CELLS_DEFAULT = 256  # nodes of the rock-surface memory per blade sector (as the lumped model)
+BHA_MODES = ("elements", "rigid")
+DAMPING_MODES = ("mud", "internal")
+NORMAL_FORCE_MODES = ("dynamic", "static")
+NF_DYNAMIC, NF_STATIC = 0, 1
+
+_F = NDArray[np.float64]
+
+DIST_PARAM_DTYPE = np.dtype(
+    [
+        ("n_el", "i8"),  # [-] elements N (nodes 0..N, node 0 at the top)
+        ("n_hyd", "i8"),  # [-] hydraulic segments
+        ("normal_mode", "i8"),  # NF_DYNAMIC or NF_STATIC
+        ("n_blades", "f8"),  # [-] n
+        ("zeta", "f8"),  # [-] ζ
+        ("radius", "f8"),  # [m] a, bit radius
+        ("wf", "f8"),  # [N] W_f = σ a l (eq. 19)
+        ("tf", "f8"),  # [N·m] T_f = ½ μ γ a W_f
+        ("exposure", "f8"),  # [m] h_e (inf: no founder)
+        ("body_k", "f8"),  # [N/m] k_b
+        ("body_torque_per_n", "f8"),  # [m] ½ μ γ a
+        ("static_ratio", "f8"),  # [-] μ_s/μ along the string
+        ("rho_mud", "f8"),  # [kg/m³]
+        ("rheo_model", "i8"),  # hydraulics.BINGHAM or POWER_LAW
+        ("pv", "f8"),  # [Pa·s] μ_p
+        ("yp", "f8"),  # [Pa] τ_y
+        ("flow_index", "f8"),  # [-] n
+        ("consistency", "f8"),  # [Pa·sⁿ] K
+        ("block_weight", "f8"),  # [N] added to the hook load
+    ],
+    align=True,
+)
+
+ELEMENT_FIELDS = ("ka", "kt", "ca", "ct", "ds", "k_hi", "k_lat", "w_sin")
+NODE_FIELDS = ("m", "j", "cam", "ctm", "grav", "r", "mu", "n_static")
+HYD_FIELDS = ("h_len", "h_do", "h_dhole")
+
+
+@dataclass(frozen=True)
+class DistributedConfig:
+    """How a string is discretised and damped (module docstring).
+
+    Attributes:
+        element_length_m: largest element length, in [1, 5000]; every section gets ⌈L_s/Δs⌉ equal elements. # [m]
+        n_elements: total element count instead (spread over the sections by length, ≥ 1 each); ``None``: use
+            ``element_length_m``.
+        bha: ``"elements"`` or ``"rigid"``.
+        damping: ``"mud"`` (per length, absolute) or ``"internal"`` (stiffness-proportional, relative).
+        axial_damping_ratio: ζ at the first axial frequency, in [0, 1]. # [-]
+        torsional_damping_ratio: ζ at the first torsional frequency, in [0, 1]. # [-]
+        normal_force: ``"dynamic"`` (from the current tension) or ``"static"`` (reference profile).
+        reference_wob_n: WOB of the reference profile for static contact. # [N]
+        n_cells: rock-surface memory nodes per blade sector, in [8, 65536].
+    """
+
+    element_length_m: float = 30.0  # [m] Simulator4nDOF's spacing
+    n_elements: int | None = None
+    bha: str = "elements"
+    damping: str = "mud"
+    axial_damping_ratio: float = 0.05  # [-]
+    torsional_damping_ratio: float = 0.05  # [-]
+    normal_force: str = "dynamic"
+    reference_wob_n: float = 0.0  # [N]
+    n_cells: int = N_CELLS_DEFAULT
+
+    def __post_init__(self) -> None:
+        o = type(self).__name__
+        check_range(o, "element_length_m", self.element_length_m, 1.0, 5000.0, unit="m")
+        if self.n_elements is not None and (
+            not isinstance(self.n_elements, int)
+            or isinstance(self.n_elements, bool)
+            or not 1 <= self.n_elements <= 20000
+        ):
+            raise ValueError(
+                f"{o}.n_elements must be None or an integer in [1, 20000], got {self.n_elements!r}"
+            )
+        for name, val, allowed in (
+            ("bha", self.bha, BHA_MODES),
+            ("damping", self.damping, DAMPING_MODES),
+            ("normal_force", self.normal_force, NORMAL_FORCE_MODES),
+        ):
+            if val not in allowed:
+                raise ValueError(f"{o}.{name} must be one of {allowed}, got {val!r}")
+        check_range(o, "axial_damping_ratio", self.axial_damping_ratio, 0.0, 1.0)
+        check_range(o, "torsional_damping_ratio", self.torsional_damping_ratio, 0.0, 1.0)
+        check_range(o, "reference_wob_n", self.reference_wob_n, -1e8, 1e8, unit="N")
+        if not (isinstance(self.n_cells, int) and 8 <= self.n_cells <= 1 << 16):
+            raise ValueError(f"{o}.n_cells must be an integer in [8, 65536], got {self.n_cells!r}")
+
+
+@dataclass(frozen=True, eq=False)
+class DistributedModel:
+    """One string discretised for the compiled kernels (arrays top-down; see :func:`build_distributed`).
+
+    Attributes:
+        string, bit, wellbore, rheology, config: the inputs.
+        params: the :data:`DIST_PARAM_DTYPE` record (0-d structured array).
+        element: dict of element arrays (length N) named by :data:`ELEMENT_FIELDS`:
+            ka [N/m], kt [N·m/rad], ca [N·s/m], ct [N·m·s/rad] (element damping), ds [m], k_hi = θ' [rad/m],
+            k_lat = sin θ φ' [rad/m], w_sin = w_b sin θ [N/m].
+        node: dict of node arrays (length N + 1) named by :data:`NODE_FIELDS`: m [kg], j [kg·m²], cam [N·s/m],
+            ctm [N·m·s/rad] (mud damping), grav [N] (weight load), r [m] (contact radius), mu [-], n_static [N].
+        hyd: dict of hydraulic segment arrays (``h_len`` [m], ``h_do`` [m], ``h_dhole`` [m]) and ``h_top``,
+            ``h_bot`` (int node indices receiving half of each segment's load).
+        md_nodes_m: node MDs. # [m]
+        omega1_axial, omega1_torsional: first discrete natural frequencies with a free bit. # [rad/s]
+    """
+
+    string: DrillString
+    bit: BitParams
+    wellbore: Wellbore
+    rheology: MudRheology
+    config: DistributedConfig
+    params: np.ndarray
+    element: dict[str, _F]
+    node: dict[str, _F]
+    hyd: dict[str, NDArray]
+    md_nodes_m: _F
+    omega1_axial: float  # [rad/s]
+    omega1_torsional: float  # [rad/s]
+    wave_speed_axial: _F = field(repr=False)  # [m/s] per element
+    wave_speed_torsional: _F = field(repr=False)  # [m/s] per element
+
+    @property
+    def n_elements(self) -> int:
+        return int(self.element["ka"].size)
+
+    @property
+    def n_nodes(self) -> int:
+        return self.n_elements + 1
+
+    @property
+    def length_m(self) -> float:
+        return self.string.length_m
+
+
+def j_well_trajectory(
+    td_m: float = 4000.0, kop_m: float = 800.0, build_deg_per_30m: float = 3.0, hold_deg: float = 60.0
+) -> Trajectory:
+    """A J-well (build-and-hold) of a few thousand metres MD with a high-angle tangent (default 60° from 1,400 m)."""
+    return Trajectory.build_and_hold(kop_m, build_deg_per_30m, hold_deg, td_m)
+
+
+def _elements_per_section(lengths: list[float], cfg: DistributedConfig) -> list[int]:
+    if cfg.n_elements is None:
+        return [max(1, math.ceil(L / cfg.element_length_m - 1e-9)) for L in lengths]
+    n = cfg.n_elements
+    if n < len(lengths):
+        raise ValueError(
+            f"DistributedConfig.n_elements must be >= the number of discretised sections ({len(lengths)}), got {n}"
+        )
+    total = sum(lengths)
+    counts = [max(1, round(n * L / total)) for L in lengths]
+    while sum(counts) > n:
+        counts[int(np.argmax(counts))] -= 1
+    while sum(counts) < n:
+        counts[int(np.argmax([L / c for L, c in zip(lengths, counts, strict=True)]))] += 1
+    return counts
+
+
+def _curvature(traj: Trajectory, md_a: _F, md_b: _F) -> tuple[_F, _F, _F, _F]:
+    """(ΔTVD, θ at the midpoint, θ', sin θ φ') of elements [md_a, md_b] on the minimum-curvature path."""
+    ta, tb = traj.tangent_at(md_a), traj.tangent_at(md_b)
+    mid = 0.5 * (md_a + md_b)
+    tm = traj.tangent_at(mid)
+    ds = md_b - md_a
+    dtvd = np.asarray(traj.tvd_at(md_b)) - np.asarray(traj.tvd_at(md_a))
+    kvec = (tb - ta) / ds[:, None]
+    inc = np.arccos(np.clip(tm[:, 2], -1.0, 1.0))
+    horiz = np.hypot(tm[:, 0], tm[:, 1])
+    azi = np.where(horiz > 1e-12, np.arctan2(tm[:, 1], tm[:, 0]), 0.0)
+    ci, si, ca, sa = np.cos(inc), np.sin(inc), np.cos(azi), np.sin(azi)
+    h = np.stack([ci * ca, ci * sa, -si], axis=-1)
+    lat = np.stack([-sa, ca, np.zeros_like(sa)], axis=-1)
+    return dtvd, inc, np.einsum("ij,ij->i", kvec, h), np.einsum("ij,ij->i", kvec, lat)
+
+
+def _first_frequency(k: _F, m: _F) -> float:
+    """Lowest natural frequency of the chain (top node fixed) with stiffnesses k (N) and node masses m (N + 1)."""
+    from scipy.linalg import eigvalsh_tridiagonal
+
+    n = k.size
+    diag = (k + np.append(k[1:], 0.0)) / m[1:]
+    off = -k[1:] / np.sqrt(m[1:-1] * m[2:])
+    if n == 1:
+        return float(math.sqrt(diag[0]))
+    w2 = eigvalsh_tridiagonal(diag, off, select="i", select_range=(0, 0))
+    return float(math.sqrt(max(float(w2[0]), 0.0)))
+
+
+def build_distributed(
+    string: DrillString,
+    bit: BitParams | None = None,
+    *,
+    wellbore: Wellbore | None = None,
+    rheology: MudRheology | None = None,
+    config: DistributedConfig | None = None,
+) -> DistributedModel:
+    """Discretise ``string`` (sections, mud density, trajectory, bit MD, block weight) for the distributed kernels.
+
+    Raises:
+        ValueError: naming the parameter, for inconsistent inputs (e.g. a hole not larger than the pipe).
+    """
+    o = "build_distributed"
+    if not isinstance(string, DrillString):
+        raise ValueError(f"{o}.string must be a DrillString, got {type(string).__name__}")
+    bit = BitParams() if bit is None else bit
+    wb = Wellbore() if wellbore is None else wellbore
+    rh = MudRheology() if rheology is None else rheology
+    cfg = DistributedConfig() if config is None else config
+    for name, val, cls in (("bit", bit, BitParams), ("wellbore", wb, Wellbore), ("rheology", rh, MudRheology),
+                           ("config", cfg, DistributedConfig)):  # fmt: skip
+        if not isinstance(val, cls):
+            raise ValueError(f"{o}.{name} must be a {cls.__name__}, got {type(val).__name__}")
+    traj = string.well_trajectory()
+    rho_m = float(string.mud_density_kg_per_m3)
+    bit_md = string.bit_depth_md_m
+    top_md = bit_md - string.length_m
+    rigid = cfg.bha == "rigid"
+    secs_top = list(reversed(string.sections))  # top first
+    chain = [s for s in secs_top if not (rigid and s.kind == "collar")]
+    bha = [s for s in secs_top if rigid and s.kind == "collar"]
+    if rigid and (not bha or secs_top[-len(bha) :] != bha):
+        raise ValueError(f"{o}: config.bha='rigid' needs the collar sections at the bit end of the string")
+    if not chain:
+        raise ValueError(f"{o}: the string needs at least one compliant (pipe or hwdp) section")
+    counts = _elements_per_section([s.length_m for s in chain], cfg)
+
+    sec_of_el, edges = [], [top_md]
+    for s, c in zip(chain, counts, strict=True):
+        sec_of_el += [s] * c
+        edges += list(edges[-1] + s.length_m * np.arange(1, c + 1) / c)
+    md_e = np.array(edges)
+    md_e[-1] = top_md + sum(s.length_m for s in chain)
+    a, b = md_e[:-1], md_e[1:]
+    ds = b - a
+
+    def prop(sections: list, fn) -> _F:  # type: ignore[no-untyped-def]
+        return np.array([fn(s) for s in sections], dtype=float)
+
+    dtvd, inc, k_hi, k_lat = _curvature(traj, a, b)
+    ea = prop(sec_of_el, lambda s: s.youngs_modulus_pa * s.steel_area_m2)
+    gj = prop(sec_of_el, lambda s: s.shear_modulus_pa * s.polar_moment_m4)
+    rho_a = prop(sec_of_el, lambda s: s.density_kg_per_m3 * s.steel_area_m2)
+    rho_j = prop(sec_of_el, lambda s: s.density_kg_per_m3 * s.polar_moment_m4)
+    w_b = prop(sec_of_el, lambda s: s.buoyed_weight_per_m(rho_m))
+    od = prop(sec_of_el, lambda s: s.od_m)
+    n_el = ds.size
+    ka, kt = ea / ds, gj / ds
+    me, je, we = rho_a * ds, rho_j * ds, w_b * dtvd
+    m = np.zeros(n_el + 1)
+    jn = np.zeros(n_el + 1)
+    grav = np.zeros(n_el + 1)
+    frac_lo = np.full(n_el, 0.5)
+    frac_lo[0] = 1.0 / 3.0  # Rayleigh lumping of the element below the rig
+    m[:-1] += (1.0 - frac_lo) * me
+    m[1:] += frac_lo * me
+    jn[:-1] += (1.0 - frac_lo) * je
+    jn[1:] += frac_lo * je
+    grav[:-1] += 0.5 * we
+    grav[1:] += 0.5 * we
+    r = np.zeros(n_el + 1)
+    r[:-1] += 0.5 * od * ds
+    r[1:] += 0.5 * od * ds
+    lw = np.zeros(n_el + 1)
+    lw[:-1] += ds
+    lw[1:] += ds
+    r = r / lw  # length-weighted contact radius (OD/2) of the node's share of the string
+    md_nodes = md_e.copy()
+    n_static = np.zeros(n_el + 1)
+
+    # hydraulic segments: every chain element, plus the rigid collars (all of their load on the bit node)
+    h_len, h_do, h_top, h_bot = list(ds), list(od), list(range(n_el)), list(range(1, n_el + 1))
+    h_mid = list(0.5 * (a + b))
+    if bha:
+        md0 = md_e[-1]
+        for s in bha:
+            h_len.append(s.length_m)
+            h_do.append(s.od_m)
+            h_top.append(n_el)
+            h_bot.append(n_el)
+            h_mid.append(md0 + 0.5 * s.length_m)
+            md0 += s.length_m
+            m[-1] += s.mass_kg
+            jn[-1] += s.density_kg_per_m3 * s.polar_moment_m4 * s.length_m
+        r[-1] = 0.5 * max(s.od_m for s in bha)
+        # weight, contact and curvature of the rigid BHA on a fine grid (quasi-static, reference WOB)
+        el = traj.elements(md_e[-1], bit_md, 5.0)
+        sec_idx = np.searchsorted(np.cumsum([s.length_m for s in bha]), el.md_mid_m - md_e[-1], side="left")
+        sec_idx = np.clip(sec_idx, 0, len(bha) - 1)
+        wbh = np.array([bha[k].buoyed_weight_per_m(rho_m) for k in sec_idx])
+        grav[-1] += float(np.sum(wbh * el.dtvd_m))
+        f = -cfg.reference_wob_n
+        contact = 0.0
+        for jj in range(el.n_elements - 1, -1, -1):  # from the bit up
+            n_el_f = math.hypot(f * el.k_lateral_per_m[jj], f * el.k_high_side_per_m[jj]
+                                - wbh[jj] * math.sin(el.inclination_mid_rad[jj]))  # fmt: skip
+            contact += n_el_f * el.ds_m[jj]
+            f += wbh[jj] * el.dtvd_m[jj]
+        n_static[-1] += contact
+    h_dhole = wb.hole_diameter_at(np.array(h_mid))
+    if np.any(h_dhole <= np.array(h_do)):
+        k = int(np.argmax(h_dhole <= np.array(h_do)))
+        raise ValueError(
+            f"{o}: hole diameter {h_dhole[k]:g} m at MD {h_mid[k]:g} m must exceed the pipe OD {h_do[k]:g} m "
+            "(Wellbore.casing_id_m / open_hole_diameter_m)"
+        )
+
+    if cfg.normal_force == "static":
+        f = (
+            -cfg.reference_wob_n + grav[-1]
+        )  # tension of the last element when rotating with the reference WOB
+        w_sin_el = w_b * np.sin(inc)
+        for e in range(n_el - 1, -1, -1):
+            ne = math.hypot(f * k_lat[e], f * k_hi[e] - w_sin_el[e]) * ds[e]
+            n_static[e] += 0.5 * ne
+            n_static[e + 1] += 0.5 * ne
+            f += grav[e] if e > 0 else 0.0
+
+    w1a = _first_frequency(ka, m)
+    w1t = _first_frequency(kt, jn)
+    za, zt = cfg.axial_damping_ratio, cfg.torsional_damping_ratio
+    if cfg.damping == "mud":
+        cam = 2.0 * za * w1a * m  # ζ at ω₁ for mass-proportional damping (the node's lumped mass)
+        ctm = 2.0 * zt * w1t * jn
+        ca, ct = np.zeros(n_el), np.zeros(n_el)
+    else:
+        cam, ctm = np.zeros(n_el + 1), np.zeros(n_el + 1)
+        ca, ct = 2.0 * za / w1a * ka, 2.0 * zt / w1t * kt
+
+    p = np.zeros((), DIST_PARAM_DTYPE)
+    p["n_el"], p["n_hyd"] = n_el, len(h_len)
+    p["normal_mode"] = NF_DYNAMIC if cfg.normal_force == "dynamic" else NF_STATIC
+    p["n_blades"], p["zeta"], p["radius"] = bit.n_blades, bit.zeta, bit.radius_m
+    p["wf"], p["tf"] = bit.friction_force_n, bit.friction_torque_nm
+    p["exposure"], p["body_k"] = bit.cutter_exposure_m, bit.body_contact_stiffness_n_per_m
+    p["body_torque_per_n"] = 0.5 * bit.friction_mu * bit.gamma * bit.radius_m
+    p["static_ratio"], p["rho_mud"] = wb.static_friction_ratio, rho_m
+    p["rheo_model"], p["pv"], p["yp"] = rh.code, rh.plastic_viscosity_pa_s, rh.yield_point_pa
+    p["flow_index"], p["consistency"] = rh.flow_index, rh.consistency_pa_sn
+    p["block_weight"] = string.block_weight_n
+
+    mu = wb.friction_at(md_nodes)
+    element = {"ka": ka, "kt": kt, "ca": ca, "ct": ct, "ds": ds, "k_hi": k_hi, "k_lat": k_lat,
+               "w_sin": w_b * np.sin(inc)}  # fmt: skip
+    node = {"m": m, "j": jn, "cam": cam, "ctm": ctm, "grav": grav, "r": r, "mu": mu, "n_static": n_static}
+    hyd = {"h_len": np.array(h_len), "h_do": np.array(h_do), "h_dhole": np.asarray(h_dhole, dtype=float),
+           "h_top": np.array(h_top, dtype=np.int64), "h_bot": np.array(h_bot, dtype=np.int64)}  # fmt: skip
+    for d in (element, node, hyd):
+        for v in d.values():
+            v.setflags(write=False)
+    positive(o, "first axial frequency", w1a, "rad/s")
+    return DistributedModel(
+        string=string, bit=bit, wellbore=wb, rheology=rh, config=cfg, params=p, element=element, node=node,
+        hyd=hyd, md_nodes_m=md_nodes, omega1_axial=w1a, omega1_torsional=w1t,
+        wave_speed_axial=np.sqrt(ea / rho_a), wave_speed_torsional=np.sqrt(gj / rho_j),
+    )  # fmt: skip
