@@ -288,16 +288,24 @@ def write_figures(out: Path, rows: Sequence[dict], agg: Sequence[dict], ov: Sequ
     plt_close(fig)
     written.append("rop_rmse_heatmap.png")
 
-    fig, axes = plt_figure(1, 1, figsize=(7, 5))
+    # one marker + colour per observer and a legend (best first) instead of annotations, which overlap where
+    # observers cluster (the KF variants sit within a few µs and a few per cent of each other)
+    fig, axes = plt_figure(1, 1, figsize=(10, 5.5))
     ax = axes[0, 0]
-    for r in ov:
-        ax.scatter(r["median_cost_us_per_step"], r["rmse_ratio_geomean"], s=25)
-        ax.annotate(r["observer"], (r["median_cost_us_per_step"], r["rmse_ratio_geomean"]), fontsize=7)
+    markers = "osD^v<>pPX*hH"
+    for k, r in enumerate(ov):
+        ax.scatter(
+            r["median_cost_us_per_step"], r["rmse_ratio_geomean"], s=55, marker=markers[k % len(markers)],
+            color=f"C{k % 10}", edgecolors="k", linewidths=0.5, zorder=3,
+            label=f"{k + 1}. {r['observer']}{' (offline)' if r['observer'].startswith('rts') else ''}: "
+            f"{r['rmse_ratio_geomean']:.2f}×, {r['median_cost_us_per_step']:.1f} µs",
+        )  # fmt: skip
     ax.set(
         xscale="log", yscale="log", xlabel="cost [µs/step]", ylabel="ROP RMSE / best causal (geometric mean)"
     )
-    ax.set_title("Accuracy vs cost")
+    ax.set_title("Accuracy vs cost (lower left is better)")
     ax.grid(True, which="both", alpha=0.3)
+    ax.legend(loc="upper left", bbox_to_anchor=(1.02, 1.0), fontsize=8, title="ranked by accuracy")
     fig.tight_layout()
     fig.savefig(out / "accuracy_vs_cost.png", dpi=110)
     plt_close(fig)
