@@ -155,5 +155,5 @@ def test_cli_empty_replay_exit_status_and_stderr(tmp_path: Path, capsys) -> None
     sub = add_cli(parser.add_subparsers())
     ns = parser.parse_args([*args, "--allow-empty"])
     assert ns.func(ns) == 0
-    assert "no on-bottom segment" in capsys.readouterr().out
+    assert "no on-bottom segment" in capsys.readouterr().err
     assert "are empty cells (NaN) by design" in " ".join(sub.format_help().split())

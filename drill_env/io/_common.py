@@ -37,14 +37,22 @@ def find_column(names: Sequence[str], wanted: str | int, *, where: str) -> int:
         MappingError: not found or ambiguous, naming ``where`` and listing the columns.
     """
     if isinstance(wanted, int):
+        if wanted < 0:
+            raise MappingError(f"{where}: column index must be >= 0 (0-based), got {wanted}")
         if wanted >= len(names):
             raise MappingError(
                 f"{where}: column index {wanted} out of range, the file has {len(names)} columns"
             )
         return wanted
     stripped = [n.strip() for n in names]
-    if wanted.strip() in stripped:
-        return stripped.index(wanted.strip())
+    exact = [i for i, n in enumerate(stripped) if n == wanted.strip()]
+    if len(exact) > 1:
+        raise MappingError(
+            f"{where}: column {wanted!r} appears {len(exact)} times in the header (fields {exact}); "
+            "refer to the one you mean by its 0-based index or rename it in [csv] columns"
+        )
+    if exact:
+        return exact[0]
     low = [n.lower() for n in stripped]
     hits = [i for i, n in enumerate(low) if n == wanted.strip().lower()]
     if len(hits) == 1:
@@ -140,7 +148,7 @@ def resolve_mnemonics(
         real = upper[col.upper()]
         u = spec.unit if spec.unit is not None else available[real]
         try:
-            _units.base_si(u)
+            _units.base_si_affine(u)
         except ValueError as exc:
             raise LogFormatError(f"{file}: curve {real!r} for extra channel {name!r}: {exc}") from None
         out.append(Resolved(name, real, u, spec.scale, True))

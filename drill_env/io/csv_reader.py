@@ -46,7 +46,8 @@ def _read_rows(path: Path, m: LogMapping) -> tuple[list[str], list[list[str]], i
         raise LogFormatError(f"{path}: cannot be read: {exc}") from None
     with fh:
         for _ in range(spec.skip_rows):
-            fh.readline()
+            if not fh.readline():
+                break
         reader = csv.reader(fh, delimiter=spec.delimiter)
         rows: list[list[str]] = []
         blank = 0
@@ -82,18 +83,31 @@ def _read_rows(path: Path, m: LogMapping) -> tuple[list[str], list[list[str]], i
     return header, rows, ragged, blank
 
 
-def _read_aux_codes(data_path: Path, m: LogMapping, n_rows: int) -> tuple[np.ndarray, str]:
+def _aux_path(data_path: Path, m: LogMapping) -> tuple[Path, str]:
+    """The ``[rig_state] file``: relative to the mapping's folder (a user TOML), else to the data file's folder
+    (a dict or a shipped mapping); a path that leaves its folder (``..``, a symlink out) is refused."""
     spec = m.rig_state
     assert spec.file is not None
-    cands = [data_path.parent / spec.file]
-    if m.directory is not None:
-        cands.append(m.directory / spec.file)
-    aux = next((c for c in cands if c.is_file()), None)
-    if aux is None:
-        raise LogFormatError(
-            f"mapping {m.path}: [rig_state] file {spec.file!r} not found beside {data_path} "
-            f"(looked in {', '.join(str(c.parent) for c in cands)})"
-        )
+    shipped = m.directory is not None and m.directory.resolve() == mappings_dir().resolve()
+    bases = [] if m.directory is None or shipped else [(m.directory, "the mapping's folder")]
+    bases.append((data_path.parent, "the data file's folder"))
+    for base, what in bases:
+        cand = (base / spec.file).resolve()
+        if not cand.is_relative_to(base.resolve()):
+            raise MappingError(
+                f"mapping {m.path}: [rig_state] file {spec.file!r} resolves to {cand}, outside {what} {base}; refused"
+            )
+        if cand.is_file():
+            return cand, what
+    raise LogFormatError(
+        f"mapping {m.path}: [rig_state] file {spec.file!r} not found in {' or '.join(str(b) for b, _ in bases)} "
+        "(relative paths are resolved against the mapping's folder, or the data file's for a dict or shipped mapping)"
+    )
+
+
+def _read_aux_codes(data_path: Path, m: LogMapping, n_rows: int) -> tuple[np.ndarray, str]:
+    spec = m.rig_state
+    aux, what = _aux_path(data_path, m)
     try:
         lines = aux.read_text(encoding="utf-8-sig").splitlines()
     except (OSError, UnicodeDecodeError) as exc:
@@ -112,7 +126,7 @@ def _read_aux_codes(data_path: Path, m: LogMapping, n_rows: int) -> tuple[np.nda
         for ln in lines:
             f = ln.split(d)
             cells.append(f[spec.column].strip() if spec.column < len(f) else "")
-    return np.array(cells, dtype=object), str(aux)
+    return np.array(cells, dtype=object), f"{aux} (resolved against {what})"
 
 
 def load_csv(
@@ -147,6 +161,7 @@ def load_csv(
     tcol = find_column(header, m.time.column, where=f"{where}: [time] in {src}")
     raw: list[RawChannel] = []
     used = {tcol}
+    by_col: dict[int, list[str]] = {}
     for name, spec in list(m.channels.items()) + list(m.extra.items()):
         is_extra = name in m.extra
         key = f"[{'extra' if is_extra else 'channels'}.{name}]"
@@ -155,12 +170,16 @@ def load_csv(
             raise MappingError(f"{where}: {key} needs `unit` for CSV files")
         j = find_column(header, spec.column, where=f"{where}: {key} in {src}")
         used.add(j)
+        by_col.setdefault(j, []).append(name)
         raw.append(RawChannel(name, header[j], unit, np.array(cols[j], dtype=object), spec.scale, is_extra))
     rig_codes = m.rig_state.codes
     if m.rig_state.file is not None:
         codes, aux = _read_aux_codes(p, m, len(rows))
-        raw.append(RawChannel("rig_state", Path(aux).name, "", codes))
+        raw.append(RawChannel("rig_state", Path(aux.split(" (")[0]).name, "", codes))
         notes.append(f"rig-state codes from {aux}")
+    for j, names in by_col.items():
+        if len(names) > 1:
+            notes.append(f"column {header[j]!r} is mapped to several channels: {', '.join(names)}")
     unmapped = [h for j, h in enumerate(header) if j not in used]
     if unmapped:
         notes.append(f"unmapped columns: {', '.join(unmapped)}")
@@ -168,7 +187,7 @@ def load_csv(
         source=src,
         time_cells=np.array(cols[tcol], dtype=object),
         time_format=m.time.format,
-        time_unit=m.time.unit or "s",
+        time_unit=m.time.unit,
         channels=raw,
         nulls=m.nulls if m.nulls is not None else NullSpec(),
         options=m.quality,

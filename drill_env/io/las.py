@@ -124,6 +124,10 @@ def load_las(
     nulls = NullSpec((well_null,), ()) if well_null is not None else NullSpec((), ())
     if m is not None and m.nulls is not None:
         nulls = NullSpec(nulls.numbers + m.nulls.numbers, nulls.texts + m.nulls.texts)
+    # the universal -999.25 too: files that declare another NULL and write -999.25 exist
+    nulls = NullSpec(
+        nulls.numbers + tuple(x for x in NullSpec().numbers if x not in nulls.numbers), nulls.texts
+    )
 
     available = {n: units[n] for n in names if n != time_name}
     rejected: dict[str, str] = {}

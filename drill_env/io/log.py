@@ -148,6 +148,9 @@ class QualityReport:
         rejected: channel → reason, for curves found in the file but not used (e.g. a unit pint does not
             know or of the wrong dimension); such a channel is absent from the log, never guessed.
         notes: anything else worth knowing (assumed time zone, unmapped columns, ...).
+        warnings: findings that may make results silently wrong (depth channels in different units, timestamps
+            that look like a DST fall-back, many rows dropped, ...): a replay repeats them in ``summary.json``
+            ``notes`` and on stderr.
     """
 
     source: str
@@ -164,6 +167,7 @@ class QualityReport:
     channels: Mapping[str, ChannelQuality] = field(default_factory=dict)
     rejected: Mapping[str, str] = field(default_factory=dict)
     notes: tuple[str, ...] = ()
+    warnings: tuple[str, ...] = ()
 
     def __post_init__(self) -> None:
         object.__setattr__(self, "channels", types.MappingProxyType(dict(self.channels)))
@@ -217,6 +221,7 @@ class QualityReport:
             },
             "rejected": dict(self.rejected),
             "notes": list(self.notes),
+            "warnings": list(self.warnings),
         }
 
     def summary(self) -> str:
@@ -239,6 +244,7 @@ class QualityReport:
             lines.extend(f"    ! {w}" for w in q.unit_warnings)
         lines.extend(f"  rejected {c}: {why}" for c, why in self.rejected.items())
         lines.extend(f"  note: {n}" for n in self.notes)
+        lines.extend(f"  WARNING: {w}" for w in self.warnings)
         return "\n".join(lines)
 
 

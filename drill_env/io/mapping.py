@@ -58,11 +58,12 @@ shipped name (``"pdc_sample1"``) or an already-parsed dict.
 
 from __future__ import annotations
 
+import codecs
 import importlib.resources
 import sys
 from collections.abc import Mapping
 from dataclasses import dataclass, field
-from pathlib import Path
+from pathlib import Path, PurePath, PureWindowsPath
 from typing import Any
 
 from drill_env.io import units as _units
@@ -91,6 +92,11 @@ _QUALITY_KEYS = (
     "ranges",
 )
 FORMATS = ("csv", "witsml", "las")
+#: Bounds on counts a mapping may ask for (an untrusted file must not make the reader loop for hours).
+MAX_SKIP_ROWS = 1_000_000
+MAX_COLUMNS = 100_000
+MAX_NULLS = 1_000
+MAX_MAPPING_BYTES = 1_000_000
 
 
 @dataclass(frozen=True)
@@ -210,7 +216,7 @@ def _channel_spec(name: str, v: Any, where: str, key: str, *, extra: bool) -> Ch
         unit = _str(unit, where, f"{k}.unit")
         try:
             if extra:
-                _units.base_si(unit)
+                _units.base_si_affine(unit)
             else:
                 _units.channel_factor(name, unit)
         except ValueError as exc:
@@ -241,7 +247,7 @@ def parse_mapping(doc: Mapping[str, Any], where: str = "<dict>") -> LogMapping:
     match = src.get("match", ())
     if isinstance(match, str):
         match = (match,)
-    if not all(isinstance(m, str) for m in match):
+    if not isinstance(match, list | tuple) or not all(isinstance(m, str) for m in match):
         raise _err(where, "source", f"match must be a list of file-name globs, got {match!r}")
     fmt = src.get("format")
     if fmt is not None and fmt not in FORMATS:
@@ -253,7 +259,11 @@ def parse_mapping(doc: Mapping[str, Any], where: str = "<dict>") -> LogMapping:
         raise _err(where, "csv", f"header must be true or false, got {header!r}")
     columns = c.get("columns")
     if columns is not None:
-        if not isinstance(columns, list) or not all(isinstance(x, str) for x in columns) or not columns:
+        if (
+            not isinstance(columns, list)
+            or not all(isinstance(x, str) for x in columns)
+            or not 0 < len(columns) <= MAX_COLUMNS
+        ):
             raise _err(where, "csv", f"columns must be a non-empty list of names, got {columns!r}")
         if len(set(columns)) != len(columns):
             raise _err(where, "csv", "columns has duplicate names")
@@ -262,21 +272,28 @@ def parse_mapping(doc: Mapping[str, Any], where: str = "<dict>") -> LogMapping:
     if len(delim) != 1:
         raise _err(where, "csv", f"delimiter must be one character, got {delim!r}")
     skip = c.get("skip_rows", 0)
-    if isinstance(skip, bool) or not isinstance(skip, int) or skip < 0:
-        raise _err(where, "csv", f"skip_rows must be a non-negative integer, got {skip!r}")
+    if isinstance(skip, bool) or not isinstance(skip, int) or not 0 <= skip <= MAX_SKIP_ROWS:
+        raise _err(where, "csv", f"skip_rows must be an integer in [0, {MAX_SKIP_ROWS}], got {skip!r}")
     comment = c.get("comment")
     if comment is not None:
         comment = _str(comment, where, "csv.comment")
-    csv_spec = CsvSpec(
-        header, columns, delim, skip, comment, _str(c.get("encoding", "utf-8-sig"), where, "csv")
-    )
+    encoding = _str(c.get("encoding", "utf-8-sig"), where, "csv.encoding")
+    try:
+        codecs.lookup(encoding)
+    except LookupError:
+        raise _err(
+            where, "csv", f"encoding {encoding!r} is not a text encoding Python knows (e.g. utf-8, latin-1)"
+        ) from None
+    csv_spec = CsvSpec(header, columns, delim, skip, comment, encoding)
 
     time_spec = None
     if "time" in doc:
         t = _table(doc, "time", where, _TIME_KEYS)
         col = t.get("column")
-        if col is not None and (isinstance(col, bool) or not isinstance(col, str | int)):
-            raise _err(where, "time", f"column must be a name or a 0-based index, got {col!r}")
+        if col is not None and (
+            isinstance(col, bool) or not isinstance(col, str | int) or (isinstance(col, int) and col < 0)
+        ):
+            raise _err(where, "time", f"column must be a name or a 0-based index (>= 0), got {col!r}")
         tf = t.get("format")
         if tf is not None:
             tf = _str(tf, where, "time.format")
@@ -297,8 +314,8 @@ def parse_mapping(doc: Mapping[str, Any], where: str = "<dict>") -> LogMapping:
     if "nulls" in doc:
         n = _table(doc, "nulls", where, ("values",))
         vals = n.get("values", [])
-        if not isinstance(vals, list):
-            raise _err(where, "nulls", f"values must be a list, got {vals!r}")
+        if not isinstance(vals, list) or len(vals) > MAX_NULLS:
+            raise _err(where, "nulls", f"values must be a list of at most {MAX_NULLS} markers, got {vals!r}")
         try:
             nulls = NullSpec.from_values(vals, f"mapping {where}: [nulls] values")
         except ValueError as exc:
@@ -339,6 +356,14 @@ def parse_mapping(doc: Mapping[str, Any], where: str = "<dict>") -> LogMapping:
     rfile = r.get("file")
     if rfile is not None:
         rfile = _str(rfile, where, "rig_state.file")
+        pr = PurePath(rfile)
+        if pr.is_absolute() or PureWindowsPath(rfile).is_absolute() or ".." in pr.parts or not pr.parts:
+            raise _err(
+                where,
+                "rig_state",
+                f"file must be a relative path inside the mapping's folder (or, for a dict or shipped mapping, "
+                f"the data file's folder), got {rfile!r}",
+            )
         if "rig_state" in channels:
             raise _err(where, "rig_state", "give either [channels] rig_state or [rig_state] file, not both")
     if (rfile is not None or "rig_state" in channels) and codes is None:
@@ -346,7 +371,7 @@ def parse_mapping(doc: Mapping[str, Any], where: str = "<dict>") -> LogMapping:
             where, "rig_state", f"codes is required with a rig-state column or file: one of {RIG_CODE_TABLES}"
         )
     rcol = r.get("column", 0)
-    if isinstance(rcol, bool) or not isinstance(rcol, int) or rcol < 0:
+    if isinstance(rcol, bool) or not isinstance(rcol, int) or not 0 <= rcol <= MAX_COLUMNS:
         raise _err(where, "rig_state", f"column must be a 0-based index, got {rcol!r}")
     rdel = r.get("delimiter")
     if rdel is not None:
@@ -355,12 +380,20 @@ def parse_mapping(doc: Mapping[str, Any], where: str = "<dict>") -> LogMapping:
 
     q = _table(doc, "quality", where, _QUALITY_KEYS)
     if "hold_channels" in q:
-        q["hold_channels"] = tuple(q["hold_channels"])
+        hc = q["hold_channels"]
+        if not isinstance(hc, list) or not all(isinstance(x, str) for x in hc):
+            raise _err(where, "quality", f"hold_channels must be a list of channel names, got {hc!r}")
+        q["hold_channels"] = tuple(hc)
     if "ranges" in q:
         rr = q["ranges"]
         if not isinstance(rr, Mapping):
             raise _err(where, "quality", f"ranges must be a table, got {rr!r}")
-        q["ranges"] = {k: tuple(v) if isinstance(v, list) else v for k, v in rr.items()}
+        for k, v in rr.items():
+            ok = isinstance(v, list) and len(v) == 2
+            ok = ok and all(isinstance(x, int | float) and not isinstance(x, bool) for x in v)
+            if not ok:
+                raise _err(where, "quality", f"ranges.{k} must be [low, high] (two numbers), got {v!r}")
+        q["ranges"] = {k: tuple(float(x) for x in v) for k, v in rr.items()}
     try:
         quality = QualityOptions(**q)
     except (TypeError, ValueError) as exc:
@@ -396,11 +429,19 @@ def read_toml(path: Path) -> dict[str, Any]:
     """Read a TOML file; a syntax error becomes a MappingError naming the file."""
     try:
         with open(path, "rb") as fh:
-            return tomllib.load(fh)
-    except tomllib.TOMLDecodeError as exc:
-        raise MappingError(f"mapping {path}: invalid TOML: {exc}") from None
+            data = fh.read(MAX_MAPPING_BYTES + 1)
     except OSError as exc:
         raise MappingError(f"mapping {path}: cannot be read: {exc}") from None
+    if len(data) > MAX_MAPPING_BYTES:
+        raise MappingError(f"mapping {path}: larger than {MAX_MAPPING_BYTES} bytes; not a mapping file")
+    try:
+        text = data.decode("utf-8-sig")  # a UTF-8 byte-order mark (Windows editors) is not part of the TOML
+    except UnicodeDecodeError as exc:
+        raise MappingError(f"mapping {path}: not UTF-8 text: {exc}") from None
+    try:
+        return tomllib.loads(text)
+    except tomllib.TOMLDecodeError as exc:
+        raise MappingError(f"mapping {path}: invalid TOML: {exc}") from None
 
 
 def load_mapping(mapping: str | Path | Mapping[str, Any] | LogMapping) -> LogMapping:

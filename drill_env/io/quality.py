@@ -99,18 +99,23 @@ class QualityOptions:
 
     def __post_init__(self) -> None:
         o = type(self).__name__
-        if not (
+        if isinstance(self.gap_factor, bool) or not (
             isinstance(self.gap_factor, int | float)
             and self.gap_factor > 1.0
             and math.isfinite(self.gap_factor)
         ):
             raise ValueError(f"{o}.gap_factor must be a finite number > 1, got {self.gap_factor!r}")
-        if not (isinstance(self.hold_min_samples, int) and self.hold_min_samples >= 2):
-            raise ValueError(f"{o}.hold_min_samples must be an integer >= 2, got {self.hold_min_samples!r}")
+        h = self.hold_min_samples
+        if isinstance(h, bool) or not isinstance(h, int) or not 2 <= h <= 1_000_000:
+            raise ValueError(f"{o}.hold_min_samples must be an integer in [2, 1000000], got {h!r}")
+        if not isinstance(self.unit_check, bool):
+            raise ValueError(f"{o}.unit_check must be true or false, got {self.unit_check!r}")
         if self.hold_action not in ("report", "nan"):
             raise ValueError(f"{o}.hold_action must be 'report' or 'nan', got {self.hold_action!r}")
         if self.non_monotonic not in ("sort", "drop"):
             raise ValueError(f"{o}.non_monotonic must be 'sort' or 'drop', got {self.non_monotonic!r}")
+        if isinstance(self.hold_channels, str) or not isinstance(self.hold_channels, tuple | list):
+            raise ValueError(f"{o}.hold_channels must be a list of channel names, got {self.hold_channels!r}")
         for c in self.hold_channels:
             if c not in CANONICAL_CHANNELS:
                 raise ValueError(f"{o}.hold_channels: unknown channel {c!r}")
@@ -229,17 +234,48 @@ def _parse_iso(text: str) -> _dt.datetime:
     return _dt.datetime.fromisoformat(s)
 
 
+#: Plausible window of absolute times, Unix seconds (1900-01-01 .. 2100-01-01 UTC). # [s]
+EPOCH_WINDOW_S = (-2208988800.0, 4102444800.0)
+
+
+def _epoch_window(v: np.ndarray, notes: list[str], unit: str | None) -> np.ndarray:
+    """Absolute times outside :data:`EPOCH_WINDOW_S` become NaN (bad time, with a note); times that are all
+    outside but fit as milliseconds are refused with the hint."""
+    lo, hi = EPOCH_WINDOW_S
+    fin = np.isfinite(v)
+    with np.errstate(invalid="ignore"):
+        out = fin & ((v < lo) | (v > hi))
+    if not out.any():
+        return v
+    from drill_env.io.log import LogFormatError
+
+    if out.sum() > 0.5 * fin.sum():
+        med = float(np.median(v[fin]))
+        for name, k in (("ms", 1e-3), ("us", 1e-6), ("ns", 1e-9)):
+            if lo <= med * k <= hi:
+                raise LogFormatError(
+                    f"absolute times look like epoch {name}, not seconds (median {med:.6g}"
+                    + (f" with [time] unit {unit!r}" if unit else "")
+                    + f'): set [time] unit = "{name}" in the mapping'
+                )
+    v = np.where(out, np.nan, v)
+    notes.append(f"{int(out.sum())} timestamps outside 1900..2100 treated as bad time (dropped)")
+    return v
+
+
 def parse_time(cells: Any, fmt: str | None, unit: str | None = "s") -> tuple[np.ndarray, bool, list[str]]:
     """Parse the time column.
 
     Args:
         cells: raw time cells (strings or numbers).
         fmt: ``None`` for relative numeric time in ``unit``; ``"iso"`` for ISO 8601 (``Z`` accepted);
-            ``"epoch"`` for Unix seconds; otherwise a ``datetime.strptime`` format.
-        unit: unit of relative numeric time (``"s"``, ``"min"``, ``"ms"``, ...), converted with pint.
+            ``"epoch"`` for Unix time in ``unit`` (default seconds; ``"ms"`` for milliseconds); otherwise a
+            ``datetime.strptime`` format.
+        unit: unit of relative numeric time or of epoch time (``"s"``, ``"min"``, ``"ms"``, ...), through pint.
 
     Returns:
-        ``(t, absolute, notes)``: seconds (Unix epoch if ``absolute``), NaN where unparseable.
+        ``(t, absolute, notes)``: seconds (Unix epoch if ``absolute``), NaN where unparseable or implausible
+        (absolute times outside 1900..2100).
     """
     notes: list[str] = []
     arr = np.asarray(cells)
@@ -252,9 +288,9 @@ def parse_time(cells: Any, fmt: str | None, unit: str | None = "s") -> tuple[np.
             ok = s != ""
             v[ok], _ = _to_float_array(s[ok])
         v[~np.isfinite(v)] = np.nan
-        if fmt == "epoch":
-            return v, True, notes
         f = _units.conversion_factor(unit or "s", "s")
+        if fmt == "epoch":
+            return _epoch_window(v * f, notes, unit), True, notes
         return v * f, False, notes
     out = np.full(arr.shape, np.nan)
     naive = 0
@@ -265,15 +301,31 @@ def parse_time(cells: Any, fmt: str | None, unit: str | None = "s") -> tuple[np.
             continue
         try:
             d = _parse_iso(c) if fmt == "iso" else _dt.datetime.strptime(c, fmt)
-        except ValueError:
+            if d.tzinfo is None:
+                naive += 1
+                d = d.replace(tzinfo=_dt.timezone.utc)
+            out[i] = d.timestamp()
+        except (ValueError, OverflowError, OSError):  # one malformed cell is one bad row, not a bad file
             continue
-        if d.tzinfo is None:
-            naive += 1
-            d = d.replace(tzinfo=_dt.timezone.utc)
-        out[i] = d.timestamp()
     if naive:
         notes.append(f"{naive} timestamps had no time zone; UTC assumed")
-    return out, True, notes
+    return _epoch_window(out, notes, None), True, notes
+
+
+def dst_warning(t_abs: np.ndarray, n_naive: int) -> str:
+    """A warning when naive timestamps go back by about one hour (a DST fall-back in local time), else ``""``."""
+    if n_naive == 0:
+        return ""
+    fin = t_abs[np.isfinite(t_abs)]
+    if fin.size < 2:
+        return ""
+    back = np.flatnonzero((np.diff(fin) < -3000.0) & (np.diff(fin) > -4200.0))
+    if back.size == 0:
+        return ""
+    return (
+        f"timestamps without a time zone go back by about 1 h ({back.size} times, first after row {int(back[0])}): "
+        "a daylight-saving fall-back in local time? Sorting interleaves the repeated hour; give the UTC offset"
+    )
 
 
 @dataclass(frozen=True)
@@ -286,8 +338,36 @@ class TimeRepair:
     n_duplicate_time: int
 
 
+def _longest_ordered(tv: np.ndarray) -> np.ndarray:
+    """Boolean mask of a longest non-decreasing subsequence of ``tv`` (patience sorting, O(n log n))."""
+    import bisect
+
+    tails: list[float] = []
+    tail_idx: list[int] = []
+    prev = np.full(tv.size, -1, dtype=np.int64)
+    for i, x in enumerate(tv.tolist()):
+        k = bisect.bisect_right(tails, x)
+        if k == len(tails):
+            tails.append(x)
+            tail_idx.append(i)
+        else:
+            tails[k] = x
+            tail_idx[k] = i
+        prev[i] = tail_idx[k - 1] if k > 0 else -1
+    keep = np.zeros(tv.size, bool)
+    j = tail_idx[-1] if tail_idx else -1
+    while j >= 0:
+        keep[j] = True
+        j = int(prev[j])
+    return keep
+
+
 def repair_time(t: np.ndarray, non_monotonic: str = "sort") -> TimeRepair:
-    """Drop rows without time, sort or drop rows going back in time, drop repeated timestamps (keep first)."""
+    """Drop rows without time, sort or drop rows out of order, drop repeated timestamps (keep first).
+
+    ``"drop"`` removes the fewest rows that leave the rest in time order (a longest ordered subsequence), so one
+    far-future timestamp costs one row, not every row after it.
+    """
     t = np.asarray(t, dtype=np.float64)
     idx = np.flatnonzero(np.isfinite(t))
     n_bad = int(t.size - idx.size)
@@ -296,11 +376,14 @@ def repair_time(t: np.ndarray, non_monotonic: str = "sort") -> TimeRepair:
     if tv.size > 1:
         runmax = np.maximum.accumulate(tv)
         ooo = np.concatenate([[False], tv[1:] < runmax[:-1]])
-        n_ooo = int(ooo.sum())
-        if n_ooo:
+        if ooo.any():
             if non_monotonic == "drop":
-                idx, tv = idx[~ooo], tv[~ooo]
+                # on the reversed, negated times: among the longest ordered subsets, the one keeping earlier rows
+                keep = _longest_ordered(-tv[::-1])[::-1]
+                n_ooo = int((~keep).sum())
+                idx, tv = idx[keep], tv[keep]
             else:
+                n_ooo = int(ooo.sum())
                 order = np.argsort(tv, kind="stable")
                 idx, tv = idx[order], tv[order]
     dup = np.concatenate([[False], tv[1:] == tv[:-1]]) if tv.size > 1 else np.zeros(tv.size, bool)
@@ -347,6 +430,32 @@ def hole_depth_decreases(time_s: np.ndarray, hole_depth_m: np.ndarray, min_drop_
         f"hole_depth decreases {drops.size} times by more than {min_drop_m:g} m (largest {-d[k]:.1f} m at "
         f"t = {time_s[ok[k + 1]]:.0f} s): a sidetrack or a depth reset? Kept as read"
     )
+
+
+def depth_units_mismatch(hole_depth_m: np.ndarray, bit_depth_m: np.ndarray) -> str:
+    """A warning when hole and bit depth differ by about the ft/m factor (one is in the wrong unit), else ``""``.
+
+    Compares the 95th percentiles: the bit reaches the bottom of the hole at some point of a drilling log, so the
+    two agree within a few per cent unless one was read in the wrong unit.
+    """
+    h, b = hole_depth_m[np.isfinite(hole_depth_m)], bit_depth_m[np.isfinite(bit_depth_m)]
+    if h.size < 10 or b.size < 10:
+        return ""
+    ph, pb = float(np.percentile(h, 95)), float(np.percentile(b, 95))
+    if ph <= 0.0 or pb <= 0.0:
+        return ""
+    r = ph / pb
+    ft = 1.0 / 0.3048
+    for k, what in (
+        (ft, "bit depth in ft read as m, or hole depth"),
+        (1.0 / ft, "hole depth in ft read as m, or bit depth"),
+    ):
+        if abs(r / k - 1.0) < 0.05:
+            return (
+                f"hole depth and bit depth differ by a factor {r:.3f} (95th percentiles {ph:.1f} m and {pb:.1f} m): "
+                f"{what} in m read as ft? Check the units in the mapping"
+            )
+    return ""
 
 
 def _longest_nan_s(t: np.ndarray, v: np.ndarray) -> float:
@@ -399,8 +508,8 @@ def _clean_channel(
     raw_codes: np.ndarray | None = None
     rng = (-math.inf, math.inf)
     if raw.extra:
-        f, label = _units.base_si(raw.unit)
-        v = v * raw.scale * f
+        f, off, label = _units.base_si_affine(raw.unit)
+        v = v * raw.scale * f + off
     elif raw.channel == "rig_state":
         table = rig_codes or "rigstate"
         if table not in RIG_CODE_TABLES:
@@ -496,7 +605,15 @@ def assemble_log(
             raise LogFormatError(
                 f"{source}: channel {raw.channel!r} has {len(raw.cells)} rows, time has {n_rows}"
             )
-    t_abs, absolute, tnotes = parse_time(time_cells, time_format, time_unit)
+    try:
+        t_abs, absolute, tnotes = parse_time(time_cells, time_format, time_unit)
+    except LogFormatError as exc:
+        raise LogFormatError(f"{source}: {exc}") from None
+    warnings: list[str] = []
+    naive = any("had no time zone" in n for n in tnotes)
+    dst = dst_warning(t_abs, int(naive))
+    if dst:
+        warnings.append(dst)
     rep = repair_time(t_abs, opts.non_monotonic)
     if rep.keep.size == 0:
         raise LogFormatError(
@@ -528,6 +645,16 @@ def assemble_log(
         dnote = hole_depth_decreases(time_s, chans["hole_depth"])
         if dnote:
             tnotes.append(dnote)
+    if "hole_depth" in chans and "bit_depth" in chans:
+        w = depth_units_mismatch(chans["hole_depth"], chans["bit_depth"])
+        if w:
+            warnings.append(w)
+    n_lost = n_rows - int(rep.keep.size)
+    if n_lost > 0.1 * n_rows:
+        warnings.append(
+            f"{n_lost} of {n_rows} rows dropped by the time repair (bad time {rep.n_bad_time}, out of order "
+            f"{rep.n_out_of_order} [{opts.non_monotonic}], duplicate time {rep.n_duplicate_time})"
+        )
     report = QualityReport(
         source=source,
         n_rows_read=n_rows,
@@ -543,6 +670,7 @@ def assemble_log(
         channels=cq,
         rejected=dict(rejected or {}),
         notes=tuple(notes) + tuple(tnotes),
+        warnings=tuple(warnings),
     )
     return DrillingLog(
         time_s=time_s,

@@ -70,6 +70,9 @@ UNIT_ALIASES: dict[str, str] = {
     "ft": "foot",
     "feet": "foot",
     "in": "inch",
+    "f": "foot",  # LAS 2.0 writes feet as F (pint would read farad)
+    "usft": "survey_foot",  # US survey foot (pint would read micro-survey-foot)
+    "ftus": "survey_foot",
     # force
     "n": "newton",
     "kn": "kilonewton",
@@ -79,6 +82,8 @@ UNIT_ALIASES: dict[str, str] = {
     "klbf": "1000 * pound_force",
     "kip": "1000 * pound_force",
     "kips": "1000 * pound_force",
+    "klb": "1000 * pound_force",  # LAS hook load / WOB "KLB": kilo-pound force
+    "klbs": "1000 * pound_force",
     "kgf": "kilogram_force",
     "kkgf": "1000 * kilogram_force",
     "tonf": "1000 * kilogram_force",
@@ -101,6 +106,12 @@ UNIT_ALIASES: dict[str, str] = {
     "kft·lbf": "1000 * foot * pound_force",
     "klbf.ft": "1000 * foot * pound_force",
     "klbf-ft": "1000 * foot * pound_force",
+    "ft.lb": "foot * pound_force",  # LAS torque "FT.LB"
+    "ft-lb": "foot * pound_force",
+    "lb.ft": "foot * pound_force",
+    "lb-ft": "foot * pound_force",
+    "kft.lb": "1000 * foot * pound_force",
+    "kft-lb": "1000 * foot * pound_force",
     # speed
     "m/h": "meter / hour",
     "m/hr": "meter / hour",
@@ -139,6 +150,8 @@ UNIT_ALIASES: dict[str, str] = {
     "l/s": "liter / second",
     "gpm": "gallon / minute",
     "galus/min": "gallon / minute",
+    "usgal/min": "gallon / minute",
+    "usgpm": "gallon / minute",
     "bbl/min": "oil_barrel / minute",
     # angle
     "deg": "degree",
@@ -158,6 +171,67 @@ UNIT_ALIASES: dict[str, str] = {
 }
 
 _ROTARY_CHANNELS = frozenset({"rpm"})
+
+#: Unit names inside longer expressions that pint would misread (matched case-insensitively, whole names).
+TOKEN_ALIASES: dict[str, str] = {
+    "usft": "survey_foot",
+    "ftus": "survey_foot",
+    "usgal": "gallon",
+    "galus": "gallon",
+    "klb": "kip",
+    "klbf": "kip",
+}
+
+#: Limits of the unit grammar (an untrusted file must not hand pint an expression that never returns).
+MAX_UNIT_CHARS = 64
+MAX_UNIT_TOKENS = 40
+MAX_EXPONENT = 12
+_TOKEN = re.compile(
+    r"\s*(?:(?P<num>\d+(?:\.\d*)?(?:[eE][+-]?\d{1,2})?)|(?P<name>[A-Za-z_°µμΩ%][A-Za-z_0-9°µμΩ]*)"
+    r"|(?P<pow>(?:\*\*|\^)\s*[+-]?)|(?P<op>[*/()]))"
+)
+
+
+def check_grammar(expr: str, text: str) -> None:
+    """Accept only products and quotients of unit names and plain numbers, with small integer exponents.
+
+    ``name (** | ^) [+-]int`` with |int| <= :data:`MAX_EXPONENT`, at most one exponent per factor (no towers such as
+    ``ft**9**9**9`` or ``10^10^9``), numbers of at most 12 significant characters, parentheses nested 3 deep.
+
+    Raises:
+        ValueError: naming the unit string and what is not allowed.
+    """
+    bad = f"unit {text!r} is not a unit expression this reader accepts"
+    if len(expr) > MAX_UNIT_CHARS:
+        raise ValueError(f"{bad}: longer than {MAX_UNIT_CHARS} characters")
+    pos, tokens, depth = 0, [], 0
+    while pos < len(expr):
+        m = _TOKEN.match(expr, pos)
+        if m is None or m.end() == pos:
+            if expr[pos:].strip() == "":
+                break
+            raise ValueError(f"{bad}: unexpected {expr[pos : pos + 8]!r}")
+        pos = m.end()
+        kind = m.lastgroup or ""
+        tokens.append((kind, m.group(kind)))
+        if len(tokens) > MAX_UNIT_TOKENS:
+            raise ValueError(f"{bad}: more than {MAX_UNIT_TOKENS} tokens")
+    for i, (kind, val) in enumerate(tokens):
+        if kind == "op" and val == "(":
+            depth += 1
+            if depth > 3:
+                raise ValueError(f"{bad}: parentheses nested deeper than 3")
+        elif kind == "op" and val == ")":
+            depth -= 1
+        elif kind == "num" and len(val) > 12:
+            raise ValueError(f"{bad}: number {val!r} too long")
+        elif kind == "pow":
+            nxt = tokens[i + 1] if i + 1 < len(tokens) else ("", "")
+            if nxt[0] != "num" or not nxt[1].isdigit() or int(nxt[1]) > MAX_EXPONENT:
+                raise ValueError(f"{bad}: an exponent must be an integer 0..{MAX_EXPONENT}")
+            after = tokens[i + 2] if i + 2 < len(tokens) else ("", "")
+            if after[0] == "pow":
+                raise ValueError(f"{bad}: chained exponents (a tower such as x**a**b)")
 
 
 @functools.lru_cache(maxsize=1)
@@ -182,7 +256,7 @@ def _normalise(text: str) -> str:
     s = re.sub(r"(?<=[A-Za-z])[.\-](?=[A-Za-z])", "*", s)  # product written with '.' or '-'
     s = re.sub(r"(?<=[A-Za-z])(\d+)", r"**\1", s)  # m3 → m**3 (a digit right after a name is an exponent)
     s = re.sub(r"\b(h|hr|hrs)\b", "hour", s)  # pint reads a bare 'h' as Planck's constant in older versions
-    return s
+    return re.sub(r"[A-Za-z_]+", lambda m: TOKEN_ALIASES.get(m.group(0).lower(), m.group(0)), s)
 
 
 @functools.lru_cache(maxsize=512)
@@ -194,6 +268,7 @@ def _parse_cached(text: str) -> Any:
         expr = UNIT_ALIASES[text.strip().lower()]
     else:
         expr = _normalise(text)
+        check_grammar(expr, text)  # before pint: untrusted text must not be able to hang it
     if expr == "dimensionless":
         return ureg.Quantity(1.0, "")
     try:
@@ -204,7 +279,10 @@ def _parse_cached(text: str) -> Any:
         raise ValueError(f"unknown unit {text!r} (tried pint expression {expr!r})") from exc
     if not hasattr(q, "units") or str(q.units) == "dimensionless":
         raise ValueError(f"unit {text!r} is a bare number, not a unit")
-    return q * 1.0
+    try:
+        return q * 1.0
+    except Exception:  # an offset unit (degC, degF): no multiplication, see base_si_affine
+        return ureg.Quantity(1.0, q.units)
 
 
 def parse_unit(text: str) -> Any:
@@ -315,6 +393,8 @@ def base_si(unit: str) -> tuple[float, str]:
     """
     q = parse_unit(unit)
     ureg = unit_registry()
+    if _is_offset(q):
+        raise ValueError(f"unit {unit!r} has an offset (a temperature scale): use base_si_affine")
     if q.dimensionless:
         if _has_angle(q):
             return float(q.to("radian").magnitude), "rad"
@@ -326,6 +406,30 @@ def base_si(unit: str) -> tuple[float, str]:
             return float(q.to(target).magnitude), label
     b = q.to_base_units()
     return float(b.magnitude), f"{b.units:~}".replace(" ", "")
+
+
+def _is_offset(q: Any) -> bool:
+    try:
+        q * 1.0
+    except Exception:
+        return True
+    return False
+
+
+def base_si_affine(unit: str) -> tuple[float, float, str]:
+    """``(factor, offset, label)`` with SI = raw · factor + offset, for extra channels.
+
+    Like :func:`base_si` (offset 0) but also for temperature scales: ``"degC"`` → ``(1, 273.15, "K")``,
+    ``"degF"`` → ``(5/9, 255.37…, "K")``.
+    """
+    q = parse_unit(unit)
+    if not _is_offset(q):
+        f, label = base_si(unit)
+        return f, 0.0, label
+    ureg = unit_registry()
+    zero = float(ureg.Quantity(0.0, q.units).to("kelvin").magnitude)
+    one = float(ureg.Quantity(1.0, q.units).to("kelvin").magnitude)
+    return one - zero, zero, "K"
 
 
 def rad_per_s_to_rpm(omega_rad_per_s: np.ndarray | float) -> np.ndarray | float:

@@ -1,4 +1,8 @@
-"""Reader for WITSML 1.4.1.1 ``log`` objects (time-indexed) with :mod:`xml.etree.ElementTree`.
+"""Reader for WITSML 1.4.1.1 ``log`` objects (time-indexed), parsed with a hardened XML parser.
+
+Files come from elsewhere, so the XML is parsed with ``defusedxml`` (extra ``logs``): document type declarations,
+entity declarations (entity-expansion "billion laughs") and external entities are refused. Without defusedxml a
+file holding ``<!DOCTYPE`` or ``<!ENTITY`` is refused before :mod:`xml.etree.ElementTree` sees it.
 
 The file is a ``<logs xmlns="http://www.witsml.org/schemas/1series" version="1.4.1.1">`` document holding one
 or more ``<log>`` elements (a bare ``<log>`` root and a missing namespace are accepted too). Per log:
@@ -8,7 +12,7 @@ or more ``<log>`` elements (a bare ``<log>`` root and a missing namespace are ac
 * Columns follow ``<logData><mnemonicList>``; units come from ``<logCurveInfo><unit>`` of each mnemonic, else
   ``<unitList>``. Rows are the comma-separated ``<data>`` elements; empty fields are empty cells.
 * The null marker is the log's ``<nullValue>`` (a curve's own ``<nullValue>`` wins for that curve), plus any
-  ``[nulls] values`` of a mapping.
+  ``[nulls] values`` of a mapping, plus the universal −999.25 (files that declare −9999 and write −999.25 exist).
 * Mnemonics are mapped to canonical channels with the default table ``mappings/witsml_default.toml`` (e.g.
   ``HKLD`` → hookload, ``SURF_RPM`` in c/s → rpm in rad/s, ``BLOCKCOMP`` → block position,
   ``RigActivityCode`` → rig_state with the Volve code table), overridable by a mapping or ``mnemonics=``.
@@ -58,6 +62,33 @@ def _null_spec(text: str | None, where: str) -> NullSpec | None:
         return NullSpec((), (text.strip().lower(),))
 
 
+def _parse_xml(p: Path, src: str) -> ET.Element:
+    try:
+        import defusedxml.ElementTree as safe_et
+    except ImportError:  # pragma: no cover - defusedxml is in the `logs` extra
+        safe_et = None
+    try:
+        if safe_et is not None:
+            return safe_et.parse(p, forbid_dtd=True).getroot()
+        data = p.read_bytes()
+        if b"<!DOCTYPE" in data or b"<!ENTITY" in data:
+            raise LogFormatError(
+                f"{src}: XML with a DOCTYPE or ENTITY declaration refused (install defusedxml)"
+            )
+        return ET.fromstring(data)
+    except ET.ParseError as exc:
+        raise LogFormatError(f"{src}: not well-formed XML: {exc}") from None
+    except OSError as exc:
+        raise LogFormatError(f"{src}: cannot be read: {exc}") from None
+    except ValueError as exc:  # defusedxml: DTDForbidden, EntitiesForbidden, ExternalReferenceForbidden
+        if isinstance(exc, LogFormatError):
+            raise
+        raise LogFormatError(
+            f"{src}: XML refused by the hardened parser ({type(exc).__name__}: {exc}); a WITSML log needs no "
+            "DOCTYPE or entity declarations"
+        ) from None
+
+
 def load_witsml(
     path: str | Path,
     mapping: str | Path | Mapping[str, Any] | LogMapping | None = None,
@@ -81,12 +112,7 @@ def load_witsml(
     p = Path(path)
     src = str(p)
     m = load_mapping(mapping) if mapping is not None else None
-    try:
-        root = ET.parse(p).getroot()
-    except ET.ParseError as exc:
-        raise LogFormatError(f"{src}: not well-formed XML: {exc}") from None
-    except OSError as exc:
-        raise LogFormatError(f"{src}: cannot be read: {exc}") from None
+    root = _parse_xml(p, src)
     notes: list[str] = []
     ns = root.tag[1:].split("}")[0] if root.tag.startswith("{") else ""
     if ns and ns != WITSML_1_SERIES_NS:
@@ -173,7 +199,7 @@ def load_witsml(
     unmapped = [n for n in names if n not in used]
     if unmapped:
         notes.append(f"unmapped mnemonics: {', '.join(unmapped)}")
-    nulls = _merge_nulls(file_null, m) or NullSpec()
+    nulls = _merge_nulls(file_null, m)
     if index_type == "date time":
         tfmt, tunit = "iso", None
     else:
@@ -196,9 +222,10 @@ def load_witsml(
     )
 
 
-def _merge_nulls(base: NullSpec | None, m: LogMapping | None) -> NullSpec | None:
-    if m is None or m.nulls is None:
-        return base
-    if base is None:
-        return m.nulls
-    return NullSpec(base.numbers + m.nulls.numbers, base.texts + m.nulls.texts)
+def _merge_nulls(base: NullSpec | None, m: LogMapping | None) -> NullSpec:
+    """The declared null marker, the mapping's, and the universal −999.25."""
+    out = base or NullSpec((), ())
+    if m is not None and m.nulls is not None:
+        out = NullSpec(out.numbers + m.nulls.numbers, out.texts + m.nulls.texts)
+    default = NullSpec().numbers
+    return NullSpec(out.numbers + tuple(x for x in default if x not in out.numbers), out.texts)

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import argparse
+import sys
 
 from drill_env.replay.options import DYN_MODES, GATINGS, RIG_SOURCES
 
@@ -49,8 +50,8 @@ def _run(args: argparse.Namespace) -> int:
             f"  segments >= {a['min_duration_s']:g} s: estimate {a['rop_est_m_per_h']:.2f} m/h vs depth progress "
             f"{a['rop_progress_m_per_h']:.2f} m/h (ratio {a['ratio_est_to_progress']:.3f})"
         )
-    for n in s["notes"]:
-        print(f"  note: {n}")
+    for n in s["notes"]:  # fallbacks used, warnings, an empty replay accepted with --allow-empty
+        print(f"drill-env replay: note: {n}", file=sys.stderr)
     print(f"  written to {res.out_dir}: {', '.join(p.name for p in res.files.values())}")
     return 0
 

@@ -17,7 +17,7 @@ from drill_env.io.rigstate import RigState, mask_segments
 from drill_env.physics.depth import corrected_md, md_tilde
 from drill_env.replay import observers as _obs
 from drill_env.replay.diagnose import EmptyReplayError, explain_empty
-from drill_env.replay.options import ReplayOptions, merge
+from drill_env.replay.options import MAX_DT_S, ReplayOptions, merge
 from drill_env.replay.segments import SEGMENT_COLUMNS, agreement, segment_rows
 from drill_env.replay.writers import write_columns, write_json, write_rows
 from drill_env.units import M_PER_H
@@ -105,11 +105,19 @@ def replay_log(
         raise ValueError(f"{log.source or 'log'}: replay needs at least 2 samples, got {log.n_samples}")
     rules = opts.rules
     out = Path(out_dir)
-    out.mkdir(parents=True, exist_ok=True)
+    if out.exists() and not out.is_dir():
+        raise ValueError(f"replay: output folder {out} exists and is not a folder; give another --out")
     ea = float(opts.ea_n) if opts.ea_n is not None else pipe_ea_n()
     dt = float(opts.dt_s) if opts.dt_s is not None else float(log.quality.median_dt_s)
     if not (np.isfinite(dt) and dt > 0):
         raise ValueError(f"replay: sampling interval {dt!r} s is not a positive number")
+    if dt > MAX_DT_S:
+        raise ValueError(
+            f"{log.source or 'log'}: sampled every {dt:g} s (median); the observers step at most every "
+            f"{MAX_DT_S:g} s: pass dt_s={MAX_DT_S:g} (--dt {MAX_DT_S:g}), the filter then predicts through the "
+            "slots without a sample"
+        )
+    out.mkdir(parents=True, exist_ok=True)
     _obs.check_observer(opts.observer, dt)  # fail early, before any work
 
     codes = log.get("rig_state")
@@ -137,7 +145,9 @@ def replay_log(
         seg_id[s.start_index : s.stop_index] = k
 
     md, md_source, md_absolute, md_notes = measured_depth(log, states, rules)
-    notes = fallback_notes + md_notes
+    # findings of the reader that can make a result silently wrong come first (also printed on stderr by the CLI)
+    notes = [f"warning: {w}" for w in (*log.quality.warnings, *log.quality.unit_warnings)]
+    notes += fallback_notes + md_notes
     y2, dyn_used, n_y2_filled = dynamic_elongation(
         log, md if md_absolute else None, segments, opts.dyn_elongation, opts.dyn_ref_window_s, ea
     )

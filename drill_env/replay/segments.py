@@ -80,11 +80,17 @@ def segment_rows(
     return rows
 
 
+def _ratio(a: float, b: float) -> float:
+    """a / b, NaN when b is 0 (segments without depth progress: a frozen depth channel, a wrong unit)."""
+    return a / b if b != 0.0 else float("nan")
+
+
 def agreement(rows: Sequence[Mapping[str, Any]], min_duration_s: float = 0.0) -> dict[str, Any]:
     """Duration-weighted mean ROP of the estimate, the progress and the log over segments ≥ ``min_duration_s``.
 
-    Returns the three weighted means [m/h], the ratio estimate/progress, the median of the per-segment relative
-    difference |est − progress|/progress, and how many segments were compared.
+    Returns the three weighted means [m/h], the ratio estimate/progress (NaN when the segments show no depth
+    progress at all), the median of the per-segment relative difference |est − progress|/progress over segments
+    progressing faster than 0.5 m/h, and how many segments were compared.
     """
     sel = [
         r
@@ -104,12 +110,14 @@ def agreement(rows: Sequence[Mapping[str, Any]], min_duration_s: float = 0.0) ->
     out["duration_s"] = float(w.sum())
     out["rop_est_m_per_h"] = float(np.sum(w * est) / w.sum())
     out["rop_progress_m_per_h"] = float(np.sum(w * prog) / w.sum())
-    out["ratio_est_to_progress"] = out["rop_est_m_per_h"] / out["rop_progress_m_per_h"]
+    out["ratio_est_to_progress"] = _ratio(out["rop_est_m_per_h"], out["rop_progress_m_per_h"])
     pos = prog > 0.5
     if pos.any():
         out["median_rel_diff"] = float(np.median(np.abs(est[pos] - prog[pos]) / prog[pos]))
     ok = np.isfinite(log)
     if ok.any():
         out["rop_log_m_per_h"] = float(np.sum(w[ok] * log[ok]) / w[ok].sum())
-        out["ratio_log_to_progress"] = out["rop_log_m_per_h"] / float(np.sum(w[ok] * prog[ok]) / w[ok].sum())
+        out["ratio_log_to_progress"] = _ratio(
+            out["rop_log_m_per_h"], float(np.sum(w[ok] * prog[ok]) / w[ok].sum())
+        )
     return out

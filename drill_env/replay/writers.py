@@ -10,7 +10,7 @@ from typing import Any
 
 import numpy as np
 
-__all__ = ["json_default", "write_columns", "write_json", "write_rows"]
+__all__ = ["json_default", "strict", "write_columns", "write_json", "write_rows"]
 
 
 def json_default(o: Any) -> Any:
@@ -54,6 +54,20 @@ def write_rows(path: Path, names: Sequence[str], rows: Sequence[Mapping[str, Any
         w.writerows([_cell(r[n]) for n in names] for r in rows)
 
 
+def strict(obj: Any) -> Any:
+    """``obj`` with every NaN or infinite float (also NumPy scalars) replaced by None (JSON ``null``)."""
+    if isinstance(obj, dict):
+        return {k: strict(v) for k, v in obj.items()}
+    if isinstance(obj, list | tuple):
+        return [strict(v) for v in obj]
+    if isinstance(obj, np.generic):
+        obj = obj.item()
+    if isinstance(obj, float) and not np.isfinite(obj):
+        return None
+    return obj
+
+
 def write_json(path: Path, obj: Any) -> None:
-    """``obj`` as indented JSON."""
-    path.write_text(json.dumps(obj, indent=2, default=json_default), encoding="utf-8")
+    """``obj`` as indented strict JSON: NaN and ±inf become ``null`` (no ``NaN``/``Infinity`` literals)."""
+    text = json.dumps(strict(obj), indent=2, default=json_default, allow_nan=False)
+    path.write_text(text, encoding="utf-8")
