@@ -120,6 +120,27 @@ def t_interval(x: np.ndarray, level: float = 0.95) -> tuple[float, float]:
     return m, half
 
 
+def bootstrap_interval(
+    x: np.ndarray, level: float = 0.95, n_boot: int = 2000, seed: int = 0
+) -> tuple[float, float, float]:
+    """Mean and the percentile-bootstrap interval (lo, hi) of the mean over seeds.
+
+    Used for the figures: unlike the t-interval it stays inside the range of the data (so inside the physical
+    range: no negative ROP or stick-slip time), which matters with few seeds (t = 12.7 at n = 2).
+    """
+    x = np.asarray(x, dtype=np.float64)
+    x = x[np.isfinite(x)]
+    if x.size == 0:
+        return math.nan, math.nan, math.nan
+    m = float(x.mean())
+    if x.size < 2:
+        return m, m, m
+    rng = np.random.default_rng(seed)
+    means = x[rng.integers(0, x.size, size=(n_boot, x.size))].mean(axis=1)
+    lo, hi = np.quantile(means, [0.5 - level / 2.0, 0.5 + level / 2.0])
+    return m, float(lo), float(hi)
+
+
 def run_episodes(
     agent: Any,
     env_id: str,
@@ -352,23 +373,36 @@ def _figures(out: Path, rows: Sequence[dict[str, Any]], results: Sequence[AgentR
 
     labels = [r["agent"] for r in rows]
     x = np.arange(len(rows))
-    fig, axes = plt_figure(1, 2, figsize=(13, 4.5))
+    n = len(results[0].per_episode["seed"]) if results else 0
+
+    def bars(key: str, scale: float = 1.0) -> tuple[list[float], np.ndarray]:
+        ci = [bootstrap_interval(scale * res.per_episode[key]) for res in results]
+        means = [c[0] for c in ci]
+        err = np.array([[c[0] - c[1] for c in ci], [c[2] - c[0] for c in ci]])
+        return means, err
+
+    fig, axes = plt_figure(1, 2, figsize=(13, 4.8))
     ax = axes[0, 0]
     for off, key, name in ((-0.2, "rop_true_m_per_h", "true"), (0.2, "rop_est_m_per_h", "estimated")):
-        ax.bar(x + off, [r[key] for r in rows], 0.4, yerr=[np.nan_to_num(r[f"{key}_ci95"]) for r in rows],
-               capsize=3, label=name)  # fmt: skip
-    ax.set(ylabel="footage rate [m/h]", title="mean ROP over the episode (95 % CI)")
+        means, err = bars(key)
+        ax.bar(x + off, means, 0.4, yerr=err, capsize=3, label=name)
+    ax.set(ylabel="footage rate [m/h]", title=f"mean ROP over the episode, n = {n} seeds")
     ax.set_xticks(x, labels, rotation=30, ha="right")
     ax.legend()
     ax = axes[0, 1]
-    ax.bar(x, [100 * r["stick_slip_fraction"] for r in rows],
-           yerr=[100 * np.nan_to_num(r["stick_slip_fraction_ci95"]) for r in rows], capsize=3, color="C3")  # fmt: skip
-    ax.set(ylabel="stick-slip time [%]", title=f"steps with stick-slip severity > {SSI_THRESHOLD}")
+    means, err = bars("stick_slip_fraction", 100.0)
+    ax.bar(x, means, yerr=err, capsize=3, color="C3")
+    ax.set(
+        ylabel="stick-slip time [%]", title=f"steps with stick-slip severity > {SSI_THRESHOLD}, n = {n} seeds"
+    )
     ax.set_xticks(x, labels, rotation=30, ha="right")
-    fig.tight_layout()
+    fig.text(0.5, 0.005, f"bars: mean over {n} held-out seeds; whiskers: 95 % percentile-bootstrap interval of "
+             "the mean (stays in the physical range; the tables give t-intervals)", ha="center", fontsize=8)  # fmt: skip
+    fig.tight_layout(rect=(0.0, 0.04, 1.0, 1.0))
     fig.savefig(out / "rop_bars.png", dpi=110)
     plt_close(fig)
 
+    seeds0 = int(results[0].per_episode["seed"][0]) if results else "?"
     fig, axes = plt_figure(3, 1, figsize=(11, 9), sharex=True)
     for res in results:
         tr = res.trajectory
@@ -377,7 +411,7 @@ def _figures(out: Path, rows: Sequence[dict[str, Any]], results: Sequence[AgentR
         axes[0, 0].plot(tr["time_s"], tr["depth_m"], label=res.label)
         axes[1, 0].plot(tr["time_s"], tr["wob_kn"], lw=0.8)
         axes[2, 0].plot(tr["time_s"], tr["rpm"], lw=0.8)
-    axes[0, 0].set(ylabel="metres drilled [m]", title="first held-out seed")
+    axes[0, 0].set(ylabel="metres drilled [m]", title=f"first held-out seed (seed {seeds0}) of every agent")
     axes[0, 0].legend(fontsize=8, ncol=2)
     axes[1, 0].set(ylabel="WOB setpoint [kN]")
     axes[2, 0].set(ylabel="RPM setpoint [rpm]", xlabel="time [s]")

@@ -75,3 +75,17 @@ def test_env_kwargs_observation_and_reserved(tmp_path: Path) -> None:
         evaluate(["constant"], n_seeds=1, env_kwargs={"num_envs": 4}, progress=False)
     with pytest.raises(ValueError, match="unknown environment option"):
         evaluate(["constant"], n_seeds=1, env_kwargs={"not_an_option": 1}, progress=False)
+
+
+def test_bootstrap_interval_stays_in_the_data_range() -> None:
+    from training.evaluate import bootstrap_interval
+
+    x = np.array([0.0, 30.0])  # two seeds: the t-interval is 15 ± 190, far below zero
+    m, lo, hi = bootstrap_interval(x)
+    assert m == 15.0 and 0.0 <= lo < m < hi <= 30.0
+    assert t_interval(x)[0] - t_interval(x)[1] < 0.0
+    rng = np.random.default_rng(1)
+    y = rng.normal(10.0, 2.0, 400)
+    _, lo, hi = bootstrap_interval(y)
+    h = t_interval(y)[1]
+    assert (hi - lo) / 2 == pytest.approx(h, rel=0.15)  # large n: close to the t-interval
