@@ -148,17 +148,33 @@ def run(out_dir: str | Path, *, progress: bool = True) -> dict[str, Any]:
     return summary
 
 
+RUN_LABELS = {
+    "euler_0p01": "Euler, Δt = 0.01 s (the paper's step)",
+    "converged_1e-3": "semi-implicit Euler, Δt = 1 ms",
+    "reference_2p5e-4": "reference, Δt = 0.25 ms",
+}
+
+
+def _off_bottom(ax: Any, t: np.ndarray, wob: np.ndarray) -> Any:
+    """Grey stripes where the bit is off bottom (W = 0: bounce) in the 1 ms run; returns the legend handle."""
+    return ax.fill_between(
+        t, 0.0, 1.0, where=wob <= 0.0, transform=ax.get_xaxis_transform(), color="0.85", lw=0, step="mid",
+        label="bit off bottom (W = 0, 1 ms run): ΔL_dyn at its ceiling W_ref·L/(EA)",
+    )  # fmt: skip
+
+
 def _figures(out: Path, t: np.ndarray, runs: dict, static: Any, total: dict) -> None:
     from drill_env.render.figures import plt_close, plt_figure
 
-    fig, axes = plt_figure(2, 2, figsize=(12, 8))
+    conv = runs["converged_1e-3"]
+    fig, axes = plt_figure(2, 2, figsize=(13, 8.5))
     ax = axes[0, 0]
-    ax.axhline(NOMINAL_LENGTH_M, color="k", lw=1.5, label="nominal length")
+    ax.axhline(NOMINAL_LENGTH_M, color="k", lw=1.5, label="nominal length (pipe tally)")
     for k, style in (("euler_0p01", "--"), ("converged_1e-3", "-")):
         r = runs[k]
-        ax.plot(r["t"], NOMINAL_LENGTH_M + total[k], style, label=f"corrected ({k})")
-    ax.set(xlabel="time [s]", ylabel="length [m]", title="Nominal vs corrected string length (Fig. 2)")
-    ax.legend(fontsize=8)
+        ax.plot(r["t"], NOMINAL_LENGTH_M + total[k], style, lw=1.0, label=f"corrected: {RUN_LABELS[k]}")
+    ax.set(xlabel="time [s]", ylabel="string length [m]", title="Nominal vs corrected string length (Fig. 2)")
+    ax.legend(fontsize=8, loc="center right")
     ax = axes[0, 1]
     terms = static.as_dict()
     names = [n for n in ("tension", "drag", "ballooning", "thermal", "total") if n in terms]
@@ -166,20 +182,32 @@ def _figures(out: Path, t: np.ndarray, runs: dict, static: Any, total: dict) -> 
     ax.bar(names, vals, color=["C0", "C1", "C2", "C3", "k"][: len(names)])
     for i, v in enumerate(vals):
         ax.text(i, v, f"{v:.3f}", ha="center", va="bottom" if v >= 0 else "top", fontsize=8)
-    ax.set(ylabel="elongation [m]", title="Static elongation terms (Table 1, eqs. 10–13)")
+    ax.set(ylabel="elongation [m]", title="Static elongation terms at the steady WOB (Table 1, eqs. 10–13)")
     ax = axes[1, 0]
-    for k, style in (("euler_0p01", "--"), ("converged_1e-3", "-"), ("reference_2p5e-4", ":")):
+    h = [_off_bottom(ax, conv["t"], conv["wob"])]
+    for k, style, lw in (
+        ("euler_0p01", "--", 0.8),
+        ("converged_1e-3", "-", 1.0),
+        ("reference_2p5e-4", ":", 1.0),
+    ):
         r = runs[k]
-        ax.plot(r["t"], 1e3 * r["dl_dyn"], style, label=k)
+        (ln,) = ax.plot(r["t"], 1e3 * r["dl_dyn"], style, lw=lw, label=RUN_LABELS[k])
+        h.append(ln)
     ax.set(xlabel="time [s]", ylabel="ΔL_dyn [mm]", title="Dynamic elongation (eq. 22, fluctuating W only)")
-    ax.legend(fontsize=8)
+    ax.legend(handles=h, fontsize=8, loc="lower left")
     ax = axes[1, 1]
-    r = runs["converged_1e-3"]
-    ax.plot(r["t"], total["converged_1e-3"], label="total correction ΔL = ΔL_static + ΔL_dyn")
-    lo, hi = total["converged_1e-3"].min(), total["converged_1e-3"].max()
-    ax.axhspan(lo, hi, alpha=0.2, color="C1", label=f"dynamic band {1e3 * (hi - lo):.1f} mm")
-    ax.set(xlabel="time [s]", ylabel="correction [m]", title="Total MD correction (eq. 24)")
-    ax.legend(fontsize=8)
+    h = [_off_bottom(ax, conv["t"], conv["wob"])]
+    tot = total["converged_1e-3"]
+    (a,) = ax.plot(conv["t"], tot, lw=1.0, label="total ΔL = ΔL_static + ΔL_dyn (1 ms run)")
+    b = ax.axhline(
+        static.total, color="k", ls="--", lw=1.0, label=f"static part ΔL_static = {static.total:.3f} m"
+    )
+    lo, hi = float(conv["dl_dyn"].min()), float(conv["dl_dyn"].max())
+    ax.set(
+        xlabel="time [s]", ylabel="correction added to MD [m]",
+        title=f"Total MD correction (eq. 24); dynamic part {lo:+.2f} … {hi:+.2f} m",
+    )  # fmt: skip
+    ax.legend(handles=[a, b, *h], fontsize=8, loc="lower left")
     fig.tight_layout()
     fig.savefig(out / "case1_md_correction.png", dpi=110)
     plt_close(fig)

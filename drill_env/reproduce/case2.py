@@ -31,8 +31,8 @@ import numpy as np
 
 from drill_env.estimation import RopKalmanFilter
 from drill_env.params import paper_table2
-from drill_env.physics.formation import paper_time_varying_rock_energy
 from drill_env.physics.depth import dynamic_elongation_lumped
+from drill_env.physics.formation import paper_time_varying_rock_energy
 from drill_env.physics.lumped import SCHEDULE_DTYPE, LumpedState, pack_params, run_schedule, set_steady_state
 from drill_env.physics.static_elongation import static_elongation
 
@@ -218,14 +218,21 @@ def _figures(
 
     t = d["t"]
     sl = slice(None, None, 10)  # plot at 0.1 s
-    fig, axes = plt_figure(2, 1, figsize=(12, 7), sharex=True)
+    fig, axes = plt_figure(3, 1, figsize=(12, 9.5), sharex=True)
     ax = axes[0, 0]
-    ax.plot(t[sl], rop_raw[sl] * M_PER_H, color="0.75", lw=0.5, label="raw d(MD)/dt (0.01 s)")
-    ax.plot(t[sl], d["rop_true"][sl] * M_PER_H, "k", lw=1.2, label="true ROP (1 s mean of bit velocity)")
-    ax.plot(t[sl], rop_kf[sl] * M_PER_H, "C3", lw=1.0, label="Kalman filter")
-    ax.set(ylabel="ROP [m/h]", title="Raw vs Kalman ROP (Fig. 3)", ylim=(-1200, 1200))
+    raw = rop_raw[sl] * M_PER_H
+    ax.plot(t[sl], raw, color="0.55", lw=0.3, label="raw d(MD)/dt at 0.01 s")
+    lim = float(np.nanpercentile(np.abs(raw), 99.5))
+    ax.set(ylabel="ROP [m/h]", ylim=(-lim, lim),
+           title="Raw derivative of the measured MD: noise swamps the signal (its own scale)")  # fmt: skip
     ax.legend(fontsize=8, loc="upper right")
     ax = axes[1, 0]
+    ax.plot(t[sl], d["rop_true"][sl] * M_PER_H, "k", lw=1.2, label="true ROP (1 s mean of bit velocity)")
+    ax.plot(t[sl], rop_kf[sl] * M_PER_H, "C3", lw=1.0, label="Kalman filter")
+    ax.set(ylabel="ROP [m/h]", title="Kalman ROP through drilling, tripping (±900 m/h) and connection (Fig. 3)",
+           ylim=(-1200, 1200))  # fmt: skip
+    ax.legend(fontsize=8, loc="upper right")
+    ax = axes[2, 0]
     ax.plot(t[sl], d["rop_true"][sl] * M_PER_H, "k", lw=1.2, label="true")
     ax.plot(t[sl], rop_kf[sl] * M_PER_H, "C3", lw=1.0, label="Kalman filter")
     ax.set(xlabel="time [s]", ylabel="ROP [m/h]", ylim=(-10, 80), title="Zoom on drilling ROP")
@@ -245,7 +252,7 @@ def _figures(
     fig.savefig(out / "case2_fig4_dynamic_elongation.png", dpi=110)
     plt_close(fig)
 
-    fig, axes = plt_figure(2, 1, figsize=(12, 7), sharex=True)
+    fig, axes = plt_figure(3, 1, figsize=(12, 9), sharex=True)
     ax = axes[0, 0]
     ax.plot(t[sl], d["z_true"][sl], "k", lw=1.5, label="true bit depth")
     ax.plot(t[sl], d["md_meas"][sl], "C0", lw=0.8, label="measured MD (uncorrected)")
@@ -253,9 +260,16 @@ def _figures(
     ax.set(ylabel="depth [m]", title="Corrected MD vs true MD (Fig. 5)")
     ax.legend(fontsize=8)
     ax = axes[1, 0]
-    ax.plot(t[sl], (d["md_meas"] - d["z_true"])[sl], "C0", lw=0.8, label="uncorrected − true")
-    ax.plot(t[sl], (md_corr - d["z_true"])[sl], "C3", lw=0.8, label="corrected − true")
-    ax.set(xlabel="time [s]", ylabel="MD error [m]")
+    err_u = (d["md_meas"] - d["z_true"])[sl]
+    ax.plot(t[sl], err_u, "C0", lw=0.8, label="uncorrected − true")
+    ax.set(ylabel="error [m]", title="MD error without correction: the string is ~15 m longer than its tally")
+    ax.legend(fontsize=8)
+    ax = axes[2, 0]
+    err_c = (md_corr - d["z_true"])[sl]
+    ax.plot(t[sl], 100 * err_c, "C3", lw=0.5, label="corrected − true")
+    ax.axhline(0.0, color="k", lw=0.6)
+    ax.set(xlabel="time [s]", ylabel="error [cm]",
+           title=f"MD error after correction, in centimetres (RMSE {100 * float(np.sqrt(np.mean(err_c**2))):.1f} cm)")  # fmt: skip
     ax.legend(fontsize=8)
     fig.tight_layout()
     fig.savefig(out / "case2_fig5_md.png", dpi=110)
