@@ -1,12 +1,22 @@
-"""Validation helpers shared by the frozen parameter dataclasses.
+"""Validation helpers shared by the frozen parameter dataclasses, the sensing specs and the observers.
 
-Every check raises ``ValueError`` naming the field and the allowed range, so that an unphysical
-configuration fails at construction, never later inside a compiled loop.
+Every check raises ``ValueError`` naming ``owner.name`` and the allowed range, so that an unphysical
+configuration fails at construction, never later inside a compiled loop. The one implementation of these checks
+in the package (:mod:`drill_env.estimation.observers.base` re-exports :func:`check_real` and :func:`check_int`).
 """
 
 from __future__ import annotations
 
 import math
+import numbers
+from typing import cast
+
+
+def _range_text(lo: float, hi: float, lo_open: bool, hi_open: bool, unit: str) -> str:
+    """``[lo, hi)`` style interval text with the unit, for the messages."""
+    left = "(" if lo_open else "["
+    right = ")" if hi_open else "]"
+    return f"{left}{lo:g}, {hi:g}{right}" + (f" {unit}" if unit else "")
 
 
 def check_range(
@@ -19,8 +29,10 @@ def check_range(
     lo_open: bool = False,
     hi_open: bool = False,
     unit: str = "",
-) -> None:
-    """Raise ``ValueError`` unless ``value`` is finite and inside the stated interval.
+) -> float:
+    """Raise ``ValueError`` unless ``value`` is finite and inside the stated interval; returns it as a float.
+
+    ``value`` may be anything ``float()`` accepts; ``+inf`` passes only when ``hi`` is ``inf`` and closed.
 
     Args:
         owner: class name, for the message.
@@ -34,14 +46,46 @@ def check_range(
         v = float(value)
     except (TypeError, ValueError):
         raise ValueError(f"{owner}.{name} must be a real number, got {value!r}") from None
-    left = "(" if lo_open else "["
-    right = ")" if hi_open else "]"
-    rng = f"{left}{lo:g}, {hi:g}{right}" + (f" {unit}" if unit else "")
+    rng = _range_text(lo, hi, lo_open, hi_open, unit)
     if not math.isfinite(v) and not (math.isinf(hi) and v == hi and not hi_open):
         raise ValueError(f"{owner}.{name} must be finite and in {rng}, got {value!r}")
     bad = (v < lo) or (v > hi) or (lo_open and v == lo) or (hi_open and v == hi)
     if bad:
         raise ValueError(f"{owner}.{name} must be in {rng}, got {value!r}")
+    return v
+
+
+def check_real(
+    owner: str,
+    name: str,
+    value: object,
+    lo: float = -math.inf,
+    hi: float = math.inf,
+    *,
+    lo_open: bool = False,
+    hi_open: bool = False,
+    unit: str = "",
+) -> float:
+    """:func:`check_range` for a keyword argument that must be a real number (not a bool, string or array).
+
+    Returns the value as a float; ``ValueError`` names ``owner.name`` and the range.
+    """
+    if isinstance(value, bool) or not isinstance(value, numbers.Real):
+        rng = _range_text(lo, hi, lo_open, hi_open, unit)
+        raise ValueError(f"{owner}.{name} must be a real number in {rng}, got {value!r}")
+    return check_range(owner, name, cast(float, value), lo, hi, lo_open=lo_open, hi_open=hi_open, unit=unit)
+
+
+def check_int(owner: str, name: str, value: object, lo: int, hi: int | None = None) -> int:
+    """``value`` as an int in [lo, hi] (no upper bound when ``hi`` is None), or ``ValueError`` naming
+    ``owner.name`` and the range."""
+    rng = f"[{lo}, {hi}]" if hi is not None else f">= {lo}"
+    if isinstance(value, bool) or not isinstance(value, numbers.Integral):
+        raise ValueError(f"{owner}.{name} must be an integer {rng}, got {value!r}")
+    v = int(value)
+    if v < lo or (hi is not None and v > hi):
+        raise ValueError(f"{owner}.{name} must be an integer {rng}, got {value!r}")
+    return v
 
 
 def positive(owner: str, name: str, value: float, unit: str = "") -> None:

@@ -9,7 +9,7 @@ import pytest
 import scipy.linalg
 
 from drill_env.estimation import RopKalmanFilter
-from drill_env.estimation.observers import OBSERVERS, Observer, make_observer
+from drill_env.estimation.observers import DESCRIPTIONS, OBSERVERS, Observer, ObserverLike, make_observer
 from drill_env.estimation.observers import tuned as tuned_mod
 
 DT = 0.01
@@ -215,20 +215,28 @@ def test_kinematic_hold_of_delta_l_on_missing_y2() -> None:
     ("name", "kw", "param"),
     [
         ("nonexistent", {}, "name"),
-        ("kf_paper", {"dt_s": -1.0}, "dt_s"),
-        ("moving_average", {"window_s": 0.0}, "window_s"),
-        ("savgol", {"order": 7}, "order"),
+        ("kf_paper", {"dt_s": -1.0}, r"RopKF\.dt_s must be in \(0, 60\] s"),
+        ("raw_diff_md", {"dt_s": "0.01"}, r"RawDifferentiator\.dt_s must be a real number in \(0, 60\] s"),
+        ("moving_average", {"window_s": 0.0}, r"MovingAverage\.window_s must be in \(0, 3600\] s"),
+        ("savgol", {"order": 7}, r"SavitzkyGolay\.order must be an integer \[1, 4\]"),
+        ("savgol", {"order": 2.0}, r"SavitzkyGolay\.order must be an integer"),
         ("alpha_beta", {"alpha": 0.5}, "beta"),
         ("alpha_beta", {"tau_s": float("nan")}, "tau_s"),
         ("kf_tuned", {"q": [1.0, 2.0]}, "q"),
         ("kf_paper", {"r": [-1.0, 1.0]}, "r"),
         ("kf_no_dyn", {"r": 0.0}, "r"),
-        ("kf_adaptive", {"q_floor": 2.0}, "q_floor"),
+        ("kf_adaptive", {"q_floor": 2.0}, r"AdaptiveKF\.q_floor must be in \[0, 1\]"),
+        ("kf_adaptive", {"tau_s": math.inf}, r"AdaptiveKF\.tau_s must be finite and in \(0, 1e\+06\] s"),
         ("ukf", {"model": "cubic"}, "model"),
-        ("ukf", {"alpha": 0.0}, "alpha"),
-        ("pf", {"n_particles": 3}, "n_particles"),
-        ("pf", {"seed": -1}, "seed"),
-        ("pf", {"jump_prob": 1.0}, "jump_prob"),
+        ("ukf", {"alpha": 0.0}, r"UnscentedKF\.alpha must be in \(0, 1\]"),
+        ("ukf", {"alpha": True}, r"UnscentedKF\.alpha must be a real number in \(0, 1\]"),
+        ("pf", {"n_particles": 3}, r"ParticleFilter\.n_particles must be an integer \[10, 100000\]"),
+        ("pf", {"seed": -1}, r"ParticleFilter\.seed must be an integer >= 0"),
+        ("pf", {"jump_prob": 1.0}, r"ParticleFilter\.jump_prob must be in \[0, 1\)"),
+        ("pf", {"jump_std_m_per_h": -1.0}, r"jump_std_m_per_h must be in \[0, 100000\] m/h"),
+        ("kf_steady", {"P0": np.eye(4)}, r"SteadyStateKF\.P0"),
+        ("kf_tuned", {"r": [1e-4, 1e-3]}, r"\['r'\] are fixed for observer 'kf_tuned'"),
+        ("raw_diff_corrected", {"track_nis": 1}, "track_nis"),
         ("rts", {"q": [1e-8, 1e-8, 0.0, 1e-9]}, "q"),
         ("kf_paper", {"bogus": 1}, "bogus"),
         ("kf_tuned", {"q": [1e-8] * 4}, "q"),
@@ -245,3 +253,99 @@ def test_bad_measurements_raise_value_error(y) -> None:
     for name in ("savgol", "kf_paper", "pf"):
         with pytest.raises(ValueError, match="y"):
             make_observer(name, DT).step(y)
+
+
+# ---------------------------------------------------------------------------------------------------------------
+# the base class: template, descriptions, the interface
+
+
+class _LastValue(Observer):
+    """A minimal observer written against the template: only predict and update (ROP = y1 per second)."""
+
+    name = "last_value"
+    description = "test: ROP = the newest y1 divided by one second"
+
+    def __init__(self, dt_s: float) -> None:
+        super().__init__(dt_s)
+        self.calls: list[str] = []
+        self.reset()
+
+    def start(self) -> None:
+        self.calls.append("start")
+
+    def predict(self) -> None:
+        self.calls.append("predict")
+        self._x[1] += self._x[0] * self.dt_s
+
+    def update(self, y: np.ndarray, ok: np.ndarray) -> None:
+        self.calls.append(f"update{int(ok[0])}{int(ok[1])}")
+        if ok[0]:
+            self._x[:] = (y[0], y[0])
+
+
+def test_minimal_subclass_runs_through_the_template() -> None:
+    obs = _LastValue(0.5)
+    assert obs.calls == ["start"] and obs.x.tolist() == [0.0, 0.0]
+    out = obs.step([2.0, 0.1])
+    assert out.tolist() == [2.0, 2.0] and out is not obs.x  # a copy
+    out[0] = 99.0
+    assert obs.rop_m_per_s == 2.0 and obs.dz_bit_m == 2.0
+    obs.step(None)  # no sample: prediction only
+    assert obs.x.tolist() == [2.0, 3.0]
+    obs.step([np.nan, 0.3])  # one channel present: predict then update with the mask
+    assert obs.calls[1:] == ["predict", "update11", "predict", "predict", "update01"]
+    assert obs.x.tolist() == [2.0, 4.0]
+    # no covariance: P None, and everything derived from it says so
+    assert obs.P is None and obs.rop_depth_cov() is None and not obs.has_covariance
+    assert math.isnan(obs.nis) and obs.nis_dof == 0
+    assert obs.rop_m_per_h == pytest.approx(2.0 * 3600.0)
+    assert isinstance(obs, ObserverLike)
+    with pytest.raises(ValueError, match=r"_LastValue\.step: y must have 2 values"):
+        obs.step([1.0])
+    obs.reset()
+    assert obs.x.tolist() == [0.0, 0.0] and obs.calls[-1] == "start"
+    with pytest.raises(ValueError, match=r"_LastValue\.dt_s must be in \(0, 60\] s"):
+        _LastValue(0.0)
+
+
+def test_subclass_without_predict_or_update_is_rejected() -> None:
+    class OnlyPredict(Observer):
+        def predict(self) -> None:
+            pass
+
+    with pytest.raises(TypeError, match="OnlyPredict must implement predict"):
+        OnlyPredict(0.01)
+    with pytest.raises(TypeError, match="Observer must implement"):
+        Observer(0.01)
+
+
+def test_every_registry_observer_has_its_class_description() -> None:
+    assert tuple(DESCRIPTIONS) == OBSERVERS
+    texts = set()
+    for name in OBSERVERS:
+        obs = make_observer(name, DT)
+        text = DESCRIPTIONS[name]
+        assert isinstance(text, str) and len(text) > 10, name
+        assert text == type(obs).describe(name)  # the text lives on the class
+        texts.add(text)
+        assert isinstance(obs, ObserverLike)
+        assert obs.has_covariance == (obs.P is not None)
+        assert (obs.rop_depth_cov() is None) == (obs.P is None)
+    assert len(texts) == len(OBSERVERS)  # variants of one class are described apart
+    with pytest.raises(KeyError, match="no configuration"):
+        type(make_observer("kf_paper", DT)).describe("ukf")
+
+
+def test_one_validator_and_one_q_scaling() -> None:
+    from drill_env.estimation.observers import base
+    from drill_env.estimation.rop_kf import PAPER_Q_DIAG, q_at_rate
+    from drill_env.params import _validate
+
+    assert base.check_real is _validate.check_real and base.check_int is _validate.check_int
+    assert _validate.check_range("o", "v", 2, 0.0, 3.0) == 2.0  # returns the value (was None)
+    for name in ("kf_paper", "ukf", "rts"):
+        obs = make_observer(name, 1.0, q=PAPER_Q_DIAG)
+        np.testing.assert_array_equal(obs.Q, q_at_rate(np.diag(PAPER_Q_DIAG), 1.0))
+    np.testing.assert_array_equal(make_observer("kf_paper", DT).Q, np.diag(PAPER_Q_DIAG))  # paper default
+    kf = make_observer("kf_paper", 1.0, scale_q_with_dt=False)
+    np.testing.assert_array_equal(kf.Q, np.diag(PAPER_Q_DIAG))

@@ -7,7 +7,7 @@ RTS smoother as the offline upper bound. Build them by name with :func:`make_obs
 lists the names.
 """
 
-from drill_env.estimation.observers.base import Observer, parse_measurement
+from drill_env.estimation.observers.base import Observer, ObserverLike, parse_measurement
 from drill_env.estimation.observers.kinematic import (
     AlphaBetaTracker,
     MovingAverage,
@@ -15,6 +15,7 @@ from drill_env.estimation.observers.kinematic import (
     SavitzkyGolay,
 )
 from drill_env.estimation.observers.linear import AdaptiveKF, NoDynKF, RopKF, RTSSmoother, SteadyStateKF
+from drill_env.estimation.observers.model import ModelObserver
 from drill_env.estimation.observers.nonlinear import ProcessModel
 from drill_env.estimation.observers.particle import ParticleFilter
 from drill_env.estimation.observers.registry import DESCRIPTIONS, OBSERVERS, make_observer
@@ -25,9 +26,11 @@ __all__ = [
     "OBSERVERS",
     "AdaptiveKF",
     "AlphaBetaTracker",
+    "ModelObserver",
     "MovingAverage",
     "NoDynKF",
     "Observer",
+    "ObserverLike",
     "ParticleFilter",
     "ProcessModel",
     "RTSSmoother",

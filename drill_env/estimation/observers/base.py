@@ -1,72 +1,83 @@
-"""Common interface of the ROP observers: :class:`Observer`, measurement parsing and parameter checks.
+"""The observer interface: what every ROP observer offers, and the base class that writes the common part.
 
-Every observer takes the paper's measurement vector y = [MD̃, ΔL_dyn] (eqs. 35, 22, 38–40) one sample at a
-time:
+The interface (what a consumer — the benchmark, the replay, the env of issue 10 — may rely on)
+---------------------------------------------------------------------------------------------
+An observer is fed the paper's measurement vector y = [MD̃, ΔL_dyn] (eqs. 35, 22, 38–40) one sample per sample
+period Δt:
 
-* y1 = MD̃ [m], the measured-depth change corrected for static elongation, = Δz_bit − ΔL_dyn;
+* y1 = MD̃ [m], the measured-depth change corrected for static elongation, = Δz_bit − ΔL_dyn (eq. 35);
 * y2 = ΔL_dyn [m], the dynamic elongation derived from the hook load (eq. 22).
 
-``step(y)`` accepts a length-2 sequence/array, ``None`` (no sample at all) or NaN entries (that channel
-missing); a missing sample means pure prediction. After a step the observer exposes:
+Any object with these members is an observer (:class:`ObserverLike` states them as a typing protocol):
 
-* ``x`` — its state vector (fields in ``state_fields``), ``P`` — its covariance or ``None``;
-* ``rop_m_per_s`` — the ROP estimate [m/s] (float), ``dz_bit_m`` — its bit-depth-change estimate Δz_bit [m];
-* ``rop_depth_cov()`` — the 2×2 covariance of (ROP, Δz_bit) where one exists (for NEES), else ``None``;
-* ``nis`` — the normalised innovation squared eᵀ S⁻¹ e of the last update and ``nis_dof`` its degrees of
-  freedom (NaN / 0 when there was no update or the observer has no innovation covariance). Computing it costs
-  a little, so model-based observers only do it when built with ``track_nis=True``.
+* ``reset()`` — back to the initial state, as after construction;
+* ``step(y)`` — advance one sample period. ``y`` is a length-2 sequence/array of floats, ``None`` (no sample
+  at all) or has NaN entries (that channel missing); a missing sample means pure prediction. Returns a copy of
+  ``x``. ``ValueError`` for anything else (wrong length, infinite values, not numbers);
+* ``x`` — the state vector (a 1-d float array; its fields named in ``state_fields``, ROP first);
+* ``P`` — the state covariance, an (n, n) array matching ``x``, **or None for an observer without one**;
+* ``rop_m_per_s`` — the ROP estimate [m/s] as a float;
+* ``dz_bit_m`` — the estimate of the bit-depth change Δz_bit since the start [m] as a float (the corrected
+  measured depth, eq. 24).
 
-``offline = True`` marks an observer whose best estimate needs the whole record (the RTS smoother): its
-``smoothed()`` returns the offline trajectory after the last ``step``.
+An observer without a covariance (the model-free baselines here) reports exactly this and nothing else: ``P``
+is ``None``, ``rop_depth_cov()`` is ``None``, ``has_covariance`` is False, ``nis`` is NaN and ``nis_dof`` 0.
+It never fills in a zero or NaN matrix. A consumer that shows a standard deviation (the env's observation rows)
+must test ``P is None`` and use a fill value of its own, documented where it is used.
+
+Optional members, which :class:`Observer` provides: ``name`` (registry name), ``description``, ``dt_s``,
+``rop_m_per_h``, ``rop_depth_cov()`` (2×2 covariance of (ROP, Δz_bit) for NEES, or None), ``nis`` / ``nis_dof``
+(normalised innovation squared eᵀ S⁻¹ e of the last update and its degrees of freedom; NaN / 0 without an
+update; model-based observers compute it only when built with ``track_nis=True``), ``offline`` (True for an
+observer whose best estimate needs the whole record, the RTS smoother, whose ``smoothed()`` returns it).
+
+Writing an observer with the base class
+---------------------------------------
+Subclass :class:`Observer`, set ``_x0`` (and ``_P0`` if there is a covariance) in the constructor after
+``super().__init__(dt_s, track_nis=...)``, end the constructor with ``self.reset()``, and write
+
+* ``predict()`` — one sample period without a measurement (the time update);
+* ``update(y, ok)`` — correct the predicted state with the sample: ``y`` a float array (2,), NaN where a
+  channel is missing, ``ok`` the (2,) bool mask of the channels present (at least one).
+
+The template :meth:`Observer.step` parses y, calls ``predict()`` alone for a missing sample and
+``predict_update(y, ok)`` (= ``predict()`` then ``update(y, ok)``) otherwise, keeps ``nis`` and returns the
+copy of ``x``; :meth:`Observer.reset` restores ``x`` and ``P`` from ``_x0`` / ``_P0`` and calls the hook
+``start()`` for any other state. Optional hooks: ``predict_update`` (override when prediction and correction
+are one compiled call), ``innovation_nis(y, ok)`` (the NIS of the coming update, from the state before the
+prediction; or set ``self.nis`` inside ``update``). Parameters are checked with :func:`check_real` and
+:func:`check_int` (one implementation, in :mod:`drill_env.params._validate`): the error names
+``ClassName.parameter`` and the allowed range.
 """
 
 from __future__ import annotations
 
-import abc
 import math
-from typing import ClassVar
+from collections.abc import Mapping
+from typing import Any, ClassVar, Protocol, cast, runtime_checkable
 
 import numpy as np
 
-__all__ = ["DepthSignal", "Observer", "check_int", "check_real", "parse_measurement"]
+from drill_env.params._validate import check_int, check_real
+from drill_env.physics.depth import corrected_md_c
+from drill_env.units import M_PER_H
 
-M_PER_H = 3600.0
+__all__ = [
+    "DepthSignal",
+    "Observer",
+    "ObserverLike",
+    "check_int",
+    "check_real",
+    "check_state",
+    "parse_measurement",
+]
+
 N_MEAS = 2
+NO_SAMPLE = np.zeros(N_MEAS, dtype=np.bool_)  # the ``ok`` mask of a missing sample (never written)
 
-
-def check_real(
-    owner: str,
-    name: str,
-    value: object,
-    lo: float = -math.inf,
-    hi: float = math.inf,
-    *,
-    lo_open: bool = False,
-    hi_open: bool = False,
-    unit: str = "",
-) -> float:
-    """``value`` as a float inside the interval, or ``ValueError`` naming ``owner.name`` and the range."""
-    lb = "(" if lo_open else "["
-    rb = ")" if hi_open else "]"
-    rng = f"{lb}{lo:g}, {hi:g}{rb}" + (f" {unit}" if unit else "")
-    if isinstance(value, bool) or not isinstance(value, (int, float, np.integer, np.floating)):
-        raise ValueError(f"{owner}.{name} must be a real number in {rng}, got {value!r}")
-    v = float(value)
-    ok = math.isfinite(v) and (v > lo if lo_open else v >= lo) and (v < hi if hi_open else v <= hi)
-    if not ok:
-        raise ValueError(f"{owner}.{name} must be in {rng}, got {value!r}")
-    return v
-
-
-def check_int(owner: str, name: str, value: object, lo: int, hi: int | None = None) -> int:
-    """``value`` as an int in [lo, hi], or ``ValueError`` naming ``owner.name``."""
-    if isinstance(value, bool) or not isinstance(value, (int, np.integer)):
-        raise ValueError(f"{owner}.{name} must be an integer >= {lo}, got {value!r}")
-    v = int(value)
-    if v < lo or (hi is not None and v > hi):
-        rng = f"[{lo}, {hi}]" if hi is not None else f">= {lo}"
-        raise ValueError(f"{owner}.{name} must be an integer {rng}, got {value!r}")
-    return v
+# eq. (24) relative to the start, Δz_bit = MD̃ + ΔL_dyn (MD̃ already holds the static part): the one compiled
+# implementation, called as plain Python here (per sample, where a compiled call would cost more than it does)
+_corrected_depth = corrected_md_c.py_func
 
 
 def parse_measurement(owner: str, y: object) -> tuple[float, float]:
@@ -87,6 +98,28 @@ def parse_measurement(owner: str, y: object) -> tuple[float, float]:
     if math.isinf(y1) or math.isinf(y2):
         raise ValueError(f"{owner}.step: y must be finite or NaN (missing), got an infinite value")
     return y1, y2
+
+
+def check_state(
+    owner: str, x0: object, P0: object, n: int, P_default: np.ndarray
+) -> tuple[np.ndarray, np.ndarray]:
+    """Initial state (n,) (default zeros) and covariance (n, n) (default ``P_default``) as checked copies.
+
+    Raises:
+        ValueError: naming ``owner.x0`` / ``owner.P0`` for a wrong shape, a non-finite entry or a P0 that is not
+            symmetric positive semi-definite.
+    """
+    x = np.zeros(n) if x0 is None else np.asarray(x0, dtype=np.float64)
+    if x.shape != (n,) or not np.all(np.isfinite(x)):
+        raise ValueError(f"{owner}.x0 must be {n} finite values, got {x0!r}")
+    P = P_default if P0 is None else np.asarray(P0, dtype=np.float64)
+    if P.shape != (n, n) or not np.all(np.isfinite(P)):
+        raise ValueError(
+            f"{owner}.P0 must be a finite ({n}, {n}) matrix, got shape {np.shape(cast(Any, P0))}"
+        )
+    if not np.allclose(P, P.T) or np.linalg.eigvalsh(0.5 * (P + P.T)).min() < 0:
+        raise ValueError(f"{owner}.P0 must be symmetric positive semi-definite")
+    return x.copy(), P.copy()
 
 
 class DepthSignal:
@@ -111,11 +144,37 @@ class DepthSignal:
             return y1
         if y2 == y2:  # finite (parse_measurement excludes inf)
             self.last_dl = y2
-        return y1 + self.last_dl
+        return _corrected_depth(y1, 0.0, self.last_dl)
 
 
-class Observer(abc.ABC):
-    """Base class: one ROP observer fed one sample per ``dt_s``.
+@runtime_checkable
+class ObserverLike(Protocol):
+    """The members a consumer may rely on (module docstring); :class:`Observer` subclasses have them all."""
+
+    def reset(self) -> None: ...
+
+    def step(self, y: object | None) -> np.ndarray: ...
+
+    @property
+    def x(self) -> np.ndarray: ...
+
+    @property
+    def P(self) -> np.ndarray | None: ...
+
+    @property
+    def rop_m_per_s(self) -> float: ...
+
+    @property
+    def dz_bit_m(self) -> float: ...
+
+
+class Observer:
+    """Base class: one ROP observer fed one sample per ``dt_s``; the template of ``reset`` and ``step``.
+
+    A subclass writes ``predict()`` and ``update(y, ok)`` (module docstring), its parameters and ``_x0`` /
+    ``_P0``. Class attributes: ``name`` (the registry name of the default configuration), ``description`` (one
+    line for the leaderboard), ``variants`` (descriptions of the registry's other configurations of the class,
+    by registry name), ``offline``, ``state_fields``.
 
     Args:
         dt_s: sample period Δt [s], in (0, 60].
@@ -123,35 +182,101 @@ class Observer(abc.ABC):
     """
 
     name: str = "observer"
+    description: ClassVar[str] = ""
+    variants: ClassVar[Mapping[str, str]] = {}
     offline: ClassVar[bool] = False
     state_fields: tuple[str, ...] = ("rop_m_per_s", "dz_bit_m")
 
     def __init__(self, dt_s: float, *, track_nis: bool = False) -> None:
-        self.dt_s = check_real(type(self).__name__, "dt_s", dt_s, 0.0, 60.0, lo_open=True, unit="s")
+        cls = type(self)
+        self.owner = cls.__name__
+        if cls.step is Observer.step and (
+            cls.predict is Observer.predict
+            or (cls.update is Observer.update and cls.predict_update is Observer.predict_update)
+        ):
+            raise TypeError(f"{self.owner} must implement predict() and update(y, ok) (or predict_update)")
+        self.dt_s = check_real(self.owner, "dt_s", dt_s, 0.0, 60.0, lo_open=True, unit="s")
         if not isinstance(track_nis, bool):
-            raise ValueError(f"{type(self).__name__}.track_nis must be a bool, got {track_nis!r}")
+            raise ValueError(f"{self.owner}.track_nis must be a bool, got {track_nis!r}")
         self.track_nis = track_nis
         self.nis = math.nan
         self.nis_dof = 0
+        self._yb = np.empty((1, N_MEAS))  # the sample as a batch of one (for the compiled kernels) …
+        self._y = self._yb[0]  # … and as a vector (a view)
+        self._ok = np.zeros(N_MEAS, dtype=np.bool_)
+        self._x0 = np.zeros(len(self.state_fields))
+        self._P0: np.ndarray | None = None
+        self._x = self._x0.copy()
+        self._P: np.ndarray | None = None
 
-    # -- interface ------------------------------------------------------------------------------------------
-    @abc.abstractmethod
+    @classmethod
+    def describe(cls, name: str) -> str:
+        """Description of the registry configuration ``name`` of this class (KeyError if it is not one)."""
+        if name in cls.variants:
+            return cls.variants[name]
+        if name != cls.name:
+            raise KeyError(f"{cls.__name__} has no configuration {name!r} (name or variants)")
+        return cls.description
+
+    # -- template -----------------------------------------------------------------------------------------
     def reset(self) -> None:
         """Back to the initial state (as after construction)."""
+        self.nis, self.nis_dof = math.nan, 0
+        self._x = self._x0.copy()
+        self._P = None if self._P0 is None else self._P0.copy()
+        self.start()
 
-    @abc.abstractmethod
     def step(self, y: object | None) -> np.ndarray:
-        """Advance one sample period with ``y`` (None / NaN = missing); returns a copy of ``x``."""
+        """Advance one sample period with ``y`` = [MD̃, ΔL_dyn] (None / NaN = missing); returns a copy of ``x``."""
+        y1, y2 = parse_measurement(self.owner, y)
+        yv, ok = self._y, self._ok
+        yv[0], yv[1] = y1, y2
+        ok[0], ok[1] = y1 == y1, y2 == y2
+        if ok[0] or ok[1]:
+            if self.track_nis:
+                self.nis, self.nis_dof = self.innovation_nis(yv, ok)
+            self.predict_update(yv, ok)
+        else:
+            self.nis, self.nis_dof = math.nan, 0
+            self.predict()
+        return self.x.copy()
 
+    # -- hooks ------------------------------------------------------------------------------------------------
+    def start(self) -> None:
+        """Reset the state beyond ``x`` and ``P`` (buffers, generators); called by :meth:`reset`."""
+
+    def predict(self) -> None:
+        """One sample period without a measurement (the time update)."""
+        raise NotImplementedError(f"{self.owner}.predict")
+
+    def update(self, y: np.ndarray, ok: np.ndarray) -> None:
+        """Correct the predicted state with ``y`` (2,) (NaN where ``ok`` (2,) is False; one channel at least)."""
+        raise NotImplementedError(f"{self.owner}.update")
+
+    def predict_update(self, y: np.ndarray, ok: np.ndarray) -> None:
+        """One sample period with a sample: :meth:`predict`, then :meth:`update`."""
+        self.predict()
+        self.update(y, ok)
+
+    def innovation_nis(self, y: np.ndarray, ok: np.ndarray) -> tuple[float, int]:
+        """(NIS, dof) of the coming update from the state before the prediction; (NaN, 0) if not defined."""
+        return math.nan, 0
+
+    # -- state ------------------------------------------------------------------------------------------------
     @property
-    @abc.abstractmethod
     def x(self) -> np.ndarray:
         """State vector (fields in ``state_fields``)."""
+        return self._x
 
     @property
     def P(self) -> np.ndarray | None:
         """State covariance, or None for observers without one."""
-        return None
+        return self._P
+
+    @property
+    def has_covariance(self) -> bool:
+        """Whether :attr:`P` is a covariance (False: P is None, see the module docstring)."""
+        return self.P is not None
 
     @property
     def rop_m_per_s(self) -> float:

@@ -11,43 +11,44 @@ The defaults of the window lengths and of the alpha–beta time constant were tu
 from __future__ import annotations
 
 import math
+from collections.abc import Mapping
+from typing import Any, ClassVar
 
 import numpy as np
 
 from drill_env.estimation.observers import tuned
-from drill_env.estimation.observers.base import (
-    DepthSignal,
-    Observer,
-    check_int,
-    check_real,
-    parse_measurement,
-)
+from drill_env.estimation.observers.base import DepthSignal, Observer, check_int, check_real
 
 __all__ = ["AlphaBetaTracker", "MovingAverage", "RawDifferentiator", "SavitzkyGolay"]
 
 
 class _Kinematic(Observer):
-    """Shared state [ROP, depth] and depth-signal handling."""
+    """Shared state [ROP, depth] and depth-signal handling: a subclass writes ``predict()`` (ROP held, depth
+    extrapolated) and ``track(z)`` (correct the prediction with a depth sample z).
+
+    Args (shared by every subclass, which takes them as ``**kinematic``):
+        dt_s: sample period [s].
+        corrected: differentiate y1 + y2 (elongation-corrected) instead of y1 (measured depth).
+        track_nis: accepted for the common interface (these observers have no innovation covariance).
+    """
 
     def __init__(self, dt_s: float, *, corrected: bool = True, track_nis: bool = False) -> None:
         super().__init__(dt_s, track_nis=track_nis)
         if not isinstance(corrected, bool):
-            raise ValueError(f"{type(self).__name__}.corrected must be a bool, got {corrected!r}")
+            raise ValueError(f"{self.owner}.corrected must be a bool, got {corrected!r}")
         self.corrected = corrected
         self._signal = DepthSignal(corrected)
-        self._x = np.zeros(2)
 
-    def reset(self) -> None:
+    def start(self) -> None:
         self._signal.reset()
-        self._x = np.zeros(2)
-        self._reset()
 
-    def _reset(self) -> None:  # pragma: no cover - overridden where there is more state
-        pass
+    def update(self, y: np.ndarray, ok: np.ndarray) -> None:
+        z = self._signal(y[0], y[1])
+        if z == z:  # no depth sample (y1 missing): the prediction stands
+            self.track(z)
 
-    @property
-    def x(self) -> np.ndarray:
-        return self._x
+    def track(self, z: float) -> None:  # pragma: no cover - every subclass writes it
+        raise NotImplementedError(f"{self.owner}.track")
 
 
 class RawDifferentiator(_Kinematic):
@@ -55,62 +56,69 @@ class RawDifferentiator(_Kinematic):
 
     Args:
         dt_s: sample period [s].
-        corrected: differentiate y1 + y2 (elongation-corrected) instead of y1 (measured depth).
+        **kinematic: ``corrected`` (default True: y1 + y2), ``track_nis``.
     """
 
     name = "raw_diff_corrected"
+    description = "sample-to-sample derivative of corrected depth y1 + y2"
+    variants: ClassVar[Mapping[str, str]] = {
+        "raw_diff_md": "sample-to-sample derivative of measured depth y1 (static correction only)"
+    }
 
-    def __init__(self, dt_s: float, *, corrected: bool = True, track_nis: bool = False) -> None:
-        super().__init__(dt_s, corrected=corrected, track_nis=track_nis)
-        self.name = "raw_diff_corrected" if corrected else "raw_diff_md"
-        self._reset()
+    def __init__(self, dt_s: float, **kinematic: Any) -> None:
+        super().__init__(dt_s, **kinematic)
+        self.name = "raw_diff_corrected" if self.corrected else "raw_diff_md"
+        self.reset()
 
-    def _reset(self) -> None:
+    def start(self) -> None:
+        super().start()
         self._t = 0.0
         self._t_last = math.nan
         self._z_last = math.nan
 
-    def step(self, y: object | None) -> np.ndarray:
-        y1, y2 = parse_measurement(type(self).__name__, y)
-        z = self._signal(y1, y2)
+    def predict(self) -> None:
         self._t += self.dt_s
+        self._x[1] += self._x[0] * self.dt_s
+
+    def track(self, z: float) -> None:
         x = self._x
-        if z == z:
-            if self._t_last == self._t_last:
-                x[0] = (z - self._z_last) / (self._t - self._t_last)
-            x[1] = z
-            self._t_last, self._z_last = self._t, z
-        else:
-            x[1] += x[0] * self.dt_s
-        return x.copy()
+        if self._t_last == self._t_last:
+            x[0] = (z - self._z_last) / (self._t - self._t_last)
+        x[1] = z
+        self._t_last, self._z_last = self._t, z
 
 
 class _Window(_Kinematic):
     """Ring buffer of the last ``n`` samples (NaN where missing), readable as one contiguous ordered view."""
 
-    def __init__(self, dt_s: float, window_s: float, n_min: int, *, corrected: bool, track_nis: bool) -> None:
-        super().__init__(dt_s, corrected=corrected, track_nis=track_nis)
-        o = type(self).__name__
+    def __init__(self, dt_s: float, window_s: float, n_min: int, **kinematic: Any) -> None:
+        super().__init__(dt_s, **kinematic)
+        o = self.owner
         self.window_s = check_real(o, "window_s", window_s, 0.0, 3600.0, lo_open=True, unit="s")
         self.n = max(round(self.window_s / self.dt_s) + 1, n_min)
         if self.n > 100_000:
             raise ValueError(f"{o}.window_s / dt_s is too large ({self.n} samples > 100000)")
         # sample times relative to the newest sample, oldest first: τ_i = −(n − 1 − i) Δt
         self._tau = (np.arange(self.n) - (self.n - 1)) * self.dt_s
-        self._reset()
 
-    def _reset(self) -> None:
+    def start(self) -> None:
+        super().start()
         self._buf = np.full(2 * self.n, np.nan)
         self._i = 0
         self._count = 0
 
-    def _push(self, z: float) -> np.ndarray:
-        """Write z (maybe NaN), return the ordered window (oldest first, newest last) as a view."""
+    def predict(self) -> None:
+        """A missing sample enters the window; ROP held, depth extrapolated."""
         i = self._i
-        self._buf[i] = z
-        self._buf[i + self.n] = z
+        self._buf[i] = self._buf[i + self.n] = math.nan
         self._i = (i + 1) % self.n
         self._count += 1
+        self._x[1] += self._x[0] * self.dt_s
+
+    def _newest(self, z: float) -> np.ndarray:
+        """Write z over the newest (predicted, missing) sample; the ordered window (oldest first) as a view."""
+        i = (self._i - 1) % self.n
+        self._buf[i] = self._buf[i + self.n] = z
         return self._buf[self._i : self._i + self.n]
 
 
@@ -124,29 +132,21 @@ class MovingAverage(_Window):
     Args:
         dt_s: sample period [s].
         window_s: averaging window [s] (at least two samples).
-        corrected: differentiate y1 + y2 instead of y1.
+        **kinematic: ``corrected``, ``track_nis`` (:class:`RawDifferentiator`).
     """
 
     name = "moving_average"
+    description = "moving average of the raw derivative of y1 + y2"
 
     def __init__(
-        self,
-        dt_s: float,
-        *,
-        window_s: float = tuned.MOVING_AVERAGE_WINDOW_S,
-        corrected: bool = True,
-        track_nis: bool = False,
+        self, dt_s: float, *, window_s: float = tuned.MOVING_AVERAGE_WINDOW_S, **kinematic: Any
     ) -> None:
-        super().__init__(dt_s, window_s, 2, corrected=corrected, track_nis=track_nis)
+        super().__init__(dt_s, window_s, 2, **kinematic)
+        self.reset()
 
-    def step(self, y: object | None) -> np.ndarray:
-        y1, y2 = parse_measurement(type(self).__name__, y)
-        z = self._signal(y1, y2)
-        w = self._push(z)
+    def track(self, z: float) -> None:
+        w = self._newest(z)
         x = self._x
-        if z != z:
-            x[1] += x[0] * self.dt_s
-            return x.copy()
         x[1] = z
         n = self.n
         j = max(0, n - self._count)  # oldest slot written since reset
@@ -157,7 +157,6 @@ class MovingAverage(_Window):
             ok = np.flatnonzero(w == w)
             if ok.size >= 2:
                 x[0] = (z - w[ok[0]]) / ((n - 1 - ok[0]) * self.dt_s)
-        return x.copy()
 
 
 class SavitzkyGolay(_Window):
@@ -171,10 +170,11 @@ class SavitzkyGolay(_Window):
         dt_s: sample period [s].
         window_s: fit window [s] (at least order + 2 samples).
         order: polynomial order, 1–4.
-        corrected: differentiate y1 + y2 instead of y1.
+        **kinematic: ``corrected``, ``track_nis`` (:class:`RawDifferentiator`).
     """
 
     name = "savgol"
+    description = "causal Savitzky–Golay slope of y1 + y2"
 
     def __init__(
         self,
@@ -182,43 +182,37 @@ class SavitzkyGolay(_Window):
         *,
         window_s: float = tuned.SAVGOL_WINDOW_S,
         order: int = tuned.SAVGOL_ORDER,
-        corrected: bool = True,
-        track_nis: bool = False,
+        **kinematic: Any,
     ) -> None:
         self.order = check_int(type(self).__name__, "order", order, 1, 4)
-        super().__init__(dt_s, window_s, self.order + 2, corrected=corrected, track_nis=track_nis)
+        super().__init__(dt_s, window_s, self.order + 2, **kinematic)
         # rows 0 and 1 of pinv(V) with V_ij = τ_i^j give value and slope at τ = 0
         V = np.vander(self._tau, self.order + 1, increasing=True)
         pinv = np.linalg.pinv(V)
         self._c_val = np.ascontiguousarray(pinv[0])
         self._c_der = np.ascontiguousarray(pinv[1])
+        self.reset()
 
-    def step(self, y: object | None) -> np.ndarray:
-        y1, y2 = parse_measurement(type(self).__name__, y)
-        z = self._signal(y1, y2)
-        w = self._push(z)
+    def track(self, z: float) -> None:
+        w = self._newest(z)
         x = self._x
-        if z != z:
-            x[1] += x[0] * self.dt_s
-            return x.copy()
         if self._count >= self.n:
             d = float(np.dot(self._c_der, w))
             if d == d:  # full window: the precomputed fit
                 x[0] = d
                 x[1] = float(np.dot(self._c_val, w))
-                return x.copy()
+                return
         ok = w == w
         k = int(ok.sum())
         if k < 2:
             x[1] = z
-            return x.copy()
+            return
         deg = min(self.order, k - 1)
         tau = self._tau[ok]
         V = np.vander(tau, deg + 1, increasing=True)
         coef = np.linalg.lstsq(V, w[ok] - z, rcond=None)[0]
         x[0] = float(coef[1])
         x[1] = float(coef[0]) + z
-        return x.copy()
 
 
 class AlphaBetaTracker(_Kinematic):
@@ -232,10 +226,11 @@ class AlphaBetaTracker(_Kinematic):
         dt_s: sample period [s].
         tau_s: memory time constant [s].
         alpha, beta: explicit gains (both or neither).
-        corrected: track y1 + y2 instead of y1.
+        **kinematic: ``corrected``, ``track_nis`` (:class:`RawDifferentiator`).
     """
 
     name = "alpha_beta"
+    description = "critically damped alpha–beta tracker on y1 + y2"
 
     def __init__(
         self,
@@ -244,11 +239,10 @@ class AlphaBetaTracker(_Kinematic):
         tau_s: float = tuned.ALPHA_BETA_TAU_S,
         alpha: float | None = None,
         beta: float | None = None,
-        corrected: bool = True,
-        track_nis: bool = False,
+        **kinematic: Any,
     ) -> None:
-        super().__init__(dt_s, corrected=corrected, track_nis=track_nis)
-        o = type(self).__name__
+        super().__init__(dt_s, **kinematic)
+        o = self.owner
         self.tau_s = check_real(o, "tau_s", tau_s, 0.0, 3600.0, lo_open=True, unit="s")
         if (alpha is None) != (beta is None):
             raise ValueError(f"{o}.alpha and {o}.beta must be given together (or neither)")
@@ -258,23 +252,22 @@ class AlphaBetaTracker(_Kinematic):
         else:
             self.alpha = check_real(o, "alpha", alpha, 0.0, 1.0, lo_open=True)
             self.beta = check_real(o, "beta", beta, 0.0, 4.0 - 2.0 * self.alpha, lo_open=True, hi_open=True)
+        self.reset()
+
+    def start(self) -> None:
+        super().start()
         self._started = False
 
-    def _reset(self) -> None:
-        self._started = False
+    def predict(self) -> None:
+        if self._started:
+            self._x[1] += self._x[0] * self.dt_s
 
-    def step(self, y: object | None) -> np.ndarray:
-        y1, y2 = parse_measurement(type(self).__name__, y)
-        z = self._signal(y1, y2)
+    def track(self, z: float) -> None:
         x = self._x
-        if not self._started:
-            if z == z:
-                x[1] = z
-                self._started = True
-            return x.copy()
-        x[1] += x[0] * self.dt_s
-        if z == z:
-            r = z - x[1]
-            x[1] += self.alpha * r
-            x[0] += self.beta / self.dt_s * r
-        return x.copy()
+        if not self._started:  # the first depth sample starts the track
+            x[1] = z
+            self._started = True
+            return
+        r = z - x[1]
+        x[1] += self.alpha * r
+        x[0] += self.beta / self.dt_s * r

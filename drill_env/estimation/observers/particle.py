@@ -27,20 +27,21 @@ state), so a run is reproducible and two filters with the same seed give identic
 from __future__ import annotations
 
 import math
+from typing import Any
 
 import numba
 import numpy as np
 
 from drill_env.estimation.observers import tuned
-from drill_env.estimation.observers.base import Observer, check_int, check_real, parse_measurement
-from drill_env.estimation.observers.linear import _check_state, scaled_model
+from drill_env.estimation.observers.base import check_int, check_real
+from drill_env.estimation.observers.model import FusedModelObserver
 from drill_env.estimation.observers.nonlinear import (
     BETA_TAU_DEFAULT_S,
     DL_LIMIT_DEFAULT_M,
     ProcessModel,
     _propagate,
 )
-from drill_env.estimation.rop_kf import STATE_FIELDS, default_P0
+from drill_env.units import M_PER_H
 
 __all__ = ["ParticleFilter"]
 
@@ -144,25 +145,26 @@ def _systematic(X, logw, u0):  # pragma: no cover - compiled
         logw[i] = lw
 
 
-class ParticleFilter(Observer):
+class ParticleFilter(FusedModelObserver):
     """Particle filter for the ROP state with the optimal Gaussian proposal (module docstring).
 
     Args:
         dt_s: sample period [s].
         n_particles: N, 10–100000.
         seed: seed of the filter's own generator (int ≥ 0).
-        q, r: process (per 0.01 s step, scaled by Δt/0.01 s) and measurement covariances (default: tuned).
         model, dl_limit_m, beta_tau_s: the process model (:class:`ProcessModel`).
         jump_prob: probability per step of a ROP jump for each particle, in [0, 1).
         jump_std_m_per_h: σ of a jump [m/h].
         resample_frac: resample when ESS < resample_frac · N, in (0, 1].
         kernel_h: bandwidth h ∈ [0, 1) of the Liu–West kernel applied after each resampling,
             x_i ← a x_i + (1 − a) x̄ + h L ε_i with a = √(1 − h²), P = L Lᵀ (0 = plain resampling).
-        track_nis: compute :attr:`nis` (from the predicted measurement moments of the particle cloud).
+        **shared: ``q``, ``r`` (process noise per 0.01 s step, scaled by Δt/0.01 s, and measurement noise;
+            default the tuned ones), ``x0``, ``P0``, ``scale_q_with_dt``, ``track_nis`` (NIS from the predicted
+            measurement moments of the particle cloud) of :class:`~drill_env.estimation.observers.model.ModelObserver`.
     """
 
     name = "pf"
-    state_fields = STATE_FIELDS
+    description = "particle filter (optimal proposal, Liu–West kernel), nonlinear model"
 
     def __init__(
         self,
@@ -170,8 +172,6 @@ class ParticleFilter(Observer):
         *,
         n_particles: int = 300,
         seed: int = 0,
-        q: object = tuned.TUNED_Q_DIAG,
-        r: object = tuned.TUNED_R_DIAG,
         model: str = "nonlinear",
         dl_limit_m: float = DL_LIMIT_DEFAULT_M,
         beta_tau_s: float = BETA_TAU_DEFAULT_S,
@@ -179,23 +179,18 @@ class ParticleFilter(Observer):
         jump_std_m_per_h: float = tuned.PF_JUMP_STD_M_PER_H,
         resample_frac: float = 0.5,
         kernel_h: float = tuned.PF_KERNEL_H,
-        x0: object = None,
-        P0: object = None,
-        scale_q_with_dt: bool = True,
-        track_nis: bool = False,
+        **shared: Any,
     ) -> None:
-        super().__init__(dt_s, track_nis=track_nis)
-        o = type(self).__name__
+        super().__init__(dt_s, **shared)
+        o = self.owner
         self.n_particles = check_int(o, "n_particles", n_particles, 10, 100_000)
         self.seed = check_int(o, "seed", seed, 0)
-        self.F, self.H, self.Q, self.R = scaled_model(o, self.dt_s, q, r, scale_q_with_dt)
         self.f = ProcessModel(self.dt_s, model, dl_limit_m=dl_limit_m, beta_tau_s=beta_tau_s, owner=o)
         self.model = model
         self.jump_prob = check_real(o, "jump_prob", jump_prob, 0.0, 1.0, hi_open=True)
-        self.jump_std = check_real(o, "jump_std_m_per_h", jump_std_m_per_h, 0.0, 1e5, unit="m/h") / 3600.0
+        self.jump_std = check_real(o, "jump_std_m_per_h", jump_std_m_per_h, 0.0, 1e5, unit="m/h") / M_PER_H
         self.resample_frac = check_real(o, "resample_frac", resample_frac, 0.0, 1.0, lo_open=True)
         self.kernel_h = check_real(o, "kernel_h", kernel_h, 0.0, 1.0, hi_open=True)
-        self._x0, self._P0 = _check_state(o, x0, P0, 4, default_P0())
         self._L0 = _sqrt_psd(self._P0)
         # proposal gains for the three sample patterns: both channels, y1 only, y2 only; and pure prediction
         self._gains = {}
@@ -212,20 +207,15 @@ class ParticleFilter(Observer):
             np.ascontiguousarray(_sqrt_psd(self.Q)),
             np.zeros((0, 0)),
         )
-        self._yv = np.empty(2)
-        self._okv = np.zeros(2, dtype=np.bool_)
         self.reset()
 
-    def reset(self) -> None:
+    def start(self) -> None:
         self.rng = np.random.default_rng(self.seed)
         n = self.n_particles
         self._X = np.ascontiguousarray(self._x0 + self.rng.standard_normal((n, 4)) @ self._L0.T)
         self._logw = np.full(n, -math.log(n))
         self.ess = float(n)
-        self._x = self._x0.copy()
-        self._P = self._P0.copy()
         self._initialised = False
-        self.nis, self.nis_dof = math.nan, 0
 
     def _init_from(self, y1: float, y2: float) -> None:
         """Place the cloud on the first complete sample: ΔL_dyn ~ N(y2, R22), Δz_bit ~ N(y1 + ΔL_dyn, R11)."""
@@ -237,24 +227,37 @@ class ParticleFilter(Observer):
         self._logw[:] = -math.log(n)
         self._initialised = True
 
-    def step(self, y: object | None) -> np.ndarray:
-        y1, y2 = parse_measurement(type(self).__name__, y)
-        n = self.n_particles
-        ok = (y1 == y1, y2 == y2)
+    def _initialise(self, y: np.ndarray, ok: np.ndarray) -> None:
         if ok[0] and ok[1] and not self._initialised:
-            self._init_from(y1, y2)
-        self._yv[0], self._yv[1] = y1, y2
-        self._okv[0], self._okv[1] = ok
-        if self.track_nis:
-            self._nis(ok)
-        if not (ok[0] or ok[1]):
-            self.nis, self.nis_dof = math.nan, 0
-        K, L, Sinv = self._gains[ok]
+            self._init_from(y[0], y[1])
+
+    def innovation_nis(self, y: np.ndarray, ok: np.ndarray) -> tuple[float, int]:
+        """NIS of the coming sample from the predicted cloud f(x_i) (jumps ignored) with weights w_i."""
+        self._initialise(y, ok)  # the cloud the sample is scored against
+        idx = ok.copy()
+        w = np.exp(self._logw)
+        Xp = self.f(self._X)
+        Z = (Xp @ self.H.T)[:, idx]
+        zh = w @ Z
+        D = Z - zh
+        Hk = self.H[idx]
+        S = (D.T * w) @ D + Hk @ self.Q @ Hk.T + self.R[np.ix_(idx, idx)]
+        e = y[idx] - zh
+        return float(e @ np.linalg.solve(S, e)), int(idx.sum())
+
+    def predict_update(self, y: np.ndarray, ok: np.ndarray) -> None:
+        self._initialise(y, ok)
+        self.advance(y, ok)  # its NIS is the one of :meth:`innovation_nis`
+
+    def advance(self, y: np.ndarray, ok: np.ndarray) -> tuple[float, int]:
+        """Propagate, weight and move the cloud (one compiled call), then resample when the ESS is low."""
+        n = self.n_particles
+        K, L, Sinv = self._gains[(bool(ok[0]), bool(ok[1]))]
         normals = self.rng.standard_normal((n, 5))
         uniforms = self.rng.random(n + 1)
         self.ess = _pf_step(
             self._X, self._logw, normals, uniforms, self.dt_s, self.f._l_c, self.f._decay, self.jump_prob,
-            self.jump_std, self._yv, self._okv, self.H, K, L, Sinv, self._x, self._P,
+            self.jump_std, y, ok, self.H, K, L, Sinv, self._x, self._P,
         )  # fmt: skip
         if self.ess < self.resample_frac * n:
             _systematic(self._X, self._logw, float(uniforms[n]))
@@ -265,27 +268,4 @@ class ParticleFilter(Observer):
                 L = _sqrt_psd(self._P)
                 self._X *= a
                 self._X += (1.0 - a) * self._x + h * (self.rng.standard_normal((n, 4)) @ L.T)
-        return self._x.copy()
-
-    def _nis(self, ok: tuple[bool, bool]) -> None:
-        """NIS of the coming sample from the predicted cloud f(x_i) (jumps ignored) with weights w_i."""
-        if not (ok[0] or ok[1]):
-            return
-        idx = np.array(ok)
-        w = np.exp(self._logw)
-        Xp = self.f(self._X)
-        Z = (Xp @ self.H.T)[:, idx]
-        zh = w @ Z
-        D = Z - zh
-        Hk = self.H[idx]
-        S = (D.T * w) @ D + Hk @ self.Q @ Hk.T + self.R[np.ix_(idx, idx)]
-        e = self._yv[idx] - zh
-        self.nis, self.nis_dof = float(e @ np.linalg.solve(S, e)), int(idx.sum())
-
-    @property
-    def x(self) -> np.ndarray:
-        return self._x
-
-    @property
-    def P(self) -> np.ndarray:
-        return self._P
+        return math.nan, 0

@@ -1,8 +1,13 @@
-"""Registry of the observers: :data:`OBSERVERS` and :func:`make_observer`."""
+"""Registry of the observers: :data:`OBSERVERS`, :data:`DESCRIPTIONS` and :func:`make_observer`.
+
+Each name is a class with fixed keyword arguments; its description is the class's ``description`` (the
+default configuration, ``cls.name``) or one of its ``variants`` (the other configurations), so the text lives
+next to the class it describes.
+"""
 
 from __future__ import annotations
 
-from collections.abc import Callable
+from types import MappingProxyType
 
 from drill_env.estimation.observers import tuned
 from drill_env.estimation.observers.base import Observer
@@ -18,68 +23,50 @@ from drill_env.estimation.observers.ukf import UnscentedKF
 
 __all__ = ["DESCRIPTIONS", "OBSERVERS", "make_observer"]
 
-
-def _named(cls: type[Observer], name: str, **fixed: object) -> Callable[..., Observer]:
-    def build(dt_s: float, **kw: object) -> Observer:
-        clash = sorted(set(kw) & set(fixed))
-        if clash:
-            raise ValueError(f"make_observer: parameter(s) {clash} are fixed for observer {name!r}")
-        factory: Callable[..., Observer] = cls
-        obs = factory(dt_s, **fixed, **kw)
-        obs.name = name
-        return obs
-
-    return build
-
-
-_BUILDERS: dict[str, Callable[..., Observer]] = {
-    "raw_diff_md": _named(RawDifferentiator, "raw_diff_md", corrected=False),
-    "raw_diff_corrected": _named(RawDifferentiator, "raw_diff_corrected", corrected=True),
-    "moving_average": _named(MovingAverage, "moving_average"),
-    "savgol": _named(SavitzkyGolay, "savgol"),
-    "alpha_beta": _named(AlphaBetaTracker, "alpha_beta"),
-    "kf_paper": _named(RopKF, "kf_paper"),
-    "kf_tuned": _named(RopKF, "kf_tuned", q=tuned.TUNED_Q_DIAG, r=tuned.TUNED_R_DIAG),
-    "kf_no_dyn": _named(NoDynKF, "kf_no_dyn"),
-    "kf_steady": _named(SteadyStateKF, "kf_steady"),
-    "kf_adaptive": _named(AdaptiveKF, "kf_adaptive"),
-    "ukf": _named(UnscentedKF, "ukf"),
-    "pf": _named(ParticleFilter, "pf"),
-    "rts": _named(RTSSmoother, "rts"),
+# name -> (class, keyword arguments fixed for that name)
+_REGISTRY: dict[str, tuple[type[Observer], MappingProxyType]] = {
+    name: (cls, MappingProxyType(fixed))
+    for name, cls, fixed in (
+        ("raw_diff_md", RawDifferentiator, {"corrected": False}),
+        ("raw_diff_corrected", RawDifferentiator, {"corrected": True}),
+        ("moving_average", MovingAverage, {}),
+        ("savgol", SavitzkyGolay, {}),
+        ("alpha_beta", AlphaBetaTracker, {}),
+        ("kf_paper", RopKF, {}),
+        ("kf_tuned", RopKF, {"q": tuned.TUNED_Q_DIAG, "r": tuned.TUNED_R_DIAG}),
+        ("kf_no_dyn", NoDynKF, {}),
+        ("kf_steady", SteadyStateKF, {}),
+        ("kf_adaptive", AdaptiveKF, {}),
+        ("ukf", UnscentedKF, {}),
+        ("pf", ParticleFilter, {}),
+        ("rts", RTSSmoother, {}),
+    )
 }
 
-OBSERVERS: tuple[str, ...] = tuple(_BUILDERS)
+OBSERVERS: tuple[str, ...] = tuple(_REGISTRY)
 
-DESCRIPTIONS: dict[str, str] = {
-    "raw_diff_md": "sample-to-sample derivative of measured depth y1 (static correction only)",
-    "raw_diff_corrected": "sample-to-sample derivative of corrected depth y1 + y2",
-    "moving_average": "moving average of the raw derivative of y1 + y2",
-    "savgol": "causal Savitzky–Golay slope of y1 + y2",
-    "alpha_beta": "critically damped alpha–beta tracker on y1 + y2",
-    "kf_paper": "paper's 4-state KF, paper Q/R",
-    "kf_tuned": "paper's 4-state KF, Q/R tuned on training seeds",
-    "kf_no_dyn": "2-state KF on y1 only (no dynamic-elongation channel)",
-    "kf_steady": "steady-state (DARE) gain KF, tuned Q/R",
-    "kf_adaptive": "adaptive KF, Q/R by innovation/residual covariance matching",
-    "ukf": "unscented KF, nonlinear process model",
-    "pf": "particle filter (optimal proposal, Liu–West kernel), nonlinear model",
-    "rts": "RTS smoother (offline upper bound), tuned Q/R",
-}
+DESCRIPTIONS: dict[str, str] = {name: cls.describe(name) for name, (cls, _) in _REGISTRY.items()}
 
 
 def make_observer(name: str, dt_s: float, **kw: object) -> Observer:
     """Build observer ``name`` (one of :data:`OBSERVERS`) for sample period ``dt_s`` [s].
 
-    Keyword arguments go to the observer's class (see its docstring).
+    Keyword arguments go to the observer's class (see its docstring); those the name fixes (``kf_tuned``'s Q/R,
+    ``raw_diff_md``'s ``corrected``) cannot be given.
 
     Raises:
         ValueError: for an unknown name (the message lists the names) or a bad parameter (naming it).
     """
     try:
-        build = _BUILDERS[name]
+        cls, fixed = _REGISTRY[name]
     except (KeyError, TypeError):
         raise ValueError(f"make_observer: name must be one of {OBSERVERS}, got {name!r}") from None
+    clash = sorted(set(kw) & set(fixed))
+    if clash:
+        raise ValueError(f"make_observer: parameter(s) {clash} are fixed for observer {name!r}")
     try:
-        return build(dt_s, **kw)
+        obs = cls(dt_s, **fixed, **kw)  # type: ignore[arg-type]
     except TypeError as exc:
         raise ValueError(f"make_observer({name!r}): bad parameter: {exc}") from None
+    obs.name = name
+    return obs

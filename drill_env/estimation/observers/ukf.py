@@ -15,13 +15,13 @@ Written for this project from the textbook equations (compiled with numba, one c
 from __future__ import annotations
 
 import math
+from typing import Any
 
 import numba
 import numpy as np
 
-from drill_env.estimation.observers import tuned
-from drill_env.estimation.observers.base import Observer, check_real, parse_measurement
-from drill_env.estimation.observers.linear import _check_state, scaled_model
+from drill_env.estimation.observers.base import check_real
+from drill_env.estimation.observers.model import FusedModelObserver, present_rows
 from drill_env.estimation.observers.nonlinear import (
     BETA_TAU_DEFAULT_S,
     DL_LIMIT_DEFAULT_M,
@@ -29,7 +29,6 @@ from drill_env.estimation.observers.nonlinear import (
     ProcessModel,
     _propagate,
 )
-from drill_env.estimation.rop_kf import STATE_FIELDS, default_P0
 
 __all__ = ["UnscentedKF"]
 
@@ -101,18 +100,10 @@ def _ukf_step(x, P, Q, R, H, Wm, Wc, c, dt, l_c, decay, y, ok):  # pragma: no co
                 s += Wc[k] * (X[k, i] - x[i]) * (X[k, j] - x[j])
             P[i, j] = s
             P[j, i] = s
-    m = 0
-    for a in range(y.shape[0]):
-        if ok[a]:
-            m += 1
+    rows = present_rows(ok)
+    m = rows.shape[0]
     if m == 0:
         return math.nan, 0
-    rows = np.empty(m, dtype=np.int64)
-    r = 0
-    for a in range(y.shape[0]):
-        if ok[a]:
-            rows[r] = a
-            r += 1
     _sigmas(x, P, c, L, X)
     Z = np.empty((ns, m))
     for k in range(ns):
@@ -165,45 +156,39 @@ def _ukf_step(x, P, Q, R, H, Wm, Wc, c, dt, l_c, decay, y, ok):  # pragma: no co
     return nis, m
 
 
-class UnscentedKF(Observer):
+class UnscentedKF(FusedModelObserver):
     """UKF for x = [ROP, Δz_bit, ΔL_dyn, β_d] with the nonlinear (or linear) process model.
 
     Args:
         dt_s: sample period [s].
-        q, r: process (per 0.01 s step, scaled by Δt/0.01 s) and measurement covariances (default: tuned).
         model: ``"nonlinear"`` or ``"linear"`` (see :class:`ProcessModel`).
         dl_limit_m, beta_tau_s: parameters of the nonlinear model.
         alpha, beta, kappa: sigma-point spread (α ∈ (0, 1]), prior-distribution (β ≥ 0) and secondary
             (κ ≥ 0) parameters.
-        x0, P0: initial state and covariance (default zeros and :func:`default_P0`, with the ΔL_dyn variance
+        **shared: ``q``, ``r`` (process noise per 0.01 s step, scaled by Δt/0.01 s, and measurement noise;
+            default the tuned ones), ``x0``, ``P0``, ``scale_q_with_dt``, ``track_nis`` of
+            :class:`~drill_env.estimation.observers.model.ModelObserver`. The default P0 has the ΔL_dyn variance
             reduced to (L_c/6)² for the nonlinear model: the prior's sigma points (±2σ) then stay inside the
-            saturation's knee, where a broad prior would be squashed and leave a long transient).
-        track_nis: compute :attr:`nis` at every update.
+            saturation's knee, where a broad prior would be squashed and leave a long transient.
     """
 
     name = "ukf"
-    state_fields = STATE_FIELDS
+    description = "unscented KF, nonlinear process model"
 
     def __init__(
         self,
         dt_s: float,
         *,
-        q: object = tuned.TUNED_Q_DIAG,
-        r: object = tuned.TUNED_R_DIAG,
         model: str = "nonlinear",
         dl_limit_m: float = DL_LIMIT_DEFAULT_M,
         beta_tau_s: float = BETA_TAU_DEFAULT_S,
         alpha: float = 1.0,
         beta: float = 2.0,
         kappa: float = 0.0,
-        x0: object = None,
-        P0: object = None,
-        scale_q_with_dt: bool = True,
-        track_nis: bool = False,
+        **shared: Any,
     ) -> None:
-        super().__init__(dt_s, track_nis=track_nis)
-        o = type(self).__name__
-        self.F, self.H, self.Q, self.R = scaled_model(o, self.dt_s, q, r, scale_q_with_dt)
+        super().__init__(dt_s, **shared)
+        o = self.owner
         self.f = ProcessModel(self.dt_s, model, dl_limit_m=dl_limit_m, beta_tau_s=beta_tau_s, owner=o)
         self.model = model
         a = check_real(o, "alpha", alpha, 0.0, 1.0, lo_open=True)
@@ -218,35 +203,14 @@ class UnscentedKF(Observer):
         self.Wc = self.Wm.copy()
         self.Wm[0] = lam / self._c
         self.Wc[0] = lam / self._c + 1.0 - a * a + b
-        P_default = default_P0()
-        if model == "nonlinear":  # keep the prior's sigma points inside the knee of the saturation
-            P_default[2, 2] = (KNEE * self.f.dl_limit_m / 3.0) ** 2
-        self._x0, self._P0 = _check_state(o, x0, P0, 4, P_default)
-        self._yv = np.empty(2)
-        self._ok = np.zeros(2, dtype=np.bool_)
+        if (
+            shared.get("P0") is None and model == "nonlinear"
+        ):  # keep the prior's sigma points inside the knee of the saturation
+            self._P0[2, 2] = (KNEE * self.f.dl_limit_m / 3.0) ** 2
         self.reset()
 
-    def reset(self) -> None:
-        self._x = self._x0.copy()
-        self._P = self._P0.copy()
-        self.nis, self.nis_dof = math.nan, 0
-
-    def step(self, y: object | None) -> np.ndarray:
-        y1, y2 = parse_measurement(type(self).__name__, y)
-        self._yv[0], self._yv[1] = y1, y2
-        self._ok[0], self._ok[1] = y1 == y1, y2 == y2
-        nis, dof = _ukf_step(
+    def advance(self, y: np.ndarray, ok: np.ndarray) -> tuple[float, int]:
+        return _ukf_step(
             self._x, self._P, self.Q, self.R, self.H, self.Wm, self.Wc, self._c, self.dt_s, self.f._l_c,
-            self.f._decay, self._yv, self._ok,
+            self.f._decay, y, ok,
         )  # fmt: skip
-        if self.track_nis or dof == 0:
-            self.nis, self.nis_dof = nis, dof
-        return self._x.copy()
-
-    @property
-    def x(self) -> np.ndarray:
-        return self._x
-
-    @property
-    def P(self) -> np.ndarray:
-        return self._P
