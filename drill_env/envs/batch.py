@@ -218,7 +218,7 @@ class BatchDrillingSim:
             e["duration_s"] = sc.duration_s
             e["x0_m"] = self.state.x[i]  # the bit friction below is evaluated at depth 0 of the new formation
             _step.refresh_bit(
-                self.settings[0], self.env, self.params, self.state.rec, self.layers, ids[j : j + 1]
+                self.settings, self.env, self.params, self.state.rec, self.layers, ids[j : j + 1]
             )
             eps0 = float(eps_l[i, 0])
             om0 = cfg.initial_rpm * RPM
@@ -256,7 +256,7 @@ class BatchDrillingSim:
         obs = np.zeros((k, self.obs_low.size))
         info = np.zeros(k, INFO_DTYPE)
         _step.reset_outputs(
-            self.settings[0], self.env, self.rig_state, self.params, self.state.rec, self.stats, self.kf_x,
+            self.settings, self.env, self.rig_state, self.params, self.state.rec, self.stats, self.kf_x,
             self.kf_P, self.last_meas, self.layers, ids, np.empty((k, loop.N_TRUE)), self.obs_low, self.obs_high,
             obs, info,
         )  # fmt: skip
@@ -268,7 +268,7 @@ class BatchDrillingSim:
         """One control step of every env: setpoints [N], [rpm] (B,) → :class:`StepResult`."""
         cfg = self.config
         st = self.state
-        c = self.settings[0]
+        c = self.settings
         _step.pre_step(
             c, self.env, self.rig_state, self.params, st.rec, self.layers,
             np.ascontiguousarray(wob_target_n, dtype=np.float64), np.ascontiguousarray(rpm_target, dtype=np.float64),

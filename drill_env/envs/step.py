@@ -2,6 +2,7 @@
 
     pre_step   setpoint slew limits, connection phase, layer ε and μ at the bit, W_f / T_f from the wear flat
     (rig loop: drill_env.rig.loop.control_step; sensors: drill_env.sensing.SensorBank)
+    (``settings`` is the length-1 SETTINGS_DTYPE array: a record scalar costs ~2 µs per call to pass to numba)
     post_step  measurement → estimation → wear → truth → observation → reward → termination → info
     reset_outputs  the observation and info right after a reset, through the same writers
 
@@ -113,9 +114,10 @@ def _update_bit(cfg, p, e, layers, depth, wear_flat):  # type: ignore[no-untyped
 
 
 @nb.njit(cache=True)
-def pre_step(cfg, env, rig_state, params, states, layers, wob_target, rpm_target):  # type: ignore[no-untyped-def]
+def pre_step(settings, env, rig_state, params, states, layers, wob_target, rpm_target):  # type: ignore[no-untyped-def]
     """Before the rig loop, for every env in place: slew-limit the setpoints, set the connection phase and the
     block-speed override, the layer's ε and the bit's friction (``layers`` = (tops, ε, μ), each (B, n_layers))."""
+    cfg = settings[0]
     for i in range(env.shape[0]):
         e, g = env[i], rig_state[i]
         w = min(max(wob_target[i], g.wob_setpoint_n - cfg.wob_step_n), g.wob_setpoint_n + cfg.wob_step_n)
@@ -131,8 +133,9 @@ def pre_step(cfg, env, rig_state, params, states, layers, wob_target, rpm_target
 
 
 @nb.njit(cache=True)
-def refresh_bit(cfg, env, params, states, layers, ids):  # type: ignore[no-untyped-def]
+def refresh_bit(settings, env, params, states, layers, ids):  # type: ignore[no-untyped-def]
     """:func:`pre_step`'s layer and bit update alone, for the envs ``ids`` (after a reset)."""
+    cfg = settings[0]
     for j in range(ids.shape[0]):
         i = ids[j]
         e = env[i]
@@ -208,7 +211,7 @@ def _write_info(
 
 @nb.njit(cache=True)
 def post_step(
-    cfg,
+    settings,
     env,
     rig_state,
     params,
@@ -231,6 +234,7 @@ def post_step(
     info,
 ):  # type: ignore[no-untyped-def]
     """Everything after the sensors, for every env in place (module docstring). ``meas`` (B, S, C) may hold NaN."""
+    cfg = settings[0]
     n_env, n_smp, n_ch = meas.shape
     hole0, dl_static = cfg.hole_depth0_m, cfg.dl_static_m
     md_start = hole0 - dl_static  # measured depth at reset: the tally
@@ -309,7 +313,7 @@ def post_step(
 
 @nb.njit(cache=True)
 def reset_outputs(
-    cfg,
+    settings,
     env,
     rig_state,
     params,
@@ -329,6 +333,7 @@ def reset_outputs(
     """Observation and info of the envs ``ids`` right after a reset (rows j of ``obs`` / ``info``), through the
     step's writers: ROP is the bit's instantaneous velocity, the rig's channels the last (initial) readings, the
     torque spread 0; ``stats`` (B,) is filled with the instantaneous state (a step of zero length)."""
+    cfg = settings[0]
     n_ch = last_meas.shape[1]
     for j in range(ids.shape[0]):
         i = ids[j]

@@ -1,0 +1,113 @@
+"""Before/after speed of a change, in one run: the same measurements on two source trees, interleaved.
+
+Run: ``python benchmarks/compare_versions.py --baseline DIR [--rounds 5]`` where DIR is a checkout of the
+baseline (e.g. ``git worktree add /tmp/base <commit>``). Each round runs every measurement once in a fresh
+process per tree (alternating which tree goes first), so machine noise hits both alike; it prints the median
+over rounds per tree and the ratio new / baseline. Measurements use only the public API both trees share:
+
+* ``physics_1`` / ``physics_64``: ``step_batch`` substeps/s (dt = 1 ms, ε = 110 MPa stick-slip), 1 and 64 strings;
+* ``simulate``: ``simulate_lumped`` substeps/s recording every substep;
+* ``env_single``: ``DrillingEnv`` steps/s; ``env_vector64``: ``DrillingVectorEnv`` env-steps/s with 64 envs.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import platform
+import statistics
+import subprocess
+import sys
+from pathlib import Path
+
+SNIPPET = r"""
+import json, statistics, time
+import numpy as np
+from drill_env.params import paper_table2
+from drill_env.physics.lumped import LumpedState, pack_params, set_steady_state, step_batch, simulate_lumped
+import gymnasium as gym
+import drill_env
+
+def med(f, reps=5):
+    f()
+    ts = []
+    for _ in range(reps):
+        t0 = time.perf_counter(); f(); ts.append(time.perf_counter() - t0)
+    return statistics.median(ts)
+
+out = {}
+row = pack_params(paper_table2())
+for b in (1, 64):
+    st = LumpedState.zeros(b)
+    for i in range(b):
+        set_steady_state(st, i, row, top_speed_m_per_s=0.01, rotary_speed_rad_per_s=10.0, rock_energy_pa=110e6,
+                         axial_kick_m=1e-5 * (1 + i / b))
+    params = np.repeat(row[None], b, 0)
+    kw = dict(rock_energy_pa=np.full(b, 110e6), top_speed_m_per_s=np.full(b, 0.01),
+              rotary_speed_rad_per_s=np.full(b, 10.0), dt_s=1e-3)
+    step_batch(st, params, n_steps=20_000, **kw)
+    n = 2_000_000 // b
+    out[f"physics_{b}"] = b * n / med(lambda: step_batch(st, params, n_steps=n, **kw))
+kw = dict(dt_s=1e-3, top_speed_m_per_s=0.01, rotary_speed_rad_per_s=10.0, rock_energy_pa=110e6, axial_kick_m=1e-5)
+out["simulate"] = 100_000 / med(lambda: simulate_lumped(duration_s=100.0, **kw))
+env = gym.make("drill_env/RopControl-v0").unwrapped
+env.reset(seed=0)
+a = np.array([-0.2, 0.1], dtype=np.float32)
+def run_single():
+    for _ in range(500):
+        _, _, te, tr, _ = env.step(a)
+        if te or tr:
+            env.reset()
+out["env_single"] = 500 / med(run_single)
+venv = gym.make_vec("drill_env/RopControl-v0", num_envs=64, vectorization_mode="vector_entry_point")
+venv.reset(seed=0)
+acts = np.tile(a, (64, 1))
+def run_vec():
+    for _ in range(30):
+        venv.step(acts)
+out["env_vector64"] = 64 * 30 / med(run_vec)
+print(json.dumps(out))
+"""
+
+
+def measure(tree: Path, cache: Path) -> dict[str, float]:
+    env = {**os.environ, "PYTHONPATH": str(tree), "NUMBA_CACHE_DIR": str(cache)}
+    r = subprocess.run(
+        [sys.executable, "-c", SNIPPET], cwd=tree, env=env, capture_output=True, text=True, check=False
+    )
+    if r.returncode != 0:
+        raise SystemExit(f"measurement failed in {tree}:\n{r.stderr[-3000:]}")
+    return json.loads(r.stdout.strip().splitlines()[-1])
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    ap.add_argument("--baseline", required=True, type=Path, help="checkout of the baseline version")
+    ap.add_argument(
+        "--new", type=Path, default=Path(__file__).resolve().parents[1], help="the new tree (this one)"
+    )
+    ap.add_argument("--rounds", type=int, default=5)
+    a = ap.parse_args()
+    trees = {"baseline": a.baseline.resolve(), "new": a.new.resolve()}
+    caches = {k: Path(f"/tmp/drill_env_bench_cache_{k}") for k in trees}
+    for k in trees:  # compile once outside the timing
+        measure(trees[k], caches[k])
+    runs: dict[str, list[dict[str, float]]] = {k: [] for k in trees}
+    for r in range(a.rounds):
+        order = ["baseline", "new"] if r % 2 == 0 else ["new", "baseline"]
+        for k in order:
+            runs[k].append(measure(trees[k], caches[k]))
+    print(f"machine: {platform.machine()} {os.cpu_count()} cpus, Python {platform.python_version()}; "
+          f"medians of {a.rounds} interleaved rounds")  # fmt: skip
+    print(f"{'measurement':<14} {'baseline':>14} {'new':>14} {'new/baseline':>13}   (unit)")
+    units = {"physics_1": "substeps/s", "physics_64": "substeps/s", "simulate": "substeps/s",
+             "env_single": "steps/s", "env_vector64": "env-steps/s"}  # fmt: skip
+    for key, unit in units.items():
+        b = statistics.median(x[key] for x in runs["baseline"])
+        n = statistics.median(x[key] for x in runs["new"])
+        print(f"{key:<14} {b:>14,.0f} {n:>14,.0f} {n / b:>13.2f}   {unit}")
+
+
+if __name__ == "__main__":
+    main()
