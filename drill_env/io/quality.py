@@ -317,9 +317,12 @@ def dst_warning(t_abs: np.ndarray, n_naive: int) -> str:
     if n_naive == 0:
         return ""
     fin = t_abs[np.isfinite(t_abs)]
-    if fin.size < 2:
+    if fin.size < 3:
         return ""
-    back = np.flatnonzero((np.diff(fin) < -3000.0) & (np.diff(fin) > -4200.0))
+    d = np.diff(fin)
+    step = float(np.median(d[d > 0])) if np.any(d > 0) else 0.0
+    # back to the start of the repeated hour: about 1 h minus one sampling step
+    back = np.flatnonzero((d < 0.0) & (d >= -3900.0) & (d <= -3600.0 + 1.5 * step))
     if back.size == 0:
         return ""
     return (

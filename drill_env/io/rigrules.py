@@ -4,7 +4,8 @@ Used when the log has no activity codes. Rules in order of precedence (threshold
 
 1. DRILLING: not in slips (rule 2), bit within ``on_bottom_tol_m`` of hole depth and hole depth grown by at
    least ``min_depth_increase_m`` across the centred window ``[t − w/2, t + w/2]``, w = ``depth_window_s``
-   (an offline rule: a look-back window alone would keep calling the bit "drilling" for w after it stops);
+   (at least 2.5 sampling intervals; an offline rule: a look-back window alone would keep calling the bit
+   "drilling" for w after it stops);
 2. IN_SLIPS: hook load below the slips threshold (:func:`slips_threshold`);
 3. DRILLING: WOB above ``wob_threshold_n`` with rotation above ``rotation_threshold_rad_per_s``, with the bit
    within the on-bottom tolerance when both depths are known;
@@ -33,6 +34,7 @@ from drill_env.units import M_PER_H
 __all__ = [
     "RigStateRules",
     "classify_by_rules",
+    "depth_window_for",
     "estimate_block_weight_n",
     "rule_masks",
     "slips_threshold",
@@ -164,6 +166,13 @@ def slips_threshold(log: DrillingLog, rules: RigStateRules | None = None) -> tup
     return bw + margin, how
 
 
+def depth_window_for(log: DrillingLog, rules: RigStateRules) -> float:
+    """The hole-growth window of rule 1: ``depth_window_s``, widened to 2.5 sampling intervals for slow logs
+    (a window holding one sample never sees the hole grow). # [s]"""
+    med = float(log.quality.median_dt_s)
+    return max(rules.depth_window_s, 2.5 * med) if np.isfinite(med) else rules.depth_window_s
+
+
 def rule_masks(log: DrillingLog, rules: RigStateRules | None = None) -> dict[str, np.ndarray]:
     """The intermediate boolean masks of :func:`classify_by_rules` (module docstring), one per sample.
 
@@ -185,8 +194,9 @@ def rule_masks(log: DrillingLog, rules: RigStateRules | None = None) -> dict[str
         geom_known = np.isfinite(hd) & np.isfinite(bd)
         on_bottom_geom = geom_known & (hd - bd <= r.on_bottom_tol_m)
         hd_ff = _forward_fill(hd)
-        j0 = np.searchsorted(t, t - 0.5 * r.depth_window_s, side="left")
-        j1 = np.searchsorted(t, t + 0.5 * r.depth_window_s, side="right") - 1
+        w = depth_window_for(log, r)
+        j0 = np.searchsorted(t, t - 0.5 * w, side="left")
+        j1 = np.searchsorted(t, t + 0.5 * w, side="right") - 1
         making_hole = (hd_ff[j1] - hd_ff[j0]) >= max(r.min_depth_increase_m, 1e-9)
         thr, _ = slips_threshold(log, r)
         in_slips = np.isfinite(hk) & (hk < thr) if np.isfinite(thr) else np.zeros(n, bool)

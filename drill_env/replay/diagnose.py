@@ -13,7 +13,7 @@ import numpy as np
 
 from drill_env.io import DrillingLog, RigState, RigStateRules
 from drill_env.io.fallbacks import usable
-from drill_env.io.rigrules import rule_masks
+from drill_env.io.rigrules import depth_window_for, rule_masks
 from drill_env.io.rigstate import Segment
 
 __all__ = ["RULE_CHANNELS", "EmptyReplayError", "explain_empty", "missing_channels"]
@@ -86,7 +86,7 @@ def _rules_reason(rlog: DrillingLog, rules: RigStateRules) -> str:
     if m["geom_known"].any():
         parts.append(
             f"rule 1 (bit within {rules.on_bottom_tol_m:g} m of hole depth {_count(m['on_bottom_geom'])}/{n}, "
-            f"hole depth growing >= {rules.min_depth_increase_m:g} m per {rules.depth_window_s:g} s "
+            f"hole depth growing >= {rules.min_depth_increase_m:g} m per {depth_window_for(rlog, rules):g} s "
             f"{_count(m['making_hole'])}/{n}, both and out of slips "
             f"{_count(m['on_bottom_geom'] & m['making_hole'] & ~m['in_slips'])})"
         )

@@ -1,0 +1,76 @@
+"""Replay on degenerate inputs (issue 13): no tracebacks, one-line errors that say what to do."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+pytest.importorskip("pint", reason="drill_env.io needs pint (pip install drill_env[logs])")
+
+from drill_env.replay import ReplayOptions, agreement, replay
+
+
+def _row(duration: float, est: float, prog: float, log: float = float("nan")) -> dict:
+    return {
+        "duration_s": duration,
+        "rop_est_mean_m_per_h": est,
+        "rop_hole_depth_m_per_h": prog,
+        "rop_log_mean_m_per_h": log,
+    }
+
+
+def test_agreement_with_zero_depth_progress_has_no_zero_division() -> None:
+    """A frozen hole-depth channel (or hook load in lbf for klbf) gives segments without progress."""
+    a = agreement([_row(900.0, 12.0, 0.0, 10.0), _row(1200.0, 8.0, 0.0, 0.0)], 600.0)
+    assert (
+        a["n_segments"] == 2 and np.isnan(a["ratio_est_to_progress"]) and np.isnan(a["ratio_log_to_progress"])
+    )
+    assert "median_rel_diff" not in a  # no segment progresses faster than 0.5 m/h
+    a = agreement([_row(900.0, 12.0, 10.0, 11.0)], 600.0)
+    assert a["ratio_est_to_progress"] == pytest.approx(1.2) and a["ratio_log_to_progress"] == pytest.approx(
+        1.1
+    )
+
+
+def _slow_log(tmp_path: Path, dt: float) -> tuple[Path, dict]:
+    t = np.arange(0.0, 12 * 3600.0, dt)
+    bd = 1000.0 + 5.0 / 3600.0 * t
+    lines = ["T,BD,HD"] + [f"{a:.0f},{b:.3f},{b:.3f}" for a, b in zip(t, bd)]
+    p = tmp_path / "slow.csv"
+    p.write_text("\n".join(lines) + "\n")
+    m = {
+        "time": {"column": "T", "unit": "s"},
+        "channels": {
+            "bit_depth": {"column": "BD", "unit": "m"},
+            "hole_depth": {"column": "HD", "unit": "m"},
+        },
+        "quality": {"gap_factor": 3.0},
+    }
+    return p, m
+
+
+def test_log_slower_than_60_s_says_what_to_do(tmp_path: Path) -> None:
+    p, m = _slow_log(tmp_path, 120.0)
+    with pytest.raises(ValueError, match=r"sampled every 120 s \(median\).*--dt 60"):
+        replay(p, m, tmp_path / "o", figure=False)
+    res = replay(p, m, tmp_path / "o60", figure=False, dt_s=60.0)
+    assert res.summary["n_segments"] == 1
+    assert res.segments[0]["rop_est_mean_m_per_h"] == pytest.approx(5.0, rel=0.05)
+    assert res.summary["agreement"]["n_segments"] == 1
+
+
+def test_options_are_validated_with_names_and_ranges() -> None:
+    with pytest.raises(ValueError, match=r"dt_s must be in \(0, 60\] s"):
+        ReplayOptions(dt_s=120.0)
+    with pytest.raises(ValueError, match="allow_empty must be true or false"):
+        ReplayOptions(allow_empty="yes")  # type: ignore[arg-type]
+    with pytest.raises(ValueError, match="unknown option"):
+        ReplayOptions.from_kwargs(gatting="segments")
+    with pytest.raises(ValueError, match="either options= or keyword options"):
+        replay("x.csv", None, "o", options=ReplayOptions(), gating="continuous")
+    o = ReplayOptions(q=[1e-12, 1e-10, 1e-8, 1e-14])
+    assert (
+        o.q is not None and not o.q.flags.writeable and o.replace(gating="continuous").gating == "continuous"
+    )
