@@ -22,13 +22,13 @@ from typing import Any
 import numpy as np
 
 from drill_env.estimation.observers import OBSERVERS, make_observer
-from drill_env.estimation.observers.linear import RTSSmoother
+from drill_env.estimation.observers.smoother import RTSSmoother
 from drill_env.observer_bench import metrics
 from drill_env.observer_bench.scenarios import ScenarioData, scenario_names, simulate_scenario
+from drill_env.units import M_PER_H
 
 __all__ = ["METRICS", "TraceSpec", "run_matrix", "run_observer"]
 
-M_PER_H = 3600.0
 COST_STEPS = 2000
 COST_REPEATS = 3
 TRACE_HZ = 10.0  # rate of the traces kept for the figures

@@ -27,12 +27,12 @@ from drill_env.physics.formation import Formation
 from drill_env.physics.lumped import SCHEDULE_DTYPE, LumpedState, pack_params, run_schedule, set_steady_state
 from drill_env.physics.lumped_state import hookload_n, string_torque_nm
 from drill_env.reproduce.case2 import centred_mean
+from drill_env.units import M_PER_H
 
 __all__ = ["SCENARIOS", "Scenario", "ScenarioData", "scenario_names", "simulate_scenario"]
 
 SAMPLE_S = 0.01  # [s] base sample period of the truth (the paper's 100 Hz)
 DT_PHYS_S = 1e-3  # [s] converged physics step
-M_PER_H = 3600.0
 RAMP_S = 2.0  # [s] rig set-point changes are linear ramps of this length
 
 

@@ -35,16 +35,17 @@ import scipy.optimize
 
 from drill_env.estimation.kalman import kf_run
 from drill_env.estimation.observers import make_observer
-from drill_env.estimation.observers.linear import scaled_model
+from drill_env.estimation.observers.linear import NoDynKF
+from drill_env.estimation.observers.model import scaled_model
 from drill_env.estimation.rop_kf import PAPER_Q_DIAG, PAPER_R_DIAG, default_P0
 from drill_env.observer_bench.scenarios import ScenarioData, simulate_scenario
+from drill_env.units import M_PER_H
 
 __all__ = ["TRAIN_SCENARIOS", "TRAIN_SEEDS", "training_set", "tune"]
 
 TRAIN_SCENARIOS = ("steady", "formation_changes", "stick_slip", "bit_bounce", "tripping")
 TRAIN_SEEDS = (1000, 1001, 1002, 1003)
 TRAIN_DURATION_S = 120.0
-M_PER_H = 3600.0
 
 
 def training_set(
@@ -90,16 +91,11 @@ def _kf_objective(data: list[ScenarioData], J: _Objective) -> Callable[[np.ndarr
 def _nodyn_objective(data: list[ScenarioData], J: _Objective) -> Callable[[np.ndarray], float]:
     ys = np.ascontiguousarray(np.stack([d.y[:, :1] for d in data]))
     b = ys.shape[0]
-    dt = data[0].dt_s
-    F = np.array([[1.0, 0.0], [dt, 1.0]])
-    H = np.array([[0.0, 1.0]])
-    R = np.array([[PAPER_R_DIAG[0]]])
 
     def f(logq: np.ndarray) -> float:
-        Q = np.diag(10.0 ** np.asarray(logq)) * (dt / 0.01)
-        x0 = np.zeros((b, 2))
-        P0 = np.tile(np.diag([(50.0 / 3600.0) ** 2, 1.0]), (b, 1, 1))
-        xs, _, _, _ = kf_run(x0, P0, F, Q, H, R, ys, False)
+        kf = NoDynKF(data[0].dt_s, q=10.0 ** np.asarray(logq))  # its model, one batched compiled run
+        P0 = np.tile(kf.P, (b, 1, 1))  # type: ignore[arg-type]
+        xs, _, _, _ = kf_run(np.zeros((b, 2)), P0, kf.F, kf.Q, kf.H, kf.R, ys, False)
         return J([xs[i, :, 0] for i in range(b)])
 
     return f
