@@ -74,3 +74,40 @@ def test_options_are_validated_with_names_and_ranges() -> None:
     assert (
         o.q is not None and not o.q.flags.writeable and o.replace(gating="continuous").gating == "continuous"
     )
+
+
+def _drilling_log(tmp_path: Path, *, frozen_bit: bool = False, spikes: bool = False) -> tuple[Path, dict]:
+    """10 s log, 2 h drilling at 20 m/h with WOB; optionally a stuck bit-depth channel or in-range depth spikes."""
+    t = np.arange(0.0, 7200.0, 10.0)
+    hd = 1500.0 + 20.0 / 3600.0 * t
+    bd = np.full(t.size, 1510.0) if frozen_bit else hd - 0.05
+    if spikes:
+        bd[100::97] += 300.0  # in range (0..15000 m), one sample each
+    lines = ["T,BD,HD,WOB"] + [f"{a:.0f},{b:.4f},{h:.4f},80" for a, b, h in zip(t, bd, hd)]
+    p = tmp_path / "drill.csv"
+    p.write_text("\n".join(lines) + "\n")
+    m = {
+        "time": {"column": "T", "unit": "s"},
+        "channels": {
+            "bit_depth": {"column": "BD", "unit": "m"},
+            "hole_depth": {"column": "HD", "unit": "m"},
+            "wob": {"column": "WOB", "unit": "kN"},
+        },
+    }
+    return p, m
+
+
+def test_frozen_bit_depth_below_the_bottom_is_not_drilling(tmp_path: Path) -> None:
+    from drill_env.replay.diagnose import EmptyReplayError
+
+    p, m = _drilling_log(tmp_path, frozen_bit=True)
+    with pytest.raises(EmptyReplayError, match="frozen bit-depth channel"):
+        replay(p, m, tmp_path / "o", figure=False)
+
+
+def test_in_range_depth_spikes_do_not_reach_the_observer(tmp_path: Path) -> None:
+    p, m = _drilling_log(tmp_path, spikes=True)
+    res = replay(p, m, tmp_path / "o", figure=False)
+    assert any("depth spikes" in n for n in res.summary["notes"])
+    est = [r["rop_est_mean_m_per_h"] for r in res.segments if r["duration_s"] > 600]
+    assert est and all(e == pytest.approx(20.0, rel=0.05) for e in est)

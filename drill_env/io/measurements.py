@@ -22,7 +22,7 @@ from drill_env.io.log import DrillingLog
 from drill_env.io.rigstate import RigState, RigStateRules, Segment, slips_threshold
 from drill_env.physics.depth import dynamic_elongation_c
 
-__all__ = ["DYN_MODES", "dynamic_elongation", "measured_depth", "pipe_ea_n"]
+__all__ = ["DYN_MODES", "depth_spikes", "dynamic_elongation", "measured_depth", "pipe_ea_n"]
 
 DYN_MODES = ("auto", "wob", "hookload", "zero", "nan")
 
@@ -98,6 +98,21 @@ def measured_depth(
         "sample: the log has no absolute depth"
     )
     return md, "block_position", False, [note]
+
+
+def depth_spikes(md_m: np.ndarray, dt_s: float, max_speed_m_per_s: float, half_width: int = 2) -> np.ndarray:
+    """True at depth samples farther than 1 m + 2·v_max·Δt from the median of their 2·half_width + 1 finite
+    neighbours (a Hampel test on the finite samples): an in-range spike the observer would turn into ±1e6 m/h."""
+    from numpy.lib.stride_tricks import sliding_window_view
+
+    out = np.zeros(md_m.size, bool)
+    idx = np.flatnonzero(np.isfinite(md_m))
+    if idx.size < 2 * half_width + 1:
+        return out
+    v = md_m[idx]
+    med = np.median(sliding_window_view(np.pad(v, half_width, mode="edge"), 2 * half_width + 1), axis=1)
+    out[idx] = np.abs(v - med) > 1.0 + 2.0 * max_speed_m_per_s * dt_s
+    return out
 
 
 def _running_mean(t: np.ndarray, v: np.ndarray, window_s: float) -> np.ndarray:

@@ -12,13 +12,13 @@ import numpy as np
 
 from drill_env.io import DrillingLog, classify_by_rules, load_log, rig_state
 from drill_env.io.fallbacks import complete_for_rules
-from drill_env.io.measurements import dynamic_elongation, measured_depth, pipe_ea_n
+from drill_env.io.measurements import depth_spikes, dynamic_elongation, measured_depth, pipe_ea_n
 from drill_env.io.rigstate import RigState, mask_segments
 from drill_env.physics.depth import corrected_md, md_tilde
 from drill_env.replay import observers as _obs
 from drill_env.replay.diagnose import EmptyReplayError, explain_empty
 from drill_env.replay.options import MAX_DT_S, ReplayOptions, merge
-from drill_env.replay.segments import SEGMENT_COLUMNS, agreement, segment_rows
+from drill_env.replay.segments import SEGMENT_COLUMNS, agreement, drop_frozen_bit, segment_rows
 from drill_env.replay.writers import write_columns, write_json, write_rows
 from drill_env.units import M_PER_H
 
@@ -138,16 +138,17 @@ def replay_log(
         min_samples=opts.min_segment_samples,
         min_duration_s=opts.min_segment_s,
     )
+    md, md_source, md_absolute, md_notes = measured_depth(log, states, rules)
+    segments, frozen_notes = drop_frozen_bit(log, segments, md)
     on_bottom = np.zeros(log.n_samples, bool)
     seg_id = np.full(log.n_samples, -1, dtype=np.int64)
     for k, s in enumerate(segments):
         on_bottom[s.start_index : s.stop_index] = True
         seg_id[s.start_index : s.stop_index] = k
 
-    md, md_source, md_absolute, md_notes = measured_depth(log, states, rules)
     # findings of the reader that can make a result silently wrong come first (also printed on stderr by the CLI)
     notes = [f"warning: {w}" for w in (*log.quality.warnings, *log.quality.unit_warnings)]
-    notes += fallback_notes + md_notes
+    notes += fallback_notes + md_notes + frozen_notes
     y2, dyn_used, n_y2_filled = dynamic_elongation(
         log, md if md_absolute else None, segments, opts.dyn_elongation, opts.dyn_ref_window_s, ea
     )
@@ -157,8 +158,10 @@ def replay_log(
     md0 = float(md[finite_md[0]]) if finite_md.size else 0.0
     y1 = md_tilde(md, md0, opts.dl_static_m)  # eq. 35
 
+    spikes = depth_spikes(md, dt, rules.trip_speed_m_per_s)
     rop, std, dl_dyn_est = (np.full(log.n_samples, np.nan) for _ in range(3))
     st = _GridStats()
+    n_spikes = 0
     if opts.gating == "segments":
         chunks = [(s.start_index, s.stop_index) for s in segments]
     else:
@@ -169,6 +172,10 @@ def replay_log(
         ]
     for a, b in chunks:
         ys = np.column_stack([y1[a:b], y2[a:b]])
+        sp = spikes[a:b]
+        if sp.any():  # an in-range depth spike is not a measurement: the observer predicts through it
+            ys[sp, 0] = np.nan
+            n_spikes += int(sp.sum())
         ok1 = np.flatnonzero(np.isfinite(ys[:, 0]))
         st.n_y1_missing += int(b - a - ok1.size)
         st.n_y2_missing += int(np.sum(~np.isfinite(ys[:, 1]) & np.isfinite(ys[:, 0])))
@@ -177,6 +184,11 @@ def replay_log(
         if opts.gating == "segments":
             ys[:, 0] -= ys[ok1[0], 0]  # MD̃ re-zeroed at the segment start (the restart of the observer)
         rop[a:b], std[a:b], dl_dyn_est[a:b] = _run_chunk(log.time_s[a:b], ys, dt, opts, st)
+    if n_spikes:
+        notes.append(
+            f"{n_spikes} depth spikes (more than {1.0 + 2.0 * rules.trip_speed_m_per_s * dt:.1f} m from the median "
+            "of their neighbours) left out of the observer's input"
+        )
     rop_h = rop * M_PER_H
     cols: dict[str, np.ndarray] = {
         "time_s": log.time_s,
@@ -202,6 +214,8 @@ def replay_log(
         opts.min_segment_samples, opts.min_segment_s,
     )  # fmt: skip
     if empty is not None:
+        if frozen_notes:
+            empty += "; " + "; ".join(frozen_notes)
         notes.append(empty)
     rows = segment_rows(log, segments, md, rop_h)
     agree = agreement(rows, opts.compare_min_s)
@@ -247,6 +261,7 @@ def replay_log(
         "n_md_missing_in_chunks": st.n_y1_missing,
         "n_dl_dyn_missing_with_md": st.n_y2_missing,
         "n_dl_dyn_zero_filled": n_y2_filled,
+        "n_depth_spikes_removed": n_spikes,
         "notes": notes,
     }
     files["quality_json"] = out / "quality.json"

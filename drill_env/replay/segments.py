@@ -11,7 +11,7 @@ from drill_env.io import DrillingLog
 from drill_env.io.rigstate import Segment
 from drill_env.units import M_PER_H
 
-__all__ = ["SEGMENT_COLUMNS", "agreement", "segment_rows"]
+__all__ = ["SEGMENT_COLUMNS", "agreement", "drop_frozen_bit", "segment_rows"]
 
 #: Columns of ``segments.csv``.
 SEGMENT_COLUMNS = (
@@ -37,6 +37,33 @@ def _first(v: np.ndarray) -> float:
 def _nanmean(v: np.ndarray) -> float:
     ok = np.isfinite(v)
     return float(np.mean(v[ok])) if ok.any() else float("nan")
+
+
+def _progress(v: np.ndarray) -> float:
+    ok = np.flatnonzero(np.isfinite(v))
+    return float(v[ok[-1]] - v[ok[0]]) if ok.size >= 2 else float("nan")
+
+
+def drop_frozen_bit(
+    log: DrillingLog, segments: Sequence[Segment], md: np.ndarray
+) -> tuple[list[Segment], list[str]]:
+    """Segments without those where the hole grows (> 0.5 m) but the measured bit depth does not follow
+    (< 10 % of it): a stuck bit-depth channel, on which the observer would read ROP 0. One note per drop."""
+    hd = log.get("hole_depth")
+    if hd is None:
+        return list(segments), []
+    keep, notes = [], []
+    for s in segments:
+        sl = slice(s.start_index, s.stop_index)
+        hp, bp = _progress(hd[sl]), _progress(md[sl])
+        if np.isfinite(hp) and hp > 0.5 and not (np.isfinite(bp) and abs(bp) >= 0.1 * hp):
+            notes.append(
+                f"segment at t = {s.start_s:.0f}..{s.end_s:.0f} s dropped: hole depth grows {hp:.2f} m but the "
+                f"bit depth moves {bp:.2f} m (a frozen bit-depth channel?)"
+            )
+        else:
+            keep.append(s)
+    return keep, notes
 
 
 def segment_rows(
