@@ -2,13 +2,14 @@
 
 One :class:`BatchDrillingSim` holds B independent rigs. A control step is:
 setpoints (rate-limited) → compiled rig + physics loop (:func:`drill_env.rig.loop.control_step`) → sensors
-(:class:`drill_env.sensing.SensorBank`) → :func:`drill_env.envs.step.post_step` (measurement, the paper's Kalman
-filter at the sensor rate, wear, observation, reward terms, episode end and the ``info`` records).
+(:class:`drill_env.sensing.SensorBank`) → the measurement vector (:func:`drill_env.envs.step.measure_step`) → the
+estimator at the sensor rate (:mod:`drill_env.envs.estimator`: the paper's compiled KF by default) →
+:func:`drill_env.envs.step.finish_step` (wear, observation, reward terms, episode end and the ``info`` records).
 The single env is the batch of size one, so single and vector envs run the same code.
 
 State lives in named record arrays: ``params`` (PARAM_DTYPE), ``state`` (:class:`LumpedState`), ``rig`` and
 ``rig_state`` (RIG_DTYPE, RIG_STATE_DTYPE), ``env`` (ENV_DTYPE), ``stats`` (STATS_DTYPE) and ``info`` (INFO_DTYPE);
-the Kalman filter's ``kf_x`` (B, 4) and ``kf_P`` (B, 4, 4).
+the estimator's rows ``est`` (B, 5) and its own state (``estimator.x``, ``estimator.P`` for the paper's KF).
 """
 
 from __future__ import annotations
@@ -20,10 +21,10 @@ import numpy as np
 
 from drill_env.envs import step as _step
 from drill_env.envs.config import DrillingEnvConfig, Scenario, get_scenario
+from drill_env.envs.estimator import N_EST, make_estimator
 from drill_env.envs.info import INFO_DTYPE, info_keys
 from drill_env.envs.observation import OBSERVATION_MODES, obs_bounds
 from drill_env.envs.spaces import info_arrays
-from drill_env.estimation.rop_kf import default_P0, q_at_rate, rop_model
 from drill_env.physics.formation import Formation
 from drill_env.physics.lumped import LumpedState, check_dt, pack_params, set_steady_state
 from drill_env.physics.static_elongation import ThermalProfile, static_elongation
@@ -100,11 +101,8 @@ class BatchDrillingSim:
         self.samples = cfg.samples_per_step
         self.substeps = cfg.substeps_per_sample
         self.sensor_dt = cfg.sensors.sample_period_s
-        _, _, Q, R = (np.ascontiguousarray(a) for a in rop_model(self.sensor_dt, cfg.kf_q, cfg.kf_r))
-        if cfg.kf_q is None:  # the paper's Q is per 0.01 s step: keep its per-second intensity at other rates
-            Q = q_at_rate(Q, self.sensor_dt)
-        self.kf_Q, self.kf_R = Q, R  # A and C are built inside the structured kernel from Δt
-        self.kf_P0 = default_P0()
+        self.estimator = make_estimator(cfg.estimator, n_envs, self.sensor_dt, cfg.kf_q, cfg.kf_r)
+        self.est = np.zeros((n_envs, N_EST))  # the estimator's rows (ESTIMATE_FIELDS) per env
         self.bank = SensorBank(cfg.sensors, n_envs)
         self.n_ch = self.bank.n_channels
         names = self.bank.channel_names
@@ -131,8 +129,6 @@ class BatchDrillingSim:
         self.env = np.zeros(n, _step.ENV_DTYPE)
         self.stats = np.zeros(n, loop.STATS_DTYPE)
         self.true_buf = np.zeros((n, self.samples, loop.N_TRUE))
-        self.kf_x = np.zeros((n, 4))
-        self.kf_P = np.repeat(self.kf_P0[None], n, 0)
         # formation layers (tops, ε, μ), padded with +inf tops
         self.layers = (np.full((n, MAX_LAYERS), np.inf), np.zeros((n, MAX_LAYERS)), np.zeros((n, MAX_LAYERS)))
         self.last_meas = np.zeros((n, self.n_ch))
@@ -241,10 +237,9 @@ class BatchDrillingSim:
             e["md_prev_m"] = self.hole_depth0_m - self.dl_static_m
             e["n_clipped"] = 0
             e["phase"] = _step.PHASE_DRILLING
-            self.kf_x[i] = 0.0
-            self.kf_P[i] = self.kf_P0
         true0 = np.empty((ids.size, loop.N_TRUE))
         loop.true_now(self.params, self.state.rec, self.rig_state, ids, true0)
+        self.estimator.reset(ids, self.est)
         init_true = true0[:, : self.n_ch]
         self.bank.reset(sensor_rngs, init_true, env_ids=ids, noise_scale=noise_scale)
         self.last_meas[ids] = init_true
@@ -256,8 +251,8 @@ class BatchDrillingSim:
         obs = np.zeros((k, self.obs_low.size))
         info = np.zeros(k, INFO_DTYPE)
         _step.reset_outputs(
-            self.settings, self.env, self.rig_state, self.params, self.state.rec, self.stats, self.kf_x,
-            self.kf_P, self.last_meas, self.layers, ids, np.empty((k, loop.N_TRUE)), self.obs_low, self.obs_high,
+            self.settings, self.env, self.rig_state, self.params, self.state.rec, self.stats, self.est,
+            self.last_meas, self.layers, ids, np.empty((k, loop.N_TRUE)), self.obs_low, self.obs_high,
             obs, info,
         )  # fmt: skip
         zeros = np.zeros(k, dtype=bool)
@@ -278,10 +273,12 @@ class BatchDrillingSim:
             self.samples, cfg.rig.top_drive.speed_rate_limit_rad_per_s2, self.true_buf, self.stats,
         )  # fmt: skip
         meas = self.bank.sense(self.true_buf[:, :, : self.n_ch])
-        _step.post_step(
-            c, self.env, self.rig_state, self.params, st.rec, self.stats, meas, self.kf_x, self.kf_P, self.kf_Q,
-            self.kf_R, self.y_buf, self.last_meas, self.layers, self.obs_low, self.obs_high, self.obs_buf,
-            self.reward_buf, self.term_buf, self.trunc_buf, self.info_buf,
+        _step.measure_step(c, self.env, self.rig_state, self.params, meas, self.y_buf)
+        self.estimator.run(self.y_buf, self.est)
+        _step.finish_step(
+            c, self.env, self.rig_state, self.params, st.rec, self.stats, meas, self.est, self.y_buf, self.last_meas,
+            self.layers, self.obs_low, self.obs_high, self.obs_buf, self.reward_buf, self.term_buf, self.trunc_buf,
+            self.info_buf,
         )  # fmt: skip
         return StepResult(
             obs=self.obs_buf.astype(np.float32),

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass, field, replace
+from typing import Any
 
 from drill_env.params import DrillString, LumpedModel, paper_table2, reference_rgd_string
 from drill_env.params._validate import check_range, non_negative, positive
@@ -108,6 +109,9 @@ class DrillingEnvConfig:
         mud_density_kg_per_m3: for buoyancy in the static elongation.
         kf_q, kf_r: KF covariances (diagonals); ``None`` = the paper's Q and R (Q scaled by Δt / 0.01 s at a
             sensor rate other than the paper's 100 Hz, so its per-second intensity is kept; R per sample).
+        estimator: the observer in the loop: ``"kf_paper"`` (the compiled paper's KF, uses ``kf_q``/``kf_r``), any
+            causal name of ``drill_env.estimation.observers.OBSERVERS``, an observer object (copied per env) or a
+            zero-argument factory (:mod:`drill_env.envs.estimator`).
     """
 
     model: LumpedModel = field(default_factory=paper_table2)
@@ -124,6 +128,7 @@ class DrillingEnvConfig:
     mud_density_kg_per_m3: float = 1200.0  # [kg/m³]
     kf_q: tuple[float, float, float, float] | None = None
     kf_r: tuple[float, float] | None = None
+    estimator: Any = "kf_paper"
 
     def __post_init__(self) -> None:
         o = type(self).__name__
@@ -156,6 +161,9 @@ class DrillingEnvConfig:
             len(self.kf_r) != 2 or any(not (math.isfinite(r) and r > 0) for r in self.kf_r)
         ):
             raise ValueError(f"{o}.kf_r must be 2 finite values > 0 (the diagonal of R), got {self.kf_r!r}")
+        from drill_env.envs.estimator import check_estimator
+
+        check_estimator(self.estimator, o)
 
     @property
     def samples_per_step(self) -> int:

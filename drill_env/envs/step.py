@@ -3,7 +3,9 @@
     pre_step   setpoint slew limits, connection phase, layer ε and μ at the bit, W_f / T_f from the wear flat
     (rig loop: drill_env.rig.loop.control_step; sensors: drill_env.sensing.SensorBank)
     (``settings`` is the length-1 SETTINGS_DTYPE array: a record scalar costs ~2 µs per call to pass to numba)
-    post_step  measurement → estimation → wear → truth → observation → reward → termination → info
+    measure_step  the paper's measurement vector y per sample (eqs. 22, 35)
+    (estimator: drill_env.envs.estimator — the compiled KF by default, any observer otherwise)
+    finish_step   wear → the rig's view → truth → observation → reward → termination → info
     reset_outputs  the observation and info right after a reset, through the same writers
 
 Each concern is a small inlined function in the module of its layer (:mod:`drill_env.estimation.measurement`,
@@ -23,7 +25,6 @@ import numpy as np
 from drill_env.envs.observation import MODE_ESTIMATED, MODE_MEASURED, MODE_TRUE, write_observation
 from drill_env.envs.rewards import episode_end, reward_terms, stick_slip_index
 from drill_env.estimation.measurement import rig_measurement
-from drill_env.estimation.rop_kf import rop_kf_run
 from drill_env.physics.bitrock import wear_flat_friction
 from drill_env.physics.depth import corrected_md_c, dynamic_elongation_lumped_c, measured_md
 from drill_env.physics.formation import layer_value
@@ -156,8 +157,7 @@ def _write_info(
     rewards,
     rop_true,
     rop_meas,
-    est_x,
-    rop_std,
+    est_row,
     depth_true,
     md_end,
     dl_true,
@@ -171,18 +171,18 @@ def _write_info(
     hole0 = cfg.hole_depth0_m
     f.reward_rop, f.reward_vibration, f.reward_torque, f.reward_bounce = rewards
     f.rop_true_m_per_h = rop_true * M_PER_H
-    f.rop_est_m_per_h = est_x[0] * M_PER_H
+    f.rop_est_m_per_h = est_row[0] * M_PER_H
     f.rop_measured_m_per_h = rop_meas * M_PER_H
-    f.rop_est_error_m_per_h = (est_x[0] - rop_true) * M_PER_H
-    f.rop_est_std_m_per_h = rop_std * M_PER_H
+    f.rop_est_error_m_per_h = (est_row[0] - rop_true) * M_PER_H
+    f.rop_est_std_m_per_h = est_row[1] * M_PER_H
     f.bit_depth_true_m = hole0 + depth_true
-    md_corr = corrected_md_c(md_end, cfg.dl_static_m, est_x[2])
+    md_corr = corrected_md_c(md_end, cfg.dl_static_m, est_row[3])
     f.md_measured_m = md_end
     f.md_corrected_m = md_corr
     f.md_error_uncorrected_m = md_end - (hole0 + depth_true)
     f.md_error_corrected_m = md_corr - (hole0 + depth_true)
     f.dl_dyn_true_m = dl_true
-    f.dl_dyn_est_m = est_x[2]
+    f.dl_dyn_est_m = est_row[3]
     f.stick_slip_index = ssi
     f.stick_fraction = st.stick
     f.bit_speed_min_rpm = st.om_min / RPM
@@ -210,7 +210,25 @@ def _write_info(
 
 
 @nb.njit(cache=True)
-def post_step(
+def measure_step(settings, env, rig_state, params, meas, y):  # type: ignore[no-untyped-def]
+    """1. measurement: y = [MD̃, ΔL_dyn] per env and sample (eqs. 35, 22) from the sensed block position and hook
+    load into ``y`` (B, S, 2); NaN where a sample is missing."""
+    cfg = settings[0]
+    n_env, n_smp = meas.shape[0], meas.shape[1]
+    hole0, dl_static = cfg.hole_depth0_m, cfg.dl_static_m
+    md_start = hole0 - dl_static  # measured depth at reset: the tally
+    for i in range(n_env):
+        e, g = env[i], rig_state[i]
+        inv_ka = 1.0 / params[i].ka
+        for k in range(n_smp):
+            rig_measurement(
+                y[i, k], meas[i, k, CH_BLOCK], meas[i, k, CH_HOOKLOAD], md_start, e.block0_m, hole0, dl_static,
+                g.hookload_ref_n, cfg.wob_ref_n, inv_ka,
+            )  # fmt: skip
+
+
+@nb.njit(cache=True)
+def finish_step(
     settings,
     env,
     rig_state,
@@ -218,10 +236,7 @@ def post_step(
     states,
     stats,
     meas,
-    kf_x,
-    kf_P,
-    kf_Q,
-    kf_R,
+    est,
     y,
     last_meas,
     layers,
@@ -233,22 +248,12 @@ def post_step(
     truncated,
     info,
 ):  # type: ignore[no-untyped-def]
-    """Everything after the sensors, for every env in place (module docstring). ``meas`` (B, S, C) may hold NaN."""
+    """3–9, after the estimator (2) has written its estimate rows ``est`` (B, 5; drill_env.envs.estimator):
+    wear, the rig's view, truth, observation, reward, episode end and info, for every env in place."""
     cfg = settings[0]
     n_env, n_smp, n_ch = meas.shape
     hole0, dl_static = cfg.hole_depth0_m, cfg.dl_static_m
-    md_start = hole0 - dl_static  # measured depth at reset: the tally
-    # 1. measurement: y = [MD̃, ΔL_dyn] per sample (eqs. 35, 22)
-    for i in range(n_env):
-        e, g = env[i], rig_state[i]
-        inv_ka = 1.0 / params[i].ka
-        for k in range(n_smp):
-            rig_measurement(
-                y[i, k], meas[i, k, CH_BLOCK], meas[i, k, CH_HOOKLOAD], md_start, e.block0_m, hole0, dl_static,
-                g.hookload_ref_n, cfg.wob_ref_n, inv_ka,
-            )  # fmt: skip
-    # 2. estimation: the paper's Kalman filter at the sensor rate (eqs. 41–47), in place
-    rop_kf_run(kf_x, kf_P, cfg.sensor_dt_s, kf_Q, kf_R, y, np.empty((0, 0, 4)), False)
+    md_start = hole0 - dl_static
     n_tail = max(1, n_smp // 10)
     means = np.empty(n_ch)
     for i in range(n_env):
@@ -279,26 +284,25 @@ def post_step(
         dl_true = dynamic_elongation_lumped_c(s.x, s.u_top, p.ws, cfg.wob_ref_n, p.ka)
         ssi = stick_slip_index(st.om_min, st.om_max, st.om_mean, cfg.ssi_cap)
         # 6. observation: the chosen source for rows 0–4, then the surface channels and setpoints
-        kx = kf_x[i]
-        rop_std = math.sqrt(max(kf_P[i, 0, 0], 0.0))
+        ex = est[i]
         if cfg.obs_mode == MODE_ESTIMATED:
-            est = (kx[0], rop_std, kx[1], kx[2], math.sqrt(max(kf_P[i, 2, 2], 0.0)))
+            src = (ex[0], ex[1], ex[2], ex[3], ex[4])
         elif cfg.obs_mode == MODE_MEASURED:
-            est = (rop_meas, 0.0, md_end - md_start, mean_or_hold(y[i], 1, 0.0), 0.0)
+            src = (rop_meas, 0.0, md_end - md_start, mean_or_hold(y[i], 1, 0.0), 0.0)
         else:
-            est = (rop_true, 0.0, depth_true, dl_true, 0.0)
+            src = (rop_true, 0.0, depth_true, dl_true, 0.0)
         wob_surf = (g.hookload_ref_n - means[CH_HOOKLOAD]) if cfg.obs_mode != MODE_TRUE else st.wob_mean
         if n_ch > CH_WOB_DH:  # downhole sub: step means of the telemetered WOB, TOB and bit speed
             dh = (means[CH_WOB_DH] / KN, means[CH_TOB_DH] / KNM, means[CH_BIT_SPEED_DH] / RPM)
         else:
             dh = (np.nan, np.nan, np.nan)
         write_observation(
-            obs[i], (est[0] * M_PER_H, est[1] * M_PER_H, est[2], est[3], est[4]),
+            obs[i], (src[0] * M_PER_H, src[1] * M_PER_H, src[2], src[3], src[4]),
             (wob_surf / KN, means[CH_HOOKLOAD] / KN, means[CH_TORQUE] / KNM, tq_std / KNM, means[CH_TD_SPEED] / RPM),
             (g.wob_setpoint_n / KN, e.rpm_set), dh, obs_low, obs_high,
         )  # fmt: skip
         # 7. reward and 8. episode end
-        rw = reward_terms(cfg, est[0], ssi, st.tq_mean, st.no_contact, e.phase == PHASE_DRILLING)
+        rw = reward_terms(cfg, src[0], ssi, st.tq_mean, st.no_contact, e.phase == PHASE_DRILLING)
         reward[i] = rw[0] + rw[1] + rw[2] + rw[3]
         worn, trip, terminated[i], truncated[i] = episode_end(
             cfg, e.wear_flat_m, st.tq_mean, e.time_s, e.duration_s
@@ -306,7 +310,7 @@ def post_step(
         # 9. info
         eps_now = layer_value(layers[0][i], layers[1][i], depth_true)
         _write_info(
-            info[i], cfg, p, e, g, s, st, rw, rop_true, rop_meas, kx, rop_std, depth_true, md_end, dl_true, ssi,
+            info[i], cfg, p, e, g, s, st, rw, rop_true, rop_meas, ex, depth_true, md_end, dl_true, ssi,
             (worn, trip), st.tq_mean, dh, eps_now,
         )  # fmt: skip
 
@@ -319,8 +323,7 @@ def reset_outputs(
     params,
     states,
     stats,
-    kf_x,
-    kf_P,
+    est,
     last_meas,
     layers,
     ids,
@@ -348,28 +351,27 @@ def reset_outputs(
         st.sat, st.wear_work, st.v_top_mean = 0.0, 0.0, g.v_top
         st.wob_surf_mean = g.hookload_ref_n - last_meas[i, CH_HOOKLOAD]
         meas = last_meas[i]
-        kx = kf_x[i]
+        ex = est[i]
         if cfg.obs_mode == MODE_ESTIMATED:
-            est = (kx[0], math.sqrt(kf_P[i, 0, 0]), kx[1], kx[2], math.sqrt(kf_P[i, 2, 2]))
+            src = (ex[0], ex[1], ex[2], ex[3], ex[4])
         elif cfg.obs_mode == MODE_MEASURED:
-            est = (0.0, 0.0, 0.0, 0.0, 0.0)
+            src = (0.0, 0.0, 0.0, 0.0, 0.0)
         else:
-            est = (s.v, 0.0, 0.0, 0.0, 0.0)
+            src = (s.v, 0.0, 0.0, 0.0, 0.0)
         wob_surf = (g.hookload_ref_n - meas[CH_HOOKLOAD]) if cfg.obs_mode != MODE_TRUE else s.wob
         if n_ch > CH_WOB_DH:
             dh = (meas[CH_WOB_DH] / KN, meas[CH_TOB_DH] / KNM, meas[CH_BIT_SPEED_DH] / RPM)
         else:
             dh = (np.nan, np.nan, np.nan)
         write_observation(
-            obs[j], (est[0] * M_PER_H, est[1] * M_PER_H, est[2], est[3], est[4]),
+            obs[j], (src[0] * M_PER_H, src[1] * M_PER_H, src[2], src[3], src[4]),
             (wob_surf / KN, meas[CH_HOOKLOAD] / KN, meas[CH_TORQUE] / KNM, 0.0, meas[CH_TD_SPEED] / RPM),
             (g.wob_setpoint_n / KN, e.rpm_set), dh, obs_low, obs_high,
         )  # fmt: skip
         depth_true = s.x - e.x0_m
         dl_true = dynamic_elongation_lumped_c(s.x, s.u_top, p.ws, cfg.wob_ref_n, p.ka)
         eps_now = layer_value(layers[0][i], layers[1][i], depth_true)
-        rop_std = math.sqrt(max(kf_P[i, 0, 0], 0.0))
         _write_info(
-            info[j], cfg, p, e, g, s, st, (0.0, 0.0, 0.0, 0.0), s.v, 0.0, kx, rop_std, depth_true, e.md_prev_m,
+            info[j], cfg, p, e, g, s, st, (0.0, 0.0, 0.0, 0.0), s.v, 0.0, ex, depth_true, e.md_prev_m,
             dl_true, 0.0, (False, False), t[T_TORQUE], dh, eps_now,
         )  # fmt: skip

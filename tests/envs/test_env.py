@@ -268,7 +268,7 @@ def test_rig_1hz_sensors_run_the_filter_at_1hz_and_track_rop():
     from drill_env.sensing import SensorConfig
 
     env = DrillingEnv(sensors=SensorConfig.rig_1hz())
-    assert env.sim.samples == 1 and env.sim.kf_Q[0, 0] == pytest.approx(1e-8 * 100)
+    assert env.sim.samples == 1 and env.sim.estimator.Q[0, 0] == pytest.approx(1e-8 * 100)
     env.reset(seed=0)
     est, true = [], []
     for _ in range(400):

@@ -1,0 +1,185 @@
+"""The estimator in the loop: which observer turns the rig's measurements into the observation's estimate rows.
+
+``DrillingEnvConfig(estimator=...)`` takes
+
+* ``"kf_paper"`` (default): the paper's Kalman filter (eqs. 30–47) as a compiled batch kernel — the fast path;
+* any other causal name of :data:`drill_env.estimation.observers.OBSERVERS` (``kf_tuned``, ``ukf``, ``pf``,
+  ``alpha_beta``, ``raw_diff_md``, …): one observer object per env, stepped from Python at the sensor rate;
+* a user object with the observer interface (:mod:`drill_env.estimation.observers.base`: ``reset()``,
+  ``step(y)``, ``rop_m_per_s``, ``dz_bit_m``, ``x``, ``P``, optionally ``state_fields``): it is copied once per env
+  (``copy.deepcopy``); or a zero-argument callable (a class) that builds one.
+
+Every estimator fills the same five estimate rows per env (:data:`ESTIMATE_FIELDS`): ROP [m/s], its standard
+deviation, Δz_bit [m], ΔL_dyn [m] and its standard deviation. Fill values, NaN-free: an observer without a
+covariance (``P is None``) reports standard deviations of 0 ("not reported"); an observer without a ΔL_dyn state
+(no ``"dl_dyn_m"`` in ``state_fields``) reports the step's mean of the sensed ΔL_dyn (y2, eq. 22) as its ΔL_dyn.
+An observer that returns a non-finite estimate fails at that step with a ``ValueError`` naming it.
+"""
+
+from __future__ import annotations
+
+import copy
+import functools
+import math
+from typing import Any
+
+import numba as nb
+import numpy as np
+
+from drill_env.estimation.rop_kf import default_P0, q_at_rate, rop_kf_run, rop_model
+
+ESTIMATE_FIELDS = ("rop_m_per_s", "rop_std_m_per_s", "dz_bit_m", "dl_dyn_m", "dl_dyn_std_m")
+N_EST = len(ESTIMATE_FIELDS)
+DEFAULT_ESTIMATOR = "kf_paper"
+
+
+@functools.lru_cache(maxsize=1)
+def causal_observers() -> tuple[str, ...]:
+    """Registry names usable in the loop (every observer but the offline RTS smoother)."""
+    from drill_env.estimation.observers import OBSERVERS, make_observer
+
+    return tuple(n for n in OBSERVERS if not getattr(make_observer(n, 0.01), "offline", False))
+
+
+def check_estimator(value: Any, owner: str = "DrillingEnvConfig") -> None:
+    """Raise ``ValueError`` unless ``value`` is a causal registry name, an observer object or a factory."""
+    if isinstance(value, str):
+        names = causal_observers()
+        if value not in names:
+            raise ValueError(f"{owner}.estimator must be one of {names} or an observer object, got {value!r}")
+        return
+    obj = value
+    if _is_factory(value):
+        return  # a factory: checked when called
+    missing = [m for m in ("reset", "step", "rop_m_per_s", "dz_bit_m") if not hasattr(obj, m)]
+    if missing:
+        raise ValueError(
+            f"{owner}.estimator: {type(obj).__name__} lacks {missing} of the observer interface "
+            "(reset(), step(y), rop_m_per_s, dz_bit_m; see drill_env.estimation.observers.base)"
+        )
+
+
+def _is_factory(value: Any) -> bool:
+    """A class, or a callable that is not itself an observer."""
+    return isinstance(value, type) or (callable(value) and not hasattr(value, "step"))
+
+
+@nb.njit(cache=True)
+def kf_estimates(x, P, ids, est):  # type: ignore[no-untyped-def]
+    """Estimate rows of the compiled KF for envs ``ids``: (ROP, √P₀₀, Δz_bit, ΔL_dyn, √P₂₂)."""
+    for j in range(ids.shape[0]):
+        i = ids[j]
+        e = est[i]
+        e[0], e[1], e[2] = x[i, 0], math.sqrt(max(P[i, 0, 0], 0.0)), x[i, 1]
+        e[3], e[4] = x[i, 2], math.sqrt(max(P[i, 2, 2], 0.0))
+
+
+class PaperKF:
+    """The paper's Kalman filter for B envs, compiled (the default estimator)."""
+
+    name = DEFAULT_ESTIMATOR
+
+    def __init__(self, n_envs: int, dt_s: float, q: Any = None, r: Any = None) -> None:
+        _, _, Q, R = (np.ascontiguousarray(a) for a in rop_model(dt_s, q, r))
+        if q is None:  # the paper's Q is per 0.01 s step: keep its per-second intensity at other rates
+            Q = q_at_rate(Q, dt_s)
+        self.dt_s, self.Q, self.R = (
+            float(dt_s),
+            Q,
+            R,
+        )  # A and C are built inside the structured kernel from Δt
+        self.P0 = default_P0()
+        self.x = np.zeros((n_envs, 4))
+        self.P = np.repeat(self.P0[None], n_envs, 0)
+        self._all = np.arange(n_envs)
+
+    def reset(self, ids: np.ndarray, est: np.ndarray) -> None:
+        self.x[ids] = 0.0
+        self.P[ids] = self.P0
+        kf_estimates(self.x, self.P, ids, est)
+
+    def run(self, y: np.ndarray, est: np.ndarray) -> None:
+        """Filter every env's samples y (B, S, 2) in place (eqs. 41–47) and write the estimate rows."""
+        rop_kf_run(self.x, self.P, self.dt_s, self.Q, self.R, y, np.empty((0, 0, 4)), False)
+        kf_estimates(self.x, self.P, self._all, est)
+
+
+class ObserverBank:
+    """One observer object per env, stepped sample by sample (registry names other than the default, and user
+    observers)."""
+
+    def __init__(self, n_envs: int, dt_s: float, spec: Any) -> None:
+        if isinstance(spec, str):
+            from drill_env.estimation.observers import make_observer
+
+            self.name = spec
+            self.observers = [make_observer(spec, dt_s) for _ in range(n_envs)]
+        elif _is_factory(spec):
+            self.observers = [spec() for _ in range(n_envs)]
+            check_estimator(self.observers[0])
+            self.name = getattr(self.observers[0], "name", type(self.observers[0]).__name__)
+        else:
+            self.observers = [copy.deepcopy(spec) for _ in range(n_envs)]
+            self.name = getattr(spec, "name", type(spec).__name__)
+        fields = tuple(getattr(self.observers[0], "state_fields", ()))
+        self._dl = fields.index("dl_dyn_m") if "dl_dyn_m" in fields else -1
+        self._dl_held = np.zeros(n_envs)
+
+    def _read(self, i: int, y_step: np.ndarray | None, est: np.ndarray) -> None:
+        o = self.observers[i]
+        try:
+            rop, dz = float(o.rop_m_per_s), float(o.dz_bit_m)
+        except (TypeError, ValueError):
+            raise ValueError(
+                f"estimator {self.name!r}: rop_m_per_s and dz_bit_m must be floats, got "
+                f"{getattr(o, 'rop_m_per_s', None)!r}, {getattr(o, 'dz_bit_m', None)!r}"
+            ) from None
+        P = getattr(o, "P", None)
+        if self._dl >= 0:
+            dl = float(np.asarray(o.x, dtype=np.float64).reshape(-1)[self._dl])
+        else:
+            if y_step is not None:
+                v = y_step[:, 1]
+                v = v[np.isfinite(v)]
+                if v.size:
+                    self._dl_held[i] = float(v.mean())
+            dl = float(self._dl_held[i])
+        if P is None:
+            rop_std = dl_std = 0.0
+        else:
+            P = np.asarray(P, dtype=np.float64)
+            rop_std = math.sqrt(max(float(P[0, 0]), 0.0))
+            dl_std = math.sqrt(max(float(P[self._dl, self._dl]), 0.0)) if self._dl >= 0 else 0.0
+        row = (rop, rop_std, dz, dl, dl_std)
+        if not all(math.isfinite(v) for v in row):
+            raise ValueError(
+                f"estimator {self.name!r} returned a non-finite estimate for env {i}: "
+                f"{dict(zip(ESTIMATE_FIELDS, row, strict=True))}"
+            )
+        est[i] = row
+
+    def reset(self, ids: np.ndarray, est: np.ndarray) -> None:
+        for i in ids:
+            self.observers[i].reset()
+            self._dl_held[i] = 0.0
+            self._read(int(i), None, est)
+
+    def run(self, y: np.ndarray, est: np.ndarray) -> None:
+        missing = np.isnan(y).all(axis=2)
+        for i, o in enumerate(self.observers):
+            try:
+                for k in range(y.shape[1]):
+                    o.step(None if missing[i, k] else y[i, k])
+            except Exception as exc:
+                raise ValueError(f"estimator {self.name!r} failed in step(y) for env {i}: {exc}") from exc
+            self._read(i, y[i], est)
+
+
+def make_estimator(
+    spec: Any, n_envs: int, dt_s: float, q: Any = None, r: Any = None
+) -> PaperKF | ObserverBank:
+    """The estimator of a config: :class:`PaperKF` for ``"kf_paper"``, else an :class:`ObserverBank`."""
+    check_estimator(spec)
+    if isinstance(spec, str) and spec == DEFAULT_ESTIMATOR:
+        return PaperKF(n_envs, dt_s, q, r)
+    return ObserverBank(n_envs, dt_s, spec)
