@@ -119,14 +119,14 @@ def test_a_user_observer_is_called_at_the_sensor_rate_and_fills_the_observation(
 
 
 def test_bad_estimators_fail_clearly() -> None:
-    with pytest.raises(ValueError, match="estimator must be one of .*kf_tuned"):
+    with pytest.raises(ValueError, match=r"estimator must be one of .*kf_tuned"):
         DrillingEnvConfig(estimator="kalman")
     with pytest.raises(ValueError, match="estimator must be one of"):
         DrillingEnvConfig(estimator="rts")  # offline: not usable in the loop
     with pytest.raises(ValueError, match="lacks"):
         DrillingEnvConfig(estimator=object())
     env = DrillingEnv(estimator=ConstantObserver(rop_m_per_s=float("nan")))
-    with pytest.raises(ValueError, match="ConstantObserver.*non-finite"):
+    with pytest.raises(ValueError, match=r"ConstantObserver.*non-finite"):
         env.reset(seed=0)
 
     class Broken(ConstantObserver):
@@ -135,5 +135,5 @@ def test_bad_estimators_fail_clearly() -> None:
 
     env = DrillingEnv(estimator=Broken())
     env.reset(seed=0)
-    with pytest.raises(ValueError, match="Broken.*failed in step"):
+    with pytest.raises(ValueError, match=r"Broken.*failed in step"):
         env.step(ACT)
