@@ -11,6 +11,7 @@ from drill_env.params.geometry import (
     DrillString,
     PipeSection,
     paper_table1_string,
+    physics_d5_string,
     pipe_5in_4p25in,
     reference_rgd_string,
 )
@@ -34,6 +35,7 @@ __all__ = [
     "lumped_from_geometry",
     "paper_table1_string",
     "paper_table2",
+    "physics_d5_string",
     "pipe_5in_4p25in",
     "reference_rgd_string",
 ]

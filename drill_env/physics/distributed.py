@@ -164,6 +164,7 @@ def substep_c(  # type: ignore[no-untyped-def]
         else:
             nrm[e] = 0.0
     sr = p.static_ratio
+    vs = p.v_stribeck
     # interior nodes
     for k in range(1, n):
         mk, jk = g.m[i, k], g.j[i, k]
@@ -173,7 +174,9 @@ def substep_c(  # type: ignore[no-untyped-def]
         wt = om[k] + dt * t / jk
         c = g.n_static[i, k] + nrm[k - 1] + nrm[k]
         if c > 0.0:
-            vt, wt, _, _ = contact_friction_c(v[k], om[k], vt, wt, c, g.mu[i, k], sr, g.r[i, k], mk, jk, dt)
+            vt, wt, _, _ = contact_friction_c(
+                v[k], om[k], vt, wt, c, g.mu[i, k], sr, g.r[i, k], mk, jk, dt, vs
+            )
         v[k] = vt
         om[k] = wt
     # bit node: wellbore friction of its share (operator split), then the bit–rock law with Karnopp stick
@@ -183,7 +186,7 @@ def substep_c(  # type: ignore[no-untyped-def]
     c = g.n_static[i, n] + nrm[n - 1]
     if c > 0.0:
         _, _, fa, tq = contact_friction_c(v[n], om[n], v[n] + dt * f / mb, om[n] + dt * t / jb, c, g.mu[i, n], sr,
-                                          g.r[i, n], mb, jb, dt)  # fmt: skip
+                                          g.r[i, n], mb, jb, dt, vs)  # fmt: skip
         f += fa
         t += tq
     x_old, ph_old = u[n], phi[n]

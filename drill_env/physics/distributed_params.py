@@ -62,6 +62,7 @@ DIST_PARAM_DTYPE = np.dtype(
         ("body_k", "f8"),  # [N/m] k_b
         ("body_torque_per_n", "f8"),  # [m] ½ μ γ a
         ("static_ratio", "f8"),  # [-] μ_s/μ along the string
+        ("v_stribeck", "f8"),  # [m/s] Stribeck velocity (0: plain Coulomb)
         ("rho_mud", "f8"),  # [kg/m³]
         ("rheo_model", "i8"),  # hydraulics.BINGHAM or POWER_LAW
         ("pv", "f8"),  # [Pa·s] μ_p
@@ -378,6 +379,7 @@ def build_distributed(
     p["exposure"], p["body_k"] = bit.cutter_exposure_m, bit.body_contact_stiffness_n_per_m
     p["body_torque_per_n"] = 0.5 * bit.friction_mu * bit.gamma * bit.radius_m
     p["static_ratio"], p["rho_mud"] = wb.static_friction_ratio, rho_m
+    p["v_stribeck"] = wb.stribeck_velocity_m_per_s
     p["rheo_model"], p["pv"], p["yp"] = rh.code, rh.plastic_viscosity_pa_s, rh.yield_point_pa
     p["flow_index"], p["consistency"] = rh.flow_index, rh.consistency_pa_sn
     p["block_weight"] = string.block_weight_n

@@ -20,6 +20,9 @@ trial velocity when it breaks away from rest), so a steady sliding state is an e
 velocity component that the friction impulse would reverse is set to zero instead. A node at rest therefore stays at rest under a sub-threshold
 load and never oscillates around zero velocity.
 
+Optional Stribeck decay (velocity weakening, as drillsim's friction model): while sliding,
+μ(V) = μ + (μ_s − μ) exp(−|V|/v_S), continuous with the break-away value μ_s at V = 0.
+
 Friction factors per hole section: μ_cased above the casing shoe, μ_open below it (one factor for the axial and the
 torsional direction, as the combined law requires).
 
@@ -52,6 +55,8 @@ class Wellbore:
         friction_cased: μ in casing, in [0, 1]. # [-]
         friction_open: μ in open hole, in [0, 1]. # [-]
         static_friction_ratio: μ_s / μ, in [1, 3]: the break-away factor of a node at rest. # [-]
+        stribeck_velocity_m_per_s: v_S ≥ 0 of the Stribeck decay μ(V) = μ + (μ_s − μ) exp(−|V|/v_S) while
+            sliding (0: plain Coulomb, μ_s only at break-away; drillsim uses 0.03 m/s). # [m/s]
     """
 
     casing_shoe_md_m: float = 0.0  # [m]
@@ -60,6 +65,7 @@ class Wellbore:
     friction_cased: float = 0.2  # [-]
     friction_open: float = 0.25  # [-]
     static_friction_ratio: float = 1.0  # [-]
+    stribeck_velocity_m_per_s: float = 0.0  # [m/s]
 
     def __post_init__(self) -> None:
         o = type(self).__name__
@@ -69,6 +75,7 @@ class Wellbore:
         check_range(o, "friction_cased", self.friction_cased, *FRICTION_RANGE)
         check_range(o, "friction_open", self.friction_open, *FRICTION_RANGE)
         check_range(o, "static_friction_ratio", self.static_friction_ratio, 1.0, 3.0)
+        check_range(o, "stribeck_velocity_m_per_s", self.stribeck_velocity_m_per_s, 0.0, 10.0, unit="m/s")
 
     @classmethod
     def frictionless(cls) -> Wellbore:
@@ -105,6 +112,7 @@ def contact_friction_c(
     mass: float,
     inertia: float,
     dt: float,
+    v_stribeck: float = 0.0,
 ) -> tuple[float, float, float, float]:
     """Apply combined axial–torsional Coulomb friction with stick to one node (module docstring).
 
@@ -114,6 +122,7 @@ def contact_friction_c(
         contact_n: contact (normal) force of the node, N = ∫ n ds over its share of the string. # [N]
         mu: kinetic friction factor. static_ratio: μ_s/μ. radius: contact radius r_o. # [-], [-], [m]
         mass, inertia: node mass and polar inertia. dt: step. # [kg], [kg·m²], [s]
+        v_stribeck: Stribeck velocity v_S (0: none): sliding friction μ + (μ_s − μ) exp(−|V|/v_S). # [m/s]
 
     Returns:
         (v_new, om_new, f_axial, torque): new velocities and the friction force and torque applied (both as
@@ -134,6 +143,8 @@ def contact_friction_c(
     speed = math.sqrt(da * da + dtg * dtg)
     if speed <= 0.0:
         return 0.0, 0.0, -fa_req, -ft_req * radius
+    if v_stribeck > 0.0:
+        cap = cap * (1.0 + (static_ratio - 1.0) * math.exp(-speed / v_stribeck))
     fa = -cap * da / speed
     tq = -cap * radius * dtg / speed
     v_new = v_try + dt * fa / mass

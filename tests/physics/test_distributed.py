@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import itertools
+
 import numpy as np
 import pytest
 
@@ -188,3 +190,32 @@ def test_batch_equals_single_strings() -> None:
         assert st.u[i, n] == r.x[-1]
         assert st.omega[i, n] == r.omega[-1]
         assert st.rec[i]["hookload"] == r.hookload[-1]
+
+
+def test_frequency_convergence_is_second_order() -> None:
+    """Halving the element length divides the frequency error by about 4 (lumped-mass finite differences)."""
+    s = physics_d5_string()
+    exact = closed_form_frequencies(s, "axial")
+    errs = [abs(discrete_frequencies(build_distributed(s, config=DistributedConfig(element_length_m=L)))[2] / exact[2]
+                - 1.0) for L in (200.0, 100.0, 50.0)]  # fmt: skip
+    for a, b in itertools.pairwise(errs):
+        assert 3.0 < a / b < 5.0
+
+
+@pytest.mark.slow
+def test_travel_time_converges_in_dt() -> None:
+    """The pulse arrival error shrinks with dt and stays within 2 % from dt = 4 ms down to 0.25 ms."""
+    s = physics_d5_string()
+    collar, pipe = s.sections
+    c = np.sqrt(2.07e11 / 7850.0)
+    first = 4.0 * pipe.steel_area_m2 / (pipe.steel_area_m2 + collar.steel_area_m2)
+    errs = []
+    for dt in (4e-3, 1e-3, 0.25e-3):
+        _, params, grid, st = _free_string()
+        rec = step_batch_distributed(st, params, grid, rock_energy_pa=np.array([1e8]), top_speed_m_per_s=np.array([0.01]),
+                                     rotary_speed_rad_per_s=np.array([0.0]), dt_s=dt, n_steps=int(1.5 / dt),
+                                     record_every=1)[0]  # fmt: skip
+        t = (np.arange(rec.shape[0]) + 1) * dt
+        errs.append(abs(t[np.argmax(rec[:, 1] / 0.01 > 0.5 * first)] / (s.length_m / c) - 1.0))
+    assert errs[0] > errs[1] > errs[2]
+    assert max(errs) < 0.02

@@ -1,0 +1,230 @@
+"""Distributed-string benchmark: element-substeps per second against the lumped kernel, and convergence tables.
+
+Run: ``python benchmarks/bench_distributed.py [--quick] [--tables] [--drillsim PATH]``.
+
+Speed: the compiled batch kernel (:func:`drill_env.physics.distributed.step_batch_distributed`) on the PHYSICS.md
+§D.5 string (4,800 m pipe + 200 m collars, 167 elements of ≤ 30 m) at dt = 2 ms, (a) vertical and drag-free,
+(b) in a 4,000 m J-well (60° tangent) with wellbore friction, drilling at 20 m/h and 115 rpm; one string and a batch
+of 64, medians of repeats on one core, next to the lumped kernel (:func:`drill_env.physics.step_batch`, paper
+Table 2, dt = 1 ms, stick-slip regime) in the same process. An element-substep is one element advanced by one
+substep; the lumped model is one element.
+
+Tables (``--tables``): convergence in element length (discrete natural frequencies against the closed form,
+steady hook load and surface torque on the J-well against torque & drag, the stable dt) and in dt (pulse travel
+times against L/c, stick-slip period and peak bit speed of drillsim's Inclined_BHA case).
+
+``--drillsim PATH``: times drillsim (Open-Source-Drilling-Community/Dixit-Drillstring-Model-2023, a checkout at
+PATH with its dependencies installed) on its ``Tests/Test Cases/Vertical_BHA`` and ``Inclined_BHA`` sheets beside
+our model of the same string; skipped when no path is given.
+"""
+
+from __future__ import annotations
+
+import argparse
+import os
+import platform
+import statistics
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+
+sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
+sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "tests" / "physics"))
+
+from drill_env.params import paper_table2
+from drill_env.params.geometry import physics_d5_string
+from drill_env.physics import step_batch, torque_drag
+from drill_env.physics.distributed import step_batch_distributed
+from drill_env.physics.distributed_check import (
+    closed_form_frequencies,
+    discrete_frequencies,
+    max_stable_dt_s,
+)
+from drill_env.physics.distributed_params import DistributedConfig, build_distributed, j_well_trajectory
+from drill_env.physics.distributed_state import DistributedState, set_steady_state, stack_models
+from drill_env.physics.lumped import LumpedState, pack_params
+from drill_env.physics.lumped import set_steady_state as lumped_steady
+from drill_env.physics.wellbore_friction import Wellbore
+from drill_env.units import RPM
+
+DT = 2e-3  # [s]
+V0, OM0, EPS = 20.0 / 3600.0, 12.0, 60e6  # drilling point of the J-well case
+
+
+def machine() -> str:
+    return f"{platform.machine()} {os.cpu_count()} cpus, Python {platform.python_version()}"
+
+
+def _models(case: str, element_length_m: float = 30.0):  # type: ignore[no-untyped-def]
+    cfg = DistributedConfig(element_length_m=element_length_m)
+    if case == "vertical":
+        return build_distributed(physics_d5_string(), wellbore=Wellbore.frictionless(), config=cfg)
+    traj = j_well_trajectory()
+    s = physics_d5_string(3800.0, 200.0, trajectory=traj)
+    return build_distributed(s, wellbore=Wellbore(friction_cased=0.25, friction_open=0.25), config=cfg)
+
+
+def distributed_rate(case: str, b: int, n_steps: int, repeats: int) -> tuple[float, int]:
+    m = _models(case)
+    models = [m] * b
+    params, grid = stack_models(models)
+    st = DistributedState.for_models(models)
+    for i in range(b):
+        set_steady_state(st, i, m, top_speed_m_per_s=V0, rotary_speed_rad_per_s=OM0, rock_energy_pa=EPS)
+        st.u[i, m.n_elements] += 1e-5 * (1 + i / b)
+    kw = dict(rock_energy_pa=np.full(b, EPS), top_speed_m_per_s=np.full(b, V0),
+              rotary_speed_rad_per_s=np.full(b, OM0), dt_s=DT)  # fmt: skip
+    step_batch_distributed(st, params, grid, n_steps=2000, **kw)  # compile and settle
+    times = []
+    for _ in range(repeats):
+        t0 = time.perf_counter()
+        step_batch_distributed(st, params, grid, n_steps=n_steps, **kw)
+        times.append(time.perf_counter() - t0)
+    return b * n_steps * m.n_elements / statistics.median(times), m.n_elements
+
+
+def lumped_rate(b: int, n_steps: int, repeats: int) -> float:
+    row = pack_params(paper_table2())
+    st = LumpedState.zeros(b)
+    for i in range(b):
+        lumped_steady(st, i, row, top_speed_m_per_s=0.01, rotary_speed_rad_per_s=10.0, rock_energy_pa=110e6,
+                      axial_kick_m=1e-5 * (1 + i / b))  # fmt: skip
+    params = np.repeat(row[None], b, 0)
+    kw = dict(rock_energy_pa=np.full(b, 110e6), top_speed_m_per_s=np.full(b, 0.01),
+              rotary_speed_rad_per_s=np.full(b, 10.0), dt_s=1e-3)  # fmt: skip
+    step_batch(st, params, n_steps=20_000, **kw)
+    times = []
+    for _ in range(repeats):
+        t0 = time.perf_counter()
+        step_batch(st, params, n_steps=n_steps, **kw)
+        times.append(time.perf_counter() - t0)
+    return b * n_steps / statistics.median(times)
+
+
+def speed(quick: bool) -> None:
+    n1, n64, rep = (5_000, 500, 3) if quick else (50_000, 2_000, 5)
+    lum1 = lumped_rate(1, 20 * n1, rep)
+    lum64 = lumped_rate(64, 20 * n64, rep)
+    print(f"{'kernel':<44} {'B':>3} {'M element-substeps/s':>21} {'vs lumped':>10} {'x real time':>12}")
+    for name, val, rt in (("lumped (Table 2, dt 1 ms)", (lum1, lum64), 1e-3),):
+        for b, r in zip((1, 64), val, strict=True):
+            print(f"{name:<44} {b:>3} {r / 1e6:>21.1f} {1.0:>10.2f} {r * rt / b:>12.0f}")
+    for case in ("vertical", "jwell"):
+        for b, n in ((1, n1), (64, n64)):
+            r, ne = distributed_rate(case, b, n, rep)
+            lum = lum1 if b == 1 else lum64
+            label = f"distributed {case} ({ne} el., dt 2 ms)"
+            print(f"{label:<44} {b:>3} {r / 1e6:>21.1f} {r / lum:>10.2f} {r / ne * DT / b:>12.0f}")
+
+
+def tables() -> None:
+    from test_distributed_stickslip import _bit_rpm_series, _cycle_peaks, drillsim_inclined_bha
+
+    s = physics_d5_string()
+    fa0, ft0 = closed_form_frequencies(s, "axial"), closed_form_frequencies(s, "torsional")
+    traj = j_well_trajectory()
+    sj = physics_d5_string(3800.0, 200.0, trajectory=traj)
+    td = torque_drag(traj, sj, operation="rotating_off_bottom", friction_factor=0.25)
+    print(
+        "\nConvergence in element length (closed-form f: axial",
+        np.round(fa0, 4),
+        "torsional",
+        np.round(ft0, 4),
+        "Hz)",
+    )
+    print(f"{'ds_max m':>8} {'N':>5} {'axial f1/f2/f3 err %':>24} {'torsional f1/f2/f3 err %':>26} "
+          f"{'J-well hook err %':>18} {'torque err %':>13} {'dt_max ms':>10}")  # fmt: skip
+    for ds in (200.0, 100.0, 50.0, 30.0, 15.0, 7.5):
+        cfg = DistributedConfig(element_length_m=ds)
+        m = build_distributed(s, config=cfg)
+        ea = (discrete_frequencies(m, "axial") / fa0 - 1) * 100
+        et = (discrete_frequencies(m, "torsional") / ft0 - 1) * 100
+        mj = build_distributed(sj, wellbore=Wellbore(friction_cased=0.25, friction_open=0.25), config=cfg)
+        st = DistributedState.for_models([mj])
+        out = set_steady_state(
+            st, 0, mj, top_speed_m_per_s=0.0, rotary_speed_rad_per_s=10.0, rock_energy_pa=None
+        )
+        visc = float(np.sum(mj.node["ctm"])) * 10.0
+        eh = (out["hookload_n"] / td.hookload_n - 1) * 100
+        eq = ((out["surface_torque_nm"] - visc) / td.surface_torque_nm - 1) * 100
+        fmt = lambda a: "/".join(f"{x:+.3f}" for x in a)  # noqa: E731
+        print(f"{ds:>8.1f} {m.n_elements:>5} {fmt(ea):>24} {fmt(et):>26} {eh:>+18.4f} {eq:>+13.3f} "
+              f"{1e3 * max_stable_dt_s(m, 1e8, 20.0):>10.2f}")  # fmt: skip
+
+    print("\nConvergence in dt (30 m elements): pulse travel time vs L/c, drillsim Inclined_BHA stick-slip")
+    print(
+        f"{'dt ms':>6} {'axial arrival err %':>20} {'torsional arrival err %':>24} {'period s':>9} {'peak rpm':>9}"
+    )
+    import test_distributed_stickslip as tss
+    from test_distributed import _free_string
+
+    c_a, c_t = np.sqrt(2.07e11 / 7850.0), np.sqrt(7.96e10 / 7850.0)
+    collar, pipe = s.sections
+    for dt in (0.25e-3, 0.5e-3, 1e-3, 2e-3, 4e-3):
+        errs = []
+        for kind, c, zp, zc in (("axial", c_a, pipe.steel_area_m2, collar.steel_area_m2),
+                                ("torsional", c_t, pipe.polar_moment_m4, collar.polar_moment_m4)):  # fmt: skip
+            _, params, grid, st = _free_string()
+            n = int(2.0 / dt)
+            rec = step_batch_distributed(st, params, grid, rock_energy_pa=np.array([1e8]),
+                                         top_speed_m_per_s=np.array([0.01 if kind == "axial" else 0.0]),
+                                         rotary_speed_rad_per_s=np.array([1.0 if kind == "torsional" else 0.0]),
+                                         dt_s=dt, n_steps=n, record_every=1)[0]  # fmt: skip
+            sig = rec[:, 1] / 0.01 if kind == "axial" else rec[:, 3]
+            first = 4.0 * zp / (zp + zc)
+            t = (np.arange(sig.size) + 1) * dt
+            errs.append((t[np.argmax(sig > 0.5 * first)] / (s.length_m / c) - 1) * 100)
+        tss.DT = dt
+        tt, rpm, _ = _bit_rpm_series(drillsim_inclined_bha())
+        k = tt > 20.0
+        tp, pk = _cycle_peaks(tt[k], rpm[k], 60.0, 1.5)
+        print(
+            f"{dt * 1e3:>6.2f} {errs[0]:>+20.2f} {errs[1]:>+24.2f} {np.mean(np.diff(tp)):>9.2f} {np.median(pk):>9.1f}"
+        )
+    tss.DT = DT
+
+
+def drillsim(path: str) -> None:
+    root = Path(path)
+    if not (root / "drillsim-main").exists():
+        print(f"--drillsim {path}: no drillsim-main/ there; skipped")
+        return
+    for case in ("Vertical_BHA", "Inclined_BHA"):
+        sheet = root / "Tests" / "Test Cases" / case / "Input" / "EM_drill_sim_input_sheet.xlsx"
+        code = ("import time, drillsim, sys; t = time.perf_counter(); "
+                f"drillsim.run(r'{sheet}'); print(time.perf_counter() - t)")  # fmt: skip
+        t0 = time.perf_counter()
+        res = subprocess.run(
+            [sys.executable, "-c", code], cwd=root / "drillsim-main", capture_output=True, text=True
+        )
+        wall = time.perf_counter() - t0
+        print(f"drillsim {case}: rc {res.returncode}, wall {wall:.1f} s (60 s simulated)", res.stderr[-300:])
+    t0 = time.perf_counter()
+    from test_distributed_stickslip import _bit_rpm_series, drillsim_inclined_bha
+
+    _bit_rpm_series(drillsim_inclined_bha())
+    print(f"ours Inclined_BHA (40 m elements, dt 2 ms): {time.perf_counter() - t0:.2f} s for 60 s simulated")
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
+    ap.add_argument("--quick", action="store_true", help="fewer substeps and repeats")
+    ap.add_argument("--tables", action="store_true", help="print the convergence tables")
+    ap.add_argument(
+        "--drillsim", default="", help="path of a drillsim checkout (Dixit-Drillstring-Model-2023)"
+    )
+    a = ap.parse_args()
+    print(machine())
+    speed(a.quick)
+    if a.tables:
+        tables()
+    if a.drillsim:
+        drillsim(a.drillsim)
+    print(f"(RPM constant check: 40 rpm = {40 * RPM:.4f} rad/s)")
+
+
+if __name__ == "__main__":
+    main()
