@@ -1,4 +1,7 @@
-"""Cell parsing, time repair and data-quality checks shared by all readers; builds the :class:`DrillingLog`.
+"""The quality pass shared by all readers: cell parsing, units, range and hold checks; builds the :class:`DrillingLog`.
+
+The time axis is parsed and repaired by :mod:`drill_env.io.timeaxis`, the per-channel checks (holds, unit
+mistakes, depth consistency) live in :mod:`drill_env.io.checks`.
 
 Order of operations (one pass per channel, on the rows kept by the time repair):
 
@@ -9,7 +12,7 @@ Order of operations (one pass per channel, on the rows kept by the time repair):
    that is not a number and literal NaN/inf become NaN, each counted separately.
 3. **Units**: the mapping's ``scale`` is applied, then the pint conversion to SI (:mod:`drill_env.io.units`).
 4. **Unit-mistake check**: the 95th percentile of the non-zero magnitudes is compared with a typical band per
-   channel (:data:`TYPICAL_P95_SI`); a value outside is reported with the likely factor, never rescaled.
+   channel (:data:`drill_env.io.checks.TYPICAL_P95_SI`); a value outside is reported with the likely factor, never rescaled.
 5. **Range check**: values outside :data:`DEFAULT_RANGES_SI` (overridable) become NaN, counted.
 6. **Sample-and-hold**: runs of at least ``hold_min_samples`` identical consecutive non-zero values on the
    measured channels (:data:`HOLD_CHANNELS`) are counted; with ``hold_action = "nan"`` the repeats (all but
@@ -28,14 +31,27 @@ from typing import Any
 import numpy as np
 
 from drill_env.io import units as _units
+from drill_env.io.checks import (
+    check_unit,
+    depth_units_mismatch,
+    find_holds,
+    hole_depth_decreases,
+    longest_nan_s,
+)
 from drill_env.io.log import (
     CANONICAL_CHANNELS,
     ChannelQuality,
     DrillingLog,
-    Gap,
     QualityReport,
 )
 from drill_env.io.rigcodes import RIG_CODE_TABLES, decode_rig_codes, valid_code_mask
+from drill_env.io.timeaxis import (
+    dst_warning,
+    find_gaps,
+    parse_time,
+    repair_time,
+    to_float_array,
+)
 from drill_env.units import M_PER_H
 
 #: Plausible SI interval of each channel; values outside become NaN and are counted as out of range.
@@ -52,24 +68,9 @@ DEFAULT_RANGES_SI: dict[str, tuple[float, float]] = {
     "spp": (-2.0e5, 1.0e8),  # [Pa] 0 .. 14500 psi
 }
 
-#: Typical band of the 95th percentile of |non-zero values| in SI; outside → suspected unit mistake.
-TYPICAL_P95_SI: dict[str, tuple[float, float]] = {
-    "hole_depth": (1.0, 2.0e4),
-    "bit_depth": (1.0, 2.0e4),
-    "block_position": (0.5, 80.0),
-    "hookload": (1.0e4, 1.0e7),
-    "wob": (2.0e3, 1.0e6),
-    "rpm": (0.5, 60.0),
-    "torque": (100.0, 2.0e5),
-    "rop": (3.0e-5, 0.3),
-    "flow_in": (1.0e-3, 0.3),
-    "spp": (1.0e5, 1.5e8),
-}
-
 #: Channels checked for sample-and-hold runs by default.
 HOLD_CHANNELS: tuple[str, ...] = ("hookload", "wob", "rpm", "torque", "rop", "flow_in", "spp")
 
-_UNIT_CHECK_MIN_SAMPLES = 20
 
 # reasons a cell is NaN, in the order they are decided
 _VALID, _NULL, _EMPTY, _TEXT, _NONFINITE, _RANGE, _HOLD = range(7)
@@ -181,22 +182,6 @@ class RawChannel:
     nulls: NullSpec | None = None
 
 
-def _to_float_array(s: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """Parse stripped strings; returns (values, unparseable mask)."""
-    try:
-        return s.astype(np.float64), np.zeros(s.shape, bool)
-    except ValueError:
-        pass
-    out = np.full(s.shape, np.nan)
-    bad = np.zeros(s.shape, bool)
-    for i, c in enumerate(s.tolist()):
-        try:
-            out[i] = float(c)
-        except ValueError:
-            bad[i] = True
-    return out, bad
-
-
 def parse_cells(cells: Any, nulls: NullSpec) -> tuple[np.ndarray, np.ndarray]:
     """Turn raw cells into floats and a per-cell reason code (0 valid, 1 null, 2 empty, 3 text, 4 non-finite).
 
@@ -215,7 +200,7 @@ def parse_cells(cells: Any, nulls: NullSpec) -> tuple[np.ndarray, np.ndarray]:
             reason[tnull] = _NULL
         todo = reason == _VALID
         v = np.full(arr.shape, np.nan)
-        vals, bad = _to_float_array(s[todo])
+        vals, bad = to_float_array(s[todo])
         v[todo] = vals
         idx = np.flatnonzero(todo)
         reason[idx[bad]] = _TEXT
@@ -225,276 +210,6 @@ def parse_cells(cells: Any, nulls: NullSpec) -> tuple[np.ndarray, np.ndarray]:
     reason[(reason == _VALID) & ~np.isfinite(v)] = _NONFINITE
     v[reason != _VALID] = np.nan
     return v, reason
-
-
-def _parse_iso(text: str) -> _dt.datetime:
-    s = text.strip()
-    if s.endswith(("Z", "z")):
-        s = s[:-1] + "+00:00"
-    return _dt.datetime.fromisoformat(s)
-
-
-#: Plausible window of absolute times, Unix seconds (1900-01-01 .. 2100-01-01 UTC). # [s]
-EPOCH_WINDOW_S = (-2208988800.0, 4102444800.0)
-
-
-def _epoch_window(v: np.ndarray, notes: list[str], unit: str | None) -> np.ndarray:
-    """Absolute times outside :data:`EPOCH_WINDOW_S` become NaN (bad time, with a note); times that are all
-    outside but fit as milliseconds are refused with the hint."""
-    lo, hi = EPOCH_WINDOW_S
-    fin = np.isfinite(v)
-    with np.errstate(invalid="ignore"):
-        out = fin & ((v < lo) | (v > hi))
-    if not out.any():
-        return v
-    from drill_env.io.log import LogFormatError
-
-    if out.sum() > 0.5 * fin.sum():
-        med = float(np.median(v[fin]))
-        for name, k in (("ms", 1e-3), ("us", 1e-6), ("ns", 1e-9)):
-            if lo <= med * k <= hi:
-                raise LogFormatError(
-                    f"absolute times look like epoch {name}, not seconds (median {med:.6g}"
-                    + (f" with [time] unit {unit!r}" if unit else "")
-                    + f'): set [time] unit = "{name}" in the mapping'
-                )
-    v = np.where(out, np.nan, v)
-    notes.append(f"{int(out.sum())} timestamps outside 1900..2100 treated as bad time (dropped)")
-    return v
-
-
-def parse_time(cells: Any, fmt: str | None, unit: str | None = "s") -> tuple[np.ndarray, bool, list[str]]:
-    """Parse the time column.
-
-    Args:
-        cells: raw time cells (strings or numbers).
-        fmt: ``None`` for relative numeric time in ``unit``; ``"iso"`` for ISO 8601 (``Z`` accepted);
-            ``"epoch"`` for Unix time in ``unit`` (default seconds; ``"ms"`` for milliseconds); otherwise a
-            ``datetime.strptime`` format.
-        unit: unit of relative numeric time or of epoch time (``"s"``, ``"min"``, ``"ms"``, ...), through pint.
-
-    Returns:
-        ``(t, absolute, notes)``: seconds (Unix epoch if ``absolute``), NaN where unparseable or implausible
-        (absolute times outside 1900..2100).
-    """
-    notes: list[str] = []
-    arr = np.asarray(cells)
-    if fmt is None or fmt == "epoch":
-        if arr.dtype.kind in "fiub":
-            v = arr.astype(np.float64)
-        else:
-            s = np.char.strip(arr.astype(str))
-            v = np.full(arr.shape, np.nan)
-            ok = s != ""
-            v[ok], _ = _to_float_array(s[ok])
-        v[~np.isfinite(v)] = np.nan
-        f = _units.conversion_factor(unit or "s", "s")
-        if fmt == "epoch":
-            return _epoch_window(v * f, notes, unit), True, notes
-        return v * f, False, notes
-    out = np.full(arr.shape, np.nan)
-    naive = 0
-    strs = arr.astype(str).tolist()
-    for i, c in enumerate(strs):
-        c = c.strip()
-        if not c:
-            continue
-        try:
-            d = _parse_iso(c) if fmt == "iso" else _dt.datetime.strptime(c, fmt)
-            if d.tzinfo is None:
-                naive += 1
-                d = d.replace(tzinfo=_dt.timezone.utc)
-            out[i] = d.timestamp()
-        except (ValueError, OverflowError, OSError):  # one malformed cell is one bad row, not a bad file
-            continue
-    if naive:
-        notes.append(f"{naive} timestamps had no time zone; UTC assumed")
-    return _epoch_window(out, notes, None), True, notes
-
-
-def dst_warning(t_abs: np.ndarray, n_naive: int) -> str:
-    """A warning when naive timestamps go back by about one hour (a DST fall-back in local time), else ``""``."""
-    if n_naive == 0:
-        return ""
-    fin = t_abs[np.isfinite(t_abs)]
-    if fin.size < 3:
-        return ""
-    d = np.diff(fin)
-    step = float(np.median(d[d > 0])) if np.any(d > 0) else 0.0
-    # back to the start of the repeated hour: about 1 h minus one sampling step
-    back = np.flatnonzero((d < 0.0) & (d >= -3900.0) & (d <= -3600.0 + 1.5 * step))
-    if back.size == 0:
-        return ""
-    return (
-        f"timestamps without a time zone go back by about 1 h ({back.size} times, first after row {int(back[0])}): "
-        "a daylight-saving fall-back in local time? Sorting interleaves the repeated hour; give the UTC offset"
-    )
-
-
-@dataclass(frozen=True)
-class TimeRepair:
-    """Result of :func:`repair_time`: kept row indices (in output order) and the counts."""
-
-    keep: np.ndarray
-    n_bad_time: int
-    n_out_of_order: int
-    n_duplicate_time: int
-
-
-def _longest_ordered(tv: np.ndarray) -> np.ndarray:
-    """Boolean mask of a longest non-decreasing subsequence of ``tv`` (patience sorting, O(n log n))."""
-    import bisect
-
-    tails: list[float] = []
-    tail_idx: list[int] = []
-    prev = np.full(tv.size, -1, dtype=np.int64)
-    for i, x in enumerate(tv.tolist()):
-        k = bisect.bisect_right(tails, x)
-        if k == len(tails):
-            tails.append(x)
-            tail_idx.append(i)
-        else:
-            tails[k] = x
-            tail_idx[k] = i
-        prev[i] = tail_idx[k - 1] if k > 0 else -1
-    keep = np.zeros(tv.size, bool)
-    j = tail_idx[-1] if tail_idx else -1
-    while j >= 0:
-        keep[j] = True
-        j = int(prev[j])
-    return keep
-
-
-def repair_time(t: np.ndarray, non_monotonic: str = "sort") -> TimeRepair:
-    """Drop rows without time, sort or drop rows out of order, drop repeated timestamps (keep first).
-
-    ``"drop"`` removes the fewest rows that leave the rest in time order (a longest ordered subsequence), so one
-    far-future timestamp costs one row, not every row after it.
-    """
-    t = np.asarray(t, dtype=np.float64)
-    idx = np.flatnonzero(np.isfinite(t))
-    n_bad = int(t.size - idx.size)
-    tv = t[idx]
-    n_ooo = 0
-    if tv.size > 1:
-        runmax = np.maximum.accumulate(tv)
-        ooo = np.concatenate([[False], tv[1:] < runmax[:-1]])
-        if ooo.any():
-            if non_monotonic == "drop":
-                # on the reversed, negated times: among the longest ordered subsets, the one keeping earlier rows
-                keep = _longest_ordered(-tv[::-1])[::-1]
-                n_ooo = int((~keep).sum())
-                idx, tv = idx[keep], tv[keep]
-            else:
-                n_ooo = int(ooo.sum())
-                order = np.argsort(tv, kind="stable")
-                idx, tv = idx[order], tv[order]
-    dup = np.concatenate([[False], tv[1:] == tv[:-1]]) if tv.size > 1 else np.zeros(tv.size, bool)
-    return TimeRepair(idx[~dup], n_bad, n_ooo, int(dup.sum()))
-
-
-def find_gaps(time_s: np.ndarray, gap_factor: float) -> tuple[float, tuple[Gap, ...]]:
-    """Median step and the steps longer than ``gap_factor`` × median. # [s]"""
-    t = np.asarray(time_s, dtype=np.float64)
-    if t.size < 2:
-        return float("nan"), ()
-    d = np.diff(t)
-    med = float(np.median(d))
-    idx = np.flatnonzero(d > gap_factor * med)
-    return med, tuple(Gap(int(i), float(t[i]), float(d[i])) for i in idx)
-
-
-def find_holds(values: np.ndarray, min_samples: int) -> list[tuple[int, int]]:
-    """Runs ``(start, stop)`` of at least ``min_samples`` identical consecutive finite non-zero values."""
-    v = np.asarray(values, dtype=np.float64)
-    if v.size < min_samples:
-        return []
-    with np.errstate(invalid="ignore"):
-        same = (v[1:] == v[:-1]) & np.isfinite(v[1:]) & (v[1:] != 0.0)
-    padded = np.concatenate([[False], same, [False]]).astype(np.int8)
-    d = np.diff(padded)
-    starts, stops = np.flatnonzero(d == 1), np.flatnonzero(d == -1)  # indices into `same`
-    # a run of k True in `same` starting at j covers samples j .. j+k
-    return [(int(a), int(b) + 1) for a, b in zip(starts, stops) if (b - a) + 1 >= min_samples]
-
-
-def hole_depth_decreases(time_s: np.ndarray, hole_depth_m: np.ndarray, min_drop_m: float = 0.5) -> str:
-    """A note when hole depth goes down by more than ``min_drop_m`` between valid samples (a sidetrack or a
-    depth reset; hole depth should never decrease), else ``""``. The values are kept as they are."""
-    ok = np.flatnonzero(np.isfinite(hole_depth_m))
-    if ok.size < 2:
-        return ""
-    d = np.diff(hole_depth_m[ok])
-    drops = np.flatnonzero(d < -min_drop_m)
-    if drops.size == 0:
-        return ""
-    k = drops[np.argmin(d[drops])]
-    return (
-        f"hole_depth decreases {drops.size} times by more than {min_drop_m:g} m (largest {-d[k]:.1f} m at "
-        f"t = {time_s[ok[k + 1]]:.0f} s): a sidetrack or a depth reset? Kept as read"
-    )
-
-
-def depth_units_mismatch(hole_depth_m: np.ndarray, bit_depth_m: np.ndarray) -> str:
-    """A warning when hole and bit depth differ by about the ft/m factor (one is in the wrong unit), else ``""``.
-
-    Compares the 95th percentiles: the bit reaches the bottom of the hole at some point of a drilling log, so the
-    two agree within a few per cent unless one was read in the wrong unit.
-    """
-    h, b = hole_depth_m[np.isfinite(hole_depth_m)], bit_depth_m[np.isfinite(bit_depth_m)]
-    if h.size < 10 or b.size < 10:
-        return ""
-    ph, pb = float(np.percentile(h, 95)), float(np.percentile(b, 95))
-    if ph <= 0.0 or pb <= 0.0:
-        return ""
-    r = ph / pb
-    ft = 1.0 / 0.3048
-    for k, what in (
-        (ft, "bit depth in ft read as m, or hole depth"),
-        (1.0 / ft, "hole depth in ft read as m, or bit depth"),
-    ):
-        if abs(r / k - 1.0) < 0.05:
-            return (
-                f"hole depth and bit depth differ by a factor {r:.3f} (95th percentiles {ph:.1f} m and {pb:.1f} m): "
-                f"{what} in m read as ft? Check the units in the mapping"
-            )
-    return ""
-
-
-def _longest_nan_s(t: np.ndarray, v: np.ndarray) -> float:
-    nan = ~np.isfinite(v)
-    if not nan.any():
-        return 0.0
-    d = np.diff(np.concatenate([[0], nan.astype(np.int8), [0]]))
-    starts, stops = np.flatnonzero(d == 1), np.flatnonzero(d == -1)
-    return float(np.max(t[stops - 1] - t[starts]))
-
-
-def check_unit(channel: str, values_si: np.ndarray, source_unit: str) -> tuple[str, ...]:
-    """Suspected unit mistake of a channel, as messages (empty when plausible or too few non-zero values)."""
-    band = TYPICAL_P95_SI.get(channel)
-    if band is None:
-        return ()
-    a = np.abs(values_si[np.isfinite(values_si)])
-    a = a[a > 0]
-    if a.size < _UNIT_CHECK_MIN_SAMPLES:
-        return ()
-    p95 = float(np.percentile(a, 95))
-    lo, hi = band
-    si = _units.si_label(channel)
-    if lo <= p95 <= hi:
-        return ()
-    if p95 < lo:
-        k = 10.0 ** math.ceil(math.log10(lo / p95))
-        hint = f"values look about ×{k:g} too small"
-    else:
-        k = 10.0 ** math.ceil(math.log10(p95 / hi))
-        hint = f"values look about ×{k:g} too large"
-    return (
-        f"95th percentile of |{channel}| is {p95:.4g} {si}, outside the typical {lo:g}..{hi:g} {si}; "
-        f"the source unit {source_unit!r} may be wrong ({hint}). Not rescaled: set `scale` in the mapping "
-        "if the unit is indeed wrong.",
-    )
 
 
 def _clean_channel(
@@ -561,7 +276,7 @@ def _clean_channel(
         n_hold_runs=n_runs,
         n_hold_samples=n_held,
         n_hold_removed=n_removed,
-        longest_missing_s=_longest_nan_s(t, v),
+        longest_missing_s=longest_nan_s(t, v),
         valid_range=rng,
         unit_warnings=warnings,
     )
