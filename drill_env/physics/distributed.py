@@ -22,7 +22,8 @@ substep, velocities first, then positions, as the lumped model. It is stable for
 :func:`~drill_env.physics.distributed_check.max_stable_dt_s` ≈ min Δs/c for the fastest (axial) wave
 (Courant–Friedrichs–Lewy; Gershgorin bound on the chain including the bit's cutting stiffness and damping).
 
-Public names: :func:`substep_c` (one string, one substep, compiled), :func:`step_batch_distributed` (batch kernel),
+Public names: :func:`substep_c` (one string, one substep, compiled), :func:`advance_string_c` (one string, n substeps,
+compiled: what an env kernel calls), :func:`step_batch_distributed` (batch kernel, serial or parallel),
 :data:`REC_FIELDS`, :class:`SubstepOut`.
 """
 
@@ -63,7 +64,7 @@ class SubstepOut(NamedTuple):
 
 
 @nb.njit(cache=True)
-def node_hydraulic_loads_c(p, g: DistGrid, i: int, q: float, out: np.ndarray) -> None:  # type: ignore[no-untyped-def]
+def node_hydraulic_loads_c(p, g: DistGrid, i: int, q: float, out: np.ndarray) -> None:
     """Node shares of the eq. 6 load (A_o p_q − π d_o τ_0) Δs of string ``i`` at pump rate ``q``, into ``out``."""
     out[:] = 0.0
     for k in range(p.n_hyd):
@@ -75,7 +76,7 @@ def node_hydraulic_loads_c(p, g: DistGrid, i: int, q: float, out: np.ndarray) ->
 
 
 @nb.njit(cache=True, inline="always")
-def _bit_contact(p, eps, f_drive, t_drive, x, v, phi, om, surf, last_old, phi_max, dt_m, dt_i, inv_h):  # type: ignore[no-untyped-def]
+def _bit_contact(p, eps, f_drive, t_drive, x, v, phi, om, surf, last_old, phi_max, dt_m, dt_i, inv_h):
     """Bit node: the lumped model's Karnopp logic (lumped.substep_c) with the drive force/torque of the string."""
     d_n = x - surface_below(surf, last_old, phi, phi_max, inv_h)
     wc, tc, wf, tf = interface_law(d_n, eps, p.n_blades, p.zeta, p.radius, p.wf, p.tf, p.exposure, p.body_k,
@@ -120,7 +121,7 @@ def _bit_contact(p, eps, f_drive, t_drive, x, v, phi, om, surf, last_old, phi_ma
 
 
 @nb.njit(cache=True)
-def substep_c(  # type: ignore[no-untyped-def]
+def substep_c(
     p,
     g: DistGrid,
     i: int,
@@ -220,67 +221,94 @@ def substep_c(  # type: ignore[no-untyped-def]
 
 
 @nb.njit(cache=True)
-def _run_batch(  # type: ignore[no-untyped-def]
-    params,
+def advance_string_c(
+    p,
     g: DistGrid,
+    i: int,
     u,
     v,
     phi,
     om,
     surf,
     srec,
-    eps,
-    v_top,
-    om_top,
-    q,
+    eps: float,
+    v_top: float,
+    om_top: float,
+    q: float,
     dt: float,
     n_steps: int,
     record_every: int,
     rec,
-) -> None:
-    """Advance B strings by ``n_steps`` substeps with constant inputs per string; record every k-th substep."""
-    n_rec = rec.shape[1]
-    e_max = u.shape[1] - 1
-    ten = np.empty(e_max)
-    tor = np.empty(e_max)
-    nrm = np.empty(e_max)
-    hl = np.empty(e_max + 1)
-    n_cells = surf.shape[1]
+) -> SubstepOut:
+    """Advance string ``i`` by ``n_steps`` substeps with constant inputs: the call an env kernel makes per string.
+
+    Args:
+        p: DIST_PARAM_DTYPE record of the string; g: the batch :class:`DistGrid`; i: the string's row in it.
+        u, v, phi, om: the string's node rows (length ≥ N + 1), advanced in place. surf: its rock-surface memory.
+        srec: its DIST_STATE_DTYPE record (memory frontier in, last outputs out).
+        eps, v_top, om_top, q: ε [Pa], block velocity [m/s], top-drive speed [rad/s], pump rate [m³/s].
+        dt, n_steps: substep [s] and count; record_every, rec: every k-th substep's outputs into rec (K, 11).
+
+    Returns:
+        the last substep's :class:`SubstepOut`.
+    """
+    n = p.n_el
+    ten = np.empty(n)
+    tor = np.empty(n)
+    nrm = np.empty(n)
+    hl = np.empty(n + 1)
+    node_hydraulic_loads_c(p, g, i, q, hl)
+    inv_h = p.n_blades * surf.shape[0] / (2.0 * math.pi)
+    h = 1.0 / inv_h
+    lo, pm = srec.last_old, srec.phi_max
+    out = SubstepOut(u[n], v[n], phi[n], om[n], srec.wob, srec.tob, srec.hookload, srec.surface_torque,
+                     srec.elongation, u[0], phi[0], lo, pm)  # fmt: skip
+    n_rec = rec.shape[0]
+    k = 0
+    cnt = 0
+    for _ in range(n_steps):
+        out = substep_c(
+            p, g, i, u, v, phi, om, surf, hl, ten, tor, nrm, lo, pm, eps, v_top, om_top, dt, h, inv_h
+        )
+        lo, pm = out.last_old, out.phi_max
+        if record_every > 0:
+            cnt += 1
+            if cnt == record_every:
+                cnt = 0
+                if k < n_rec:
+                    rk = rec[k]
+                    rk[0], rk[1], rk[2], rk[3], rk[4], rk[5] = (
+                        out.x,
+                        out.v,
+                        out.phi,
+                        out.omega,
+                        out.wob,
+                        out.tob,
+                    )
+                    rk[6], rk[7], rk[8] = out.hookload, out.surface_torque, out.elongation
+                    rk[9], rk[10] = out.u_top, out.theta_top
+                    k += 1
+    srec.last_old, srec.phi_max, srec.wob, srec.tob = lo, pm, out.wob, out.tob
+    srec.hookload, srec.surface_torque, srec.elongation = out.hookload, out.surface_torque, out.elongation
+    return out
+
+
+@nb.njit(cache=True)
+def _run_batch(params, g, u, v, phi, om, surf, srec, eps, v_top, om_top, q, dt, n_steps, record_every, rec):
+    """Advance B strings (serial)."""
     for i in range(u.shape[0]):
-        p = params[i]
-        inv_h = p.n_blades * n_cells / (2.0 * math.pi)
-        h = 1.0 / inv_h
-        node_hydraulic_loads_c(p, g, i, q[i], hl)
-        ui, vi, pi, oi, si = u[i], v[i], phi[i], om[i], surf[i]
-        lo, pm = srec[i].last_old, srec[i].phi_max
-        e, vt, ot = eps[i], v_top[i], om_top[i]
-        k = 0
-        cnt = 0
-        out = SubstepOut(ui[p.n_el], vi[p.n_el], pi[p.n_el], oi[p.n_el], srec[i].wob, srec[i].tob,
-                         srec[i].hookload, srec[i].surface_torque, srec[i].elongation, ui[0], pi[0], lo, pm)  # fmt: skip
-        for _ in range(n_steps):
-            out = substep_c(p, g, i, ui, vi, pi, oi, si, hl, ten, tor, nrm, lo, pm, e, vt, ot, dt, h, inv_h)
-            lo, pm = out.last_old, out.phi_max
-            if record_every > 0:
-                cnt += 1
-                if cnt == record_every:
-                    cnt = 0
-                    if k < n_rec:
-                        rk = rec[i, k]
-                        rk[0], rk[1], rk[2], rk[3], rk[4], rk[5] = (
-                            out.x,
-                            out.v,
-                            out.phi,
-                            out.omega,
-                            out.wob,
-                            out.tob,
-                        )
-                        rk[6], rk[7], rk[8] = out.hookload, out.surface_torque, out.elongation
-                        rk[9], rk[10] = out.u_top, out.theta_top
-                        k += 1
-        r = srec[i]
-        r.last_old, r.phi_max, r.wob, r.tob = lo, pm, out.wob, out.tob
-        r.hookload, r.surface_torque, r.elongation = out.hookload, out.surface_torque, out.elongation
+        advance_string_c(params[i], g, i, u[i], v[i], phi[i], om[i], surf[i], srec[i], eps[i], v_top[i], om_top[i],
+                         q[i], dt, n_steps, record_every, rec[i])  # fmt: skip
+
+
+@nb.njit(cache=True, parallel=True)
+def _run_batch_parallel(
+    params, g, u, v, phi, om, surf, srec, eps, v_top, om_top, q, dt, n_steps, record_every, rec
+):
+    """Advance B strings, one thread per string (strings are independent; results equal the serial kernel's)."""
+    for i in nb.prange(u.shape[0]):
+        advance_string_c(params[i], g, i, u[i], v[i], phi[i], om[i], surf[i], srec[i], eps[i], v_top[i], om_top[i],
+                         q[i], dt, n_steps, record_every, rec[i])  # fmt: skip
 
 
 def step_batch_distributed(
@@ -295,6 +323,7 @@ def step_batch_distributed(
     n_steps: int,
     pump_rate_m3_per_s: np.ndarray | None = None,
     record_every: int = 0,
+    parallel: bool = False,
 ) -> np.ndarray:
     """Advance ``state`` in place by ``n_steps`` substeps with constant inputs per string (the batch kernel).
 
@@ -308,6 +337,7 @@ def step_batch_distributed(
         n_steps: substeps.
         pump_rate_m3_per_s: pump rate per string (default 0). # [m³/s]
         record_every: record every k-th substep (0: none).
+        parallel: one thread per string (numba ``prange``); same results as serial.
 
     Returns:
         records (B, n_steps // record_every, 11) in the order of :data:`REC_FIELDS`.
@@ -324,7 +354,8 @@ def step_batch_distributed(
     def arr(a: np.ndarray) -> np.ndarray:
         return np.ascontiguousarray(np.broadcast_to(a, (b,)), dtype=np.float64)
 
-    _run_batch(params, grid, state.u, state.v, state.phi, state.omega, state.surf, state.rec, arr(rock_energy_pa),
+    kernel = _run_batch_parallel if parallel else _run_batch
+    kernel(params, grid, state.u, state.v, state.phi, state.omega, state.surf, state.rec, arr(rock_energy_pa),
                arr(top_speed_m_per_s), arr(rotary_speed_rad_per_s), arr(q), float(dt_s), int(n_steps),
                int(record_every), rec)  # fmt: skip
     return rec

@@ -278,7 +278,7 @@ def build_distributed(
     a, b = md_e[:-1], md_e[1:]
     ds = b - a
 
-    def prop(sections: list, fn) -> _F:  # type: ignore[no-untyped-def]
+    def prop(sections: list, fn) -> _F:
         return np.array([fn(s) for s in sections], dtype=float)
 
     dtvd, inc, k_hi, k_lat = _curvature(traj, a, b)

@@ -219,3 +219,23 @@ def test_travel_time_converges_in_dt() -> None:
         errs.append(abs(t[np.argmax(rec[:, 1] / 0.01 > 0.5 * first)] / (s.length_m / c) - 1.0))
     assert errs[0] > errs[1] > errs[2]
     assert max(errs) < 0.02
+
+
+def test_parallel_kernel_equals_serial() -> None:
+    models = [
+        build_distributed(physics_d5_string(), config=DistributedConfig(element_length_m=L)) for L in (30, 45)
+    ]
+    params, grid = stack_models(models)
+    states = []
+    for parallel in (False, True):
+        st = DistributedState.for_models(models)
+        for i, m in enumerate(models):
+            set_steady_state(
+                st, i, m, top_speed_m_per_s=0.003, rotary_speed_rad_per_s=3.0, rock_energy_pa=110e6
+            )
+        step_batch_distributed(st, params, grid, rock_energy_pa=np.full(2, 110e6), top_speed_m_per_s=np.full(2, 0.003),
+                               rotary_speed_rad_per_s=np.full(2, 3.0), dt_s=DT, n_steps=5000, parallel=parallel)  # fmt: skip
+        states.append(st)
+    np.testing.assert_array_equal(states[0].u, states[1].u)
+    np.testing.assert_array_equal(states[0].omega, states[1].omega)
+    np.testing.assert_array_equal(states[0].rec, states[1].rec)

@@ -249,3 +249,17 @@ def test_bad_input_names_the_field_and_bound() -> None:
         build_distributed(physics_d5_string(), wellbore=Wellbore(open_hole_diameter_m=0.15))
     with pytest.raises(ValueError, match=r"pump_rate_m3_per_s must be in \[0, inf\)"):
         annular_flow(-0.01, 0.2159, 0.127, 1200.0)
+
+
+def test_static_normal_force_is_the_reference_profile(jwell) -> None:  # type: ignore[no-untyped-def]
+    """normal_force="static" fixes N at the quasi-static profile; at that operating point (rotating off bottom) it
+    gives the same steady state as the dynamic N."""
+    _, s, m = jwell
+    ms = build_distributed(s, wellbore=m.wellbore, config=DistributedConfig(normal_force="static"))
+    outs = []
+    for mm in (m, ms):
+        st = DistributedState.for_models([mm])
+        outs.append(set_steady_state(st, 0, mm, top_speed_m_per_s=0.0, rotary_speed_rad_per_s=10.0,
+                                     rock_energy_pa=None))  # fmt: skip
+    assert outs[1]["surface_torque_nm"] == pytest.approx(outs[0]["surface_torque_nm"], rel=1e-9)
+    assert outs[1]["hookload_n"] == pytest.approx(outs[0]["hookload_n"], rel=1e-12)
