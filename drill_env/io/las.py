@@ -43,6 +43,31 @@ def _is_time_unit(unit: str) -> bool:
     return unit.strip() != ""
 
 
+def _note_duplicates(
+    names: Sequence[str], resolved: set[str], notes: list[str], rejected: dict[str, str]
+) -> None:
+    """lasio renames repeated mnemonics ``BDEP:1``, ``BDEP:2``: say so, and which channel it leaves unread."""
+    groups: dict[str, list[str]] = {}
+    for n in names:
+        base, sep, k = n.rpartition(":")
+        if sep and k.isdigit():
+            groups.setdefault(base.upper(), []).append(n)
+    if not groups:
+        return
+    from drill_env.io._common import default_mnemonic_mapping
+
+    cands = default_mnemonic_mapping().mnemonics
+    for base, dup in groups.items():
+        msg = (
+            f"curve {base!r} appears {len(dup)} times in the file ({', '.join(dup)}): name the one to use in the "
+            "mapping's [channels]"
+        )
+        notes.append(msg)
+        for ch, mns in cands.items():
+            if ch not in resolved and base in (x.upper() for x in mns):
+                rejected.setdefault(ch, msg)
+
+
 def load_las(
     path: str | Path,
     mapping: str | Path | Mapping[str, Any] | LogMapping | None = None,
@@ -132,6 +157,7 @@ def load_las(
     available = {n: units[n] for n in names if n != time_name}
     rejected: dict[str, str] = {}
     resolved, codes = resolve_mnemonics(available, m, mnemonics, file=src, notes=notes, rejected=rejected)
+    _note_duplicates(names, {r.channel for r in resolved}, notes, rejected)
     data = {c.mnemonic: c.data for c in curves}
     raw = [
         RawChannel(r.channel, r.mnemonic, r.unit, np.asarray(data[r.mnemonic]), r.scale, r.extra)

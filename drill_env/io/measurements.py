@@ -46,7 +46,8 @@ def _slips_mask(log: DrillingLog, states: np.ndarray, rules: RigStateRules) -> t
 def _why_unusable(log: DrillingLog, name: str) -> str:
     """``"absent"`` or what the reader found in a channel that has no finite value (from its quality report)."""
     if log.get(name) is None:
-        return f"{name} absent"
+        why = log.quality.rejected.get(name)
+        return f"{name} absent" + (f" ({why})" if why else "")
     q = log.quality.channels.get(name)
     if q is None:
         return f"{name} has no finite value"

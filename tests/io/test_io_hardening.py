@@ -277,3 +277,19 @@ def test_quality_json_is_strict_json(write, tmp_path: Path) -> None:
 
     for k in ("quality_json", "summary_json"):
         json.loads(Path(res.files[k]).read_text(), parse_constant=refuse)
+
+
+def test_las_duplicate_mnemonics_are_named(write, tmp_path: Path) -> None:
+    pytest.importorskip("lasio", reason="LAS reading needs lasio")
+    from drill_env.replay import replay
+
+    las = (
+        "~Version information\n VERS. 2.0 :\n WRAP. NO :\n~Well information\n NULL. -999.25 :\n"
+        "~Curve information\n TIME.s : time\n BDEP.m : bit depth\n BDEP.ft : bit depth again\n~ASCII\n"
+        " 0 1000.0 3280\n 1 1000.1 3281\n 2 1000.2 3282\n"
+    )
+    p = write("dup.las", las)
+    with pytest.raises(ValueError, match=r"'BDEP' appears 2 times .*BDEP:1, BDEP:2"):
+        replay(p, None, tmp_path / "o", figure=False)
+    log = load_log(p, {"channels": {"bit_depth": {"column": "BDEP:1"}}})
+    np.testing.assert_allclose(log["bit_depth"], [1000.0, 1000.1, 1000.2])
