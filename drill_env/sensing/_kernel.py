@@ -18,6 +18,7 @@ knot values on either side, ``drift_prev`` and ``drift_next``.
 from __future__ import annotations
 
 import math
+from typing import NamedTuple
 
 import numpy as np
 from numba import njit
@@ -69,174 +70,180 @@ def count_draws(
         nu[b] = e
 
 
+# ------------------------------------------------------------------------------------------------------------
+# Sample by sample: one base sample of every channel at a time, so that the rig can act on a reading as soon as
+# it is taken (the compiled control loop calls :func:`sense_sample` at each sensor instant). Draws of a step are
+# laid out as the module docstring says: the logger-gap uniforms first, then channel by channel; per-channel
+# cursors ``cz``/``cu`` (B, C) point into ``z``/``u``. (Before the rig sensed in the loop, a channel-by-channel
+# kernel did the same; the golden env outputs pin that the two agree bit for bit.)
+# ------------------------------------------------------------------------------------------------------------
+
+
+class SensorArrays(NamedTuple):
+    """Everything :func:`sense_sample` reads and writes for one control step (arrays of the bank)."""
+
+    fpar: np.ndarray  # (C, N_FPAR)
+    ipar: np.ndarray  # (C, N_IPAR)
+    z: np.ndarray  # (B, NZ) standard normals of this step
+    u: np.ndarray  # (B, NU) uniforms of this step
+    cz: np.ndarray  # (B, C) cursor into z per channel (advanced)
+    cu: np.ndarray  # (B, C) cursor into u per channel (advanced)
+    lmask: np.ndarray  # (B, S) logger gap per sample of this step
+    logger_gaps: bool  # the logger-gap model is on
+    k: np.ndarray  # (B,) base samples since reset at the start of the step
+    scale: np.ndarray  # (B,)
+    drift_prev: np.ndarray  # (B, C)
+    drift_next: np.ndarray  # (B, C)
+    offset: np.ndarray  # (B, C)
+    reg: np.ndarray  # (B, C) last reported value
+    gap: np.ndarray  # (B, C)
+    buf: np.ndarray  # (B, C, D)
+
+
 @njit(cache=True)
-def sense_kernel(
-    true: np.ndarray,  # (B, S, C) true values at the base samples
-    out: np.ndarray,  # (B, S, C) measured values (written)
-    z: np.ndarray,  # (B, NZ) standard normals, row b used from 0
-    u: np.ndarray,  # (B, NU) uniforms, row b used from 0
-    fpar: np.ndarray,  # (C, N_FPAR)
-    ipar: np.ndarray,  # (C, N_IPAR)
-    lg_p_start: float,  # logger gap start probability per base sample
-    lg_log_cont: float,  # log(1 − q) of the logger gap length
-    k: np.ndarray,  # (B,) base samples since reset (updated)
-    scale: np.ndarray,  # (B,) noise scale per env
-    drift_prev: np.ndarray,  # (B, C) drift at the last knot (updated)
-    drift_next: np.ndarray,  # (B, C) drift at the next knot (updated)
-    offset: np.ndarray,  # (B, C) calibration offset (read)
-    reg: np.ndarray,  # (B, C) last reported value (updated)
-    gap: np.ndarray,  # (B, C) base samples still to cover by the current gap (updated)
-    lg_gap: np.ndarray,  # (B,) same for the logger gap (updated)
-    buf: np.ndarray,  # (B, C, D) delay lines: channel c uses slots [0, delay_c), sample g in slot g mod delay_c
-    used: np.ndarray,  # (B, 2) numbers of normals and uniforms consumed (written, for a consistency check)
-) -> None:
-    n_env, n_s, n_c = true.shape
-    lmask = np.zeros(n_s, dtype=np.bool_)
+def begin_step(k, n_s, ipar, lg_p_start, lg_log_cont, u, lg_gap, cz, cu, lmask):  # type: ignore[no-untyped-def]
+    """Cursors of every channel's draws for the next ``n_s`` samples and the logger-gap mask (which consumes
+    the first ``n_s`` uniforms of each env)."""
+    n_env = k.shape[0]
+    n_c = ipar.shape[0]
     for b in range(n_env):
+        k0 = k[b]
+        k1 = k0 + n_s
         iz = 0
         iu = 0
-        k0 = k[b]
-        sc = scale[b]
-        # ---- logger gap (whole surface feed)
         if lg_p_start > 0.0:
             r = lg_gap[b]
             for s in range(n_s):
-                w = u[b, iu + s]
+                w = u[b, s]
                 if r > 0:
-                    lmask[s] = True
+                    lmask[b, s] = True
                     r -= 1
                 elif w < lg_p_start:
-                    lmask[s] = True
+                    lmask[b, s] = True
                     r = _gap_length(w / lg_p_start, lg_log_cont) - 1
                 else:
-                    lmask[s] = False
+                    lmask[b, s] = False
             lg_gap[b] = r
-            iu += n_s
+            iu = n_s
         else:
-            lmask[:] = False
-        # ---- channels
-        for c in range(n_c):
-            sig = fpar[c, F_NOISE] * sc
-            bias = fpar[c, F_BIAS] + offset[b, c]
-            dsd = fpar[c, F_DRIFT] * sc
-            q = fpar[c, F_QUANTUM]
-            inv_q = 1.0 / q if q > 0.0 else 0.0
-            p_drop = fpar[c, F_P_DROP]
-            p_hold = fpar[c, F_P_HOLD]
-            p_start = fpar[c, F_P_START]
-            log_cont = fpar[c, F_LOG_CONT]
-            lo = fpar[c, F_LOWER]
-            hi = fpar[c, F_UPPER]
-            dly = ipar[c, I_DELAY]
-            per = ipar[c, I_PERIOD]
-            n_knot = ipar[c, I_KNOT]
-            inv_knot = 1.0 / n_knot
-            inv_free = 1.0 / (1.0 - p_start) if p_start < 1.0 else 0.0
-            hold_between = ipar[c, I_HOLD_BETWEEN] != 0
-            has_noise = ipar[c, I_HAS_NOISE] != 0
-            has_drift = ipar[c, I_HAS_DRIFT] != 0
-            has_event = ipar[c, I_HAS_EVENT] != 0
-            logger = ipar[c, I_SURFACE] != 0
-            if per == 1 and dly == 0 and not (has_drift or has_event or (logger and lg_p_start > 0.0)):
-                # fast path: white noise, bias, quantisation and clip only (the paper preset, noiseless)
-                for s in range(n_s):
-                    x = true[b, s, c] + bias
-                    if has_noise:
-                        x += sig * z[b, iz + s]
-                    if q > 0.0:
-                        x = math.floor(x * inv_q + 0.5) * q
-                    if x < lo:
-                        x = lo
-                    elif x > hi:
-                        x = hi
-                    out[b, s, c] = x
-                if has_noise:
-                    iz += n_s
-                reg[b, c] = x
-                continue
-            d0 = drift_prev[b, c]
-            d1 = drift_next[b, c]
-            rg = reg[b, c]
-            gr = gap[b, c]
-            ph = (k0 + 1) % per  # phase of the first sample in the reading period (0 = a reading)
-            kn = (k0 + 1) % n_knot  # phase in the drift-knot interval
-            slot = (k0 + 1) % dly if dly > 0 else 0  # delay line: sample g uses slot g mod dly
             for s in range(n_s):
-                if dly > 0:
-                    # the slot holds the true value of sample g − dly (or the reset value); replace it by g's
-                    tv = buf[b, c, slot]
-                    buf[b, c, slot] = true[b, s, c]
-                    slot += 1
-                    if slot == dly:
-                        slot = 0
-                else:
-                    tv = true[b, s, c]
-                reading = ph == 0
-                ph += 1
-                if ph == per:
-                    ph = 0
-                knot_phase = kn
-                kn += 1
-                if kn == n_knot:
-                    kn = 0
-                missing = False
-                if gr > 0:
+                lmask[b, s] = False
+        for c in range(n_c):
+            cz[b, c] = iz
+            cu[b, c] = iu
+            per = ipar[c, I_PERIOD]
+            n_read = k1 // per - k0 // per
+            if ipar[c, I_HAS_NOISE] != 0:
+                iz += n_read
+            if ipar[c, I_HAS_DRIFT] != 0:
+                kn = ipar[c, I_KNOT]
+                iz += k1 // kn - k0 // kn
+            if ipar[c, I_HAS_EVENT] != 0:
+                iu += n_read
+
+
+@njit(cache=True, inline="always")
+def sense_sample(sa, b, s, true_row, out_row):  # type: ignore[no-untyped-def]
+    """Sense base sample ``s`` of this step of env ``b``: ``true_row`` (C,) → ``out_row`` (C,), NaN if missing."""
+    fpar, ipar, z, u = sa.fpar, sa.ipar, sa.z, sa.u
+    g = sa.k[b] + 1 + s  # global index of this sample (1 = the first after reset)
+    sc = sa.scale[b]
+    for c in range(ipar.shape[0]):
+        sig = fpar[c, F_NOISE] * sc
+        bias = fpar[c, F_BIAS] + sa.offset[b, c]
+        q = fpar[c, F_QUANTUM]
+        inv_q = 1.0 / q if q > 0.0 else 0.0
+        lo = fpar[c, F_LOWER]
+        hi = fpar[c, F_UPPER]
+        dly = ipar[c, I_DELAY]
+        per = ipar[c, I_PERIOD]
+        has_noise = ipar[c, I_HAS_NOISE] != 0
+        has_drift = ipar[c, I_HAS_DRIFT] != 0
+        has_event = ipar[c, I_HAS_EVENT] != 0
+        logger = ipar[c, I_SURFACE] != 0
+        if per == 1 and dly == 0 and not (has_drift or has_event or (logger and sa.logger_gaps)):
+            x = true_row[c] + bias
+            if has_noise:
+                x += sig * z[b, sa.cz[b, c]]
+                sa.cz[b, c] += 1
+            if q > 0.0:
+                x = math.floor(x * inv_q + 0.5) * q
+            if x < lo:
+                x = lo
+            elif x > hi:
+                x = hi
+            out_row[c] = x
+            sa.reg[b, c] = x
+            continue
+        if dly > 0:
+            slot = g % dly
+            tv = sa.buf[b, c, slot]
+            sa.buf[b, c, slot] = true_row[c]
+        else:
+            tv = true_row[c]
+        reading = g % per == 0
+        n_knot = ipar[c, I_KNOT]
+        knot_phase = g % n_knot
+        missing = False
+        if sa.gap[b, c] > 0:
+            missing = True
+            sa.gap[b, c] -= 1
+        if logger and sa.lmask[b, s]:
+            missing = True
+        if not reading:
+            if missing or ipar[c, I_HOLD_BETWEEN] == 0:
+                out_row[c] = np.nan
+            else:
+                out_row[c] = sa.reg[b, c]
+            continue
+        x = tv + bias
+        if has_noise:
+            x += sig * z[b, sa.cz[b, c]]
+            sa.cz[b, c] += 1
+        if has_drift:
+            d0, d1 = sa.drift_prev[b, c], sa.drift_next[b, c]
+            if knot_phase == 0:  # a knot (always a reading: n_knot is a multiple of per)
+                d0 = d1
+                d1 = d1 + fpar[c, F_DRIFT] * sc * z[b, sa.cz[b, c]]
+                sa.cz[b, c] += 1
+                x += d0
+            else:
+                x += d0 + (d1 - d0) * (knot_phase * (1.0 / n_knot))
+            sa.drift_prev[b, c], sa.drift_next[b, c] = d0, d1
+        if q > 0.0:
+            x = math.floor(x * inv_q + 0.5) * q
+        if x < lo:
+            x = lo
+        elif x > hi:
+            x = hi
+        stale = False
+        if has_event:
+            w = u[b, sa.cu[b, c]]
+            sa.cu[b, c] += 1
+            if not missing:
+                p_start = fpar[c, F_P_START]
+                if w < p_start:
                     missing = True
-                    gr -= 1
-                if logger and lmask[s]:
-                    missing = True
-                if not reading:
-                    # between readings of a slow channel
-                    if missing or not hold_between:
-                        out[b, s, c] = np.nan
-                    else:
-                        out[b, s, c] = rg
-                    continue
-                # ---- a reading: value
-                x = tv + bias
-                if has_noise:
-                    x += sig * z[b, iz]
-                    iz += 1
-                if has_drift:
-                    if knot_phase == 0:  # a knot (always a reading: n_knot is a multiple of per)
-                        d0 = d1
-                        d1 = d1 + dsd * z[b, iz]
-                        iz += 1
-                        x += d0
-                    else:
-                        x += d0 + (d1 - d0) * (knot_phase * inv_knot)
-                if q > 0.0:
-                    x = math.floor(x * inv_q + 0.5) * q
-                if x < lo:
-                    x = lo
-                elif x > hi:
-                    x = hi
-                # ---- a reading: event
-                stale = False
-                if has_event:
-                    w = u[b, iu]
-                    iu += 1
-                    if not missing:
-                        if w < p_start:
-                            missing = True
-                            gr = _gap_length(w / p_start, log_cont) - 1
-                        else:
-                            v = (w - p_start) * inv_free
-                            if v < p_drop:
-                                missing = True
-                            elif v < p_drop + p_hold:
-                                stale = True
-                if missing:
-                    out[b, s, c] = np.nan
-                elif stale:
-                    out[b, s, c] = rg
+                    sa.gap[b, c] = _gap_length(w / p_start, fpar[c, F_LOG_CONT]) - 1
                 else:
-                    rg = x
-                    out[b, s, c] = x
-            drift_prev[b, c] = d0
-            drift_next[b, c] = d1
-            reg[b, c] = rg
-            gap[b, c] = gr
-        k[b] = k0 + n_s
-        used[b, 0] = iz
-        used[b, 1] = iu
+                    v = (w - p_start) * (1.0 / (1.0 - p_start) if p_start < 1.0 else 0.0)
+                    p_drop = fpar[c, F_P_DROP]
+                    if v < p_drop:
+                        missing = True
+                    elif v < p_drop + fpar[c, F_P_HOLD]:
+                        stale = True
+        if missing:
+            out_row[c] = np.nan
+        elif stale:
+            out_row[c] = sa.reg[b, c]
+        else:
+            sa.reg[b, c] = x
+            out_row[c] = x
+
+
+@njit(cache=True)
+def sense_samples(sa, true, out):  # type: ignore[no-untyped-def]
+    """All samples of all envs of one step, sample by sample."""
+    for b in range(true.shape[0]):
+        for s in range(true.shape[1]):
+            sense_sample(sa, b, s, true[b, s], out[b, s])

@@ -44,8 +44,10 @@ from drill_env.sensing._kernel import (
     I_SURFACE,
     N_FPAR,
     N_IPAR,
+    SensorArrays,
+    begin_step,
     count_draws,
-    sense_kernel,
+    sense_samples,
 )
 from drill_env.sensing.config import SensorConfig
 
@@ -145,6 +147,7 @@ class SensorBank:
         self._lg_gap = np.zeros(b, dtype=np.int64)
         self._buf = np.zeros((b, n_c, d_max))
         self._ready = np.zeros(b, dtype=bool)
+        self._pending = 0  # samples of an open begin()
         self._rngs: list[np.random.Generator | None] = [None] * b
 
     # ---------------------------------------------------------------- info
@@ -282,7 +285,24 @@ class SensorBank:
                 f"SensorBank.sense: true must be finite, got {t[tuple(bad)]} at env {bad[0]}, sample {bad[1]}, "
                 f"channel {self.channel_names[bad[2]]}"
             )
-        s = t.shape[1]
+        sa, counts = self.begin(t.shape[1])
+        out = np.empty_like(t)
+        sense_samples(sa, t, out)
+        self.end(sa, counts)
+        return out
+
+    def begin(self, n_samples: int) -> tuple[SensorArrays, tuple[np.ndarray, ...]]:
+        """Draw the random numbers of the next ``n_samples`` samples of every env and return the arrays the
+        compiled :func:`~drill_env.sensing._kernel.sense_sample` works on (and the draw counts for :meth:`end`).
+
+        For a loop that senses sample by sample (the rig acting on its readings inside the compiled control
+        step); :meth:`sense` is ``begin`` + every sample + ``end``.
+        """
+        if not self._ready.all():
+            raise RuntimeError(
+                f"SensorBank.sense: reset the envs first (not reset: {np.flatnonzero(~self._ready).tolist()})"
+            )
+        b, c, s = self.n_envs, self.n_channels, int(n_samples)
         nz = np.empty(b, dtype=np.int64)
         nu = np.empty(b, dtype=np.int64)
         count_draws(self._k, s, self._ipar, self._has_logger, nz, nu)
@@ -297,15 +317,30 @@ class SensorBank:
             n = nu[i]
             if n:
                 rng.random(out=u[i, :n])  # type: ignore[union-attr]
-        out = np.empty_like(t)
-        used = np.empty((b, 2), dtype=np.int64)
-        sense_kernel(
-            t, out, z, u, self._fpar, self._ipar, self._lg_p, self._lg_log_cont, self._k, self._scale,
-            self._drift_prev, self._drift_next, self._offset, self._reg, self._gap, self._lg_gap, self._buf, used,
+        cz = np.empty((b, c), dtype=np.int64)
+        cu = np.empty((b, c), dtype=np.int64)
+        lmask = np.empty((b, s), dtype=np.bool_)
+        begin_step(self._k, s, self._ipar, self._lg_p, self._lg_log_cont, u, self._lg_gap, cz, cu, lmask)
+        sa = SensorArrays(
+            self._fpar, self._ipar, z, u, cz, cu, lmask, bool(self._has_logger), self._k, self._scale,
+            self._drift_prev, self._drift_next, self._offset, self._reg, self._gap, self._buf,
         )  # fmt: skip
-        if not (np.array_equal(used[:, 0], nz) and np.array_equal(used[:, 1], nu)):  # pragma: no cover
-            raise RuntimeError("SensorBank.sense: random draws consumed differ from those counted (bug)")
-        return out
+        self._pending = s
+        return sa, (nz, nu, cz.copy(), cu.copy())
+
+    def end(self, sa: SensorArrays, counts: tuple[np.ndarray, ...]) -> None:
+        """Close a :meth:`begin`: check every draw was consumed and advance the sample counters."""
+        nz, nu, cz0, cu0 = counts
+        ok = (
+            np.array_equal(sa.cz[:, :-1], cz0[:, 1:])
+            and np.array_equal(sa.cu[:, :-1], cu0[:, 1:])
+            and np.array_equal(sa.cz[:, -1], nz)
+            and np.array_equal(sa.cu[:, -1], nu)
+        )
+        if not ok:  # pragma: no cover
+            raise RuntimeError("SensorBank: random draws consumed differ from those counted (bug)")
+        self._k += self._pending
+        self._pending = 0
 
     def sense_one(self, true_sc: np.ndarray) -> np.ndarray:
         """:meth:`sense` for a bank of one env: (S, C) → (S, C)."""
@@ -381,3 +416,25 @@ class SensorBank:
                     rng = np.random.Generator(getattr(np.random, st["bit_generator"])())
                     self._rngs[i] = rng
                 rng.bit_generator.state = st
+
+
+def sense_record(config: SensorConfig, true: np.ndarray, rng: np.random.Generator) -> np.ndarray:
+    """What the sensor suite reports over a whole record of one env: measured (T, C) from true (T, C).
+
+    A :class:`SensorBank` of one env, reset on the first true sample (the delay lines' pre-history and the first
+    "last reported value") with ``rng``, then sensed in one call of T samples (the draw layout of
+    :meth:`SensorBank.sense` with S = T). NaN where a sample is missing. For records sensed offline (the
+    observer benchmark); the env senses step by step with its own bank.
+
+    Raises:
+        ValueError: ``true`` is not (T ≥ 1, C) with C the configuration's channels, or is not finite.
+    """
+    t = np.asarray(true, dtype=np.float64)
+    if t.ndim != 2 or t.shape[0] < 1 or t.shape[1] != config.n_channels:
+        raise ValueError(
+            f"sense_record: true must have shape (T >= 1, {config.n_channels}) for channels "
+            f"{config.channel_names}, got {t.shape}"
+        )
+    bank = SensorBank(config, 1)
+    bank.reset([rng], t[0])
+    return bank.sense(t[None])[0]

@@ -571,7 +571,7 @@ def _seed_numba_global(seed):
 
 
 def test_kernel_never_uses_global_random_state():
-    for fn in (_kernel.sense_kernel, _kernel.count_draws, _kernel._gap_length):
+    for fn in (_kernel.sense_sample, _kernel.begin_step, _kernel.count_draws, _kernel._gap_length):
         assert "random" not in inspect.getsource(fn.py_func)
     cfg = _full_config()
     true = _true(2)
