@@ -188,25 +188,33 @@ def tables() -> None:
 
 
 def drillsim(path: str) -> None:
+    """Time drillsim's ``driver.main_driver(sheet, out, "stribeck", save_pickle=False)`` (RK45, max step 1 ms) on
+    its Vertical_BHA and Inclined_BHA sheets (60 s simulated each) in a subprocess, then ours on Inclined_BHA."""
     root = Path(path)
-    if not (root / "drillsim-main").exists():
-        print(f"--drillsim {path}: no drillsim-main/ there; skipped")
+    pkg = root / "drillsim-main"
+    if not (pkg / "drillsim").exists():
+        print(f"--drillsim {path}: no drillsim-main/drillsim there; skipped")
         return
+    import tempfile
+
     for case in ("Vertical_BHA", "Inclined_BHA"):
         sheet = root / "Tests" / "Test Cases" / case / "Input" / "EM_drill_sim_input_sheet.xlsx"
-        code = ("import time, drillsim, sys; t = time.perf_counter(); "
-                f"drillsim.run(r'{sheet}'); print(time.perf_counter() - t)")  # fmt: skip
-        t0 = time.perf_counter()
-        res = subprocess.run(
-            [sys.executable, "-c", code], cwd=root / "drillsim-main", capture_output=True, text=True
-        )
-        wall = time.perf_counter() - t0
-        print(f"drillsim {case}: rc {res.returncode}, wall {wall:.1f} s (60 s simulated)", res.stderr[-300:])
-    t0 = time.perf_counter()
+        with tempfile.TemporaryDirectory() as out:
+            code = ("import time; from drillsim.driver import main_driver; t = time.perf_counter(); "
+                    f"main_driver(r'{sheet}', r'{out}', 'stribeck', save_pickle=False); "
+                    "print(time.perf_counter() - t)")  # fmt: skip
+            res = subprocess.run([sys.executable, "-c", code], cwd=pkg, capture_output=True, text=True)
+        last = res.stdout.strip().splitlines()[-1:] or ["?"]
+        print(f"drillsim {case}: rc {res.returncode}, {last[0]} s for 60 s simulated", res.stderr[-300:])
     from test_distributed_stickslip import _bit_rpm_series, drillsim_inclined_bha
 
-    _bit_rpm_series(drillsim_inclined_bha())
-    print(f"ours Inclined_BHA (40 m elements, dt 2 ms): {time.perf_counter() - t0:.2f} s for 60 s simulated")
+    m = drillsim_inclined_bha()
+    _bit_rpm_series(m, 2.0)  # compile
+    t0 = time.perf_counter()
+    _bit_rpm_series(m)
+    print(
+        f"ours Inclined_BHA ({m.n_elements} elements, dt 2 ms): {time.perf_counter() - t0:.3f} s for 60 s simulated"
+    )
 
 
 def main() -> None:

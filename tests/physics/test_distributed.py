@@ -239,3 +239,16 @@ def test_parallel_kernel_equals_serial() -> None:
     np.testing.assert_array_equal(states[0].u, states[1].u)
     np.testing.assert_array_equal(states[0].omega, states[1].omega)
     np.testing.assert_array_equal(states[0].rec, states[1].rec)
+
+
+def test_hook_load_sees_a_bit_event_after_the_travel_time() -> None:
+    """A velocity kick of the bit reaches the hook load only after L/c (PHYSICS.md §D.3: the rig sees the bit late)."""
+    m, params, grid, st = _free_string()
+    hook0 = float(st.rec[0]["hookload"])
+    st.v[0, m.n_elements] = 0.05
+    rec = _run(st, params, grid, 1000)
+    t = (np.arange(rec.shape[0]) + 1) * DT
+    d = np.abs(rec[:, 6] - hook0)
+    travel = physics_d5_string().length_m / np.sqrt(2.07e11 / 7850.0)
+    assert np.max(d[t < 0.9 * travel]) < 1e-3 * np.max(d)  # nothing before the wave (up to dispersion)
+    assert float(t[np.argmax(d > 0.5 * np.max(d))]) == pytest.approx(travel, rel=0.02)
