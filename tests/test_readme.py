@@ -30,6 +30,12 @@ def _check_results(ns: dict) -> int:
         assert ns["x"].shape == (4,) and np.all(np.isfinite(ns["x"]))
         assert ns["K"].shape == (4, 2)
         checks += 1
+    if "log" in ns:  # the shipped real-log excerpt
+        log = ns["log"]
+        assert log.quality.n_rows_kept == 5198  # the README's number: 5,200 rows, 2 duplicate timestamps
+        assert {"hookload", "block_position", "rig_state"} <= set(log.channels)
+        assert np.isfinite(log.channels["hookload"]).mean() > 0.99
+        checks += 1
     return checks
 
 
@@ -40,6 +46,40 @@ def test_readme_has_python_examples():
 @pytest.mark.parametrize("index", range(len(BLOCKS)))
 def test_readme_python_block_runs(index, tmp_path, monkeypatch):
     monkeypatch.chdir(tmp_path)
+    if "drill_env.io" in BLOCKS[index]:
+        pytest.importorskip("pint", reason="the log readers need pint (extra `logs`)")
     ns: dict = {"__name__": "__readme__"}
     exec(compile(BLOCKS[index], f"README.md[python block {index}]", "exec"), ns)
     assert _check_results(ns) >= 1, f"README python block {index} defines none of the checked results"
+
+
+def test_readme_points_only_at_what_a_user_has():
+    text = README.read_text(encoding="utf-8")
+    assert "project briefs" not in text and "PHYSICS.md" not in text
+    for line in text.splitlines():  # commands run as written: the shared folder is only described as optional
+        if line.startswith(("drill-env ", "uv run ", "python ")):
+            assert "../shared" not in line, line
+    root = README.parent
+    for rel in re.findall(
+        r"\]\(((?:docs|drill_env)/[^)#]+|LICENSE)\)", text
+    ):  # linked files and figures exist
+        assert (root / rel).exists(), rel
+    assert "3.4 × 10³" in text and "3.4e-4" not in text
+
+
+def test_ci_runs_the_readme_test_command_and_groups_match_extras():
+    text = README.read_text(encoding="utf-8")
+    block = text.split("## The two commands", 1)[1].split("```bash\n", 1)[1].split("```", 1)[0]
+    test_cmd = block.splitlines()[1].split("#")[0].strip()
+    assert test_cmd == "uv run pytest"
+    ci = (README.parent / ".ci" / "run").read_text().strip().splitlines()
+    assert ci[-1].strip() == test_cmd
+    try:
+        import tomllib
+    except ModuleNotFoundError:  # Python 3.10
+        tomllib = pytest.importorskip("tomli")
+    meta = tomllib.loads((README.parent / "pyproject.toml").read_text())
+    extras = meta["project"]["optional-dependencies"]
+    assert sorted(meta["dependency-groups"]["dev"]) == sorted(extras["dev"] + extras["logs"])
+    assert not any(d.startswith("torch") for d in meta["dependency-groups"]["dev"])
+    assert "data/*/*" in meta["tool"]["setuptools"]["package-data"]["drill_env"]
