@@ -63,6 +63,30 @@ class SubstepOut(NamedTuple):
     phi_max: float  # [rad] rock-surface memory frontier
 
 
+class NodeConsts(NamedTuple):
+    """Per-node constants of one string for a given dt (arrays of length N + 1), hoisted out of the substeps."""
+
+    dt_m: np.ndarray  # [s/kg] dt / m
+    dt_i: np.ndarray  # [s/(kg·m²)] dt / J
+    m_dt: np.ndarray  # [kg/s] m / dt
+    j_dtr: np.ndarray  # [kg·m/s] J / (dt r)
+
+
+@nb.njit(cache=True)
+def node_consts_c(g: DistGrid, i: int, n_nodes: int, dt: float) -> NodeConsts:
+    """:class:`NodeConsts` of string ``i`` (nodes 0..n_nodes − 1)."""
+    dt_m = np.empty(n_nodes)
+    dt_i = np.empty(n_nodes)
+    m_dt = np.empty(n_nodes)
+    j_dtr = np.empty(n_nodes)
+    for k in range(n_nodes):
+        dt_m[k] = dt / g.m[i, k]
+        dt_i[k] = dt / g.j[i, k]
+        m_dt[k] = g.m[i, k] / dt
+        j_dtr[k] = g.j[i, k] / (dt * g.r[i, k])
+    return NodeConsts(dt_m, dt_i, m_dt, j_dtr)
+
+
 @nb.njit(cache=True)
 def node_hydraulic_loads_c(p, g: DistGrid, i: int, q: float, out: np.ndarray) -> None:
     """Node shares of the eq. 6 load (A_o p_q − π d_o τ_0) Δs of string ``i`` at pump rate ``q``, into ``out``."""
@@ -134,6 +158,7 @@ def substep_c(
     ten,
     tor,
     nrm,
+    nc,
     last_old: float,
     phi_max: float,
     eps: float,
@@ -149,6 +174,7 @@ def substep_c(
         p: the string's DIST_PARAM_DTYPE record. g: the batch's :class:`DistGrid`; i: the string's row.
         hl: node hydraulic loads for the current pump rate (:func:`node_hydraulic_loads_c`). # [N]
         ten, tor, nrm: scratch of length ≥ N (element tension, torque, half-element contact force).
+        nc: the string's :class:`NodeConsts` for this dt (:func:`node_consts_c`).
         last_old, phi_max: rock-surface memory scalars. eps: ε. # [Pa]
         v_top, om_top: block velocity and top-drive speed (top boundary). # [m/s], [rad/s]
         dt: substep; h, inv_h: memory node spacing and its inverse. # [s], [rad], [1/rad]
@@ -168,31 +194,29 @@ def substep_c(
     vs = p.v_stribeck
     # interior nodes
     for k in range(1, n):
-        mk, jk = g.m[i, k], g.j[i, k]
         f = ten[k] - ten[k - 1] + g.grav[i, k] + hl[k] - g.cam[i, k] * v[k]
         t = tor[k - 1] - tor[k] - g.ctm[i, k] * om[k]
-        vt = v[k] + dt * f / mk
-        wt = om[k] + dt * t / jk
+        vt = v[k] + nc.dt_m[k] * f
+        wt = om[k] + nc.dt_i[k] * t
         c = g.n_static[i, k] + nrm[k - 1] + nrm[k]
         if c > 0.0:
-            vt, wt, _, _ = contact_friction_c(
-                v[k], om[k], vt, wt, c, g.mu[i, k], sr, g.r[i, k], mk, jk, dt, vs
-            )
+            vt, wt, _, _ = contact_friction_c(v[k], om[k], vt, wt, g.mu[i, k] * c, sr, g.r[i, k], nc.dt_m[k],
+                                              nc.dt_i[k], nc.m_dt[k], nc.j_dtr[k], vs)  # fmt: skip
         v[k] = vt
         om[k] = wt
     # bit node: wellbore friction of its share (operator split), then the bit–rock law with Karnopp stick
-    mb, jb = g.m[i, n], g.j[i, n]
     f = -ten[n - 1] + g.grav[i, n] + hl[n] - g.cam[i, n] * v[n]
     t = tor[n - 1] - g.ctm[i, n] * om[n]
     c = g.n_static[i, n] + nrm[n - 1]
     if c > 0.0:
-        _, _, fa, tq = contact_friction_c(v[n], om[n], v[n] + dt * f / mb, om[n] + dt * t / jb, c, g.mu[i, n], sr,
-                                          g.r[i, n], mb, jb, dt, vs)  # fmt: skip
+        _, _, fa, tq = contact_friction_c(v[n], om[n], v[n] + nc.dt_m[n] * f, om[n] + nc.dt_i[n] * t,
+                                          g.mu[i, n] * c, sr, g.r[i, n], nc.dt_m[n], nc.dt_i[n], nc.m_dt[n],
+                                          nc.j_dtr[n], vs)  # fmt: skip
         f += fa
         t += tq
     x_old, ph_old = u[n], phi[n]
     v_new, om_new, wob, tob = _bit_contact(p, eps, f, t, x_old, v[n], ph_old, om[n], surf, last_old, phi_max,
-                                           dt / mb, dt / jb, inv_h)  # fmt: skip
+                                           nc.dt_m[n], nc.dt_i[n], inv_h)  # fmt: skip
     v[n] = v_new
     om[n] = om_new
     for k in range(n + 1):
@@ -258,6 +282,7 @@ def advance_string_c(
     nrm = np.empty(n)
     hl = np.empty(n + 1)
     node_hydraulic_loads_c(p, g, i, q, hl)
+    nc = node_consts_c(g, i, n + 1, dt)
     inv_h = p.n_blades * surf.shape[0] / (2.0 * math.pi)
     h = 1.0 / inv_h
     lo, pm = srec.last_old, srec.phi_max
@@ -268,7 +293,7 @@ def advance_string_c(
     cnt = 0
     for _ in range(n_steps):
         out = substep_c(
-            p, g, i, u, v, phi, om, surf, hl, ten, tor, nrm, lo, pm, eps, v_top, om_top, dt, h, inv_h
+            p, g, i, u, v, phi, om, surf, hl, ten, tor, nrm, nc, lo, pm, eps, v_top, om_top, dt, h, inv_h
         )
         lo, pm = out.last_old, out.phi_max
         if record_every > 0:

@@ -26,7 +26,7 @@ Optional Stribeck decay (velocity weakening, as drillsim's friction model): whil
 Friction factors per hole section: μ_cased above the casing shoe, μ_open below it (one factor for the axial and the
 torsional direction, as the combined law requires).
 
-Public names: :class:`Wellbore`, :func:`contact_friction_c`, :func:`normal_force_c`.
+Public names: :class:`Wellbore`, :func:`contact_friction_c` (compiled), :func:`node_friction`, :func:`normal_force_c`.
 """
 
 from __future__ import annotations
@@ -105,6 +105,66 @@ def contact_friction_c(
     om: float,
     v_try: float,
     om_try: float,
+    cap: float,
+    static_ratio: float,
+    radius: float,
+    dt_m: float,
+    dt_i: float,
+    m_dt: float,
+    j_dtr: float,
+    v_stribeck: float = 0.0,
+) -> tuple[float, float, float, float]:
+    """Apply combined axial–torsional Coulomb friction with stick to one node (module docstring).
+
+    Args:
+        v, om: velocities at the start of the step (to tell a node at rest). # [m/s], [rad/s]
+        v_try, om_try: trial velocities from all other forces. # [m/s], [rad/s]
+        cap: kinetic friction capacity μ N of the node (N = ∫ n ds over its share of the string). # [N]
+        static_ratio: μ_s/μ. radius: contact radius r_o. # [-], [m]
+        dt_m, dt_i: dt/m and dt/J of the node; m_dt, j_dtr: their inverses m/dt and J/(dt r_o) (precomputed, so
+            the hot loop has no division but one). # [s/kg], [s/(kg·m²)], [kg/s], [kg·m/s]
+        v_stribeck: Stribeck velocity v_S (0: none): sliding friction μ + (μ_s − μ) exp(−|V|/v_S). # [m/s]
+
+    Returns:
+        (v_new, om_new, f_axial, torque): new velocities and the friction force and torque applied (both as
+        loads on the node, f_axial positive downward, torque positive in the drilling direction).
+    """
+    if cap <= 0.0:
+        return v_try, om_try, 0.0, 0.0
+    at_rest = v == 0.0 and om == 0.0
+    cap_s = cap * static_ratio if at_rest else cap
+    fa_req = m_dt * v_try  # force that stops the node this step
+    ft_req = j_dtr * om_try  # tangential contact force that stops its rotation
+    if fa_req * fa_req + ft_req * ft_req <= cap_s * cap_s:
+        return 0.0, 0.0, -fa_req, -ft_req * radius
+    # slip direction: the current contact-point velocity (explicit, exact in steady sliding), or the trial one
+    # for a node breaking away from rest
+    da, dtg = (v_try, radius * om_try) if at_rest else (v, radius * om)
+    speed2 = da * da + dtg * dtg
+    if speed2 <= 0.0:
+        return 0.0, 0.0, -fa_req, -ft_req * radius
+    speed = math.sqrt(speed2)
+    if v_stribeck > 0.0:
+        cap = cap * (1.0 + (static_ratio - 1.0) * math.exp(-speed / v_stribeck))
+    c = cap / speed
+    fa = -c * da
+    tq = -c * radius * dtg
+    v_new = v_try + dt_m * fa
+    om_new = om_try + dt_i * tq
+    if v_new * v_try < 0.0:  # the impulse would reverse the axial motion: it stops instead
+        v_new = 0.0
+        fa = -fa_req
+    if om_new * om_try < 0.0:
+        om_new = 0.0
+        tq = -ft_req * radius
+    return v_new, om_new, fa, tq
+
+
+def node_friction(
+    v: float,
+    om: float,
+    v_try: float,
+    om_try: float,
     contact_n: float,
     mu: float,
     static_ratio: float,
@@ -114,45 +174,6 @@ def contact_friction_c(
     dt: float,
     v_stribeck: float = 0.0,
 ) -> tuple[float, float, float, float]:
-    """Apply combined axial–torsional Coulomb friction with stick to one node (module docstring).
-
-    Args:
-        v, om: velocities at the start of the step (to tell a node at rest). # [m/s], [rad/s]
-        v_try, om_try: trial velocities from all other forces. # [m/s], [rad/s]
-        contact_n: contact (normal) force of the node, N = ∫ n ds over its share of the string. # [N]
-        mu: kinetic friction factor. static_ratio: μ_s/μ. radius: contact radius r_o. # [-], [-], [m]
-        mass, inertia: node mass and polar inertia. dt: step. # [kg], [kg·m²], [s]
-        v_stribeck: Stribeck velocity v_S (0: none): sliding friction μ + (μ_s − μ) exp(−|V|/v_S). # [m/s]
-
-    Returns:
-        (v_new, om_new, f_axial, torque): new velocities and the friction force and torque applied (both as
-        loads on the node, f_axial positive downward, torque positive in the drilling direction).
-    """
-    cap = mu * contact_n
-    if cap <= 0.0:
-        return v_try, om_try, 0.0, 0.0
-    at_rest = v == 0.0 and om == 0.0
-    cap_s = cap * static_ratio if at_rest else cap
-    fa_req = mass * v_try / dt  # force that stops the node this step
-    ft_req = inertia * om_try / (dt * radius)  # tangential contact force that stops its rotation
-    if math.sqrt(fa_req * fa_req + ft_req * ft_req) <= cap_s:
-        return 0.0, 0.0, -fa_req, -ft_req * radius
-    # slip direction: the current contact-point velocity (explicit, exact in steady sliding), or the trial one
-    # for a node breaking away from rest
-    da, dtg = (v_try, radius * om_try) if at_rest else (v, radius * om)
-    speed = math.sqrt(da * da + dtg * dtg)
-    if speed <= 0.0:
-        return 0.0, 0.0, -fa_req, -ft_req * radius
-    if v_stribeck > 0.0:
-        cap = cap * (1.0 + (static_ratio - 1.0) * math.exp(-speed / v_stribeck))
-    fa = -cap * da / speed
-    tq = -cap * radius * dtg / speed
-    v_new = v_try + dt * fa / mass
-    om_new = om_try + dt * tq / inertia
-    if v_new * v_try < 0.0:  # the impulse would reverse the axial motion: it stops instead
-        v_new = 0.0
-        fa = -fa_req
-    if om_new * om_try < 0.0:
-        om_new = 0.0
-        tq = -ft_req * radius
-    return v_new, om_new, fa, tq
+    """:func:`contact_friction_c` from plain node properties (mass, inertia, dt) — for tests and Python callers."""
+    return contact_friction_c(v, om, v_try, om_try, mu * contact_n, static_ratio, radius, dt / mass, dt / inertia,
+                              mass / dt, inertia / (dt * radius), v_stribeck)  # fmt: skip

@@ -21,7 +21,7 @@ from drill_env.physics.distributed_state import (
 from drill_env.physics.hydraulics import MudRheology, annular_flow, hydraulic_load_per_m
 from drill_env.physics.static_elongation import ThermalProfile
 from drill_env.physics.trajectory import Trajectory
-from drill_env.physics.wellbore_friction import Wellbore, contact_friction_c
+from drill_env.physics.wellbore_friction import Wellbore, node_friction
 
 MU = 0.25
 DT = 2e-3  # [s]
@@ -134,19 +134,19 @@ def test_stuck_string_stays_stuck_without_chatter() -> None:
     m, j, r, dt, cap = 500.0, 2.0, 0.0635, 1e-3, 1000.0
     v, w = 0.0, 0.0
     for _ in range(1000):
-        v, w, fa, _tq = contact_friction_c(v, w, v + dt * 800.0 / m, w, cap, 1.0, 1.2, r, m, j, dt)
+        v, w, fa, _tq = node_friction(v, w, v + dt * 800.0 / m, w, cap, 1.0, 1.2, r, m, j, dt)
         assert v == 0.0 and w == 0.0 and fa == pytest.approx(-800.0)
     v, w = 0.0, 0.0
     vs = []
     for _ in range(200):
-        v, w, fa, _ = contact_friction_c(v, w, v + dt * 1500.0 / m, w, cap, 1.0, 1.2, r, m, j, dt)
+        v, w, fa, _ = node_friction(v, w, v + dt * 1500.0 / m, w, cap, 1.0, 1.2, r, m, j, dt)
         vs.append(v)
     assert np.all(np.diff(vs) > 0.0) and fa == pytest.approx(-cap)  # kinetic friction once sliding
     # sliding down against friction with no drive: decelerates to exactly zero, no sign change
     v, w = 0.05, 0.0
     vs = []
     for _ in range(200):
-        v, w, _, _ = contact_friction_c(v, w, v, w, cap, 1.0, 1.0, r, m, j, dt)
+        v, w, _, _ = node_friction(v, w, v, w, cap, 1.0, 1.0, r, m, j, dt)
         vs.append(v)
     assert min(vs) == 0.0 and vs[-1] == 0.0
 
@@ -154,7 +154,7 @@ def test_stuck_string_stays_stuck_without_chatter() -> None:
 def test_combined_friction_splits_between_axial_and_torsional() -> None:
     m, j, r, dt, cap = 500.0, 2.0, 0.0635, 1e-3, 1000.0
     v, w = 0.1, 0.1 / r  # contact point at 45°
-    _, _, fa, tq = contact_friction_c(v, w, v, w, cap, 1.0, 1.0, r, m, j, dt)
+    _, _, fa, tq = node_friction(v, w, v, w, cap, 1.0, 1.0, r, m, j, dt)
     assert fa == pytest.approx(-cap / np.sqrt(2.0))
     assert tq == pytest.approx(-cap * r / np.sqrt(2.0))
 
