@@ -67,7 +67,7 @@ def run_demo(
         episode_start = np.array([False])
         t_step = time.perf_counter()
         obs, reward, terminated, truncated, info = env.step(action)
-        if k == 0 and progress and time.perf_counter() - t_step > COMPILE_NOTE_S:
+        if k == 0 and time.perf_counter() - t_step > COMPILE_NOTE_S:
             print(
                 f"demo: compiled the numba kernels in {time.perf_counter() - t_step:.0f} s (first run only)"
             )
