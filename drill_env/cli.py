@@ -18,6 +18,7 @@ _EXTRA_OF = {
     "tensorboard": "train",
     "lasio": "logs",
     "pint": "logs",
+    "defusedxml": "logs",
 }
 
 

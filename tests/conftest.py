@@ -20,6 +20,7 @@ OPTIONAL_MODULES = {
     "rich": "train",
     "lasio": "logs",
     "pint": "logs",
+    "defusedxml": "logs",
 }
 _MISSING = re.compile(r"No module named '([A-Za-z0-9_]+)")
 
