@@ -4,6 +4,7 @@ run."""
 from __future__ import annotations
 
 import csv
+import dataclasses
 import json
 import math
 
@@ -11,10 +12,10 @@ import numpy as np
 import pytest
 
 from drill_env.estimation.observers import OBSERVERS
-from drill_env.observer_bench import metrics
+from drill_env.observer_bench import metrics, sensors
 from drill_env.observer_bench.runner import run_observer
 from drill_env.observer_bench.scenarios import SCENARIOS, scenario_names, simulate_scenario
-from drill_env.observer_bench.sensors import SensorModel, apply_sensors
+from drill_env.sensing import ChannelSpec, SensorConfig, sense_record
 
 # ---------------------------------------------------------------------------------------------------- metrics
 
@@ -108,23 +109,80 @@ def test_every_scenario_has_its_regime() -> None:
     assert np.nanstd(err1) == pytest.approx(0.01, rel=0.3)  # the block channel's 1 cm noise
 
 
-def test_sensor_model_hold_dropout_bursts_drift() -> None:
-    rng = np.random.default_rng(2)
+def test_input_sensors_hold_dropouts_outages_drift_through_sensing() -> None:
     n = 20000
     y = np.stack([np.arange(n) * 1e-3, np.zeros(n)], axis=1)
-    m = SensorModel(noise_std_m=(0.0, 0.0), hold_prob=0.3, dropout_prob=0.1, n_bursts=1, burst_s=(10.0, 10.0))
-    out = apply_sensors(y, m, rng, 0.01)
+    ref = sensors.DepthReference(0.0, 0.0, 0.0, 1.0)
+    cfg = sensors.input_config(
+        noise_scale=0.0, hold_prob=0.3, dropout_prob=0.1, outages_per_run=2.0, duration_s=200.0
+    )
+    out = sensors.measure(cfg, np.random.default_rng(2), y_true=y, raw_true=y, reference=ref)
     nan = np.isnan(out[:, 0])
-    assert 0.1 < nan.mean() < 0.2
-    assert np.all(nan[np.flatnonzero(np.all(np.isnan(out), axis=1))])
-    held = (np.diff(out[:, 0]) == 0).mean()
-    assert 0.2 < held < 0.35
-    d = apply_sensors(
-        np.zeros((n, 2)), SensorModel(noise_std_m=(0, 0), drift_std_per_sqrt_s=(1e-2, 0.0)), rng, 0.01
+    assert 0.1 < nan.mean() < 0.3
+    both = np.all(np.isnan(out), axis=1)
+    assert both.mean() > 0.01 and np.all(nan[both])  # feed outages blank both channels together
+    ok = ~nan
+    assert np.all(np.isin(out[ok, 0], y[:, 0])) and np.all(out[ok, 0] <= y[ok, 0])  # truth now or earlier
+    held = out[ok, 0] < y[ok, 0]  # a held reading repeats the last reported value
+    assert 0.25 < held.mean() < 0.42  # 0.3 / (1 − 0.1) of the readings outside outages
+    # the same errors straight from drill_env.sensing with the same generator: one error model
+    again = sense_record(cfg, y, np.random.default_rng(2))
+    np.testing.assert_array_equal(out, again)
+    # drift: an exact per-sample random walk of σ √Δt
+    d = sensors.measure(
+        sensors.input_config(noise_scale=1.0, drift_std_per_sqrt_s=(1e-2, 0.0))
+        .with_channel(sensors.MD_TILDE, noise_std=0.0)
+        .with_channel(sensors.DL_DYN, noise_std=0.0),
+        np.random.default_rng(3),
+        y_true=np.zeros((n, 2)),
+        raw_true=np.zeros((n, 2)),
+        reference=ref,
     )
     assert np.std(np.diff(d[:, 0])) == pytest.approx(1e-3, rel=0.05) and np.all(d[:, 1] == 0)
     with pytest.raises(ValueError, match="hold_prob"):
-        SensorModel(hold_prob=1.5)
+        sensors.input_config(hold_prob=1.5)
+
+
+def test_rig_layout_derives_y_with_the_depth_equations() -> None:
+    """Noiseless rig sensors: y is eq. (35) from block travel and eq. (22) from the hook load."""
+    n = 500
+    rng = np.random.default_rng(4)
+    block = 0.2 + np.cumsum(np.full(n, 1e-4))
+    hl = 5e5 + 1e3 * rng.standard_normal(n)
+    raw = np.stack([block, hl, np.full(n, 1e4), np.full(n, 10.0)], axis=1)
+    ref = sensors.DepthReference(0.2, 5.2e5, 3e4, 1.0 / 7e5)
+    y = sensors.measure(SensorConfig.noiseless(), rng, y_true=np.zeros((n, 2)), raw_true=raw, reference=ref)
+    np.testing.assert_allclose(y[:, 0], block - 0.2, rtol=0, atol=1e-15)
+    np.testing.assert_allclose(y[:, 1], (hl - (5.2e5 - 3e4)) / 7e5, rtol=1e-12)
+    with pytest.raises(ValueError, match="channels must be"):
+        sensors.measure(
+            SensorConfig(surface=(ChannelSpec("other_m", "m"), ChannelSpec("hookload_n", "N"))),
+            rng,
+            y_true=np.zeros((n, 2)),
+            raw_true=raw,
+            reference=ref,
+        )
+    with pytest.raises(ValueError, match=r"sense_record: true must have shape \(T >= 1, 4\)"):
+        sense_record(SensorConfig.noiseless(), raw[:, :2], rng)
+
+
+def test_scenario_truth_is_consistent_and_sensors_are_sensing_configs(monkeypatch) -> None:
+    for s in scenario_names():
+        cfg = SCENARIOS[s].sensors(60.0)
+        assert isinstance(cfg, SensorConfig) and cfg.sample_rate_hz == 100.0
+    # with error-free sensors y is the truth: y1 = MD̃ = Δz_bit − ΔL_dyn (eq. 35, from block travel), y2 = ΔL_dyn
+    quiet = dataclasses.replace(SCENARIOS["steady"], sensors=lambda d: sensors.input_config(noise_scale=0.0))
+    monkeypatch.setitem(SCENARIOS, "steady", quiet)
+    d = simulate_scenario("steady", 0, duration_s=20.0)
+    np.testing.assert_allclose(d.y[:, 0], d.dz_true - d.dl_true, rtol=0, atol=1e-14)
+    np.testing.assert_array_equal(d.y[:, 1], d.dl_true)
+    # the rig layout with error-free channels: eq. (22) from the hook load differs from the spring's ΔL_dyn
+    # only by the axial damping force C_a (v − v_top) / K_a
+    rig = dataclasses.replace(SCENARIOS["steady"], sensors=lambda d: SensorConfig.noiseless())
+    monkeypatch.setitem(SCENARIOS, "steady", rig)
+    r = simulate_scenario("steady", 0, duration_s=20.0)
+    np.testing.assert_allclose(r.y[:, 0], d.y[:, 0], rtol=0, atol=1e-14)
+    assert 0.0 < np.max(np.abs(r.y[:, 1] - d.dl_true)) < 1e-3
 
 
 # ---------------------------------------------------------------------------------------------------- runner

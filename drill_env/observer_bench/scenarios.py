@@ -2,10 +2,12 @@
 
 The truth is the Table 2 lumped string (M = 3.4e4 kg) integrated at 1e-3 s and sampled at 0.01 s, driven by a
 rig programme (block speed, top-drive speed) and a formation (ε by depth), as in
-:mod:`drill_env.reproduce.case2`. Depth bookkeeping is the paper's (eqs. 22–24, 34–35): y1 = MD̃ = Δz_bit −
-ΔL_dyn and y2 = ΔL_dyn, where ΔL_dyn is the lumped spring-deflection fluctuation about its reference (case 2).
-"True ROP" is the bit's axial velocity averaged over a centred 1 s window (as in case 2), Δz_bit the true
-bit-depth change.
+:mod:`drill_env.reproduce.case2`. Depth bookkeeping is the paper's, through :mod:`drill_env.physics.depth`: the
+true y1 = MD̃ = MD_measured − MD_initial (eq. 35: block travel, the static elongation exact) = Δz_bit − ΔL_dyn,
+y2 = ΔL_dyn (eq. 22: the lumped spring-deflection fluctuation about its reference, as in case 2). "True ROP" is
+the bit's axial velocity averaged over a centred 1 s window (as in case 2), Δz_bit the true bit-depth change.
+The sensors (:mod:`drill_env.observer_bench.sensors`) go through :mod:`drill_env.sensing`: on the two inputs, or
+on the raw rig channels from which y is derived as in the env.
 
 Every draw comes from ``numpy.random.default_rng(SeedSequence([seed, index]))`` spawned into a programme
 stream and a sensor stream, so a (scenario, seed) pair is one fixed data set and the sensor noise of one
@@ -17,16 +19,18 @@ from __future__ import annotations
 
 from collections.abc import Callable
 from dataclasses import dataclass, field
+from typing import Any
 
 import numpy as np
 
-from drill_env.observer_bench.sensors import SensorModel, apply_sensors
+from drill_env.observer_bench import sensors
 from drill_env.params import paper_table2
-from drill_env.physics.depth import dynamic_elongation_lumped
+from drill_env.physics.depth import dynamic_elongation_lumped, md_tilde
 from drill_env.physics.formation import Formation
 from drill_env.physics.lumped import SCHEDULE_DTYPE, LumpedState, pack_params, run_schedule, set_steady_state
 from drill_env.physics.lumped_state import hookload_n, string_torque_nm
 from drill_env.reproduce.case2 import centred_mean
+from drill_env.sensing import SensorConfig
 from drill_env.units import M_PER_H
 
 __all__ = ["SCENARIOS", "Scenario", "ScenarioData", "scenario_names", "simulate_scenario"]
@@ -49,18 +53,17 @@ class Programme:
 
 @dataclass(frozen=True)
 class Scenario:
-    """A named scenario: programme builder, sensor model, observer rate, durations."""
+    """A named scenario: programme builder, sensors (a SensorConfig for the run's duration, see
+    :mod:`~drill_env.observer_bench.sensors`), observer rate, durations."""
 
     name: str
     description: str
     programme: Callable[[np.random.Generator, np.ndarray], Programme]
-    sensors: Callable[[np.random.Generator, float], SensorModel]
+    sensors: Callable[[float], SensorConfig]
     duration_s: float  # [s] full benchmark
     quick_duration_s: float  # [s] --quick
     sample_s: float = SAMPLE_S  # [s] observer / data rate
     settle_s: float = 10.0  # [s] scores start after this
-    # raw rig channels through drill_env.sensing instead of ``sensors`` on y: a SensorConfig builder
-    raw_sensors: Callable[[], object] | None = None
 
 
 @dataclass
@@ -125,20 +128,23 @@ def _formation(rng: np.random.Generator, t: np.ndarray) -> Programme:
     return Programme(v, om, None, form, phase=np.ones(t.size))
 
 
-def _stick_slip(rng: np.random.Generator, t: np.ndarray) -> Programme:
-    v = rng.uniform(20.0, 30.0) / M_PER_H
-    om = rng.uniform(4.0, 5.0)
-    eps = rng.uniform(60e6, 80e6)
-    n = t.size
-    return Programme(np.full(n, v), np.full(n, om), np.full(n, eps), phase=np.ones(n))
+def _constant(
+    v_m_per_h: tuple[float, float], om_rad_per_s: tuple[float, float], eps_pa: tuple[float, float]
+) -> Callable[[np.random.Generator, np.ndarray], Programme]:
+    """Programme of constant block speed, top-drive speed and rock, each drawn uniformly from its range."""
+
+    def build(rng: np.random.Generator, t: np.ndarray) -> Programme:
+        v = rng.uniform(*v_m_per_h) / M_PER_H
+        om = rng.uniform(*om_rad_per_s)
+        eps = rng.uniform(*eps_pa)
+        n = t.size
+        return Programme(np.full(n, v), np.full(n, om), np.full(n, eps), phase=np.ones(n))
+
+    return build
 
 
-def _bit_bounce(rng: np.random.Generator, t: np.ndarray) -> Programme:
-    v = rng.uniform(25.0, 35.0) / M_PER_H
-    om = rng.uniform(12.0, 13.0)
-    eps = rng.uniform(100e6, 110e6)
-    n = t.size
-    return Programme(np.full(n, v), np.full(n, om), np.full(n, eps), phase=np.ones(n))
+_stick_slip = _constant((20.0, 30.0), (4.0, 5.0), (60e6, 80e6))
+_bit_bounce = _constant((25.0, 35.0), (12.0, 13.0), (100e6, 110e6))
 
 
 def _tripping(rng: np.random.Generator, t: np.ndarray) -> Programme:
@@ -167,37 +173,6 @@ def _tripping(rng: np.random.Generator, t: np.ndarray) -> Programme:
     return Programme(v, w, eps, phase=ph)
 
 
-# ------------------------------------------------------------------------------------------------ sensors
-
-
-def _paper(rng: np.random.Generator, dt: float) -> SensorModel:
-    return SensorModel()
-
-
-def _heavy(rng: np.random.Generator, dt: float) -> SensorModel:
-    return SensorModel(noise_scale=5.0)
-
-
-def _hold_dropouts(rng: np.random.Generator, dt: float) -> SensorModel:
-    return SensorModel(
-        quantum_m=(0.01 * 0.3048, 0.0), hold_prob=0.3, dropout_prob=0.05, n_bursts=2, burst_s=(2.0, 5.0)
-    )
-
-
-def _drift(rng: np.random.Generator, dt: float) -> SensorModel:
-    return SensorModel(drift_std_per_sqrt_s=(2e-3, 1e-3))
-
-
-def _one_hz(rng: np.random.Generator, dt: float) -> SensorModel:
-    return SensorModel()  # paper noise; the 1 Hz decimation is the scenario's sample_s
-
-
-def _rig_suite() -> object:
-    from drill_env.sensing import SensorConfig
-
-    return SensorConfig.rig()
-
-
 SCENARIOS: dict[str, Scenario] = {
     s.name: s
     for s in (
@@ -205,7 +180,7 @@ SCENARIOS: dict[str, Scenario] = {
             "steady",
             "steady drilling: uniform rock, block speed ±10 % about 20–30 m/h",
             _steady,
-            _paper,
+            sensors.paper_inputs,
             600.0,
             60.0,
         ),
@@ -213,7 +188,7 @@ SCENARIOS: dict[str, Scenario] = {
             "formation_changes",
             "3–6 layers of 20–90 MPa, block-speed steps 15–40 m/h",
             _formation,
-            _paper,
+            sensors.paper_inputs,
             600.0,
             60.0,
         ),
@@ -221,7 +196,7 @@ SCENARIOS: dict[str, Scenario] = {
             "stick_slip",
             "low RPM (4–5 rad/s), hard rock: torsional stick-slip",
             _stick_slip,
-            _paper,
+            sensors.paper_inputs,
             600.0,
             60.0,
         ),
@@ -229,7 +204,7 @@ SCENARIOS: dict[str, Scenario] = {
             "bit_bounce",
             "12–13 rad/s, 100–110 MPa: axial vibration, bit off bottom",
             _bit_bounce,
-            _paper,
+            sensors.paper_inputs,
             600.0,
             60.0,
         ),
@@ -237,18 +212,24 @@ SCENARIOS: dict[str, Scenario] = {
             "tripping",
             "off-bottom pick-up, trip out/in, slack off, connection in slips",
             _tripping,
-            _paper,
+            sensors.paper_inputs,
             600.0,
             90.0,
         ),
         Scenario(
-            "heavy_noise", "formation changes with 5× the paper's noise", _formation, _heavy, 600.0, 60.0
+            "heavy_noise",
+            "formation changes with 5× the paper's noise",
+            _formation,
+            sensors.heavy_noise_inputs,
+            600.0,
+            60.0,
         ),
         Scenario(
             "hold_dropouts",
-            "formation changes; 3 mm depth quantum, 30 % held, 5 % lost samples, 2 outages of 2–5 s",
+            "formation changes; 3 mm depth quantum, 30 % held, 5 % lost samples, feed outages (2 expected per "
+            "run, mean 3.5 s)",
             _formation,
-            _hold_dropouts,
+            sensors.hold_dropout_inputs,
             600.0,
             60.0,
         ),
@@ -256,7 +237,7 @@ SCENARIOS: dict[str, Scenario] = {
             "rig_1hz",
             "formation changes sampled at 1 Hz (rig data rate)",
             _formation,
-            _one_hz,
+            sensors.paper_inputs,  # the 1 Hz decimation is the scenario's sample_s
             3600.0,
             600.0,
             sample_s=1.0,
@@ -267,16 +248,15 @@ SCENARIOS: dict[str, Scenario] = {
             "formation changes seen through drill_env.sensing's rig suite (block position, hook load: noise, "
             "calibration bias, drift, quantisation, hold, dropouts, feed outages); y built as in the env",
             _formation,
-            _paper,
+            sensors.rig_channels,
             600.0,
             60.0,
-            raw_sensors=_rig_suite,
         ),
         Scenario(
             "sensor_drift",
             "formation changes; random-walk drift 2 mm/√s on MD̃, 1 mm/√s on ΔL_dyn",
             _formation,
-            _drift,
+            sensors.drift_inputs,
             600.0,
             60.0,
         ),
@@ -292,7 +272,7 @@ def scenario_names() -> tuple[str, ...]:
 # ------------------------------------------------------------------------------------------------ simulation
 
 
-def _physics(prog: Programme, n: int) -> dict[str, np.ndarray]:
+def _physics(prog: Programme, n: int) -> dict[str, Any]:
     """Integrate the lumped string through the programme; returns truth arrays on the 0.01 s grid."""
     row = pack_params(paper_table2())
     substeps = round(SAMPLE_S / DT_PHYS_S)
@@ -306,7 +286,8 @@ def _physics(prog: Programme, n: int) -> dict[str, np.ndarray]:
         st, 0, row, top_speed_m_per_s=float(prog.v_top[0]), rotary_speed_rad_per_s=float(prog.om_top[0]),
         rock_energy_pa=eps0,
     )  # fmt: skip
-    x0 = float(st.x[0])
+    x0 = float(st.rec["x"][0])
+    u_top0 = float(st.rec["u_top"][0])  # block position at the start: MD_initial of eq. (35)
     rec = np.empty(n, SCHEDULE_DTYPE)
     chunk = 100 if prog.eps is None else 5000
     eps_used = np.empty(n)
@@ -314,7 +295,9 @@ def _physics(prog: Programme, n: int) -> dict[str, np.ndarray]:
         idx = slice(a, min(a + chunk, n))
         if prog.eps is None:
             assert prog.formation is not None
-            eps = np.full(idx.stop - idx.start, float(prog.formation.rock_energy_at(float(st.x[0]) - x0)))
+            eps = np.full(
+                idx.stop - idx.start, float(prog.formation.rock_energy_at(float(st.rec["x"][0]) - x0))
+            )
         else:
             eps = prog.eps[idx]
         eps_used[idx] = eps
@@ -331,8 +314,9 @@ def _physics(prog: Programme, n: int) -> dict[str, np.ndarray]:
     torque = string_torque_nm(kt, ct, rec["theta_top"], rec["phi"], prog.om_top[:n], rec["omega"])
     return {
         "raw": np.stack([u_top, hookload, torque, prog.om_top[:n]], axis=1),  # sensing's surface channels
-        "hl_offset": ws - ss["wob_n"],
-        "ka": ka,
+        # eq. (35) from block travel; eq. (22) from the hook load zeroed off bottom (HL = W_s), W_ref = W0
+        "reference": sensors.DepthReference(u_top0, ws, ss["wob_n"], 1.0 / ka),
+        "y": np.stack([md_tilde(u_top, u_top0, 0.0), dl], axis=1),  # true [MD̃, ΔL_dyn]
         "dz": dz,
         "dl": dl,
         "rop": centred_mean(rec["v_mean"], round(1.0 / SAMPLE_S)),
@@ -366,12 +350,9 @@ def simulate_scenario(
     t = np.arange(1, n + 1) * SAMPLE_S
     prog = sc.programme(prog_rng, t)
     truth = _physics(prog, n)
-    y_true = np.stack([truth["dz"] - truth["dl"], truth["dl"]], axis=1)  # eq. (35), eq. (22)
-    if sc.raw_sensors is not None:
-        y = _through_rig_sensors(truth, sc.raw_sensors(), sens_rng)
-    else:
-        model = sc.sensors(sens_rng, sc.sample_s)
-        y = apply_sensors(y_true, model, sens_rng, SAMPLE_S)
+    y = sensors.measure(
+        sc.sensors(dur), sens_rng, y_true=truth["y"], raw_true=truth["raw"], reference=truth["reference"]
+    )
     k = max(1, round(sc.sample_s / SAMPLE_S))
     sl = slice(k - 1, None, k)
     phase = prog.phase if prog.phase is not None else np.ones(n)
@@ -394,19 +375,3 @@ def simulate_scenario(
             "eps_mean_mpa": float(np.mean(truth["eps"]) / 1e6),
         },
     )
-
-
-def _through_rig_sensors(truth: dict, config: object, rng: np.random.Generator) -> np.ndarray:
-    """y from the raw surface channels sensed by :class:`drill_env.sensing.SensorBank`, as the env builds it:
-    y1 = block displacement (MD̃, eq. 35, the bit starting at the steady state), y2 = (HL − (W_s − W_ref)) / K_a
-    (eq. 22 from the hook load). Missing samples stay NaN."""
-    from drill_env.sensing import SensorBank
-
-    raw = truth["raw"]
-    bank = SensorBank(config, 1)  # type: ignore[arg-type]
-    bank.reset([rng], raw[:1])
-    meas = bank.sense(raw[None])[0]
-    y = np.empty((raw.shape[0], 2))
-    y[:, 0] = meas[:, 0] - raw[0, 0]
-    y[:, 1] = (meas[:, 1] - truth["hl_offset"]) / truth["ka"]
-    return y

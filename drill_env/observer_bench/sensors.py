@@ -1,90 +1,168 @@
-"""Error model of the two observer inputs y = [MD̃, ΔL_dyn] (eqs. 35, 22) for the benchmark scenarios.
+"""Sensor errors of the benchmark scenarios, all through :mod:`drill_env.sensing` (its one error model).
 
-Applied to the true y on the 0.01 s grid, in this order (numbers per channel, SI):
+A scenario's sensors are a :class:`~drill_env.sensing.SensorConfig` at the 100 Hz truth rate, of one of two
+layouts:
 
-1. random-walk drift, σ = ``drift_std_per_sqrt_s`` · √Δt per sample, starting at 0;
-2. white Gaussian noise, σ = ``noise_scale`` · ``noise_std_m`` (default the paper's R: 1 cm and 3.16 cm,
-   §5.2);
-3. quantisation to ``quantum_m`` (0 = none; 0.01 ft on the block position is the DSATS log's resolution);
-4. sample-and-hold: with probability ``hold_prob`` a sample repeats the last reported value (not flagged);
-5. dropouts: with probability ``dropout_prob`` a sample is NaN, and ``n_bursts`` outages of ``burst_s``
-   seconds (uniform in the range, at uniform times) blank both channels.
+* **the observer inputs** (:data:`INPUT_CHANNELS`): the two inputs y = [MD̃, ΔL_dyn] (eqs. 35, 22) are sensed
+  as two channels ``md_tilde_m`` and ``dl_dyn_m`` of the sensing error model (noise, random-walk drift,
+  quantisation, sample-and-hold, dropouts, whole-feed outages; :mod:`drill_env.sensing.channels`) applied to
+  their true values. This isolates one artefact on one input, which is what most scenarios study;
+* **the rig's raw channels** (block position, hook load, torque, top-drive speed, as
+  :meth:`SensorConfig.rig() <drill_env.sensing.SensorConfig.rig>`): y is derived from the sensed block position
+  and hook load as in the env, y1 = MD̃ = MD_measured − MD_initial (eq. 35, no static-elongation error here) and
+  y2 = ΔL_dyn from the hook load (eq. 22), both through :mod:`drill_env.physics.depth`.
 
-This is a small self-contained model of the two derived channels so that the benchmark does not depend on the
-rig sensor suite's internals (:mod:`drill_env.sensing` models the raw block-position and hook-load channels).
-All draws come from the generator passed in.
+The builders take the run's duration (feed outages are set per run). All draws come from the generator passed
+to :func:`measure`.
 """
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 
 import numpy as np
 
-from drill_env.estimation.rop_kf import PAPER_R_DIAG
+from drill_env.physics.depth import dynamic_elongation_hookload_c, md_tilde
+from drill_env.sensing import BLOCK_POSITION, HOOKLOAD, PAPER_R_DIAG, ChannelSpec, SensorConfig, sense_record
 
-__all__ = ["SensorModel", "apply_sensors"]
+__all__ = [
+    "DL_DYN",
+    "INPUT_CHANNELS",
+    "MD_TILDE",
+    "DepthReference",
+    "drift_inputs",
+    "heavy_noise_inputs",
+    "hold_dropout_inputs",
+    "input_config",
+    "measure",
+    "paper_inputs",
+    "rig_channels",
+]
 
-PAPER_NOISE_STD_M = (float(np.sqrt(PAPER_R_DIAG[0])), float(np.sqrt(PAPER_R_DIAG[1])))
+MD_TILDE = "md_tilde_m"  # y1 [m]
+DL_DYN = "dl_dyn_m"  # y2 [m]
+INPUT_CHANNELS = (MD_TILDE, DL_DYN)
+SAMPLE_RATE_HZ = 100.0  # [Hz] the truth grid (0.01 s)
+PAPER_NOISE_STD_M = (math.sqrt(PAPER_R_DIAG[0]), math.sqrt(PAPER_R_DIAG[1]))  # [m] 1 cm, 3.16 cm (§5.2)
+DEPTH_QUANTUM_M = 0.01 * 0.3048  # [m] 0.01 ft, the DSATS log's block-position resolution
+
+
+def input_config(
+    *,
+    noise_scale: float = 1.0,
+    drift_std_per_sqrt_s: tuple[float, float] = (0.0, 0.0),
+    quantum_m: tuple[float, float] = (0.0, 0.0),
+    hold_prob: float = 0.0,
+    dropout_prob: float = 0.0,
+    outages_per_run: float = 0.0,
+    outage_mean_s: float = 3.5,
+    duration_s: float = 60.0,
+) -> SensorConfig:
+    """Sensors on the two observer inputs: the paper's white noise (σ² = R, §5.2) times ``noise_scale`` plus
+    the given artefacts, per channel (MD̃, ΔL_dyn); feed outages blank both, ``outages_per_run`` expected
+    in ``duration_s`` with geometric length of mean ``outage_mean_s``. Drift is an exact per-sample random walk.
+    """
+    specs = tuple(
+        ChannelSpec(
+            name,
+            "m",
+            noise_std=PAPER_NOISE_STD_M[c],
+            drift_std_per_sqrt_s=drift_std_per_sqrt_s[c],
+            quantum=quantum_m[c],
+            hold_prob=hold_prob,
+            dropout_prob=dropout_prob,
+        )
+        for c, name in enumerate(INPUT_CHANNELS)
+    )
+    return SensorConfig(
+        sample_rate_hz=SAMPLE_RATE_HZ,
+        surface=specs,
+        downhole=(),
+        noise_scale=noise_scale,
+        logger_gap_prob_per_s=outages_per_run / duration_s,
+        logger_gap_mean_s=outage_mean_s if outages_per_run > 0 else 0.0,
+        drift_knot_s=1.0 / SAMPLE_RATE_HZ,
+    )
+
+
+def paper_inputs(duration_s: float) -> SensorConfig:
+    """The paper's sensor noise on both inputs (R of §5.2), nothing else."""
+    return input_config(duration_s=duration_s)
+
+
+def heavy_noise_inputs(duration_s: float) -> SensorConfig:
+    """Five times the paper's noise."""
+    return input_config(noise_scale=5.0, duration_s=duration_s)
+
+
+def hold_dropout_inputs(duration_s: float) -> SensorConfig:
+    """0.01 ft depth quantum, 30 % held and 5 % lost readings per channel, two feed outages expected per run."""
+    return input_config(
+        quantum_m=(DEPTH_QUANTUM_M, 0.0), hold_prob=0.3, dropout_prob=0.05, outages_per_run=2.0,
+        duration_s=duration_s,
+    )  # fmt: skip
+
+
+def drift_inputs(duration_s: float) -> SensorConfig:
+    """Random-walk drift 2 mm/√s on MD̃ and 1 mm/√s on ΔL_dyn, on top of the paper's noise."""
+    return input_config(drift_std_per_sqrt_s=(2e-3, 1e-3), duration_s=duration_s)
+
+
+def rig_channels(duration_s: float) -> SensorConfig:
+    """The env's rig sensor suite on the raw surface channels (:meth:`SensorConfig.rig`)."""
+    return SensorConfig.rig()
 
 
 @dataclass(frozen=True)
-class SensorModel:
-    """Error model of [MD̃, ΔL_dyn] (module docstring)."""
+class DepthReference:
+    """What eqs. (35) and (22) need besides the sensed channels."""
 
-    noise_std_m: tuple[float, float] = PAPER_NOISE_STD_M  # [m]
-    noise_scale: float = 1.0  # [-]
-    drift_std_per_sqrt_s: tuple[float, float] = (0.0, 0.0)  # [m/√s]
-    quantum_m: tuple[float, float] = (0.0, 0.0)  # [m]
-    hold_prob: float = 0.0  # [-] per sample and channel
-    dropout_prob: float = 0.0  # [-] per sample and channel
-    n_bursts: int = 0  # [-] outages of both channels
-    burst_s: tuple[float, float] = (0.0, 0.0)  # [s] outage length range
+    md_initial_m: float  # [m] block position at the start (MD_initial)
+    hookload_ref_n: float  # [N] off-bottom hook load the weight indicator is zeroed on
+    wob_ref_n: float  # [N] bit force already in ΔL_static (the start's steady state)
+    compliance_m_per_n: float  # [m/N] Σ L/(E A) (1/K_a for the lumped string)
 
-    def __post_init__(self) -> None:
-        for name in ("noise_std_m", "drift_std_per_sqrt_s", "quantum_m", "burst_s"):
-            v = getattr(self, name)
-            if len(v) != 2 or any(not np.isfinite(x) or x < 0 for x in v):
-                raise ValueError(f"SensorModel.{name} must be two finite values >= 0, got {v!r}")
-        if not (np.isfinite(self.noise_scale) and self.noise_scale >= 0):
-            raise ValueError(f"SensorModel.noise_scale must be >= 0, got {self.noise_scale!r}")
-        for name in ("hold_prob", "dropout_prob"):
-            v = getattr(self, name)
-            if not 0.0 <= v <= 1.0:
-                raise ValueError(f"SensorModel.{name} must be in [0, 1], got {v!r}")
-        if self.hold_prob + self.dropout_prob > 1.0:
-            raise ValueError("SensorModel.hold_prob + dropout_prob must be <= 1")
-        if not isinstance(self.n_bursts, int) or self.n_bursts < 0:
-            raise ValueError(f"SensorModel.n_bursts must be an integer >= 0, got {self.n_bursts!r}")
+    def inputs(self, block_m: np.ndarray, hookload_n: np.ndarray) -> np.ndarray:
+        """y (T, 2) from block position and hook load: MD̃ (eq. 35, ΔL_static = 0) and ΔL_dyn (eq. 22)."""
+        y = np.empty((np.shape(block_m)[0], 2))
+        y[:, 0] = md_tilde(block_m, self.md_initial_m, 0.0)
+        y[:, 1] = dynamic_elongation_hookload_c(
+            np.asarray(hookload_n, dtype=np.float64),
+            self.hookload_ref_n,
+            self.wob_ref_n,
+            self.compliance_m_per_n,
+        )
+        return y
 
 
-def apply_sensors(
-    y_true: np.ndarray, model: SensorModel, rng: np.random.Generator, dt_s: float
+def measure(
+    config: SensorConfig,
+    rng: np.random.Generator,
+    *,
+    y_true: np.ndarray,
+    raw_true: np.ndarray,
+    reference: DepthReference,
 ) -> np.ndarray:
-    """Measured y (T, 2) from the true y (T, 2) sampled every ``dt_s``; NaN where a sample is missing."""
-    y = np.array(y_true, dtype=np.float64, copy=True)
-    n = y.shape[0]
-    drift = np.asarray(model.drift_std_per_sqrt_s)
-    if np.any(drift > 0):
-        y += np.cumsum(rng.standard_normal((n, 2)) * (drift * np.sqrt(dt_s)), axis=0)
-    y += rng.standard_normal((n, 2)) * (np.asarray(model.noise_std_m) * model.noise_scale)
-    for c, q in enumerate(model.quantum_m):
-        if q > 0:
-            y[:, c] = np.round(y[:, c] / q) * q
-    if model.hold_prob > 0 or model.dropout_prob > 0:
-        u = rng.random((n, 2))
-        hold = u < model.hold_prob
-        drop = (u >= model.hold_prob) & (u < model.hold_prob + model.dropout_prob)
-        for c in range(2):
-            if model.hold_prob > 0:
-                # forward-fill the last fresh (non-held) reading over held samples
-                fresh = ~hold[:, c]
-                fresh[0] = True
-                idx = np.maximum.accumulate(np.where(fresh, np.arange(n), 0))
-                y[:, c] = y[idx, c]
-            y[drop[:, c], c] = np.nan
-    for _ in range(model.n_bursts):
-        length = round(rng.uniform(*model.burst_s) / dt_s)
-        start = int(rng.integers(0, max(1, n - length)))
-        y[start : start + length] = np.nan
-    return y
+    """The observers' y (T, 2), NaN where missing, through ``config`` (either layout of the module docstring).
+
+    Args:
+        config: sensors on :data:`INPUT_CHANNELS`, or a rig suite whose first channels are block position and
+            hook load.
+        rng: the scenario's sensor generator.
+        y_true: (T, 2) true [MD̃, ΔL_dyn] [m].
+        raw_true: (T, C) true raw channels in the rig suite's order.
+        reference: the depth references of eqs. (35), (22) for the rig layout.
+
+    Raises:
+        ValueError: for a configuration of neither layout.
+    """
+    names = config.channel_names
+    if names == INPUT_CHANNELS:
+        return sense_record(config, y_true, rng)
+    if names[:2] == (BLOCK_POSITION, HOOKLOAD):
+        meas = sense_record(config, raw_true[:, : config.n_channels], rng)
+        return reference.inputs(meas[:, 0], meas[:, 1])
+    raise ValueError(
+        f"sensor config channels must be {INPUT_CHANNELS} or start with {(BLOCK_POSITION, HOOKLOAD)}, got {names}"
+    )

@@ -5,7 +5,8 @@
   :mod:`drill_env.sensing.channels`.
 * :class:`SensorConfig` — base rate, channels, global noise scale, presets :meth:`SensorConfig.paper` (100 Hz,
   the paper's R), :meth:`SensorConfig.rig`, :meth:`SensorConfig.rig_1hz`, :meth:`SensorConfig.noiseless`.
-* :class:`SensorBank` — state and the vectorised ``sense(true (B, S, C)) -> measured (B, S, C)``.
+* :class:`SensorBank` — state and the vectorised ``sense(true (B, S, C)) -> measured (B, S, C)``;
+  :func:`sense_record` — one whole record of one env, (T, C) → (T, C), through a bank of one.
 """
 
 from drill_env.sensing.channels import (
@@ -29,7 +30,7 @@ from drill_env.sensing.channels import (
     rig_surface_channels,
 )
 from drill_env.sensing.config import SensorConfig
-from drill_env.sensing.suite import SensorBank
+from drill_env.sensing.suite import SensorBank, sense_record
 
 __all__ = [
     "BIT_SPEED_DOWNHOLE",
@@ -52,4 +53,5 @@ __all__ = [
     "paper_surface_channels",
     "rig_downhole_channels",
     "rig_surface_channels",
+    "sense_record",
 ]

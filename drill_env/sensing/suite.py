@@ -328,6 +328,14 @@ class SensorBank:
         self._pending = s
         return sa, (nz, nu, cz.copy(), cu.copy())
 
+    def last_reported(self, env_ids: np.ndarray) -> np.ndarray:
+        """The last value each channel reported (the reset value before any sample), (n, C)."""
+        return self._reg[np.asarray(env_ids)].copy()
+
+    def calibration_error(self, env_ids: np.ndarray) -> np.ndarray:
+        """Constant error of each channel: configured bias plus the calibration offset drawn at reset, (n, C)."""
+        return self._fpar[:, F_BIAS][None, :] + self._offset[np.asarray(env_ids)]
+
     def end(self, sa: SensorArrays, counts: tuple[np.ndarray, ...]) -> None:
         """Close a :meth:`begin`: check every draw was consumed and advance the sample counters."""
         nz, nu, cz0, cu0 = counts
