@@ -32,16 +32,21 @@ VOLVE_CSV = SHARED / "volve_f9a" / "F-9A_time_30s.csv"
 RTOL = 1e-12
 ATOL = 1e-300
 N_STEPS = 300
+# Recorded before the architecture change, when the rig acted on the true hook load and top-drive speed: these
+# cases pin that behaviour through ``rig_feedback="true"``.
+_TRUE_FEEDBACK = {"rig_feedback": "true"}
+_CONN = {"n_steps": 700, "action_center": (0.5, 0.5), "action_spread": 0.3}  # 1st connection: 510 s
 ENV_CASES: dict[str, tuple[str, dict[str, Any]]] = {
-    "default": ("drill_env/RopControl-v0", {}),
-    "random": ("drill_env/RopControlRandom-v0", {}),
-    "connections": (
-        "drill_env/RopControlConnections-v0",
-        {"n_steps": 700, "action_center": (0.5, 0.5), "action_spread": 0.3},
-    ),  # 1st connection: 510 s
-    "downhole": ("drill_env/RopControl-v0", {"downhole": True}),
-    "measured": ("drill_env/RopControl-v0", {"observation": "measured"}),
-    "true": ("drill_env/RopControl-v0", {"observation": "true"}),
+    "default": ("drill_env/RopControl-v0", {**_TRUE_FEEDBACK}),
+    "random": ("drill_env/RopControlRandom-v0", {**_TRUE_FEEDBACK}),
+    "connections": ("drill_env/RopControlConnections-v0", {**_CONN, **_TRUE_FEEDBACK}),
+    "downhole": ("drill_env/RopControl-v0", {"downhole": True, **_TRUE_FEEDBACK}),
+    "measured": ("drill_env/RopControl-v0", {"observation": "measured", **_TRUE_FEEDBACK}),
+    "true": ("drill_env/RopControl-v0", {"observation": "true", **_TRUE_FEEDBACK}),
+    # recorded when the rig started to act on what it senses (issue 10): the default since then
+    "sensed_default": ("drill_env/RopControl-v0", {}),
+    "sensed_random": ("drill_env/RopControlRandom-v0", {}),
+    "sensed_connections": ("drill_env/RopControlConnections-v0", {**_CONN}),
 }
 # timings and paths are not results
 VOLATILE = ("compute_s", "runtime_s", "read_s", "elapsed_s", "files", "cost_us_per_step", "_s_wall")

@@ -20,7 +20,7 @@ from typing import Any
 import numpy as np
 
 from drill_env.envs import step as _step
-from drill_env.envs.config import DrillingEnvConfig, Scenario, get_scenario
+from drill_env.envs.config import TD_SENSED_MAX_PERIOD_S, DrillingEnvConfig, Scenario, get_scenario
 from drill_env.envs.estimator import N_EST, make_estimator
 from drill_env.envs.info import INFO_DTYPE, info_keys
 from drill_env.envs.observation import OBSERVATION_MODES, obs_bounds
@@ -73,6 +73,7 @@ def _settings(cfg: DrillingEnvConfig, dl_static_m: float, sensor_dt_s: float) ->
     s["dt_control_s"], s["sensor_dt_s"] = cfg.control_period_s, sensor_dt_s
     s["hole_depth0_m"], s["dl_static_m"], s["wob_ref_n"] = cfg.string.length_m, dl_static_m, cfg.initial_wob_n
     s["obs_mode"] = OBSERVATION_MODES.index(cfg.observation)
+    s["retare_in_slips"] = cfg.rig_feedback == "sensed"
     s["wob_step_n"] = rig.wob_rate_limit_n_per_s * cfg.control_period_s
     s["rpm_step"] = rig.rpm_rate_limit_per_s * cfg.control_period_s
     s["contact_strength_pa"], s["gamma"] = b.contact_strength_pa, b.gamma
@@ -104,6 +105,9 @@ class BatchDrillingSim:
         self.estimator = make_estimator(cfg.estimator, n_envs, self.sensor_dt, cfg.kf_q, cfg.kf_r)
         self.est = np.zeros((n_envs, N_EST))  # the estimator's rows (ESTIMATE_FIELDS) per env
         self.bank = SensorBank(cfg.sensors, n_envs)
+        self.ad_sensed = cfg.rig_feedback == "sensed"
+        self.td_sensed = self.ad_sensed and cfg.sensors.sample_period_s <= TD_SENSED_MAX_PERIOD_S
+        self.meas_buf = np.zeros((n_envs, cfg.samples_per_step, self.bank.n_channels))
         self.n_ch = self.bank.n_channels
         names = self.bank.channel_names
         if names[:4] != SURFACE_CHANNEL_NAMES or (len(names) > 4 and names[4:] != DOWNHOLE_CHANNEL_NAMES):
@@ -243,6 +247,14 @@ class BatchDrillingSim:
         init_true = true0[:, : self.n_ch]
         self.bank.reset(sensor_rngs, init_true, env_ids=ids, noise_scale=noise_scale)
         self.last_meas[ids] = init_true
+        g = self.rig_state
+        reported = self.bank.last_reported(ids)
+        g["hookload_sensed_n"][ids] = reported[:, loop.T_HOOKLOAD]
+        g["om_top_sensed"][ids] = reported[:, loop.T_TD_SPEED]
+        if self.ad_sensed:  # the weight indicator was zeroed off bottom with the sensor's calibration error,
+            err = self.bank.calibration_error(ids)[:, loop.T_HOOKLOAD]  # and the autodriller reads the sensor
+            g["hookload_ref_n"][ids] += err
+            g["hookload_filtered"][ids] = reported[:, loop.T_HOOKLOAD]
 
     def observe_reset(self, env_ids: np.ndarray | list[int] | None = None) -> StepResult:
         """Observation and ``info`` right after :meth:`reset` for ``env_ids`` (default all), without stepping."""
@@ -268,11 +280,14 @@ class BatchDrillingSim:
             c, self.env, self.rig_state, self.params, st.rec, self.layers,
             np.ascontiguousarray(wob_target_n, dtype=np.float64), np.ascontiguousarray(rpm_target, dtype=np.float64),
         )  # fmt: skip
+        sensors, counts = self.bank.begin(self.samples)
         loop.control_step(
             self.params, self.rig, self.rig_state, st.rec, st.surf, self.env["eps_pa"], cfg.dt_phys_s, self.substeps,
-            self.samples, cfg.rig.top_drive.speed_rate_limit_rad_per_s2, self.true_buf, self.stats,
+            self.samples, cfg.rig.top_drive.speed_rate_limit_rad_per_s2, self.true_buf, self.stats, sensors,
+            self.meas_buf, self.ad_sensed, self.td_sensed,
         )  # fmt: skip
-        meas = self.bank.sense(self.true_buf[:, :, : self.n_ch])
+        self.bank.end(sensors, counts)
+        meas = self.meas_buf
         _step.measure_step(c, self.env, self.rig_state, self.params, meas, self.y_buf)
         self.estimator.run(self.y_buf, self.est)
         _step.finish_step(

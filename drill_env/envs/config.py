@@ -13,6 +13,8 @@ from drill_env.rig.params import RigParams
 from drill_env.sensing import SensorConfig
 
 OBSERVATION_MODES = ("estimated", "measured", "true")
+RIG_FEEDBACK_MODES = ("sensed", "true")
+TD_SENSED_MAX_PERIOD_S = 0.05  # [s] slower sensor suites leave the top drive on its own encoder
 
 
 @dataclass(frozen=True)
@@ -109,6 +111,11 @@ class DrillingEnvConfig:
         mud_density_kg_per_m3: for buoyancy in the static elongation.
         kf_q, kf_r: KF covariances (diagonals); ``None`` = the paper's Q and R (Q scaled by Δt / 0.01 s at a
             sensor rate other than the paper's 100 Hz, so its per-second intensity is kept; R per sample).
+        rig_feedback: ``"sensed"`` (default): the autodriller holds WOB from the sensed hook load, its weight
+            indicator tared from the sensed off-bottom hook load (at reset, and again while the string hangs in
+            slips at each connection), and the top-drive loop acts on the sensed speed (when the sensors sample at
+            ≥ 20 Hz; a slower suite is a data logger, not what a drive's speed loop reads, so the drive keeps its
+            own encoder); ``"true"``: both act on the true values (ablation).
         estimator: the observer in the loop: ``"kf_paper"`` (the compiled paper's KF, uses ``kf_q``/``kf_r``), any
             causal name of ``drill_env.estimation.observers.OBSERVERS``, an observer object (copied per env) or a
             zero-argument factory (:mod:`drill_env.envs.estimator`).
@@ -129,6 +136,7 @@ class DrillingEnvConfig:
     kf_q: tuple[float, float, float, float] | None = None
     kf_r: tuple[float, float] | None = None
     estimator: Any = "kf_paper"
+    rig_feedback: str = "sensed"
 
     def __post_init__(self) -> None:
         o = type(self).__name__
@@ -161,6 +169,10 @@ class DrillingEnvConfig:
             len(self.kf_r) != 2 or any(not (math.isfinite(r) and r > 0) for r in self.kf_r)
         ):
             raise ValueError(f"{o}.kf_r must be 2 finite values > 0 (the diagonal of R), got {self.kf_r!r}")
+        if self.rig_feedback not in RIG_FEEDBACK_MODES:
+            raise ValueError(
+                f"{o}.rig_feedback must be one of {RIG_FEEDBACK_MODES}, got {self.rig_feedback!r}"
+            )
         from drill_env.envs.estimator import check_estimator
 
         check_estimator(self.estimator, o)

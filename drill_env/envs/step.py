@@ -48,6 +48,10 @@ SETTINGS_DTYPE = np.dtype(
         ("dl_static_m", "f8"),  # [m] ΔL_static at the reference WOB (eqs. 10–13)
         ("wob_ref_n", "f8"),  # [N] the WOB inside ΔL_static
         ("obs_mode", "i8"),  # MODE_ESTIMATED | MODE_MEASURED | MODE_TRUE
+        (
+            "retare_in_slips",
+            "?",
+        ),  # the driller re-zeroes the weight indicator while the string hangs in slips
         ("wob_step_n", "f8"),  # [N] setpoint slew limit per control period
         ("rpm_step", "f8"),  # [rpm] setpoint slew limit per control period
         ("contact_strength_pa", "f8"),  # [Pa] σ
@@ -276,6 +280,8 @@ def finish_step(
                 md_sum += measured_md(md_start, v, e.block0_m)
                 n_md += 1
         md_end = md_sum / n_md if n_md > 0 else e.md_prev_m
+        if cfg.retare_in_slips and e.phase == PHASE_SLIPS:  # off bottom, hanging still: zero the indicator
+            g.hookload_ref_n = means[CH_HOOKLOAD]
         rop_meas = (md_end - e.md_prev_m) / cfg.dt_control_s
         e.md_prev_m = md_end
         # 5. truth

@@ -10,7 +10,11 @@ physics substeps each. Per substep (in this order):
 3. one physics substep of :func:`drill_env.physics.lumped.substep` with V_top = V_block and Ω_top.
 
 At each sensor instant it writes the true channels (block position, hook load, surface torque, top-drive speed,
-WOB, TOB, bit speed, bit position) and at the end the per-step statistics (:data:`STATS_DTYPE`) used by rewards and
+WOB, TOB, bit speed, bit position), senses them (:func:`drill_env.sensing._kernel.sense_sample`: noise, drift,
+dropouts, hold, delay) and, with sensed feedback, hands the readings to the rig: the autodriller's hook load and the
+top-drive loop's speed are the last valid readings (held through a dropout), so sensor faults reach the control
+loop as on a rig. With ``ad_sensed``/``td_sensed`` False (``rig_feedback="true"``, for ablations) the controllers
+act on the true values. At the end it writes the per-step statistics (:data:`STATS_DTYPE`) used by rewards and
 ``info``. Rig parameters are :data:`~drill_env.rig.params.RIG_DTYPE` records, the rig's state and commands
 :data:`RIG_STATE_DTYPE` records.
 """
@@ -22,6 +26,7 @@ import numpy as np
 
 from drill_env.physics.lumped import substep, substep_consts
 from drill_env.physics.lumped_state import hookload_n, load_state, store_state, string_torque_nm
+from drill_env.sensing._kernel import sense_sample
 
 # true-channel columns written at each sensor instant (the first 7 follow drill_env.sensing's channel order: the
 # sensor bank processes channels generically along this axis)
@@ -41,6 +46,9 @@ RIG_STATE_DTYPE = np.dtype(
         ("om_setpoint", "f8"),  # [rad/s]
         ("hookload_ref_n", "f8"),  # [N] off-bottom hook load the weight indicator is zeroed on
         ("v_override", "f8"),  # [m/s] block speed imposed by the scenario (NaN: autodriller)
+        # the rig's last valid readings (sensed feedback)
+        ("hookload_sensed_n", "f8"),  # [N]
+        ("om_top_sensed", "f8"),  # [rad/s]
     ],
     align=True,
 )
@@ -69,8 +77,9 @@ STATS_DTYPE = np.dtype(
 
 
 @nb.njit(cache=True, inline="always")
-def top_drive(r, om_cmd, om_set, om_top, td_int, t_string, om_rate_limit, dt):  # type: ignore[no-untyped-def]
-    """One substep of the top-drive speed loop: returns (Ω_cmd, Ω_top, integrator, saturated)."""
+def top_drive(r, om_cmd, om_set, om_top, om_meas, td_int, t_string, om_rate_limit, dt):  # type: ignore[no-untyped-def]
+    """One substep of the top-drive speed loop acting on the speed ``om_meas`` it measures (Ω_top itself, or the
+    sensed reading): returns (Ω_cmd, Ω_top, integrator, saturated)."""
     step_om = om_rate_limit * dt
     if om_set > om_cmd + step_om:
         om_cmd += step_om
@@ -78,7 +87,7 @@ def top_drive(r, om_cmd, om_set, om_top, td_int, t_string, om_rate_limit, dt):  
         om_cmd -= step_om
     else:
         om_cmd = om_set
-    err = om_cmd - om_top
+    err = om_cmd - om_meas
     t_lim = r.td_max_torque
     if abs(om_top) > 1e-6 and r.td_max_power / abs(om_top) < t_lim:
         t_lim = r.td_max_power / abs(om_top)
@@ -140,7 +149,22 @@ def true_now(params, states, rig_state, ids, out):  # type: ignore[no-untyped-de
 
 @nb.njit(cache=True)
 def control_step(
-    params, rig, rig_state, states, surf, eps, dt, substeps, n_samples, om_rate_limit, true_out, stats
+    params,
+    rig,
+    rig_state,
+    states,
+    surf,
+    eps,
+    dt,
+    substeps,
+    n_samples,
+    om_rate_limit,
+    true_out,
+    stats,
+    sensors,
+    meas_out,
+    ad_sensed,
+    td_sensed,
 ):  # type: ignore[no-untyped-def]
     """Advance B strings by one control period in place (module docstring).
 
@@ -149,8 +173,11 @@ def control_step(
         states: STATE_DTYPE records (B,); surf: rock-surface memories (B, n_cells); eps: ε per string [Pa];
         dt: physics substep [s]; substeps: per sensor sample; n_samples: sensor samples per control period;
         om_rate_limit: top-drive setpoint ramp [rad/s²]; true_out: (B, n_samples, N_TRUE) written;
-        stats: STATS_DTYPE records (B,) written.
+        stats: STATS_DTYPE records (B,) written; sensors: the bank's SensorArrays of this step (SensorBank.begin);
+        meas_out: (B, n_samples, C) the readings, NaN where missing (written); ad_sensed, td_sensed: the
+        autodriller / the top-drive loop act on the readings (else on the true values).
     """
+    n_ch = meas_out.shape[2]
     inv_n = 1.0 / (substeps * n_samples)
     for i in range(states.shape[0]):
         p = params[i]
@@ -163,6 +190,7 @@ def control_step(
             g.om_top, g.td_integral, g.v_top, g.ad_integral, g.hookload_filtered, g.om_cmd
         )  # fmt: skip
         e = eps[i]
+        hl_fb, om_fb = g.hookload_sensed_n, g.om_top_sensed
         alpha = dt / r.ad_filter_s if r.ad_filter_s > dt else 1.0
         x_start = s.x
         om_min, om_max, om_sum = 1e300, -1e300, 0.0
@@ -181,13 +209,14 @@ def control_step(
             for _ in range(substeps):
                 # 1. top drive speed loop (setpoint ramp, PI, torque and power saturation)
                 t_string = string_torque_nm(p.kt, p.ct, s.theta_top, s.phi, om_top, s.omega)
+                om_meas = om_fb if td_sensed else om_top
                 om_cmd, om_top, td_int, sat = top_drive(
-                    r, om_cmd, g.om_setpoint, om_top, td_int, t_string, om_rate_limit, dt
+                    r, om_cmd, g.om_setpoint, om_top, om_meas, td_int, t_string, om_rate_limit, dt
                 )
                 n_sat += sat
                 # 2. autodriller on the filtered hook load (or the scenario's block speed)
                 hl = hookload_n(p.ka, p.ca, s.x, s.u_top, s.v, v_top)
-                hl_f += alpha * (hl - hl_f)
+                hl_f += alpha * ((hl_fb if ad_sensed else hl) - hl_f)
                 w_surf = g.hookload_ref_n - hl_f
                 v_top, ad_int = autodriller(r, w_surf, g.wob_setpoint_n, g.v_override, ad_int, dt)
                 # 3. physics
@@ -208,7 +237,14 @@ def control_step(
                 vt_sum += v_top
                 work += s.wob * abs(wi) * p.radius * dt  # wear-flat work ∝ W · a · |Φ̇| · dt
             sample_true(true_out[i, k], p, s, om_top, v_top)
+            m = meas_out[i, k]
+            sense_sample(sensors, i, k, true_out[i, k, :n_ch], m)
+            if m[T_HOOKLOAD] == m[T_HOOKLOAD]:  # a valid reading (NaN: dropout, the rig holds the last one)
+                hl_fb = m[T_HOOKLOAD]
+            if m[T_TD_SPEED] == m[T_TD_SPEED]:
+                om_fb = m[T_TD_SPEED]
         store_state(states[i], s)
+        g.hookload_sensed_n, g.om_top_sensed = hl_fb, om_fb
         g.om_top, g.td_integral, g.v_top, g.ad_integral, g.hookload_filtered, g.om_cmd = (
             om_top, td_int, v_top, ad_int, hl_f, om_cmd
         )  # fmt: skip

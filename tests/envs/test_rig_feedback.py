@@ -1,0 +1,88 @@
+"""The rig acts on what it senses (issue 10): autodriller on the sensed hook load with a tared weight indicator,
+top-drive loop on the sensed speed; ``rig_feedback="true"`` as the ablation."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from drill_env.envs import DrillingEnv
+from drill_env.envs.config import Scenario
+from drill_env.sensing import HOOKLOAD, SensorConfig
+
+ACT = np.array([0.3, 0.4], dtype=np.float32)
+N = 400
+
+
+def _run(n: int = N, seed: int = 0, **kw: object) -> tuple[DrillingEnv, dict[str, np.ndarray]]:
+    env = DrillingEnv(**kw)
+    env.reset(seed=seed)
+    rows: dict[str, list] = {}
+    for _ in range(n):
+        *_, info = env.step(ACT)
+        for k in ("wob_true_kn", "rop_true_m_per_h", "bit_depth_true_m", "surface_torque_true_knm"):
+            rows.setdefault(k, []).append(info[k])
+    return env, {k: np.array(v) for k, v in rows.items()}
+
+
+def test_true_feedback_trajectory_does_not_depend_on_the_sensors() -> None:
+    _, noisy = _run(rig_feedback="true", sensors=SensorConfig.rig())
+    _, clean = _run(rig_feedback="true", sensors=SensorConfig.noiseless())
+    for k in noisy:
+        np.testing.assert_array_equal(noisy[k], clean[k])
+    # with sensed feedback the same two suites give different true trajectories: the faults reach the loop
+    _, noisy_s = _run(sensors=SensorConfig.rig())
+    _, clean_s = _run(sensors=SensorConfig.noiseless())
+    assert not np.array_equal(noisy_s["wob_true_kn"], clean_s["wob_true_kn"])
+
+
+def test_a_calibration_offset_present_at_the_tare_cancels() -> None:
+    offset = 30e3  # [N] 3 t of hook-load calibration error
+    _, clean = _run(sensors=SensorConfig.noiseless())
+    _, biased = _run(sensors=SensorConfig.noiseless().with_channel(HOOKLOAD, bias=offset))
+    np.testing.assert_allclose(biased["wob_true_kn"], clean["wob_true_kn"], rtol=1e-6, atol=1e-6)
+    # without the tare the driller would hold the setpoint minus the offset: the correction is not trivial
+    assert offset / 1e3 > 100 * np.abs(biased["wob_true_kn"] - clean["wob_true_kn"]).max()
+
+
+def test_hookload_drift_after_the_tare_moves_the_true_wob_by_about_the_drift() -> None:
+    cfg = SensorConfig.noiseless().with_channel(HOOKLOAD, drift_std_per_sqrt_s=600.0)  # [N/√s]
+    _, clean = _run(sensors=SensorConfig.noiseless())
+    env, drifting = _run(sensors=cfg)
+    bank = env.sim.bank
+    ch = bank.channel_names.index(HOOKLOAD)
+    drift_kn = float(bank._drift_prev[0, ch]) / 1e3  # the drift of the last knot, ~1 s ago
+    assert abs(drift_kn) > 3.0, "the seed should drift by several kN over the episode"
+    moved = np.mean(drifting["wob_true_kn"][-20:] - clean["wob_true_kn"][-20:])
+    # sensed HL = true HL + d, surface WOB = tare − sensed: holding the setpoint puts d more on the bit
+    assert moved == pytest.approx(drift_kn, rel=0.25, abs=1.0)
+    # the ablation ignores the drift
+    _, ablated = _run(sensors=cfg, rig_feedback="true")
+    _, truth = _run(sensors=SensorConfig.noiseless(), rig_feedback="true")
+    np.testing.assert_array_equal(ablated["wob_true_kn"], truth["wob_true_kn"])
+
+
+def test_the_indicator_is_retared_in_slips_at_a_connection() -> None:
+    sc = Scenario(name="conn", connection_interval_s=200.0, connection_duration_s=60.0, duration_s=400.0)
+    offset = 20e3
+    env = DrillingEnv(scenario=sc, sensors=SensorConfig.noiseless().with_channel(HOOKLOAD, bias=offset))
+    env.reset(seed=0)
+    ws = float(env.sim.params["ws"][0])
+    assert env.sim.rig_state["hookload_ref_n"][0] == pytest.approx(ws + offset)
+    phases = []
+    for _ in range(200):
+        *_, info = env.step(ACT)
+        phases.append(info["phase"])
+    assert 2 in phases  # the string hung in slips
+    # off bottom and still, the sensed hook load is the string weight plus the offset again
+    assert env.sim.rig_state["hookload_ref_n"][0] == pytest.approx(ws + offset, rel=1e-4)
+    env2 = DrillingEnv(scenario=sc, rig_feedback="true")
+    env2.reset(seed=0)
+    for _ in range(200):
+        env2.step(ACT)
+    assert env2.sim.rig_state["hookload_ref_n"][0] == ws  # the ablation keeps the true reference
+
+
+def test_rig_feedback_is_validated() -> None:
+    with pytest.raises(ValueError, match="rig_feedback must be one of"):
+        DrillingEnv(rig_feedback="perfect")
