@@ -9,7 +9,7 @@ from __future__ import annotations
 
 import math
 import numbers
-from typing import cast
+from typing import Any, cast
 
 
 def _range_text(lo: float, hi: float, lo_open: bool, hi_open: bool, unit: str) -> str:
@@ -29,10 +29,12 @@ def check_range(
     lo_open: bool = False,
     hi_open: bool = False,
     unit: str = "",
+    strict: bool = False,
 ) -> float:
     """Raise ``ValueError`` unless ``value`` is finite and inside the stated interval; returns it as a float.
 
-    ``value`` may be anything ``float()`` accepts; ``+inf`` passes only when ``hi`` is ``inf`` and closed.
+    ``value`` may be anything ``float()`` accepts (``strict``: only a real number, not a bool, string or
+    array); ``+inf`` passes only when ``hi`` is ``inf`` and closed.
 
     Args:
         owner: class name, for the message.
@@ -41,12 +43,15 @@ def check_range(
         lo, hi: interval bounds.
         lo_open, hi_open: exclude the bound itself.
         unit: unit shown in the message, e.g. ``"N/m"``.
+        strict: reject values that are not real numbers even if ``float()`` would convert them.
     """
+    rng = _range_text(lo, hi, lo_open, hi_open, unit)
+    if strict and (isinstance(value, bool) or not isinstance(value, numbers.Real)):
+        raise ValueError(f"{owner}.{name} must be a real number in {rng}, got {value!r}")
     try:
         v = float(value)
     except (TypeError, ValueError):
         raise ValueError(f"{owner}.{name} must be a real number, got {value!r}") from None
-    rng = _range_text(lo, hi, lo_open, hi_open, unit)
     if not math.isfinite(v) and not (math.isinf(hi) and v == hi and not hi_open):
         raise ValueError(f"{owner}.{name} must be finite and in {rng}, got {value!r}")
     bad = (v < lo) or (v > hi) or (lo_open and v == lo) or (hi_open and v == hi)
@@ -56,24 +61,11 @@ def check_range(
 
 
 def check_real(
-    owner: str,
-    name: str,
-    value: object,
-    lo: float = -math.inf,
-    hi: float = math.inf,
-    *,
-    lo_open: bool = False,
-    hi_open: bool = False,
-    unit: str = "",
+    owner: str, name: str, value: object, lo: float = -math.inf, hi: float = math.inf, **kw: Any
 ) -> float:
-    """:func:`check_range` for a keyword argument that must be a real number (not a bool, string or array).
-
-    Returns the value as a float; ``ValueError`` names ``owner.name`` and the range.
-    """
-    if isinstance(value, bool) or not isinstance(value, numbers.Real):
-        rng = _range_text(lo, hi, lo_open, hi_open, unit)
-        raise ValueError(f"{owner}.{name} must be a real number in {rng}, got {value!r}")
-    return check_range(owner, name, cast(float, value), lo, hi, lo_open=lo_open, hi_open=hi_open, unit=unit)
+    """:func:`check_range` with ``strict=True``, for a keyword argument that must be a real number (not a bool,
+    string or array); ``kw``: ``lo_open``, ``hi_open``, ``unit``. Returns the value as a float."""
+    return check_range(owner, name, cast(float, value), lo, hi, strict=True, **kw)
 
 
 def check_int(owner: str, name: str, value: object, lo: int, hi: int | None = None) -> int:
