@@ -20,7 +20,13 @@ from typing import Any
 import numpy as np
 
 from drill_env.envs import step as _step
-from drill_env.envs.config import TD_SENSED_MAX_PERIOD_S, DrillingEnvConfig, Scenario, get_scenario
+from drill_env.envs.config import (
+    REWARD_MODES,
+    TD_SENSED_MAX_PERIOD_S,
+    DrillingEnvConfig,
+    Scenario,
+    get_scenario,
+)
 from drill_env.envs.estimator import N_EST, make_estimator
 from drill_env.envs.info import INFO_DTYPE, info_keys
 from drill_env.envs.observation import OBSERVATION_MODES, obs_bounds
@@ -31,7 +37,7 @@ from drill_env.physics.static_elongation import ThermalProfile, static_elongatio
 from drill_env.rig import loop
 from drill_env.rig.params import pack_rig
 from drill_env.sensing import DOWNHOLE_CHANNEL_NAMES, SURFACE_CHANNEL_NAMES, SensorBank
-from drill_env.units import RPM
+from drill_env.units import M_PER_H, RPM
 
 MAX_LAYERS = 12
 
@@ -87,6 +93,14 @@ def _settings(cfg: DrillingEnvConfig, dl_static_m: float, sensor_dt_s: float) ->
     s["torque_limit_nm"], s["torque_trip_factor"] = rig.torque_limit_nm, rig.torque_trip_factor
     s["wear_coeff"], s["wear_critical_speed"] = wear.wear_coeff_m_per_n_m, wear.critical_speed_m_per_s
     s["max_wear_flat_m"] = wear.max_wear_flat_m
+    s["cost_ssi_threshold"] = cfg.costs.stick_slip_index
+    s["cost_off_bottom_fraction"] = cfg.costs.off_bottom_fraction
+    s["reward_mode"] = REWARD_MODES.index(cfg.reward_mode)
+    eco = cfg.economics
+    s["rig_rate_usd_per_s"] = eco.rig_day_rate_usd / 86_400.0
+    s["bit_cost_usd"] = eco.bit_cost_usd
+    s["trip_speed_m_per_s"] = eco.trip_speed_m_per_h / M_PER_H
+    s["cost_scale_usd_per_m"] = eco.cost_scale_usd_per_m
     return s
 
 
@@ -213,7 +227,7 @@ class BatchDrillingSim:
             eps_l[i, :k] = [ly.rock_energy_pa for ly in form.layers]
             mu_l[i, :k] = [ly.friction_mu for ly in form.layers]
             e = self.env[i]
-            e["wear_flat_m"] = wear0
+            e["wear_flat_m"] = e["wear0_m"] = wear0
             e["conn_interval_s"], e["conn_duration_s"] = sc.connection_interval_s, sc.connection_duration_s
             e["duration_s"] = sc.duration_s
             e["x0_m"] = self.state.x[i]  # the bit friction below is evaluated at depth 0 of the new formation

@@ -42,6 +42,53 @@ class RewardWeights:
 
 
 @dataclass(frozen=True)
+class CostLimits:
+    """Thresholds of the constraint channel ``info["cost"]`` (the safety-gymnasium convention: a per-step cost
+    beside the reward, for constrained RL; Gymnasium's 5-tuple is unchanged).
+
+    cost = cost_stick_slip + cost_torque + cost_off_bottom, each an indicator of the step:
+    stick-slip severity above ``stick_slip_index``; mean surface torque above the rig's torque limit; the bit
+    out of contact more than ``off_bottom_fraction`` of a drilling step (bounce or lost bottom).
+    """
+
+    stick_slip_index: float = 1.0  # [-] SSI (ω_max − ω_min)/(2 ω̄) above which the step costs 1
+    off_bottom_fraction: float = 0.5  # [-]
+
+    def __post_init__(self) -> None:
+        o = type(self).__name__
+        positive(o, "stick_slip_index", self.stick_slip_index)
+        check_range(o, "off_bottom_fraction", self.off_bottom_fraction, 0.0, 1.0, lo_open=True)
+
+
+@dataclass(frozen=True)
+class DrillingEconomics:
+    """Rates of the drilling-cost equation (Bourgoyne et al., *Applied Drilling Engineering*, 1986, eq. 1.16)
+    used by ``reward_mode="cost_per_metre"``:
+
+        C/m = (C_rig · (t_rotating + t_trip) + C_bit · wear used / wear at pull) / metres drilled
+
+    with t_trip a round trip at ``trip_speed_m_per_h`` when the bit is worn out (else 0) and the bit cost charged
+    for the fraction of its life used in the episode. Defaults: a land rig at 40,000 USD/day and a 15,000 USD PDC
+    bit, tripping at 300 m/h.
+    """
+
+    rig_day_rate_usd: float = 40_000.0  # [USD/day]
+    bit_cost_usd: float = 15_000.0  # [USD]
+    trip_speed_m_per_h: float = 300.0  # [m/h]
+    cost_scale_usd_per_m: float = 100.0  # [USD/m] the terminal reward is −(C/m) / scale
+
+    def __post_init__(self) -> None:
+        o = type(self).__name__
+        non_negative(o, "rig_day_rate_usd", self.rig_day_rate_usd, "USD/day")
+        non_negative(o, "bit_cost_usd", self.bit_cost_usd, "USD")
+        check_range(o, "trip_speed_m_per_h", self.trip_speed_m_per_h, 1.0, 5000.0, unit="m/h")
+        positive(o, "cost_scale_usd_per_m", self.cost_scale_usd_per_m, "USD/m")
+
+
+REWARD_MODES = ("rop", "cost_per_metre")
+
+
+@dataclass(frozen=True)
 class Scenario:
     """A named, reproducible drilling scenario.
 
@@ -116,6 +163,11 @@ class DrillingEnvConfig:
             slips at each connection), and the top-drive loop acts on the sensed speed (when the sensors sample at
             ≥ 20 Hz; a slower suite is a data logger, not what a drive's speed loop reads, so the drive keeps its
             own encoder); ``"true"``: both act on the true values (ablation).
+        reward_mode: ``"rop"`` (default: estimated ROP and the penalty terms) or ``"cost_per_metre"`` (the
+            drilling-cost equation of :class:`DrillingEconomics` as a terminal reward, ``reward_cost_per_metre``,
+            replacing ``reward_rop``; the penalty terms stay).
+        economics: rig rate, bit cost and trip speed for ``reward_mode="cost_per_metre"``.
+        costs: thresholds of the constraint channel ``info["cost"]``.
         estimator: the observer in the loop: ``"kf_paper"`` (the compiled paper's KF, uses ``kf_q``/``kf_r``), any
             causal name of ``drill_env.estimation.observers.OBSERVERS``, an observer object (copied per env) or a
             zero-argument factory (:mod:`drill_env.envs.estimator`).
@@ -137,6 +189,9 @@ class DrillingEnvConfig:
     kf_r: tuple[float, float] | None = None
     estimator: Any = "kf_paper"
     rig_feedback: str = "sensed"
+    reward_mode: str = "rop"
+    economics: DrillingEconomics = field(default_factory=DrillingEconomics)
+    costs: CostLimits = field(default_factory=CostLimits)
 
     def __post_init__(self) -> None:
         o = type(self).__name__
@@ -169,6 +224,8 @@ class DrillingEnvConfig:
             len(self.kf_r) != 2 or any(not (math.isfinite(r) and r > 0) for r in self.kf_r)
         ):
             raise ValueError(f"{o}.kf_r must be 2 finite values > 0 (the diagonal of R), got {self.kf_r!r}")
+        if self.reward_mode not in REWARD_MODES:
+            raise ValueError(f"{o}.reward_mode must be one of {REWARD_MODES}, got {self.reward_mode!r}")
         if self.rig_feedback not in RIG_FEEDBACK_MODES:
             raise ValueError(
                 f"{o}.rig_feedback must be one of {RIG_FEEDBACK_MODES}, got {self.rig_feedback!r}"

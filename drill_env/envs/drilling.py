@@ -38,8 +38,11 @@ class DrillingEnv(gym.Env):
         delay and stick / bounce of PHYSICS.md §A) drills a layered formation. The agent sets WOB and RPM; a top-drive
         speed loop (stiff PI) and an autodriller (PI on surface WOB from hook load) turn them into block and top-drive
         motion. Sensors sample block position, hook load, surface torque and top-drive speed at 100 Hz (the paper's
-        noise; ``SensorConfig.rig_1hz()`` and others in the config). Inside each step the elongation-corrected depth
-        (paper eqs. 22, 35) feeds the 4-state Kalman filter of Sui & Aadnøy (2025, eqs. 30–47) at the sensor rate.
+        noise; ``SensorConfig.rig_1hz()`` and others in the config), and the rig acts on those readings: the
+        autodriller on the sensed hook load with its weight indicator tared off bottom, the top drive on the sensed
+        speed (``rig_feedback="true"`` for the ablation), so sensor faults reach the control loop. Inside each step
+        the elongation-corrected depth (paper eqs. 22, 35) feeds the estimator at the sensor rate: the 4-state
+        Kalman filter of Sui & Aadnøy (2025, eqs. 30–47) by default, any observer with ``estimator=…``.
 
         ## Action Space
         ``Box(-1, 1, (2,), float32)``: [WOB, RPM] setpoints mapped linearly onto ``rig.wob_range_n`` (default
@@ -56,11 +59,14 @@ class DrillingEnv(gym.Env):
     {table}
 
         ## Rewards
-        ``reward = reward_rop + reward_vibration + reward_torque + reward_bounce`` (each in ``info``):
-        ``rop · ROP_obs / 50 m/h`` while drilling; ``−vibration · SSI`` (stick-slip severity
+        ``reward = reward_rop + reward_vibration + reward_torque + reward_bounce + reward_cost_per_metre`` (each in
+        ``info``): ``rop · ROP_obs / 50 m/h`` while drilling; ``−vibration · SSI`` (stick-slip severity
         (ω_max − ω_min)/(2 ω_mean) of the bit over the step, capped at 3); ``−torque · (T̄ − T_lim)⁺ / T_lim`` with
         T_lim = 18 kN·m; ``−bounce · (fraction of the step the bit was off bottom while drilling)``. Weights:
-        ``DrillingEnvConfig.rewards``.
+        ``DrillingEnvConfig.rewards``. ``reward_mode="cost_per_metre"`` replaces ``reward_rop`` by the drilling-cost
+        equation (``DrillingEconomics``) as a terminal reward ``−(C/m)/scale``. Beside the reward, ``info["cost"]``
+        is a constraint channel (safety-gymnasium convention): the sum of the indicators ``cost_stick_slip``,
+        ``cost_torque`` and ``cost_off_bottom`` (``DrillingEnvConfig.costs``).
 
         ## Starting State
         Steady drilling at 40 kN and 100 rpm in the first layer, with a 1 µm axial kick; the KF starts at zero with a
@@ -75,11 +81,13 @@ class DrillingEnv(gym.Env):
         ## Arguments
         ``gym.make("drill_env/RopControl-v0", render_mode=None, config=None, **overrides)``: ``config`` a
         :class:`~drill_env.envs.config.DrillingEnvConfig`; ``overrides`` any of its fields, e.g.
-        ``scenario="random"`` or ``observation="true"``. ``reset(seed=…, options={"scenario": name})`` switches the
-        scenario (names in ``drill_env.envs.SCENARIOS``). ``render_mode="rgb_array"`` returns strip charts.
+        ``scenario="random"``, ``observation="true"``, ``estimator="ukf"``, ``rig_feedback="true"`` or
+        ``reward_mode="cost_per_metre"``. ``reset(seed=…, options={"scenario": name})`` switches the scenario (names
+        in ``drill_env.envs.SCENARIOS``). ``render_mode="rgb_array"`` returns strip charts.
 
         ## Version History
-        * v0: initial release.
+        * v0: initial release. In place since: the rig acts on sensed signals by default (``rig_feedback="true"``
+          restores the earlier behaviour bit for bit), ``estimator``, the constraint channel and ``reward_mode``.
     """
 
     metadata = {"render_modes": ["human", "rgb_array"], "render_fps": 4}  # noqa: RUF012

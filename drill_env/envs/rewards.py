@@ -19,7 +19,9 @@ import numba as nb
 
 from drill_env.units import M_PER_H
 
-REWARD_TERMS = ("rop", "vibration", "torque", "bounce")  # info["reward_<term>"]
+REWARD_TERMS = ("rop", "vibration", "torque", "bounce", "cost_per_metre")  # info["reward_<term>"]
+COST_TERMS = ("stick_slip", "torque", "off_bottom")  # info["cost_<term>"], summed in info["cost"]
+MODE_ROP, MODE_COST_PER_METRE = 0, 1  # reward modes (REWARD_MODES order)
 
 
 @nb.njit(cache=True, inline="always")
@@ -39,6 +41,23 @@ def reward_terms(cfg, rop_obs_m_per_s, ssi, tq_mean_nm, off_contact_fraction, dr
     r_tq = -cfg.w_torque * max(tq_mean_nm - lim, 0.0) / lim
     r_b = -cfg.w_bounce * off_contact_fraction * d
     return r_rop, r_vib, r_tq, r_b
+
+
+@nb.njit(cache=True, inline="always")
+def cost_terms(cfg, ssi, tq_mean_nm, off_contact_fraction, drilling):  # type: ignore[no-untyped-def]
+    """Indicators (cost_stick_slip, cost_torque, cost_off_bottom) of the constraint channel (CostLimits)."""
+    c_ss = 1.0 if ssi > cfg.cost_ssi_threshold else 0.0
+    c_tq = 1.0 if tq_mean_nm > cfg.torque_limit_nm else 0.0
+    c_ob = 1.0 if (drilling and off_contact_fraction > cfg.cost_off_bottom_fraction) else 0.0
+    return c_ss, c_tq, c_ob
+
+
+@nb.njit(cache=True, inline="always")
+def cost_per_metre(cfg, time_s, metres, wear_used_m, bit_depth_m, worn):  # type: ignore[no-untyped-def]
+    """Drilling cost per metre so far (DrillingEconomics): (C_rig (t + t_trip) + C_bit · wear fraction) / metres."""
+    t_trip = 2.0 * bit_depth_m / cfg.trip_speed_m_per_s if worn else 0.0
+    cost = cfg.rig_rate_usd_per_s * (time_s + t_trip) + cfg.bit_cost_usd * wear_used_m / cfg.max_wear_flat_m
+    return cost / max(metres, 0.01)
 
 
 @nb.njit(cache=True, inline="always")

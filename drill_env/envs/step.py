@@ -23,7 +23,14 @@ import numba as nb
 import numpy as np
 
 from drill_env.envs.observation import MODE_ESTIMATED, MODE_MEASURED, MODE_TRUE, write_observation
-from drill_env.envs.rewards import episode_end, reward_terms, stick_slip_index
+from drill_env.envs.rewards import (
+    MODE_COST_PER_METRE,
+    cost_per_metre,
+    cost_terms,
+    episode_end,
+    reward_terms,
+    stick_slip_index,
+)
 from drill_env.estimation.measurement import rig_measurement
 from drill_env.physics.bitrock import wear_flat_friction
 from drill_env.physics.depth import corrected_md_c, dynamic_elongation_lumped_c, measured_md
@@ -69,6 +76,14 @@ SETTINGS_DTYPE = np.dtype(
         ("wear_coeff", "f8"),  # [m/(N·m)]
         ("wear_critical_speed", "f8"),  # [m/s]
         ("max_wear_flat_m", "f8"),  # [m]
+        # constraint channel (CostLimits) and drilling economics (DrillingEconomics)
+        ("cost_ssi_threshold", "f8"),
+        ("cost_off_bottom_fraction", "f8"),
+        ("reward_mode", "i8"),  # MODE_ROP | MODE_COST_PER_METRE
+        ("rig_rate_usd_per_s", "f8"),
+        ("bit_cost_usd", "f8"),
+        ("trip_speed_m_per_s", "f8"),
+        ("cost_scale_usd_per_m", "f8"),
     ],
     align=True,
 )
@@ -87,6 +102,7 @@ ENV_DTYPE = np.dtype(
         ("conn_duration_s", "f8"),  # [s]
         ("duration_s", "f8"),  # [s] truncation time
         ("eps_pa", "f8"),  # [Pa] ε of the layer at the bit
+        ("wear0_m", "f8"),  # [m] wear-flat length at reset
     ],
     align=True,
 )
@@ -170,6 +186,9 @@ def _write_info(
     tq_mean,
     dh,
     eps_now,
+    r_cpm,
+    costs,
+    cpm,
 ):  # type: ignore[no-untyped-def]
     """Fill the info record ``f`` (drill_env.envs.info.INFO_FIELDS) of one env."""
     hole0 = cfg.hole_depth0_m
@@ -211,6 +230,10 @@ def _write_info(
     f.worn_out, f.torque_trip = flags
     f.n_action_clipped = e.n_clipped
     f.wob_downhole_kn, f.tob_downhole_knm, f.bit_rpm_downhole = dh
+    f.reward_cost_per_metre = r_cpm
+    f.cost_stick_slip, f.cost_torque, f.cost_off_bottom = costs
+    f.cost = costs[0] + costs[1] + costs[2]
+    f.cost_per_metre_usd = cpm
 
 
 @nb.njit(cache=True)
@@ -308,16 +331,24 @@ def finish_step(
             (g.wob_setpoint_n / KN, e.rpm_set), dh, obs_low, obs_high,
         )  # fmt: skip
         # 7. reward and 8. episode end
-        rw = reward_terms(cfg, src[0], ssi, st.tq_mean, st.no_contact, e.phase == PHASE_DRILLING)
-        reward[i] = rw[0] + rw[1] + rw[2] + rw[3]
+        drilling = e.phase == PHASE_DRILLING
+        rw = reward_terms(cfg, src[0], ssi, st.tq_mean, st.no_contact, drilling)
         worn, trip, terminated[i], truncated[i] = episode_end(
             cfg, e.wear_flat_m, st.tq_mean, e.time_s, e.duration_s
         )
+        cpm = cost_per_metre(cfg, e.time_s, depth_true, e.wear_flat_m - e.wear0_m, hole0 + depth_true, worn)
+        r_cpm = 0.0
+        if cfg.reward_mode == MODE_COST_PER_METRE:
+            rw = (0.0, rw[1], rw[2], rw[3])
+            if terminated[i] or truncated[i]:
+                r_cpm = -cpm / cfg.cost_scale_usd_per_m
+        reward[i] = rw[0] + rw[1] + rw[2] + rw[3] + r_cpm
+        costs = cost_terms(cfg, ssi, st.tq_mean, st.no_contact, drilling)
         # 9. info
         eps_now = layer_value(layers[0][i], layers[1][i], depth_true)
         _write_info(
             info[i], cfg, p, e, g, s, st, rw, rop_true, rop_meas, ex, depth_true, md_end, dl_true, ssi,
-            (worn, trip), st.tq_mean, dh, eps_now,
+            (worn, trip), st.tq_mean, dh, eps_now, r_cpm, costs, cpm,
         )  # fmt: skip
 
 
@@ -379,5 +410,5 @@ def reset_outputs(
         eps_now = layer_value(layers[0][i], layers[1][i], depth_true)
         _write_info(
             info[j], cfg, p, e, g, s, st, (0.0, 0.0, 0.0, 0.0), s.v, 0.0, ex, depth_true, e.md_prev_m,
-            dl_true, 0.0, (False, False), t[T_TORQUE], dh, eps_now,
+            dl_true, 0.0, (False, False), t[T_TORQUE], dh, eps_now, 0.0, (0.0, 0.0, 0.0), 0.0,
         )  # fmt: skip

@@ -86,3 +86,51 @@ def test_the_indicator_is_retared_in_slips_at_a_connection() -> None:
 def test_rig_feedback_is_validated() -> None:
     with pytest.raises(ValueError, match="rig_feedback must be one of"):
         DrillingEnv(rig_feedback="perfect")
+
+
+# ---------------------------------------------------------------- constraint channel and drilling economics
+
+
+def test_cost_channel_sums_its_indicators_and_flags_stick_slip() -> None:
+    from drill_env.envs.rewards import COST_TERMS
+
+    env = DrillingEnv(scenario=Scenario(name="hard", duration_s=120.0))
+    env.reset(seed=0)
+    seen = set()
+    for _ in range(120):
+        _, _, te, tr, info = env.step(
+            np.array([1.0, -1.0], dtype=np.float32)
+        )  # high WOB, low RPM: stick-slip
+        parts = [info[f"cost_{k}"] for k in COST_TERMS]
+        assert all(p in (0.0, 1.0) for p in parts) and info["cost"] == sum(parts)
+        assert info["cost_stick_slip"] == float(info["stick_slip_index"] > env.config.costs.stick_slip_index)
+        assert info["cost_torque"] == float(info["torque_over_limit"])
+        seen.update(k for k in COST_TERMS if info[f"cost_{k}"])
+        if te or tr:
+            break
+    assert "stick_slip" in seen
+
+
+def test_cost_per_metre_reward_is_terminal_and_follows_the_drilling_cost_equation() -> None:
+    from drill_env.envs.rewards import REWARD_TERMS
+
+    sc = Scenario(name="short", duration_s=60.0)
+    env = DrillingEnv(scenario=sc, reward_mode="cost_per_metre")
+    env.reset(seed=0)
+    eco = env.config.economics
+    total = 0.0
+    for _ in range(60):
+        _, r, te, tr, info = env.step(ACT)
+        assert r == pytest.approx(sum(info[f"reward_{k}"] for k in REWARD_TERMS), abs=1e-12)
+        assert info["reward_rop"] == 0.0
+        total += r
+        if not (te or tr):
+            assert info["reward_cost_per_metre"] == 0.0
+    assert tr and not te
+    metres = info["bit_depth_true_m"] - env.sim.hole_depth0_m
+    wear_used = (info["wear_flat_mm"] / 1e3) - float(env.sim.env["wear0_m"][0])
+    expect = (eco.rig_day_rate_usd / 86400.0 * 60.0 + eco.bit_cost_usd * wear_used / 8e-3) / metres
+    assert info["cost_per_metre_usd"] == pytest.approx(expect, rel=1e-9)
+    assert info["reward_cost_per_metre"] == pytest.approx(-expect / eco.cost_scale_usd_per_m, rel=1e-9)
+    with pytest.raises(ValueError, match="reward_mode must be one of"):
+        DrillingEnv(reward_mode="profit")
