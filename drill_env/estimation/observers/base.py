@@ -229,10 +229,11 @@ class Observer:
     def step(self, y: object | None) -> np.ndarray:
         """Advance one sample period with ``y`` = [MD̃, ΔL_dyn] (None / NaN = missing); returns a copy of ``x``."""
         y1, y2 = parse_measurement(self.owner, y)
+        has1, has2 = y1 == y1, y2 == y2
         yv, ok = self._y, self._ok
         yv[0], yv[1] = y1, y2
-        ok[0], ok[1] = y1 == y1, y2 == y2
-        if ok[0] or ok[1]:
+        ok[0], ok[1] = has1, has2
+        if has1 or has2:
             if self.track_nis:
                 self.nis, self.nis_dof = self.innovation_nis(yv, ok)
             self.predict_update(yv, ok)

@@ -43,7 +43,7 @@ class _Kinematic(Observer):
         self._signal.reset()
 
     def update(self, y: np.ndarray, ok: np.ndarray) -> None:
-        z = self._signal(y[0], y[1])
+        z = self._signal(y.item(0), y.item(1))  # as Python floats: cheaper arithmetic below
         if z == z:  # no depth sample (y1 missing): the prediction stands
             self.track(z)
 
