@@ -11,7 +11,7 @@ from __future__ import annotations
 
 import csv
 import fnmatch
-from collections.abc import Mapping
+from collections.abc import Iterator, Mapping
 from pathlib import Path
 from typing import Any
 
@@ -20,7 +20,7 @@ import numpy as np
 from drill_env.io._common import find_column
 from drill_env.io.log import DrillingLog, LogFormatError, MappingError
 from drill_env.io.mapping import LogMapping, list_mappings, load_mapping, mappings_dir
-from drill_env.io.quality import NullSpec, RawChannel, assemble_log
+from drill_env.io.quality import NullSpec, RawChannel, assemble_log, parse_cells
 
 
 def find_shipped_mapping(path: str | Path) -> LogMapping | None:
@@ -38,49 +38,60 @@ def find_shipped_mapping(path: str | Path) -> LogMapping | None:
     return None
 
 
-def _read_rows(path: Path, m: LogMapping) -> tuple[list[str], list[list[str]], int, int]:
+#: Rows parsed per block by the streaming reader (memory grows with the kept columns, not with the file).
+CHUNK_ROWS = 65_536
+
+
+class _Columns:
+    """The mapped columns of a delimited file, read block by block: time cells as text, channels parsed."""
+
+    def __init__(self, need: list[int], tcol: int, width: int, nulls: NullSpec) -> None:
+        self.need, self.tcol, self.width, self.nulls = need, tcol, width, nulls
+        self.time: list[str] = []
+        self._parsed: dict[int, list[tuple[np.ndarray, np.ndarray]]] = {j: [] for j in need}
+        self.n_rows = self.ragged = 0
+
+    def add(self, block: list[list[str]]) -> None:
+        if not block:
+            return
+        w = self.width
+        if set(map(len, block)) != {w}:  # rows with too few fields are padded, extra fields ignored
+            self.ragged += sum(1 for r in block if len(r) != w)
+            block = [(r + [""] * w)[:w] if len(r) != w else r for r in block]
+        fields = list(zip(*block))
+        self.time.extend(fields[self.tcol])
+        for j in self.need:
+            self._parsed[j].append(parse_cells(np.array(fields[j], dtype=str), self.nulls))
+        self.n_rows += len(block)
+
+    def column(self, j: int) -> tuple[np.ndarray, np.ndarray]:
+        parts = self._parsed[j]
+        return np.concatenate([p[0] for p in parts]), np.concatenate([p[1] for p in parts])
+
+
+def _rows(reader: Any, spec: Any, blank: list[int]) -> Iterator[list[str]]:
+    comment = spec.comment
+    for row in reader:
+        if not row or not "".join(row).strip():
+            blank[0] += 1
+            continue
+        if comment and row[0].lstrip().startswith(comment):
+            continue
+        yield row
+
+
+def _header(first: list[str] | None, path: Path, m: LogMapping) -> tuple[list[str], list[list[str]]]:
+    """Column names and the data rows already consumed (the first row of a header-less file)."""
     spec = m.csv
-    try:
-        fh = open(path, newline="", encoding=spec.encoding)
-    except OSError as exc:
-        raise LogFormatError(f"{path}: cannot be read: {exc}") from None
-    with fh:
-        for _ in range(spec.skip_rows):
-            if not fh.readline():
-                break
-        reader = csv.reader(fh, delimiter=spec.delimiter)
-        rows: list[list[str]] = []
-        blank = 0
-        try:
-            for row in reader:
-                if not row or all(not c.strip() for c in row):
-                    blank += 1
-                    continue
-                if spec.comment and row[0].lstrip().startswith(spec.comment):
-                    continue
-                rows.append(row)
-        except (csv.Error, UnicodeDecodeError) as exc:
-            raise LogFormatError(f"{path}: not a readable delimited text file: {exc}") from None
     if spec.header:
-        if not rows:
+        if first is None:
             raise LogFormatError(f"{path}: empty file (no header row)")
-        header = [h.strip() for h in rows[0]]
-        rows = rows[1:]
-        if spec.columns is not None:
-            header = list(spec.columns)
-    elif spec.columns is not None:
-        header = list(spec.columns)
-    else:  # header-less without names: fields are referred to by 0-based index, named "0", "1", ...
-        header = [str(j) for j in range(len(rows[0]))] if rows else []
-    if not rows:
+        header = [h.strip() for h in first]
+        return (list(spec.columns) if spec.columns is not None else header), []
+    if first is None:
         raise LogFormatError(f"{path}: no data rows")
-    width = len(header)
-    ragged = 0
-    for i, r in enumerate(rows):
-        if len(r) != width:
-            ragged += 1
-            rows[i] = (r + [""] * width)[:width]
-    return header, rows, ragged, blank
+    header = list(spec.columns) if spec.columns is not None else [str(j) for j in range(len(first))]
+    return header, [first]
 
 
 def _aux_path(data_path: Path, m: LogMapping) -> tuple[Path, str]:
@@ -154,27 +165,55 @@ def load_csv(
         m = load_mapping(mapping)
     if m.time is None or m.time.column is None:
         raise MappingError(f"mapping {m.path}: [time] column is required for CSV files")
-    header, rows, ragged, blank = _read_rows(p, m)
+    spec = m.csv
     where = f"mapping {m.path}"
-    cols = list(zip(*rows))
-    notes = [f"{blank} blank lines skipped"] if blank else []
-    tcol = find_column(header, m.time.column, where=f"{where}: [time] in {src}")
+    nulls = m.nulls if m.nulls is not None else NullSpec()
+    try:
+        fh = open(p, newline="", encoding=spec.encoding)
+    except OSError as exc:
+        raise LogFormatError(f"{p}: cannot be read: {exc}") from None
+    blank = [0]
+    with fh:
+        try:
+            for _ in range(spec.skip_rows):
+                if not fh.readline():
+                    break
+            rows = _rows(csv.reader(fh, delimiter=spec.delimiter), spec, blank)
+            header, pending = _header(next(rows, None), p, m)
+            tcol = find_column(header, m.time.column, where=f"{where}: [time] in {src}")
+            chans: list[tuple[str, int, str, float, bool]] = []
+            for name, cs in list(m.channels.items()) + list(m.extra.items()):
+                is_extra = name in m.extra
+                key = f"[{'extra' if is_extra else 'channels'}.{name}]"
+                unit = cs.unit if cs.unit is not None else ("" if name == "rig_state" else None)
+                if unit is None:
+                    raise MappingError(f"{where}: {key} needs `unit` for CSV files")
+                j = find_column(header, cs.column, where=f"{where}: {key} in {src}")
+                chans.append((name, j, unit, cs.scale, is_extra))
+            cols = _Columns(sorted({c[1] for c in chans}), tcol, len(header), nulls)
+            block = pending
+            for row in rows:
+                block.append(row)
+                if len(block) == CHUNK_ROWS:
+                    cols.add(block)
+                    block = []
+            cols.add(block)
+        except (csv.Error, UnicodeDecodeError) as exc:
+            raise LogFormatError(f"{path}: not a readable delimited text file: {exc}") from None
+    if cols.n_rows == 0:
+        raise LogFormatError(f"{p}: no data rows")
+    notes = [f"{blank[0]} blank lines skipped"] if blank[0] else []
     raw: list[RawChannel] = []
     used = {tcol}
     by_col: dict[int, list[str]] = {}
-    for name, spec in list(m.channels.items()) + list(m.extra.items()):
-        is_extra = name in m.extra
-        key = f"[{'extra' if is_extra else 'channels'}.{name}]"
-        unit = spec.unit if spec.unit is not None else ("" if name == "rig_state" else None)
-        if unit is None:
-            raise MappingError(f"{where}: {key} needs `unit` for CSV files")
-        j = find_column(header, spec.column, where=f"{where}: {key} in {src}")
+    for name, j, unit, scale, is_extra in chans:
         used.add(j)
         by_col.setdefault(j, []).append(name)
-        raw.append(RawChannel(name, header[j], unit, np.array(cols[j], dtype=object), spec.scale, is_extra))
+        v, reason = cols.column(j)
+        raw.append(RawChannel(name, header[j], unit, v, scale, is_extra, parsed=(v, reason)))
     rig_codes = m.rig_state.codes
     if m.rig_state.file is not None:
-        codes, aux = _read_aux_codes(p, m, len(rows))
+        codes, aux = _read_aux_codes(p, m, cols.n_rows)
         raw.append(RawChannel("rig_state", Path(aux.split(" (")[0]).name, "", codes))
         notes.append(f"rig-state codes from {aux}")
     for j, names in by_col.items():
@@ -185,13 +224,13 @@ def load_csv(
         notes.append(f"unmapped columns: {', '.join(unmapped)}")
     return assemble_log(
         source=src,
-        time_cells=np.array(cols[tcol], dtype=object),
+        time_cells=np.array(cols.time, dtype=str),
         time_format=m.time.format,
         time_unit=m.time.unit,
         channels=raw,
-        nulls=m.nulls if m.nulls is not None else NullSpec(),
+        nulls=nulls,
         options=m.quality,
         rig_codes=rig_codes if any(r.channel == "rig_state" for r in raw) else None,
         notes=notes,
-        n_ragged_rows=ragged,
+        n_ragged_rows=cols.ragged,
     )

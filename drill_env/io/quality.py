@@ -171,6 +171,8 @@ class RawChannel:
         scale: multiplier from the mapping, applied before unit conversion.
         extra: a non-canonical channel (converted to SI base units, no range or unit check).
         nulls: per-channel null markers overriding the file's (WITSML per-curve ``nullValue``).
+        parsed: ``(values, reason)`` of :func:`parse_cells` already computed by a streaming reader (the cells
+            are then not kept; ``cells`` holds the values).
     """
 
     channel: str
@@ -180,6 +182,7 @@ class RawChannel:
     scale: float = 1.0
     extra: bool = False
     nulls: NullSpec | None = None
+    parsed: tuple[np.ndarray, np.ndarray] | None = None
 
 
 def parse_cells(cells: Any, nulls: NullSpec) -> tuple[np.ndarray, np.ndarray]:
@@ -220,8 +223,10 @@ def _clean_channel(
     options: QualityOptions,
     rig_codes: str | None,
 ) -> tuple[np.ndarray, str, ChannelQuality, np.ndarray | None]:
-    cells = np.asarray(raw.cells)
-    v, reason = parse_cells(cells[rows], raw.nulls or file_nulls)
+    if raw.parsed is not None:
+        v, reason = raw.parsed[0][rows], raw.parsed[1][rows]  # fancy indexing: copies
+    else:
+        v, reason = parse_cells(np.asarray(raw.cells)[rows], raw.nulls or file_nulls)
     warnings: tuple[str, ...] = ()
     raw_codes: np.ndarray | None = None
     rng = (-math.inf, math.inf)

@@ -36,14 +36,19 @@ def _cell(v: Any) -> str:
     return str(v)
 
 
+#: Rows formatted per block (memory of the writer stays proportional to the block, not to the log).
+BLOCK_ROWS = 65_536
+
+
 def write_columns(path: Path, cols: Mapping[str, np.ndarray]) -> None:
-    """Equal-length columns to CSV, one row per index; NaN is an empty cell."""
-    body = np.column_stack([_cells(np.asarray(v)) for v in cols.values()])
+    """Equal-length columns to CSV, one row per index; NaN is an empty cell. Written block by block."""
+    arrays = [np.asarray(v) for v in cols.values()]
+    n = arrays[0].shape[0] if arrays else 0
     with open(path, "w", encoding="utf-8", newline="") as fh:
         w = csv.writer(fh, lineterminator="\n")
         w.writerow(list(cols))
-        if body.size:
-            w.writerows(body.tolist())
+        for a in range(0, n, BLOCK_ROWS):
+            w.writerows(zip(*(_cells(v[a : a + BLOCK_ROWS]).tolist() for v in arrays)))
 
 
 def write_rows(path: Path, names: Sequence[str], rows: Sequence[Mapping[str, Any]]) -> None:
