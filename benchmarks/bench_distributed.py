@@ -67,7 +67,7 @@ def _models(case: str, element_length_m: float = 30.0):  # type: ignore[no-untyp
     return build_distributed(s, wellbore=Wellbore(friction_cased=0.25, friction_open=0.25), config=cfg)
 
 
-def distributed_rate(case: str, b: int, n_steps: int, repeats: int) -> tuple[float, int]:
+def _distributed_runner(case: str, b: int):  # type: ignore[no-untyped-def]
     m = _models(case)
     models = [m] * b
     params, grid = stack_models(models)
@@ -78,15 +78,16 @@ def distributed_rate(case: str, b: int, n_steps: int, repeats: int) -> tuple[flo
     kw = dict(rock_energy_pa=np.full(b, EPS), top_speed_m_per_s=np.full(b, V0),
               rotary_speed_rad_per_s=np.full(b, OM0), dt_s=DT)  # fmt: skip
     step_batch_distributed(st, params, grid, n_steps=2000, **kw)  # compile and settle
-    times = []
-    for _ in range(repeats):
+
+    def run(n_steps: int) -> float:
         t0 = time.perf_counter()
         step_batch_distributed(st, params, grid, n_steps=n_steps, **kw)
-        times.append(time.perf_counter() - t0)
-    return b * n_steps * m.n_elements / statistics.median(times), m.n_elements
+        return time.perf_counter() - t0
+
+    return run, m.n_elements
 
 
-def lumped_rate(b: int, n_steps: int, repeats: int) -> float:
+def _lumped_runner(b: int):  # type: ignore[no-untyped-def]
     row = pack_params(paper_table2())
     st = LumpedState.zeros(b)
     for i in range(b):
@@ -96,28 +97,37 @@ def lumped_rate(b: int, n_steps: int, repeats: int) -> float:
     kw = dict(rock_energy_pa=np.full(b, 110e6), top_speed_m_per_s=np.full(b, 0.01),
               rotary_speed_rad_per_s=np.full(b, 10.0), dt_s=1e-3)  # fmt: skip
     step_batch(st, params, n_steps=20_000, **kw)
-    times = []
-    for _ in range(repeats):
+
+    def run(n_steps: int) -> float:
         t0 = time.perf_counter()
         step_batch(st, params, n_steps=n_steps, **kw)
-        times.append(time.perf_counter() - t0)
-    return b * n_steps / statistics.median(times)
+        return time.perf_counter() - t0
+
+    return run
 
 
 def speed(quick: bool) -> None:
-    n1, n64, rep = (5_000, 500, 3) if quick else (50_000, 2_000, 5)
-    lum1 = lumped_rate(1, 20 * n1, rep)
-    lum64 = lumped_rate(64, 20 * n64, rep)
+    """Lumped and distributed timings interleaved repeat by repeat, so machine noise hits both alike; medians of
+    the rates and of the per-repeat ratios."""
+    n1, n64, rep = (5_000, 500, 3) if quick else (50_000, 2_000, 7)
     print(f"{'kernel':<44} {'B':>3} {'M element-substeps/s':>21} {'vs lumped':>10} {'x real time':>12}")
-    for name, val, rt in (("lumped (Table 2, dt 1 ms)", (lum1, lum64), 1e-3),):
-        for b, r in zip((1, 64), val, strict=True):
-            print(f"{name:<44} {b:>3} {r / 1e6:>21.1f} {1.0:>10.2f} {r * rt / b:>12.0f}")
-    for case in ("vertical", "jwell"):
-        for b, n in ((1, n1), (64, n64)):
-            r, ne = distributed_rate(case, b, n, rep)
-            lum = lum1 if b == 1 else lum64
+    for b, n in ((1, n1), (64, n64)):
+        lum = _lumped_runner(b)
+        runners = {case: _distributed_runner(case, b) for case in ("vertical", "jwell")}
+        rates: dict[str, list[float]] = {"lumped": [], "vertical": [], "jwell": []}
+        for _ in range(rep):
+            rates["lumped"].append(b * 20 * n / lum(20 * n))
+            for case, (run, ne) in runners.items():
+                rates[case].append(b * n * ne / run(n))
+        lr = statistics.median(rates["lumped"])
+        print(
+            f"{'lumped (Table 2, dt 1 ms)':<44} {b:>3} {lr / 1e6:>21.1f} {1.0:>10.2f} {lr * 1e-3 / b:>12.0f}"
+        )
+        for case, (_, ne) in runners.items():
+            r = statistics.median(rates[case])
+            ratio = statistics.median([x / y for x, y in zip(rates[case], rates["lumped"], strict=True)])
             label = f"distributed {case} ({ne} el., dt 2 ms)"
-            print(f"{label:<44} {b:>3} {r / 1e6:>21.1f} {r / lum:>10.2f} {r / ne * DT / b:>12.0f}")
+            print(f"{label:<44} {b:>3} {r / 1e6:>21.1f} {ratio:>10.2f} {r / ne * DT / b:>12.0f}")
 
 
 def tables() -> None:
