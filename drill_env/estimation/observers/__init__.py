@@ -7,7 +7,13 @@ RTS smoother as the offline upper bound. Build them by name with :func:`make_obs
 lists the names.
 """
 
-from drill_env.estimation.observers.base import Observer, ObserverLike, parse_measurement
+from drill_env.estimation.observers.base import (
+    Observer,
+    ObserverLike,
+    check_int,
+    check_real,
+    parse_measurement,
+)
 from drill_env.estimation.observers.kinematic import (
     AlphaBetaTracker,
     MovingAverage,
@@ -39,6 +45,8 @@ __all__ = [
     "SavitzkyGolay",
     "SteadyStateKF",
     "UnscentedKF",
+    "check_int",
+    "check_real",
     "make_observer",
     "parse_measurement",
 ]
