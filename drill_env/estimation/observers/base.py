@@ -33,12 +33,14 @@ observer whose best estimate needs the whole record, the RTS smoother, whose ``s
 
 Writing an observer with the base class
 ---------------------------------------
-Subclass :class:`Observer`, set ``_x0`` (and ``_P0`` if there is a covariance) in the constructor after
-``super().__init__(dt_s, track_nis=...)``, end the constructor with ``self.reset()``, and write
+Subclass :class:`Observer`; in the constructor call ``super().__init__(dt_s, track_nis=...)``, set ``_x0``
+(default zeros, one per ``state_fields``) and ``_P0`` (default None: no covariance), check your parameters, and
+end with ``self.reset()``. Then write
 
-* ``predict()`` — one sample period without a measurement (the time update);
+* ``predict()`` — one sample period without a measurement (the time update), on ``self._x`` / ``self._P``;
 * ``update(y, ok)`` — correct the predicted state with the sample: ``y`` a float array (2,), NaN where a
-  channel is missing, ``ok`` the (2,) bool mask of the channels present (at least one).
+  channel is missing, ``ok`` the (2,) bool mask of the channels present (at least one). Both arrays are
+  buffers reused at the next step: copy what you keep.
 
 The template :meth:`Observer.step` parses y, calls ``predict()`` alone for a missing sample and
 ``predict_update(y, ok)`` (= ``predict()`` then ``update(y, ok)``) otherwise, keeps ``nis`` and returns the
