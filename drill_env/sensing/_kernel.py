@@ -24,8 +24,9 @@ import numpy as np
 from numba import njit
 
 # columns of the float parameter table fpar[C, N_FPAR]
-F_NOISE, F_BIAS, F_DRIFT, F_QUANTUM, F_P_DROP, F_P_HOLD, F_P_START, F_LOG_CONT, F_LOWER, F_UPPER = range(10)
-N_FPAR = 10
+(F_NOISE, F_BIAS, F_DRIFT, F_QUANTUM, F_P_DROP, F_P_HOLD, F_P_START, F_LOG_CONT, F_LOWER, F_UPPER,
+ F_HYST) = range(11)  # fmt: skip
+N_FPAR = 11
 # columns of the int parameter table ipar[C, N_IPAR]
 I_DELAY, I_PERIOD, I_KNOT, I_HOLD_BETWEEN, I_HAS_NOISE, I_HAS_DRIFT, I_HAS_EVENT, I_SURFACE = range(8)
 N_IPAR = 8
@@ -98,6 +99,7 @@ class SensorArrays(NamedTuple):
     reg: np.ndarray  # (B, C) last reported value
     gap: np.ndarray  # (B, C)
     buf: np.ndarray  # (B, C, D)
+    play: np.ndarray  # (B, C) position of the backlash element (hysteresis)
 
 
 @njit(cache=True)
@@ -161,7 +163,13 @@ def sense_sample(sa, b, s, true_row, out_row):  # type: ignore[no-untyped-def]
         has_drift = ipar[c, I_HAS_DRIFT] != 0
         has_event = ipar[c, I_HAS_EVENT] != 0
         logger = ipar[c, I_SURFACE] != 0
-        if per == 1 and dly == 0 and not (has_drift or has_event or (logger and sa.logger_gaps)):
+        hyst = fpar[c, F_HYST]
+        if (
+            per == 1
+            and dly == 0
+            and hyst == 0.0
+            and not (has_drift or has_event or (logger and sa.logger_gaps))
+        ):
             x = true_row[c] + bias
             if has_noise:
                 x += sig * z[b, sa.cz[b, c]]
@@ -181,6 +189,10 @@ def sense_sample(sa, b, s, true_row, out_row):  # type: ignore[no-untyped-def]
             sa.buf[b, c, slot] = true_row[c]
         else:
             tv = true_row[c]
+        if hyst > 0.0:  # backlash: the element moves only when the value leaves the band around it
+            pl = min(max(sa.play[b, c], tv - 0.5 * hyst), tv + 0.5 * hyst)
+            sa.play[b, c] = pl
+            tv = pl
         reading = g % per == 0
         n_knot = ipar[c, I_KNOT]
         knot_phase = g % n_knot

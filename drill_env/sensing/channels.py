@@ -109,6 +109,8 @@ class ChannelSpec:
     burst_prob_per_s: float = 0.0  # [-] probability per second that a gap starts
     burst_mean_s: float = 0.0  # [s] mean gap length (geometric in base samples, at least one sample)
     hold_prob: float = 0.0  # [-] probability that a reading repeats the last reported value
+    hysteresis: float = 0.0  # [unit] width of a backlash band (e.g. a deadline anchor's sheave friction): the
+    # sensed element follows the true value only once it has moved by half the band in the new direction
     delay_s: float = 0.0  # [s] transport/telemetry delay, a whole number of base samples
     sample_period_s: float | None = None  # [s] reading period; None = every base sample
     between_updates: str = "nan"  # what a slow channel reports between readings: "nan" or "hold"
@@ -129,6 +131,7 @@ class ChannelSpec:
         non_negative(o, "quantum", self.quantum, u)
         check_range(o, "dropout_prob", self.dropout_prob, 0.0, 1.0)
         check_range(o, "hold_prob", self.hold_prob, 0.0, 1.0)
+        non_negative(o, "hysteresis", self.hysteresis, u)
         if self.dropout_prob + self.hold_prob > 1.0:
             raise ValueError(
                 f"{o}.dropout_prob + hold_prob must be in [0, 1] (exclusive outcomes of a reading), "
@@ -172,6 +175,7 @@ class ChannelSpec:
             and self.bias == 0.0
             and self.bias_std == 0.0
             and self.drift_std_per_sqrt_s == 0.0
+            and self.hysteresis == 0.0
             and self.quantum == 0.0
             and self.dropout_prob == 0.0
             and self.burst_prob_per_s == 0.0

@@ -26,6 +26,7 @@ import numpy as np
 from drill_env.sensing._kernel import (
     F_BIAS,
     F_DRIFT,
+    F_HYST,
     F_LOG_CONT,
     F_LOWER,
     F_NOISE,
@@ -62,6 +63,7 @@ _STATE_KEYS = (
     "logger_gap_remaining",
     "delay_buffer",
     "ready",
+    "hysteresis_play",
 )
 
 
@@ -100,6 +102,7 @@ def pack_channel_tables(config: SensorConfig) -> tuple[np.ndarray, np.ndarray]:
         fpar[c, F_LOG_CONT] = _log_continue(spec.burst_mean_s, dt)
         fpar[c, F_LOWER] = spec.lower
         fpar[c, F_UPPER] = spec.upper
+        fpar[c, F_HYST] = spec.hysteresis
         ipar[c, I_DELAY] = config.delay_samples(spec)
         ipar[c, I_PERIOD] = per
         ipar[c, I_KNOT] = n_knot
@@ -146,6 +149,7 @@ class SensorBank:
         self._gap = np.zeros((b, n_c), dtype=np.int64)
         self._lg_gap = np.zeros(b, dtype=np.int64)
         self._buf = np.zeros((b, n_c, d_max))
+        self._play = np.zeros((b, n_c))
         self._ready = np.zeros(b, dtype=bool)
         self._pending = 0  # samples of an open begin()
         self._rngs: list[np.random.Generator | None] = [None] * b
@@ -253,6 +257,7 @@ class SensorBank:
             self._gap[b] = 0
             self._lg_gap[b] = 0
             self._buf[b] = init[j][:, None]
+            self._play[b] = init[j]
             x = init[j] + fp[:, F_BIAS] + self._offset[b]
             q = fp[:, F_QUANTUM]
             inv_q = np.divide(1.0, q, out=np.zeros_like(q), where=q > 0.0)
@@ -323,7 +328,7 @@ class SensorBank:
         begin_step(self._k, s, self._ipar, self._lg_p, self._lg_log_cont, u, self._lg_gap, cz, cu, lmask)
         sa = SensorArrays(
             self._fpar, self._ipar, z, u, cz, cu, lmask, bool(self._has_logger), self._k, self._scale,
-            self._drift_prev, self._drift_next, self._offset, self._reg, self._gap, self._buf,
+            self._drift_prev, self._drift_next, self._offset, self._reg, self._gap, self._buf, self._play,
         )  # fmt: skip
         self._pending = s
         return sa, (nz, nu, cz.copy(), cu.copy())
@@ -362,7 +367,7 @@ class SensorBank:
         """Copy of the state as a dict of arrays (and the generators' states when ``include_rng``)."""
         arrays = (
             self._k, self._scale, self._drift_prev, self._drift_next, self._offset, self._reg, self._gap,
-            self._lg_gap, self._buf, self._ready,
+            self._lg_gap, self._buf, self._ready, self._play,
         )  # fmt: skip
         d: dict[str, Any] = {key: a.copy() for key, a in zip(_STATE_KEYS, arrays)}
         if include_rng:
@@ -413,6 +418,7 @@ class SensorBank:
         self._gap[:] = state["gap_remaining"]
         self._lg_gap[:] = state["logger_gap_remaining"]
         self._buf[:] = state["delay_buffer"]
+        self._play[:] = state["hysteresis_play"]
         self._ready[:] = ready
         if rs is not None:
             for i, st in enumerate(rs):
