@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import time
 from collections.abc import Mapping
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
@@ -70,6 +70,7 @@ class ReplayResult:
         summary: the content of ``summary.json``.
         segments: the rows of ``segments.csv`` as dicts.
         log: the log as read.
+        columns: the columns of ``replay.csv`` as arrays (SI except the ``_m_per_h`` ones).
     """
 
     out_dir: Path
@@ -77,6 +78,7 @@ class ReplayResult:
     summary: dict[str, Any]
     segments: tuple[Mapping[str, Any], ...]
     log: DrillingLog
+    columns: Mapping[str, np.ndarray] = field(default_factory=dict)
 
 
 def replay_log(
@@ -279,7 +281,7 @@ def replay_log(
             f"{empty} (outputs written to {out}; allow_empty=True / --allow-empty accepts an empty replay)",
             summary,
         )
-    return ReplayResult(out, dict(files), summary, tuple(rows), log)
+    return ReplayResult(out, dict(files), summary, tuple(rows), log, cols)
 
 
 def replay(
