@@ -101,6 +101,13 @@ def _settings(cfg: DrillingEnvConfig, dl_static_m: float, sensor_dt_s: float) ->
     s["bit_cost_usd"] = eco.bit_cost_usd
     s["trip_speed_m_per_s"] = eco.trip_speed_m_per_h / M_PER_H
     s["cost_scale_usd_per_m"] = eco.cost_scale_usd_per_m
+    if cfg.heave is not None:
+        hv = cfg.heave
+        s["heave_amplitude_m"], s["heave_omega"] = hv.amplitude_m, hv.omega_rad_per_s
+        s["heave_gain"], s["heave_phase_error"] = (
+            1.0 - hv.compensation_residual,
+            hv.compensation_phase_error_rad,
+        )
     return s
 
 
@@ -122,6 +129,12 @@ class BatchDrillingSim:
         self.ad_sensed = cfg.rig_feedback == "sensed"
         self.td_sensed = self.ad_sensed and cfg.sensors.sample_period_s <= TD_SENSED_MAX_PERIOD_S
         self.meas_buf = np.zeros((n_envs, cfg.samples_per_step, self.bank.n_channels))
+        hv = cfg.heave
+        self._heave = (
+            (0.0, 0.0, self.bank.sample_period_s)
+            if hv is None
+            else (hv.amplitude_m, hv.omega_rad_per_s, self.bank.sample_period_s)
+        )
         self.n_ch = self.bank.n_channels
         names = self.bank.channel_names
         if names[:4] != SURFACE_CHANNEL_NAMES or (len(names) > 4 and names[4:] != DOWNHOLE_CHANNEL_NAMES):
@@ -205,6 +218,7 @@ class BatchDrillingSim:
         it for the formation, the disturbances and the sensor noise."""
         cfg = self.config
         sc = get_scenario(scenario)
+        cfg.check_scenario(sc)
         ids = np.asarray(env_ids, dtype=np.int64)
         sensor_rngs = []
         noise_scale = np.ones(ids.size)
@@ -216,6 +230,9 @@ class BatchDrillingSim:
             if form is None:
                 form = Formation.random(rng_form, n_layers=(2, min(6, MAX_LAYERS)))
             wear0 = sc.initial_wear_flat_m
+            self.env[i]["heave_phase"] = (
+                0.0 if cfg.heave is None else float(rng_dist.uniform(0.0, 2.0 * math.pi))
+            )
             if sc.randomize:
                 wear0 *= float(rng_dist.uniform(0.8, 2.0))
                 noise_scale[j] = float(rng_dist.uniform(0.5, 2.0))
@@ -252,11 +269,13 @@ class BatchDrillingSim:
             e["time_s"] = 0.0
             e["x0_m"] = self.state.x[i]
             e["block0_m"] = self.state.u_top[i]
-            e["md_prev_m"] = self.hole_depth0_m - self.dl_static_m
+            e["md_prev_m"] = e["md_raw_prev_m"] = self.hole_depth0_m - self.dl_static_m
             e["n_clipped"] = 0
             e["phase"] = _step.PHASE_DRILLING
         true0 = np.empty((ids.size, loop.N_TRUE))
         loop.true_now(self.params, self.state.rec, self.rig_state, ids, true0)
+        if cfg.heave is not None:  # the block-position sensor moves with the vessel (drill_env.rig.heave)
+            true0[:, loop.T_BLOCK] += cfg.heave.amplitude_m * np.sin(self.env["heave_phase"][ids])
         self.estimator.reset(ids, self.est)
         init_true = true0[:, : self.n_ch]
         self.bank.reset(sensor_rngs, init_true, env_ids=ids, noise_scale=noise_scale)
@@ -298,7 +317,7 @@ class BatchDrillingSim:
         loop.control_step(
             self.params, self.rig, self.rig_state, st.rec, st.surf, self.env["eps_pa"], cfg.dt_phys_s, self.substeps,
             self.samples, cfg.rig.top_drive.speed_rate_limit_rad_per_s2, self.true_buf, self.stats, sensors,
-            self.meas_buf, self.ad_sensed, self.td_sensed,
+            self.meas_buf, self.ad_sensed, self.td_sensed, self._heave, self.env["time_s"], self.env["heave_phase"],
         )  # fmt: skip
         self.bank.end(sensors, counts)
         meas = self.meas_buf

@@ -9,8 +9,10 @@ from typing import Any
 from drill_env.params import DrillString, LumpedModel, paper_table2, reference_rgd_string
 from drill_env.params._validate import check_range, non_negative, positive
 from drill_env.physics.formation import Formation
+from drill_env.rig.heave import HeaveParams
 from drill_env.rig.params import RigParams
-from drill_env.sensing import SensorConfig
+from drill_env.sensing import HOOKLOAD, SensorConfig
+from drill_env.sensing.channels import rig_downhole_channels
 
 OBSERVATION_MODES = ("estimated", "measured", "true")
 RIG_FEEDBACK_MODES = ("sensed", "true")
@@ -127,6 +129,36 @@ SCENARIOS: dict[str, Scenario] = {
     "connections": Scenario(name="connections", connection_interval_s=600.0),
     "hard_rock": Scenario(name="hard_rock", formation=Formation.uniform(110e6, 0.65)),
     "soft_rock": Scenario(name="soft_rock", formation=Formation.uniform(30e6, 0.55)),
+    # scenarios where estimation is hard: the default formation with the rig changes of ESTIMATION_PRESETS
+    "rig_1hz": Scenario(name="rig_1hz"),
+    "heave": Scenario(name="heave"),
+    "hookload_drift": Scenario(name="hookload_drift"),
+    "telemetry": Scenario(name="telemetry"),
+}
+
+
+def _telemetry_sensors() -> SensorConfig:
+    """The paper's surface sensors and a mud-pulse downhole sub: a frame every 5 s, 10 s late, 5 % frames lost
+    and outages (pumps off, noise) of 30 s on average about every 5 min."""
+    sub = rig_downhole_channels(sample_period_s=5.0, delay_s=10.0)
+    sub = tuple(replace(c, dropout_prob=0.05, burst_prob_per_s=3e-3, burst_mean_s=30.0) for c in sub)
+    return replace(SensorConfig.paper(include_downhole=True), downhole=sub)
+
+
+# The config fields each estimation scenario sets (DrillingEnvConfig.for_scenario; gym.make(id, scenario=name)):
+# * rig_1hz: the rig's sensors logged at 1 Hz, as most rig data is (quantisation, drift, offsets, dropouts);
+# * heave: a floater's heave of ±1.5 m at 12 s seen by the block-position sensor, compensated to 10 % with a
+#   0.1 rad phase error (drill_env.rig.heave); the bit does not move with it;
+# * hookload_drift: hook-load calibration drift (0.5 kN/√s, ~2 t over the episode) and 3 t of deadline-anchor
+#   hysteresis, on the paper's sensors;
+# * telemetry: a downhole sub over mud-pulse telemetry (late, slow, with gaps) beside the paper's surface sensors.
+ESTIMATION_PRESETS: dict[str, dict[str, object]] = {
+    "rig_1hz": {"sensors": SensorConfig.rig_1hz()},
+    "heave": {"heave": HeaveParams()},
+    "hookload_drift": {
+        "sensors": SensorConfig.paper().with_channel(HOOKLOAD, drift_std_per_sqrt_s=500.0, hysteresis=30e3)
+    },
+    "telemetry": {"sensors": _telemetry_sensors()},
 }
 
 
@@ -163,6 +195,7 @@ class DrillingEnvConfig:
             slips at each connection), and the top-drive loop acts on the sensed speed (when the sensors sample at
             ≥ 20 Hz; a slower suite is a data logger, not what a drive's speed loop reads, so the drive keeps its
             own encoder); ``"true"``: both act on the true values (ablation).
+        heave: vessel heave of a floating rig (:class:`~drill_env.rig.heave.HeaveParams`); None: a fixed rig.
         reward_mode: ``"rop"`` (default: estimated ROP and the penalty terms) or ``"cost_per_metre"`` (the
             drilling-cost equation of :class:`DrillingEconomics` as a terminal reward, ``reward_cost_per_metre``,
             replacing ``reward_rop``; the penalty terms stay).
@@ -189,6 +222,7 @@ class DrillingEnvConfig:
     kf_r: tuple[float, float] | None = None
     estimator: Any = "kf_paper"
     rig_feedback: str = "sensed"
+    heave: HeaveParams | None = None
     reward_mode: str = "rop"
     economics: DrillingEconomics = field(default_factory=DrillingEconomics)
     costs: CostLimits = field(default_factory=CostLimits)
@@ -244,3 +278,22 @@ class DrillingEnvConfig:
 
     def with_(self, **changes: object) -> DrillingEnvConfig:
         return replace(self, **changes)  # type: ignore[arg-type]
+
+    @classmethod
+    def for_scenario(cls, name: str, **changes: object) -> DrillingEnvConfig:
+        """The config of a named scenario: ``scenario=name`` plus the rig changes an estimation scenario needs
+        (:data:`ESTIMATION_PRESETS`); ``changes`` override them."""
+        get_scenario(name)
+        return cls(**{"scenario": name, **ESTIMATION_PRESETS.get(name, {}), **changes})  # type: ignore[arg-type]
+
+    def check_scenario(self, scenario: str | Scenario) -> None:
+        """Raise if ``scenario`` is an estimation scenario whose rig changes this config lacks (they are fixed
+        when the env is built: create it with that scenario instead of switching at reset)."""
+        name = scenario.name if isinstance(scenario, Scenario) else scenario
+        for field_name, value in ESTIMATION_PRESETS.get(name, {}).items():
+            if getattr(self, field_name) != value:
+                raise ValueError(
+                    f"scenario {name!r} needs DrillingEnvConfig.{field_name} = its preset; create the env with "
+                    f"scenario={name!r} (gym.make(id, scenario={name!r}) or DrillingEnvConfig.for_scenario) "
+                    "instead of switching to it at reset"
+                )

@@ -40,6 +40,8 @@ INFO_FIELDS: tuple[tuple[str, str, str, str], ...] = (
     ("bit_depth_true_m", "f8", "m", "true bit depth"),
     ("md_measured_m", "f8", "m", "measured depth (tally + block travel)"),
     ("md_corrected_m", "f8", "m", "elongation-corrected depth (paper eq. 24)"),
+    ("md_raw_m", "f8", "m", "measured depth before heave compensation (= md_measured_m on a fixed rig)"),
+    ("rop_raw_m_per_h", "f8", "m/h", "raw ROP from the uncompensated measured depth"),
     ("md_error_uncorrected_m", "f8", "m", "measured minus true depth"),
     ("md_error_corrected_m", "f8", "m", "corrected minus true depth"),
     ("dl_dyn_true_m", "f8", "m", "true dynamic elongation"),

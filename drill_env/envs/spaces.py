@@ -16,7 +16,7 @@ from typing import Any
 import numpy as np
 from gymnasium import spaces
 
-from drill_env.envs.config import DrillingEnvConfig, get_scenario
+from drill_env.envs.config import ESTIMATION_PRESETS, DrillingEnvConfig, get_scenario
 from drill_env.envs.info import info_keys
 from drill_env.envs.observation import obs_bounds, obs_fields, obs_index
 
@@ -108,13 +108,16 @@ def info_scalars(record: np.void, keys: tuple[str, ...]) -> dict[str, Any]:
 
 def make_config(config: DrillingEnvConfig | None, overrides: dict[str, Any]) -> DrillingEnvConfig:
     """The config with keyword overrides (``scenario=``, ``observation=``, …); unknown keys raise ValueError."""
-    cfg = config if config is not None else DrillingEnvConfig()
-    if not isinstance(cfg, DrillingEnvConfig):
-        raise ValueError(f"config must be a DrillingEnvConfig, got {type(cfg).__name__}")
+    if config is not None and not isinstance(config, DrillingEnvConfig):
+        raise ValueError(f"config must be a DrillingEnvConfig, got {type(config).__name__}")
     known = set(DrillingEnvConfig.__dataclass_fields__)
     bad = sorted(set(overrides) - known)
     if bad:
         raise ValueError(f"unknown environment option(s) {bad}; allowed: {sorted(known)}")
+    sc = overrides.get("scenario")
+    if config is None and isinstance(sc, str) and sc in ESTIMATION_PRESETS:  # the scenario's rig changes
+        return DrillingEnvConfig.for_scenario(sc, **{k: v for k, v in overrides.items() if k != "scenario"})
+    cfg = config if config is not None else DrillingEnvConfig()
     return cfg.with_(**overrides) if overrides else cfg
 
 

@@ -37,6 +37,7 @@ from drill_env.physics.depth import corrected_md_c, dynamic_elongation_lumped_c,
 from drill_env.physics.formation import layer_value
 from drill_env.physics.lumped_state import load_state
 from drill_env.physics.wear import wear_increment
+from drill_env.rig.heave import heave_estimate_m
 from drill_env.rig.loop import T_HOOKLOAD, T_TORQUE, sample_true
 from drill_env.sensing.stats import mean_or_hold, std_about
 from drill_env.units import KN, KNM, M_PER_H, MM_PER_M, MPA, RPM
@@ -84,6 +85,11 @@ SETTINGS_DTYPE = np.dtype(
         ("bit_cost_usd", "f8"),
         ("trip_speed_m_per_s", "f8"),
         ("cost_scale_usd_per_m", "f8"),
+        # vessel heave and its compensation (drill_env.rig.heave; amplitude 0: a fixed rig)
+        ("heave_amplitude_m", "f8"),
+        ("heave_omega", "f8"),  # [rad/s]
+        ("heave_gain", "f8"),  # [-] 1 − residual of the compensation
+        ("heave_phase_error", "f8"),  # [rad]
     ],
     align=True,
 )
@@ -103,6 +109,8 @@ ENV_DTYPE = np.dtype(
         ("duration_s", "f8"),  # [s] truncation time
         ("eps_pa", "f8"),  # [Pa] ε of the layer at the bit
         ("wear0_m", "f8"),  # [m] wear-flat length at reset
+        ("heave_phase", "f8"),  # [rad] φ₀ of the vessel heave
+        ("md_raw_prev_m", "f8"),  # [m] uncompensated measured depth at the end of the last step
     ],
     align=True,
 )
@@ -189,6 +197,8 @@ def _write_info(
     r_cpm,
     costs,
     cpm,
+    md_raw,
+    rop_raw,
 ):  # type: ignore[no-untyped-def]
     """Fill the info record ``f`` (drill_env.envs.info.INFO_FIELDS) of one env."""
     hole0 = cfg.hole_depth0_m
@@ -234,6 +244,16 @@ def _write_info(
     f.cost_stick_slip, f.cost_torque, f.cost_off_bottom = costs
     f.cost = costs[0] + costs[1] + costs[2]
     f.cost_per_metre_usd = cpm
+    f.md_raw_m = md_raw
+    f.rop_raw_m_per_h = rop_raw * M_PER_H
+
+
+@nb.njit(cache=True, inline="always")
+def heave_compensation_m(cfg, e, t_s):  # type: ignore[no-untyped-def]
+    """The rig's heave estimate at ``t_s``, subtracted from the sensed block position (0 on a fixed rig)."""
+    return heave_estimate_m(
+        cfg.heave_amplitude_m, cfg.heave_omega, e.heave_phase, cfg.heave_gain, cfg.heave_phase_error, t_s
+    )
 
 
 @nb.njit(cache=True)
@@ -248,8 +268,11 @@ def measure_step(settings, env, rig_state, params, meas, y):  # type: ignore[no-
         e, g = env[i], rig_state[i]
         inv_ka = 1.0 / params[i].ka
         for k in range(n_smp):
+            block = meas[i, k, CH_BLOCK]
+            if cfg.heave_amplitude_m > 0.0:  # the compensated depth (drill_env.rig.heave)
+                block -= heave_compensation_m(cfg, e, e.time_s + (k + 1) * cfg.sensor_dt_s)
             rig_measurement(
-                y[i, k], meas[i, k, CH_BLOCK], meas[i, k, CH_HOOKLOAD], md_start, e.block0_m, hole0, dl_static,
+                y[i, k], block, meas[i, k, CH_HOOKLOAD], md_start, e.block0_m, hole0, dl_static,
                 g.hookload_ref_n, cfg.wob_ref_n, inv_ka,
             )  # fmt: skip
 
@@ -290,19 +313,29 @@ def finish_step(
         e.wear_flat_m += wear_increment(
             st.wear_work, st.om_mean, p.radius, cfg.wear_coeff, cfg.wear_critical_speed
         )
+        t_start = e.time_s
         e.time_s += cfg.dt_control_s
         # 4. the rig's view: step means (held through a full outage), torque spread, MD at the step end, raw ROP
         for ch in range(n_ch):
             means[ch] = mean_or_hold(smp, ch, last_meas[i, ch])
             last_meas[i, ch] = means[ch]
         tq_std = std_about(smp, CH_TORQUE, means[CH_TORQUE])
-        md_sum, n_md = 0.0, 0
+        md_sum, md_raw_sum, n_md = 0.0, 0.0, 0
         for k in range(n_smp - n_tail, n_smp):
             v = smp[k, CH_BLOCK]
             if v == v:
-                md_sum += measured_md(md_start, v, e.block0_m)
+                md_raw = measured_md(md_start, v, e.block0_m)
+                md_raw_sum += md_raw
+                if cfg.heave_amplitude_m > 0.0:
+                    v -= heave_compensation_m(cfg, e, t_start + (k + 1) * cfg.sensor_dt_s)
+                    md_sum += measured_md(md_start, v, e.block0_m)
+                else:
+                    md_sum += md_raw
                 n_md += 1
         md_end = md_sum / n_md if n_md > 0 else e.md_prev_m
+        md_raw_end = md_raw_sum / n_md if n_md > 0 else e.md_raw_prev_m
+        rop_raw = (md_raw_end - e.md_raw_prev_m) / cfg.dt_control_s
+        e.md_raw_prev_m = md_raw_end
         if cfg.retare_in_slips and e.phase == PHASE_SLIPS:  # off bottom, hanging still: zero the indicator
             g.hookload_ref_n = means[CH_HOOKLOAD]
         rop_meas = (md_end - e.md_prev_m) / cfg.dt_control_s
@@ -348,7 +381,7 @@ def finish_step(
         eps_now = layer_value(layers[0][i], layers[1][i], depth_true)
         _write_info(
             info[i], cfg, p, e, g, s, st, rw, rop_true, rop_meas, ex, depth_true, md_end, dl_true, ssi,
-            (worn, trip), st.tq_mean, dh, eps_now, r_cpm, costs, cpm,
+            (worn, trip), st.tq_mean, dh, eps_now, r_cpm, costs, cpm, md_raw_end, rop_raw,
         )  # fmt: skip
 
 
@@ -410,5 +443,5 @@ def reset_outputs(
         eps_now = layer_value(layers[0][i], layers[1][i], depth_true)
         _write_info(
             info[j], cfg, p, e, g, s, st, (0.0, 0.0, 0.0, 0.0), s.v, 0.0, ex, depth_true, e.md_prev_m,
-            dl_true, 0.0, (False, False), t[T_TORQUE], dh, eps_now, 0.0, (0.0, 0.0, 0.0), 0.0,
+            dl_true, 0.0, (False, False), t[T_TORQUE], dh, eps_now, 0.0, (0.0, 0.0, 0.0), 0.0, e.md_raw_prev_m, 0.0,
         )  # fmt: skip

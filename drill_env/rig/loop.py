@@ -26,6 +26,7 @@ import numpy as np
 
 from drill_env.physics.lumped import substep, substep_consts
 from drill_env.physics.lumped_state import hookload_n, load_state, store_state, string_torque_nm
+from drill_env.rig.heave import vessel_heave_m
 from drill_env.sensing._kernel import sense_sample
 
 # true-channel columns written at each sensor instant (the first 7 follow drill_env.sensing's channel order: the
@@ -165,6 +166,9 @@ def control_step(
     meas_out,
     ad_sensed,
     td_sensed,
+    heave,
+    time_s,
+    heave_phase,
 ):  # type: ignore[no-untyped-def]
     """Advance B strings by one control period in place (module docstring).
 
@@ -175,8 +179,11 @@ def control_step(
         om_rate_limit: top-drive setpoint ramp [rad/s²]; true_out: (B, n_samples, N_TRUE) written;
         stats: STATS_DTYPE records (B,) written; sensors: the bank's SensorArrays of this step (SensorBank.begin);
         meas_out: (B, n_samples, C) the readings, NaN where missing (written); ad_sensed, td_sensed: the
-        autodriller / the top-drive loop act on the readings (else on the true values).
+        autodriller / the top-drive loop act on the readings (else on the true values); heave: (A [m], ω [rad/s],
+        sensor period [s]) of the vessel heave the block-position sensor sees (A = 0: a fixed rig); time_s, heave_phase:
+        per string, the time at the start of the step [s] and φ₀ [rad].
     """
+    heave_amp, heave_omega, sample_dt = heave
     n_ch = meas_out.shape[2]
     inv_n = 1.0 / (substeps * n_samples)
     for i in range(states.shape[0]):
@@ -237,6 +244,10 @@ def control_step(
                 vt_sum += v_top
                 work += s.wob * abs(wi) * p.radius * dt  # wear-flat work ∝ W · a · |Φ̇| · dt
             sample_true(true_out[i, k], p, s, om_top, v_top)
+            if heave_amp > 0.0:  # the sensor moves with the vessel, the string does not (drill_env.rig.heave)
+                true_out[i, k, T_BLOCK] += vessel_heave_m(
+                    heave_amp, heave_omega, heave_phase[i], time_s[i] + (k + 1) * sample_dt
+                )
             m = meas_out[i, k]
             sense_sample(sensors, i, k, true_out[i, k, :n_ch], m)
             if m[T_HOOKLOAD] == m[T_HOOKLOAD]:  # a valid reading (NaN: dropout, the rig holds the last one)
