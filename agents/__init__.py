@@ -60,9 +60,19 @@ __all__ = [
     "DrillerGuards",
     "ExtremumSeekingAgent",
     "MseFounderAgent",
+    "RLlibAgent",
     "RandomAgent",
     "RopSeekerAgent",
     "SB3Agent",
     "make_baseline",
     "mse_from_obs",
 ]
+
+
+def __getattr__(name: str) -> Any:
+    """``agents.RLlibAgent`` on first use, so that importing ``agents`` never imports Ray."""
+    if name == "RLlibAgent":
+        from agents.rllib_agent import RLlibAgent
+
+        return RLlibAgent
+    raise AttributeError(f"module 'agents' has no attribute {name!r}")

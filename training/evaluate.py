@@ -2,7 +2,9 @@
 
 ``python -m training.evaluate --agents constant rop_seeker ppo=runs/ppo_default_s0/model.zip --out runs/eval``
 (also ``drill-env evaluate …``). An agent is a baseline name (``agents.BASELINES``), a saved SB3 model (``.zip``
-or run folder; ``label=path`` names it) — anything with SB3's ``predict``. Each agent drives the native vector env
+or run folder; ``label=path`` names it), an RLlib checkpoint or ``training.rllib`` run folder
+(``agents.RLlibAgent``) — anything with SB3's ``predict``. ``--ray [ADDR]`` runs the (agent, observation) cells as
+Ray tasks with the same numbers. Each agent drives the native vector env
 (``gym.make_vec(..., vectorization_mode="vector_entry_point")``), one episode per seed, seeds
 ``seed_base … seed_base + n − 1`` (default 100000…: disjoint from training's 0… and EvalCallback's 10000…).
 
@@ -92,6 +94,14 @@ def parse_agent(spec: str, vecnormalize: bool = True) -> AgentSpec:
 
         return AgentSpec(label or target, baseline_factory, probe.uses_observation)
     p = Path(target)
+    from agents.rllib_agent import is_rllib_checkpoint
+
+    if p.is_dir() and is_rllib_checkpoint(p):  # an RLlib checkpoint or training.rllib run folder
+
+        def rllib_factory(cfg: Any, p: Path = p, lab: str = label or p.name) -> Any:
+            return agents.RLlibAgent.load(p, label=lab)
+
+        return AgentSpec(label or p.name, rllib_factory, True)
     if p.exists():
         if not label:
             label = p.parent.name if p.is_file() else p.name
@@ -233,6 +243,7 @@ def evaluate(
     figures: bool = True,
     progress: bool = True,
     vecnormalize: bool = True,
+    ray: str | None = None,
 ) -> list[dict[str, Any]]:
     """Evaluate every agent; returns one row per agent (``<metric>`` mean and ``<metric>_ci95`` half-width) and
     writes the files listed in the module docstring into ``out`` (when given).
@@ -240,6 +251,10 @@ def evaluate(
     ``env_kwargs`` may hold ``observation`` (``estimated`` — the default —, ``measured`` or ``true``): what the
     agents see; the regret runs always see ``true``. ``num_envs`` / ``vectorization_mode`` are the harness's own
     and refused; other unknown options are refused by the env (ValueError naming them).
+
+    ``ray`` (``"local"`` or a cluster address) runs every (agent, observation mode) as a Ray task
+    (:func:`drill_env.parallel.run_cells`); the tables equal the serial run's (only ``seconds`` differs). Model
+    paths must exist on the worker nodes too.
     """
     from training.vec_env import env_config
 
@@ -262,19 +277,30 @@ def evaluate(
     seeds = list(range(seed_base, seed_base + n_seeds))
     cfg = env_config(env_id, {**kw, "observation": observation})
     cfg_true = cfg.with_(observation="true")
-    rows: list[dict[str, Any]] = []
-    results: list[AgentResult] = []
-    it: Any = specs
+    # one cell per (agent, observation mode): serial, or Ray tasks with ``ray`` (the same numbers either way)
+    from drill_env.parallel import run_cells
+
+    cells = [(spec, cfg, env_id, seeds, observation, kw, True) for spec in specs]
+    if regret:
+        cells += [(spec, cfg_true, env_id, seeds, "true", kw, False) for spec in specs]
+    bar = None
     if progress:
         from tqdm.auto import tqdm
 
-        it = tqdm(specs, desc="evaluate", unit="agent")
-    for spec in it:
-        t0 = time.perf_counter()
-        res = run_episodes(spec.factory(cfg), env_id, seeds, observation, kw)
+        bar = tqdm(total=len(cells), desc="evaluate", unit="run")
+    try:
+        done = run_cells(_episode_cell, cells, ray_address=ray, on_result=lambda i, r: bar and bar.update(1))
+    finally:
+        if bar is not None:
+            bar.close()
+    rows: list[dict[str, Any]] = []
+    results: list[AgentResult] = []
+    for k, spec in enumerate(specs):
+        res, seconds = done[k]
         res.label = spec.label
         if regret:
-            res_t = run_episodes(spec.factory(cfg_true), env_id, seeds, "true", kw, record=False)
+            res_t, seconds_t = done[len(specs) + k]
+            seconds += seconds_t
             res.per_episode["regret_m_per_h"] = (
                 res_t.per_episode["rop_true_m_per_h"] - res.per_episode["rop_true_m_per_h"]
             )
@@ -288,7 +314,7 @@ def evaluate(
         }
         for m in METRICS:
             row[m], row[f"{m}_ci95"] = t_interval(res.per_episode[m])
-        row["seconds"] = round(time.perf_counter() - t0, 2)
+        row["seconds"] = round(seconds, 2)
         rows.append(row)
         results.append(res)
     if out is not None:
@@ -296,6 +322,14 @@ def evaluate(
             Path(out), rows, results, env_id=env_id, seeds=seeds, env_kwargs=env_kwargs, figures=figures
         )
     return rows
+
+
+def _episode_cell(cell: tuple) -> tuple[AgentResult, float]:
+    """One (agent, observation mode) run over all seeds, with its wall time (a cell of :func:`evaluate`)."""
+    spec, cfg, env_id, seeds, observation, kw, record = cell
+    t0 = time.perf_counter()
+    res = run_episodes(spec.factory(cfg), env_id, seeds, observation, kw, record=record)
+    return res, time.perf_counter() - t0
 
 
 # ---------------------------------------------------------------------- outputs
@@ -447,6 +481,11 @@ def add_arguments(p: argparse.ArgumentParser) -> argparse.ArgumentParser:
     )
     p.add_argument("--no-figures", action="store_true", help="tables only")
     p.add_argument("--no-progress", action="store_true", help="no progress bar")
+    p.add_argument(
+        "--ray", nargs="?", const="local", default=None, metavar="ADDR",
+        help="run the (agent, observation) cells as Ray tasks: a local Ray, or the cluster at ADDR (auto, "
+        "host:6379); same numbers as the serial run",
+    )  # fmt: skip
     return p
 
 
@@ -458,7 +497,7 @@ def run_from_args(args: argparse.Namespace) -> int:
     rows = evaluate(
         specs, args.env, n_seeds=args.seeds, seed_base=args.seed_base, out=args.out, regret=not args.no_regret,
         env_kwargs=_parse_kv(args.env_kwargs, "--env-kwargs"), figures=not args.no_figures,
-        progress=not args.no_progress, vecnormalize=not args.no_vecnormalize,
+        progress=not args.no_progress, vecnormalize=not args.no_vecnormalize, ray=args.ray,
     )  # fmt: skip
     print(markdown_table(rows), end="")
     print(f"written to {args.out}")

@@ -1,0 +1,100 @@
+"""Embarrassingly parallel cells, serial, in local processes or as Ray tasks, with results in cell order.
+
+``run_cells(fn, cells)`` returns ``[fn(c) for c in cells]``; ``workers=N`` runs them in N local processes,
+``ray_address=...`` as Ray tasks (one CPU each) on a local Ray (``"local"``) or a running cluster (``"auto"``,
+``"host:6379"``, ``"ray://host:10001"``). A cell's result depends only on the cell (its seeds are in it), so every
+mode returns the same numbers; only the wall time differs. Used by ``drill-env evaluate --ray``,
+``drill-env benchmark-observers --ray`` and ``drill-env map --ray``.
+
+Ray pays when a cell is long against Ray's overhead per task (a few ms, ``benchmarks/bench_ray.py``) and the
+first call on a fresh worker pays the numba load from the on-disk cache (``NUMBA_CACHE_DIR``; seconds). Every node
+needs this package installed (``pip install "drill_env[ray]"``); results come back to the caller's process.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable, Sequence
+from typing import Any, TypeVar
+
+__all__ = ["LOCAL", "connect_ray", "run_cells"]
+
+T = TypeVar("T")
+R = TypeVar("R")
+LOCAL = "local"
+"""``ray_address`` value that starts (or reuses) a Ray on this machine instead of joining a cluster."""
+
+
+def connect_ray(address: str | None = LOCAL, num_cpus: int | None = None) -> Any:
+    """Initialise Ray once: reuse a running session, else join ``address`` or start a local Ray (``"local"``,
+    ``""`` or None; ``num_cpus`` caps it). Returns the ``ray`` module; a clear error if Ray is not installed."""
+    try:
+        import ray
+    except ImportError:  # pragma: no cover - depends on the installation
+        raise ImportError(
+            'Ray is not installed: pip install "drill_env[ray]" (or "ray[rllib,tune]")'
+        ) from None
+    if not ray.is_initialized():
+        if address in (None, "", LOCAL):
+            ray.init(num_cpus=num_cpus, include_dashboard=False, log_to_driver=False)
+        else:
+            ray.init(address=address, log_to_driver=False)
+    return ray
+
+
+def run_cells(
+    fn: Callable[[T], R],
+    cells: Sequence[T],
+    *,
+    ray_address: str | None = None,
+    workers: int | None = None,
+    on_result: Callable[[int, R], None] | None = None,
+) -> list[R]:
+    """``[fn(c) for c in cells]``, serially, in ``workers`` local processes, or as Ray tasks.
+
+    Args:
+        fn: a module-level function (pickled to the workers) of one cell.
+        cells: the work items; each carries everything its result depends on (seeds included).
+        ray_address: None: no Ray; ``"local"``: a Ray on this machine; else the cluster to join.
+        workers: local processes when ``ray_address`` is None (None or 1: in this process); with Ray, the CPUs
+            of a local Ray started here (default: all).
+        on_result: called as ``on_result(index, result)`` when a cell finishes (in completion order), e.g. a
+            progress bar.
+
+    Returns:
+        The results in cell order.
+    """
+    cells = list(cells)
+    if workers is not None and int(workers) < 1:
+        raise ValueError(f"workers must be >= 1, got {workers!r}")
+    results: list[Any] = [None] * len(cells)
+    if ray_address is not None:
+        ray = connect_ray(ray_address, num_cpus=workers)
+        task = ray.remote(num_cpus=1)(fn)
+        refs = [task.remote(c) for c in cells]
+        index = {r: i for i, r in enumerate(refs)}
+        pending = list(refs)
+        while pending:
+            done, pending = ray.wait(pending, num_returns=1)
+            for ref in done:
+                i = index[ref]
+                results[i] = ray.get(ref)
+                if on_result is not None:
+                    on_result(i, results[i])
+        return results
+    n = 1 if workers is None else int(workers)
+    if n == 1 or len(cells) <= 1:
+        for i, c in enumerate(cells):
+            results[i] = fn(c)
+            if on_result is not None:
+                on_result(i, results[i])
+        return results
+    from concurrent.futures import ProcessPoolExecutor, as_completed
+
+    with ProcessPoolExecutor(max_workers=min(n, len(cells))) as pool:
+        futs = {pool.submit(fn, c): i for i, c in enumerate(cells)}
+        for f in as_completed(futs):
+            i = futs[f]
+            results[i] = f.result()
+            if on_result is not None:
+                on_result(i, results[i])
+    return results
