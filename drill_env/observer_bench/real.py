@@ -26,7 +26,7 @@ from __future__ import annotations
 import argparse
 import tempfile
 import time
-from collections.abc import Sequence
+from collections.abc import Mapping, Sequence
 from pathlib import Path
 from typing import Any
 
@@ -106,7 +106,7 @@ def _corr(a: np.ndarray, b: np.ndarray) -> float:
 
 
 def log_metrics(
-    log: DrillingLog, cols: dict[str, np.ndarray], rows: Sequence[dict[str, Any]], min_segment_s: float
+    log: DrillingLog, cols: dict[str, np.ndarray], rows: Sequence[Mapping[str, Any]], min_segment_s: float
 ) -> tuple[dict[str, Any], list[dict[str, Any]]]:
     """Leaderboard metrics of one replay (module docstring) and the per-segment rows."""
     t = cols["time_s"]
