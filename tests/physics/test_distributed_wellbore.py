@@ -263,3 +263,18 @@ def test_static_normal_force_is_the_reference_profile(jwell) -> None:  # type: i
                                      rock_energy_pa=None))  # fmt: skip
     assert outs[1]["surface_torque_nm"] == pytest.approx(outs[0]["surface_torque_nm"], rel=1e-9)
     assert outs[1]["hookload_n"] == pytest.approx(outs[0]["hookload_n"], rel=1e-12)
+
+
+@pytest.mark.parametrize(
+    ("v0", "om", "eps"), [(0.0, 10.0, None), (20.0 / 3600.0, 12.0, 60e6), (-0.2, 0.0, None)]
+)
+def test_steady_state_is_an_exact_equilibrium_of_the_kernel(jwell, v0, om, eps) -> None:  # type: ignore[no-untyped-def]
+    """Rotating off bottom, drilling, pulling out (pumps on): 10 s from set_steady_state change nothing (1e-10)."""
+    _, _, m = jwell
+    params, grid, st = _batch(m)
+    ss = set_steady_state(st, 0, m, top_speed_m_per_s=v0, rotary_speed_rad_per_s=om, rock_energy_pa=eps,
+                          pump_rate_m3_per_s=0.03)  # fmt: skip
+    rec = _step(st, params, grid, 5000, v_top=v0, om_top=om, eps=eps or 1e8, q=0.03, every=500)[0]
+    np.testing.assert_allclose(rec[:, 6], ss["hookload_n"], rtol=1e-10)
+    np.testing.assert_allclose(rec[:, 7], ss["surface_torque_nm"], rtol=1e-10, atol=1e-6)
+    np.testing.assert_allclose(rec[:, 4], ss["wob_n"], rtol=1e-9)
