@@ -10,12 +10,19 @@ turned into a number.
 * Mappings: TOML format in :mod:`drill_env.io.mapping`; shipped ones via :func:`list_mappings`
   (``volve_f9a_time_30s``, ``pdc_sample1``, ``volve_f9_witsml``, ``witsml_default``).
 * Units through pint (:mod:`drill_env.io.units`, lazy import): :func:`parse_unit`, :func:`conversion_factor`.
-* Rig states: :class:`RigState`, :func:`rig_state`, :func:`on_bottom_mask`, :func:`on_bottom_segments`.
+* Rig states: :class:`RigState`, :func:`rig_state`, :func:`on_bottom_mask`, :func:`on_bottom_segments`
+  (code tables in :mod:`~drill_env.io.rigcodes`, the rule classifier in :mod:`~drill_env.io.rigrules`, partial
+  channel sets completed for it by :mod:`~drill_env.io.fallbacks`).
 * Observer measurements for replay (:mod:`drill_env.io.measurements`): :func:`measured_depth`,
   :func:`dynamic_elongation` (paper eqs. 35 and 22).
+* Untrusted input: unit strings pass an allow-list grammar before pint, every count in a mapping is bounded, XML
+  is parsed with defusedxml, the CSV reader streams and keeps only the mapped columns.
+* Layout: :mod:`~drill_env.io.timeaxis` (time parsing and repair), :mod:`~drill_env.io.checks` (holds, unit
+  mistakes), :mod:`~drill_env.io.report` (:class:`QualityReport`), :mod:`~drill_env.io.mapping_spec` /
+  :mod:`~drill_env.io.mapping_parse` (mappings), :mod:`~drill_env.io.scenario_from_log` (ε(depth) from a log).
 * CSV output with unit-carrying names: :meth:`DrillingLog.to_columns` (``hookload_N``, ``rpm_rad_per_s``, ...).
 
-pint and lasio are optional: ``pip install drill_env[logs]``.
+pint, lasio and defusedxml are optional: ``pip install drill_env[logs]``.
 """
 
 from drill_env.io.csv_reader import load_csv

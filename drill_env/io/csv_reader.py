@@ -198,8 +198,10 @@ def load_csv(
                     cols.add(block)
                     block = []
             cols.add(block)
-        except (csv.Error, UnicodeDecodeError) as exc:
-            raise LogFormatError(f"{path}: not a readable delimited text file: {exc}") from None
+        except (csv.Error, UnicodeError) as exc:
+            raise LogFormatError(
+                f"{path}: not a readable delimited text file (encoding {spec.encoding!r}): {exc}"
+            ) from None
     if cols.n_rows == 0:
         raise LogFormatError(f"{p}: no data rows")
     notes = [f"{blank[0]} blank lines skipped"] if blank[0] else []
