@@ -15,7 +15,7 @@ def _run_map(args: argparse.Namespace) -> int:
     t0 = time.perf_counter()
     m = compute_map(
         n_wob=args.n_wob, n_rpm=args.n_rpm, seeds=tuple(args.seeds), scenario=args.scenario,
-        progress=not args.no_progress,
+        progress=not args.no_progress, ray=args.ray,
     )  # fmt: skip
     summary = write_map(m, out)
     print(f"map written to {args.out} in {time.perf_counter() - t0:.1f} s")
@@ -35,4 +35,8 @@ def add_cli(sub: argparse._SubParsersAction) -> None:
         "--seeds", type=int, nargs="+", default=[0, 1], help="seeds averaged per point (default 0 1)"
     )
     p.add_argument("--no-progress", action="store_true", help="no progress bar")
+    p.add_argument(
+        "--ray", nargs="?", const="local", default=None, metavar="ADDR",
+        help="one Ray task per WOB row: a local Ray, or the cluster at ADDR (auto, host:6379); same map",
+    )  # fmt: skip
     p.set_defaults(func=_run_map)

@@ -61,8 +61,14 @@ def compute_map(
     seeds: tuple[int, ...] = (0, 1),
     scenario: str | None = None,
     progress: bool = True,
+    ray: str | None = None,
 ) -> RateMap:
-    """Run the grid (``n_wob`` × ``n_rpm`` setpoints spanning the config's ranges, for each seed)."""
+    """Run the grid (``n_wob`` × ``n_rpm`` setpoints spanning the config's ranges, for each seed).
+
+    ``ray`` (``"local"`` or a cluster address) simulates each WOB row as a Ray task
+    (:func:`drill_env.parallel.run_cells`); every env keeps its generator ``default_rng([seed, point])``, so the
+    map equals the serial one.
+    """
     cfg = config if config is not None else DrillingEnvConfig()
     if n_wob < 2 or n_rpm < 2:
         raise ValueError(f"n_wob and n_rpm must be >= 2, got {n_wob}, {n_rpm}")
@@ -76,8 +82,50 @@ def compute_map(
     n = n_pts * len(seeds)
     wob_t = np.tile(ww.ravel(), len(seeds))
     rpm_t = np.tile(rr.ravel(), len(seeds))
+    keys = [(s, k) for s in seeds for k in range(n_pts)]
+    if ray is None:
+        r = _simulate((cfg, sc, wob_t, rpm_t, keys, progress))
+    else:
+        from drill_env.parallel import run_cells
+
+        row_of_env = np.tile(np.repeat(np.arange(n_wob), n_rpm), len(seeds))  # env e = (seed, wob i, rpm j)
+        rows = [np.flatnonzero(row_of_env == i) for i in range(n_wob)]
+        cells = [(cfg, sc, wob_t[ix], rpm_t[ix], [keys[j] for j in ix], False) for ix in rows]
+        parts = run_cells(_simulate, cells, ray_address=ray)
+        r = {k: np.empty(n, dtype=v.dtype) for k, v in parts[0].items()}
+        for ix, part in zip(rows, parts):
+            for k, v in part.items():
+                r[k][ix] = v
+    depth, ssi, steps, tripped, worn, alive = (
+        r[k] for k in ("depth", "ssi", "steps", "tripped", "worn", "alive")
+    )
+
+    def grid(a: np.ndarray) -> np.ndarray:
+        return a.reshape(len(seeds), n_wob, n_rpm).mean(axis=0)
+
+    dur_h = sc.duration_s / 3600.0
+    ep_h = np.maximum(steps, 1) * cfg.control_period_s / 3600.0
+    return RateMap(
+        wob_kn=wob / 1e3,
+        rpm=rpm,
+        footage_rate_m_per_h=grid(depth / dur_h),
+        rop_on_bottom_m_per_h=grid(depth / ep_h),
+        stick_slip_index=grid(ssi / np.maximum(steps, 1)),
+        terminated_fraction=grid((~alive).astype(float)),
+        mean_episode_s=grid(steps * cfg.control_period_s),
+        scenario=sc.name,
+        seeds=tuple(seeds),
+        tripped_fraction=grid(tripped.astype(float)),
+        worn_fraction=grid(worn.astype(float)),
+    )
+
+
+def _simulate(cell: tuple) -> dict[str, np.ndarray]:
+    """Hold env e at (wob_t[e], rpm_t[e]) for a whole episode, generator ``default_rng(keys[e])``; per-env sums."""
+    cfg, sc, wob_t, rpm_t, keys, progress = cell
+    n = len(keys)
     sim = BatchDrillingSim(cfg, n)
-    rngs = [np.random.default_rng([s, k]) for s in seeds for k in range(n_pts)]
+    rngs = [np.random.default_rng([s, k]) for s, k in keys]
     sim.reset(np.arange(n), rngs, sc)
     n_steps = round(sc.duration_s / cfg.control_period_s)
     alive = np.ones(n, dtype=bool)
@@ -102,25 +150,7 @@ def compute_map(
         alive &= ~r.terminated
         if not alive.any():
             break
-
-    def grid(a: np.ndarray) -> np.ndarray:
-        return a.reshape(len(seeds), n_wob, n_rpm).mean(axis=0)
-
-    dur_h = sc.duration_s / 3600.0
-    ep_h = np.maximum(steps, 1) * cfg.control_period_s / 3600.0
-    return RateMap(
-        wob_kn=wob / 1e3,
-        rpm=rpm,
-        footage_rate_m_per_h=grid(depth / dur_h),
-        rop_on_bottom_m_per_h=grid(depth / ep_h),
-        stick_slip_index=grid(ssi / np.maximum(steps, 1)),
-        terminated_fraction=grid((~alive).astype(float)),
-        mean_episode_s=grid(steps * cfg.control_period_s),
-        scenario=sc.name,
-        seeds=tuple(seeds),
-        tripped_fraction=grid(tripped.astype(float)),
-        worn_fraction=grid(worn.astype(float)),
-    )
+    return {"depth": depth, "ssi": ssi, "steps": steps, "tripped": tripped, "worn": worn, "alive": alive}
 
 
 def write_map(m: RateMap, out_dir: str | Path) -> dict[str, Any]:
