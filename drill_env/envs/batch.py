@@ -17,6 +17,7 @@ from __future__ import annotations
 import math
 from typing import Any
 
+import numba
 import numpy as np
 
 from drill_env.envs import step as _step
@@ -112,11 +113,25 @@ def _settings(cfg: DrillingEnvConfig, dl_static_m: float, sensor_dt_s: float) ->
 
 
 class BatchDrillingSim:
-    """B rigs stepping together. ``reset(env_ids, rngs, scenario)`` then ``step(wob_setpoint_n, rpm_setpoint)``."""
+    """B rigs stepping together. ``reset(env_ids, rngs, scenario)`` then ``step(wob_setpoint_n, rpm_setpoint)``.
 
-    def __init__(self, config: DrillingEnvConfig, n_envs: int) -> None:
+    ``num_threads``: cores the rig + physics loop spreads the strings over (numba threads; None: all of numba's,
+    ``NUMBA_NUM_THREADS``, by default the machine's cores; 1: one core). Results do not depend on it.
+    """
+
+    def __init__(self, config: DrillingEnvConfig, n_envs: int, num_threads: int | None = None) -> None:
         if not (isinstance(n_envs, int) and n_envs >= 1):
             raise ValueError(f"n_envs must be an integer >= 1, got {n_envs!r}")
+        max_threads = int(numba.config.NUMBA_NUM_THREADS)
+        if num_threads is not None and not (
+            isinstance(num_threads, (int, np.integer))
+            and not isinstance(num_threads, bool)
+            and num_threads >= 1
+        ):
+            raise ValueError(
+                f"num_threads must be an integer in [1, {max_threads}] or None, got {num_threads!r}"
+            )
+        self.num_threads = min(max_threads, n_envs, max_threads if num_threads is None else int(num_threads))
         self.config = cfg = config
         self.n = n = n_envs
         check_dt(cfg.dt_phys_s, cfg.model, 120e6, 4.0 * cfg.rig.rpm_range[1] * RPM)
@@ -130,11 +145,12 @@ class BatchDrillingSim:
         self.td_sensed = self.ad_sensed and cfg.sensors.sample_period_s <= TD_SENSED_MAX_PERIOD_S
         self.meas_buf = np.zeros((n_envs, cfg.samples_per_step, self.bank.n_channels))
         hv = cfg.heave
-        self._heave = (
-            (0.0, 0.0, self.bank.sample_period_s)
-            if hv is None
-            else (hv.amplitude_m, hv.omega_rad_per_s, self.bank.sample_period_s)
-        )
+        self.loop_settings = loop.LoopSettings(
+            float(cfg.dt_phys_s), int(self.substeps), int(self.samples),
+            float(cfg.rig.top_drive.speed_rate_limit_rad_per_s2), self.ad_sensed, self.td_sensed,
+            0.0 if hv is None else hv.amplitude_m, 0.0 if hv is None else hv.omega_rad_per_s,
+            float(self.bank.sample_period_s),
+        )  # fmt: skip
         self.n_ch = self.bank.n_channels
         names = self.bank.channel_names
         if names[:4] != SURFACE_CHANNEL_NAMES or (len(names) > 4 and names[4:] != DOWNHOLE_CHANNEL_NAMES):
@@ -314,11 +330,15 @@ class BatchDrillingSim:
             np.ascontiguousarray(wob_target_n, dtype=np.float64), np.ascontiguousarray(rpm_target, dtype=np.float64),
         )  # fmt: skip
         sensors, counts = self.bank.begin(self.samples)
-        loop.control_step(
-            self.params, self.rig, self.rig_state, st.rec, st.surf, self.env["eps_pa"], cfg.dt_phys_s, self.substeps,
-            self.samples, cfg.rig.top_drive.speed_rate_limit_rad_per_s2, self.true_buf, self.stats, sensors,
-            self.meas_buf, self.ad_sensed, self.td_sensed, self._heave, self.env["time_s"], self.env["heave_phase"],
+        args = (
+            self.loop_settings, self.params, self.rig, self.rig_state, st.rec, st.surf, self.env["eps_pa"],
+            self.true_buf, self.stats, sensors, self.meas_buf, self.env["time_s"], self.env["heave_phase"],
         )  # fmt: skip
+        if self.num_threads > 1:
+            numba.set_num_threads(self.num_threads)
+            loop.control_step_parallel(*args)
+        else:
+            loop.control_step(*args)
         self.bank.end(sensors, counts)
         meas = self.meas_buf
         _step.measure_step(c, self.env, self.rig_state, self.params, meas, self.y_buf)

@@ -43,6 +43,7 @@ class DrillingVectorEnv(VectorEnv):
         num_envs: int = 1,
         config: DrillingEnvConfig | None = None,
         render_mode: str | None = None,
+        num_threads: int | None = None,
         **overrides: Any,
     ) -> None:
         if not isinstance(num_envs, (int, np.integer)) or isinstance(num_envs, bool) or num_envs < 1:
@@ -59,7 +60,7 @@ class DrillingVectorEnv(VectorEnv):
         self.single_observation_space = observation_space(self.config)
         self.action_space = batch_space(self.single_action_space, self.num_envs)
         self.observation_space = batch_space(self.single_observation_space, self.num_envs)
-        self.sim = BatchDrillingSim(self.config, self.num_envs)
+        self.sim = BatchDrillingSim(self.config, self.num_envs, num_threads=num_threads)
         self._rngs: list[np.random.Generator] = [seeding.np_random(None)[0] for _ in range(self.num_envs)]
         self._scenario = self.config.scenario
         self._autoreset = np.zeros(self.num_envs, dtype=bool)
@@ -151,4 +152,6 @@ class DrillingVectorEnv(VectorEnv):
         return self._chart.rgb_array()
 
     def close_extras(self, **kwargs: Any) -> None:
-        self._chart.close()
+        chart = getattr(self, "_chart", None)  # absent when __init__ failed
+        if chart is not None:
+            chart.close()

@@ -21,6 +21,8 @@ act on the true values. At the end it writes the per-step statistics (:data:`STA
 
 from __future__ import annotations
 
+from typing import NamedTuple
+
 import numba as nb
 import numpy as np
 
@@ -148,122 +150,164 @@ def true_now(params, states, rig_state, ids, out):  # type: ignore[no-untyped-de
         sample_true(out[j], params[i], load_state(states[i]), g.om_top, g.v_top)
 
 
-@nb.njit(cache=True)
-def control_step(
-    params,
-    rig,
-    rig_state,
-    states,
-    surf,
-    eps,
-    dt,
-    substeps,
-    n_samples,
-    om_rate_limit,
-    true_out,
-    stats,
-    sensors,
-    meas_out,
-    ad_sensed,
-    td_sensed,
-    heave,
-    time_s,
-    heave_phase,
-):  # type: ignore[no-untyped-def]
-    """Advance B strings by one control period in place (module docstring).
+class LoopSettings(NamedTuple):
+    """Constants of one :func:`control_step` call."""
 
-    Args:
-        params: PARAM_DTYPE records (B,); rig: RIG_DTYPE records (B,); rig_state: RIG_STATE_DTYPE records (B,);
-        states: STATE_DTYPE records (B,); surf: rock-surface memories (B, n_cells); eps: ε per string [Pa];
-        dt: physics substep [s]; substeps: per sensor sample; n_samples: sensor samples per control period;
-        om_rate_limit: top-drive setpoint ramp [rad/s²]; true_out: (B, n_samples, N_TRUE) written;
-        stats: STATS_DTYPE records (B,) written; sensors: the bank's SensorArrays of this step (SensorBank.begin);
-        meas_out: (B, n_samples, C) the readings, NaN where missing (written); ad_sensed, td_sensed: the
-        autodriller / the top-drive loop act on the readings (else on the true values); heave: (A [m], ω [rad/s],
-        sensor period [s]) of the vessel heave the block-position sensor sees (A = 0: a fixed rig); time_s, heave_phase:
-        per string, the time at the start of the step [s] and φ₀ [rad].
-    """
-    heave_amp, heave_omega, sample_dt = heave
+    dt: float  # [s] physics substep
+    substeps: int  # per sensor sample
+    n_samples: int  # sensor samples per control period
+    om_rate_limit: float  # [rad/s²] top-drive setpoint ramp
+    ad_sensed: bool  # the autodriller acts on the sensed hook load (else on the true one)
+    td_sensed: bool  # the top-drive loop acts on the sensed speed (else on the drive's own)
+    heave_amplitude_m: float  # [m] vessel heave the block-position sensor sees (0: a fixed rig)
+    heave_omega: float  # [rad/s]
+    sample_dt: float  # [s] sensor period
+
+
+@nb.njit(cache=True)
+def advance_rig(
+    i, o, params, rig, rig_state, states, surf, eps, true_out, stats, sensors, meas_out, time_s, heave_phase
+):  # type: ignore[no-untyped-def]
+    """Advance string ``i`` by one control period in place (module docstring); arguments as :func:`control_step`."""
+    dt, substeps, n_samples, om_rate_limit = o.dt, o.substeps, o.n_samples, o.om_rate_limit
+    ad_sensed, td_sensed = o.ad_sensed, o.td_sensed
+    heave_amp, heave_omega, sample_dt = o.heave_amplitude_m, o.heave_omega, o.sample_dt
     n_ch = meas_out.shape[2]
     inv_n = 1.0 / (substeps * n_samples)
+    p = params[i]
+    r = rig[i]
+    g = rig_state[i]
+    srf = surf[i]
+    c = substep_consts(p, srf.shape[0], dt)
+    s = load_state(states[i])
+    om_top, td_int, v_top, ad_int, hl_f, om_cmd = (
+        g.om_top, g.td_integral, g.v_top, g.ad_integral, g.hookload_filtered, g.om_cmd
+    )  # fmt: skip
+    e = eps[i]
+    hl_fb, om_fb = g.hookload_sensed_n, g.om_top_sensed
+    alpha = dt / r.ad_filter_s if r.ad_filter_s > dt else 1.0
+    x_start = s.x
+    om_min, om_max, om_sum = 1e300, -1e300, 0.0
+    n_stick, n_noc, n_sat = 0, 0, 0
+    tq_sum, tq_max, wob_sum, tob_sum, hl_sum, work, vt_sum, wsurf_sum = (
+        0.0,
+        -1e300,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+    )
+    for k in range(n_samples):
+        for _ in range(substeps):
+            # 1. top drive speed loop (setpoint ramp, PI, torque and power saturation)
+            t_string = string_torque_nm(p.kt, p.ct, s.theta_top, s.phi, om_top, s.omega)
+            om_meas = om_fb if td_sensed else om_top
+            om_cmd, om_top, td_int, sat = top_drive(
+                r, om_cmd, g.om_setpoint, om_top, om_meas, td_int, t_string, om_rate_limit, dt
+            )
+            n_sat += sat
+            # 2. autodriller on the filtered hook load (or the scenario's block speed)
+            hl = hookload_n(p.ka, p.ca, s.x, s.u_top, s.v, v_top)
+            hl_f += alpha * ((hl_fb if ad_sensed else hl) - hl_f)
+            w_surf = g.hookload_ref_n - hl_f
+            v_top, ad_int = autodriller(r, w_surf, g.wob_setpoint_n, g.v_override, ad_int, dt)
+            # 3. physics
+            s = substep(p, c, e, v_top, om_top, 0.0, s, srf, dt)
+            # statistics
+            wi = s.omega
+            om_min = min(om_min, wi)
+            om_max = max(om_max, wi)
+            om_sum += wi
+            n_stick += wi <= 0.0
+            n_noc += s.wob <= 0.0
+            tq_sum += t_string
+            tq_max = max(tq_max, t_string)
+            wob_sum += s.wob
+            tob_sum += s.tob
+            hl_sum += hl
+            wsurf_sum += w_surf
+            vt_sum += v_top
+            work += s.wob * abs(wi) * p.radius * dt  # wear-flat work ∝ W · a · |Φ̇| · dt
+        sample_true(true_out[i, k], p, s, om_top, v_top)
+        if heave_amp > 0.0:  # the sensor moves with the vessel, the string does not (drill_env.rig.heave)
+            true_out[i, k, T_BLOCK] += vessel_heave_m(
+                heave_amp, heave_omega, heave_phase[i], time_s[i] + (k + 1) * sample_dt
+            )
+        m = meas_out[i, k]
+        sense_sample(sensors, i, k, true_out[i, k, :n_ch], m)
+        if m[T_HOOKLOAD] == m[T_HOOKLOAD]:  # a valid reading (NaN: dropout, the rig holds the last one)
+            hl_fb = m[T_HOOKLOAD]
+        if m[T_TD_SPEED] == m[T_TD_SPEED]:
+            om_fb = m[T_TD_SPEED]
+    store_state(states[i], s)
+    g.hookload_sensed_n, g.om_top_sensed = hl_fb, om_fb
+    g.om_top, g.td_integral, g.v_top, g.ad_integral, g.hookload_filtered, g.om_cmd = (
+        om_top, td_int, v_top, ad_int, hl_f, om_cmd
+    )  # fmt: skip
+    st = stats[i]
+    st.x_start, st.x_end = x_start, s.x
+    st.om_min, st.om_max, st.om_mean = om_min, om_max, om_sum * inv_n
+    st.stick, st.no_contact = n_stick * inv_n, n_noc * inv_n
+    st.tq_mean, st.tq_max = tq_sum * inv_n, tq_max
+    st.wob_mean, st.tob_mean, st.hl_mean = wob_sum * inv_n, tob_sum * inv_n, hl_sum * inv_n
+    st.sat, st.wear_work = n_sat * inv_n, work
+    st.v_top_mean, st.wob_surf_mean = vt_sum * inv_n, wsurf_sum * inv_n
+
+
+@nb.njit(cache=True)
+def control_step(
+    o, params, rig, rig_state, states, surf, eps, true_out, stats, sensors, meas_out, time_s, heave_phase
+):  # type: ignore[no-untyped-def]
+    """Advance B strings by one control period in place, one after the other (module docstring).
+
+    Args:
+        o: :class:`LoopSettings`; params: PARAM_DTYPE records (B,); rig: RIG_DTYPE records (B,); rig_state:
+        RIG_STATE_DTYPE records (B,); states: STATE_DTYPE records (B,); surf: rock-surface memories (B, n_cells);
+        eps: ε per string [Pa]; true_out: (B, n_samples, N_TRUE) written; stats: STATS_DTYPE records (B,) written;
+        sensors: the bank's SensorArrays of this step (SensorBank.begin); meas_out: (B, n_samples, C) the readings,
+        NaN where missing (written); time_s, heave_phase: per string, the time at the start of the step [s] and
+        the heave's φ₀ [rad].
+    """
     for i in range(states.shape[0]):
-        p = params[i]
-        r = rig[i]
-        g = rig_state[i]
-        srf = surf[i]
-        c = substep_consts(p, srf.shape[0], dt)
-        s = load_state(states[i])
-        om_top, td_int, v_top, ad_int, hl_f, om_cmd = (
-            g.om_top, g.td_integral, g.v_top, g.ad_integral, g.hookload_filtered, g.om_cmd
-        )  # fmt: skip
-        e = eps[i]
-        hl_fb, om_fb = g.hookload_sensed_n, g.om_top_sensed
-        alpha = dt / r.ad_filter_s if r.ad_filter_s > dt else 1.0
-        x_start = s.x
-        om_min, om_max, om_sum = 1e300, -1e300, 0.0
-        n_stick, n_noc, n_sat = 0, 0, 0
-        tq_sum, tq_max, wob_sum, tob_sum, hl_sum, work, vt_sum, wsurf_sum = (
-            0.0,
-            -1e300,
-            0.0,
-            0.0,
-            0.0,
-            0.0,
-            0.0,
-            0.0,
+        advance_rig(
+            i,
+            o,
+            params,
+            rig,
+            rig_state,
+            states,
+            surf,
+            eps,
+            true_out,
+            stats,
+            sensors,
+            meas_out,
+            time_s,
+            heave_phase,
         )
-        for k in range(n_samples):
-            for _ in range(substeps):
-                # 1. top drive speed loop (setpoint ramp, PI, torque and power saturation)
-                t_string = string_torque_nm(p.kt, p.ct, s.theta_top, s.phi, om_top, s.omega)
-                om_meas = om_fb if td_sensed else om_top
-                om_cmd, om_top, td_int, sat = top_drive(
-                    r, om_cmd, g.om_setpoint, om_top, om_meas, td_int, t_string, om_rate_limit, dt
-                )
-                n_sat += sat
-                # 2. autodriller on the filtered hook load (or the scenario's block speed)
-                hl = hookload_n(p.ka, p.ca, s.x, s.u_top, s.v, v_top)
-                hl_f += alpha * ((hl_fb if ad_sensed else hl) - hl_f)
-                w_surf = g.hookload_ref_n - hl_f
-                v_top, ad_int = autodriller(r, w_surf, g.wob_setpoint_n, g.v_override, ad_int, dt)
-                # 3. physics
-                s = substep(p, c, e, v_top, om_top, 0.0, s, srf, dt)
-                # statistics
-                wi = s.omega
-                om_min = min(om_min, wi)
-                om_max = max(om_max, wi)
-                om_sum += wi
-                n_stick += wi <= 0.0
-                n_noc += s.wob <= 0.0
-                tq_sum += t_string
-                tq_max = max(tq_max, t_string)
-                wob_sum += s.wob
-                tob_sum += s.tob
-                hl_sum += hl
-                wsurf_sum += w_surf
-                vt_sum += v_top
-                work += s.wob * abs(wi) * p.radius * dt  # wear-flat work ∝ W · a · |Φ̇| · dt
-            sample_true(true_out[i, k], p, s, om_top, v_top)
-            if heave_amp > 0.0:  # the sensor moves with the vessel, the string does not (drill_env.rig.heave)
-                true_out[i, k, T_BLOCK] += vessel_heave_m(
-                    heave_amp, heave_omega, heave_phase[i], time_s[i] + (k + 1) * sample_dt
-                )
-            m = meas_out[i, k]
-            sense_sample(sensors, i, k, true_out[i, k, :n_ch], m)
-            if m[T_HOOKLOAD] == m[T_HOOKLOAD]:  # a valid reading (NaN: dropout, the rig holds the last one)
-                hl_fb = m[T_HOOKLOAD]
-            if m[T_TD_SPEED] == m[T_TD_SPEED]:
-                om_fb = m[T_TD_SPEED]
-        store_state(states[i], s)
-        g.hookload_sensed_n, g.om_top_sensed = hl_fb, om_fb
-        g.om_top, g.td_integral, g.v_top, g.ad_integral, g.hookload_filtered, g.om_cmd = (
-            om_top, td_int, v_top, ad_int, hl_f, om_cmd
-        )  # fmt: skip
-        st = stats[i]
-        st.x_start, st.x_end = x_start, s.x
-        st.om_min, st.om_max, st.om_mean = om_min, om_max, om_sum * inv_n
-        st.stick, st.no_contact = n_stick * inv_n, n_noc * inv_n
-        st.tq_mean, st.tq_max = tq_sum * inv_n, tq_max
-        st.wob_mean, st.tob_mean, st.hl_mean = wob_sum * inv_n, tob_sum * inv_n, hl_sum * inv_n
-        st.sat, st.wear_work = n_sat * inv_n, work
-        st.v_top_mean, st.wob_surf_mean = vt_sum * inv_n, wsurf_sum * inv_n
+
+
+@nb.njit(cache=True, parallel=True)
+def control_step_parallel(
+    o, params, rig, rig_state, states, surf, eps, true_out, stats, sensors, meas_out, time_s, heave_phase
+):  # type: ignore[no-untyped-def]
+    """:func:`control_step` with the strings spread over numba's threads (same results: strings are independent)."""
+    for i in nb.prange(states.shape[0]):
+        advance_rig(
+            i,
+            o,
+            params,
+            rig,
+            rig_state,
+            states,
+            surf,
+            eps,
+            true_out,
+            stats,
+            sensors,
+            meas_out,
+            time_s,
+            heave_phase,
+        )

@@ -1,0 +1,42 @@
+"""All cores of one machine (issue 11): the parallel rig + physics loop equals the serial one bit for bit."""
+
+from __future__ import annotations
+
+import gymnasium as gym
+import numba
+import numpy as np
+import pytest
+
+import drill_env  # noqa: F401
+from drill_env.envs import DrillingVectorEnv
+
+
+def _roll(venv: DrillingVectorEnv, n: int = 25) -> tuple[np.ndarray, dict]:
+    obs, _ = venv.reset(seed=3)
+    rng = np.random.default_rng(0)
+    rows = [obs]
+    for _ in range(n):
+        obs, r, te, tr, info = venv.step(rng.uniform(-1, 1, (venv.num_envs, 2)).astype(np.float32))
+        rows.append(np.concatenate([obs, r[:, None]], axis=1))
+    return np.concatenate(rows[1:]), info
+
+
+@pytest.mark.skipif(numba.config.NUMBA_NUM_THREADS < 2, reason="numba has a single thread on this machine")
+def test_parallel_batch_equals_serial_bit_for_bit() -> None:
+    serial = gym.make_vec("drill_env/RopControlRandom-v0", num_envs=8, vectorization_mode="vector_entry_point",
+                          num_threads=1)  # fmt: skip
+    parallel = gym.make_vec(
+        "drill_env/RopControlRandom-v0", num_envs=8, vectorization_mode="vector_entry_point"
+    )
+    assert serial.unwrapped.sim.num_threads == 1 and parallel.unwrapped.sim.num_threads >= 2
+    a, ia = _roll(serial.unwrapped)
+    b, ib = _roll(parallel.unwrapped)
+    np.testing.assert_array_equal(a, b)
+    for k in ia:
+        np.testing.assert_array_equal(ia[k], ib[k])
+
+
+def test_num_threads_is_validated() -> None:
+    with pytest.raises(ValueError, match="num_threads must be an integer"):
+        DrillingVectorEnv(4, num_threads=0)
+    assert DrillingVectorEnv(1).sim.num_threads == 1  # one env never pays for threads
