@@ -322,7 +322,6 @@ class BatchDrillingSim:
     # ------------------------------------------------------------------ step
     def step(self, wob_target_n: np.ndarray, rpm_target: np.ndarray) -> StepResult:
         """One control step of every env: setpoints [N], [rpm] (B,) → :class:`StepResult`."""
-        cfg = self.config
         st = self.state
         c = self.settings
         _step.pre_step(

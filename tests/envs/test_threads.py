@@ -16,7 +16,7 @@ def _roll(venv: DrillingVectorEnv, n: int = 25) -> tuple[np.ndarray, dict]:
     rng = np.random.default_rng(0)
     rows = [obs]
     for _ in range(n):
-        obs, r, te, tr, info = venv.step(rng.uniform(-1, 1, (venv.num_envs, 2)).astype(np.float32))
+        obs, r, _, _, info = venv.step(rng.uniform(-1, 1, (venv.num_envs, 2)).astype(np.float32))
         rows.append(np.concatenate([obs, r[:, None]], axis=1))
     return np.concatenate(rows[1:]), info
 
