@@ -27,12 +27,14 @@ def benchmark_observers(
     observers: Sequence[str] | None = None,
     figures: bool = True,
     progress: bool = True,
+    ray: str | None = None,
 ) -> dict:
     """Run the observer × scenario × seed matrix and write ``leaderboard.{csv,md}``,
     ``leaderboard_overall.csv``, ``runs.csv``, ``summary.md``, ``config.json`` and the figures into
     ``out_dir``; returns the config with the overall leaderboard.
 
-    Seeds are 0 … n_seeds − 1 (default 3, quick 1); the tuning seeds (1000+) are never used here.
+    Seeds are 0 … n_seeds − 1 (default 3, quick 1); the tuning seeds (1000+) are never used here. ``ray``
+    (``"local"`` or a cluster address) runs the tasks as Ray tasks instead of the process pool.
     """
     n = (1 if quick else DEFAULT_SEEDS) if n_seeds is None else int(n_seeds)
     if n < 1 or n > 100:
@@ -50,6 +52,7 @@ def benchmark_observers(
         workers=workers,
         progress=progress,
         traces=TraceSpec() if figures else None,
+        ray=ray,
     )
     elapsed = time.perf_counter() - t0
     agg = aggregate(rows)
@@ -70,6 +73,7 @@ def benchmark_observers(
         },
         "observers": [r["observer"] for r in ov],
         "workers": workers,
+        "ray": ray,
         "elapsed_s": elapsed,
     }
     write_tables(out, rows, agg, ov, config)

@@ -27,6 +27,7 @@ def _run(args: argparse.Namespace) -> int:
         observers=_names(args.observers),
         figures=not args.no_figures,
         progress=not args.no_progress,
+        ray=args.ray,
     )
     print(f"observer benchmark written to {args.out} in {res['elapsed_s']:.1f} s")
     for r in res["overall"][:5]:
@@ -50,4 +51,8 @@ def add_cli(subparsers: argparse._SubParsersAction) -> None:
     p.add_argument("--observers", default=None, help="comma-separated subset of the observers")
     p.add_argument("--no-figures", action="store_true", help="tables only")
     p.add_argument("--no-progress", action="store_true", help="no progress bar")
+    p.add_argument(
+        "--ray", nargs="?", const="local", default=None, metavar="ADDR",
+        help="Ray tasks instead of the process pool: a local Ray, or the cluster at ADDR (auto, host:6379)",
+    )  # fmt: skip
     p.set_defaults(func=_run)

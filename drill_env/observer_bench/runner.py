@@ -146,6 +146,10 @@ def _task(scenario: str, seed: int, observers: tuple[str, ...], quick: bool, tra
     return rows
 
 
+def _task_of(args: tuple) -> list[dict]:
+    return _task(*args)
+
+
 def _check_names(kind: str, names: Iterable[str], allowed: Sequence[str]) -> tuple[str, ...]:
     names = tuple(names)
     bad = [n for n in names if n not in allowed]
@@ -163,6 +167,7 @@ def run_matrix(
     workers: int | None = None,
     progress: bool = True,
     traces: TraceSpec | None = TraceSpec(),
+    ray: str | None = None,
 ) -> list[dict]:
     """Score every observer on every (scenario, seed); returns one dict per run (keys: scenario, seed,
     observer, the :data:`METRICS`, and trace arrays where asked).
@@ -175,6 +180,8 @@ def run_matrix(
         workers: processes (default: the CPU count); 1 runs in this process.
         progress: tqdm progress bar.
         traces: which runs keep ROP traces for the figures (None: none).
+        ray: run the tasks as Ray tasks on a local Ray (``"local"``) or the cluster at this address instead of
+            the process pool (:func:`drill_env.parallel.run_cells`); the same rows (timings aside).
     """
     scen = _check_names("scenarios", scenario_names() if scenarios is None else scenarios, scenario_names())
     obs = _check_names("observers", OBSERVERS if observers is None else observers, OBSERVERS)
@@ -202,7 +209,16 @@ def run_matrix(
         bar = tqdm(total=n_runs, desc="observer benchmark", unit="run")
     rows: list[dict] = []
     try:
-        if n_workers == 1:
+        if ray is not None:
+            from drill_env.parallel import run_cells
+
+            def done(i: int, res: list[dict]) -> None:
+                if bar is not None:
+                    bar.update(len(res))
+
+            for res in run_cells(_task_of, tasks, ray_address=ray, on_result=done):
+                rows.extend(res)
+        elif n_workers == 1:
             for t in tasks:
                 res = _task(*t)
                 rows.extend(res)
