@@ -1,0 +1,394 @@
+"""Hyperparameter and reward-weight search with Ray Tune: ``python -m training.tune --algo ppo --space
+training/search/ppo.yml --num-samples K --out DIR [--address ADDR]``.
+
+Each trial is one :func:`training.train.train` run (SB3) with sampled hyperparameters (``--hp`` overrides of the
+zoo file) and sampled reward weights (:class:`~drill_env.envs.config.RewardWeights`, the env's ``rewards``
+option). Every ``eval_freq`` timesteps the trial scores its current policy with the evaluation harness
+(:func:`training.evaluate.run_episodes`, deterministic, on held-out seeds ``eval_seed …``) and reports to Tune;
+an ASHA scheduler stops the trials that trail at its rungs. Trials are compared on a reward-independent metric
+(default ``rop_true_m_per_h``, the footage rate: metres drilled per hour of the scenario, zero after a torque trip
+or a worn-out bit), since their returns are in different units when the reward weights differ.
+
+The search-space file (YAML, read with ``yaml.safe_load``; ``training/search/ppo.yml``)::
+
+    algo: ppo                      # SB3 algorithm (training/hyperparams/<algo>.yml gives the rest)
+    env: drill_env/RopControl-v0
+    timesteps: 300000              # per trial (the ASHA budget)
+    n_envs: 16
+    eval_freq: 50000               # timesteps between reports (ASHA's time unit: reports)
+    eval_episodes: 4
+    metric: rop_true_m_per_h       # any key of the report; mode max or min
+    mode: max
+    scheduler: {type: asha, grace_period: 2, reduction_factor: 2}   # or {type: fifo}
+    hyperparams:                   # SB3 keyword overrides: a constant or one sampler
+      learning_rate: {loguniform: [1.0e-4, 1.0e-3]}
+      gamma: {choice: [0.995, 0.999]}
+    rewards:                       # RewardWeights fields
+      vibration: {uniform: [0.0, 1.0]}
+
+Samplers: ``uniform``, ``loguniform``, ``choice``, ``randint``, ``quniform: [lo, hi, q]``. Output in ``--out``:
+``results.csv`` (one row per trial: sampled values, best and last report, stop reason), ``results.md``,
+``search.png`` (metric over timesteps per trial, and the metric against each sampled value), ``space.yml`` (the
+file used), ``command.txt``, and ``tune/`` (Tune's experiment folder: each trial's training run folder under
+``<trial>/run``, with model.zip and TensorBoard logs).
+"""
+
+from __future__ import annotations
+
+import argparse
+import csv
+import json
+import shlex
+import sys
+import time
+from collections.abc import Sequence
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import yaml
+
+SAMPLERS = ("uniform", "loguniform", "choice", "randint", "quniform")
+SPACE_KEYS = (
+    "algo", "env", "timesteps", "n_envs", "eval_freq", "eval_episodes", "eval_seed", "metric", "mode",
+    "scheduler", "hyperparams", "rewards", "env_kwargs", "seed",
+)  # fmt: skip
+SPACE_DEFAULTS: dict[str, Any] = {
+    "env": "drill_env/RopControl-v0",
+    "timesteps": 300_000,
+    "n_envs": 16,
+    "eval_freq": 50_000,
+    "eval_episodes": 4,
+    "eval_seed": 20_000,  # held out: training uses 0…, EvalCallback 10000…, training.evaluate 100000…
+    "metric": "rop_true_m_per_h",
+    "mode": "max",
+    "scheduler": {"type": "asha", "grace_period": 1, "reduction_factor": 2},
+    "hyperparams": {},
+    "rewards": {},
+    "env_kwargs": {},
+    "seed": 0,
+}
+METRIC_LABELS = {
+    "rop_true_m_per_h": "held-out footage rate [m/h]",
+    "stick_slip_fraction": "held-out stick-slip time fraction [-]",
+    "return": "held-out return (trial's own reward weights)",
+}
+REPORT_KEYS = ("rop_true_m_per_h", "stick_slip_fraction", "torque_trip", "worn_out", "return")
+
+
+def load_space(path: str | Path) -> dict[str, Any]:
+    """Read and check a search-space file (see the module docstring); returns it with the defaults filled in."""
+    from drill_env.envs.config import RewardWeights
+
+    p = Path(path)
+    if not p.is_file():
+        raise FileNotFoundError(f"no search-space file at {p}")
+    raw = yaml.safe_load(p.read_text()) or {}
+    if not isinstance(raw, dict):
+        raise ValueError(f"{p}: a search space is a mapping of {SPACE_KEYS}, got {type(raw).__name__}")
+    bad = sorted(set(raw) - set(SPACE_KEYS))
+    if bad:
+        raise ValueError(f"{p}: unknown key(s) {bad}; allowed: {list(SPACE_KEYS)}")
+    space = {**SPACE_DEFAULTS, **raw}
+    reward_fields = set(RewardWeights.__dataclass_fields__)
+    bad = sorted(set(space["rewards"]) - reward_fields)
+    if bad:
+        raise ValueError(
+            f"{p}: rewards: unknown RewardWeights field(s) {bad}; allowed: {sorted(reward_fields)}"
+        )
+    if space["mode"] not in ("max", "min"):
+        raise ValueError(f"{p}: mode must be max or min, got {space['mode']!r}")
+    for key in ("timesteps", "n_envs", "eval_freq", "eval_episodes"):
+        if not isinstance(space[key], int) or space[key] < 1:
+            raise ValueError(f"{p}: {key} must be an integer >= 1, got {space[key]!r}")
+    for group in ("hyperparams", "rewards"):
+        for name, spec in space[group].items():
+            _sampler(spec, f"{p}: {group}.{name}")  # checks the sampler
+    return space
+
+
+def _sampler(spec: Any, where: str) -> Any:
+    """A Tune sampler from ``{uniform: [lo, hi]}`` etc., or the constant itself."""
+    if not isinstance(spec, dict):
+        return spec
+    if len(spec) != 1 or next(iter(spec)) not in SAMPLERS:
+        raise ValueError(f"{where}: a sampler is one of {SAMPLERS} with its arguments, got {spec!r}")
+    from ray import tune
+
+    kind, args = next(iter(spec.items()))
+    args = list(args) if isinstance(args, (list, tuple)) else [args]
+    try:
+        if kind == "choice":
+            return tune.choice(args)
+        return getattr(tune, kind)(*[float(a) if kind != "randint" else int(a) for a in args])
+    except (TypeError, ValueError) as exc:
+        raise ValueError(f"{where}: bad arguments {args!r} for {kind}: {exc}") from None
+
+
+def param_space(space: dict[str, Any]) -> dict[str, Any]:
+    """Tune's ``param_space``: ``hp.<name>`` and ``rewards.<name>`` keys (flat, so the table has one column each)."""
+    out = {f"hp.{k}": _sampler(v, f"hyperparams.{k}") for k, v in space["hyperparams"].items()}
+    out.update({f"rewards.{k}": _sampler(v, f"rewards.{k}") for k, v in space["rewards"].items()})
+    return out
+
+
+# ---------------------------------------------------------------------- one trial (runs in a Tune worker)
+class _LivePolicy:
+    """The training model with its live observation statistics (read only), behind ``predict``."""
+
+    def __init__(self, model: Any) -> None:
+        self.model = model
+        self.vn = model.get_vec_normalize_env()
+
+    def predict(
+        self, obs: Any, state: Any = None, episode_start: Any = None, deterministic: bool = True
+    ) -> Any:
+        x = self.vn.normalize_obs(obs) if self.vn is not None else obs  # pure: no statistics update
+        return self.model.predict(x, state=state, episode_start=episode_start, deterministic=deterministic)
+
+
+def _report_callback(space: dict[str, Any], env_kwargs: dict[str, Any], report: Any) -> Any:
+    from stable_baselines3.common.callbacks import BaseCallback
+
+    from training.evaluate import run_episodes
+
+    seeds = [int(space["eval_seed"]) + j for j in range(int(space["eval_episodes"]))]
+    kw = dict(env_kwargs)
+    observation = str(kw.pop("observation", "estimated"))
+
+    class ReportCallback(BaseCallback):
+        def __init__(self) -> None:
+            super().__init__(0)
+            self.next_at = int(space["eval_freq"])
+
+        def _on_step(self) -> bool:
+            if self.num_timesteps >= self.next_at:
+                self.next_at += int(space["eval_freq"])
+                res = run_episodes(
+                    _LivePolicy(self.model), space["env"], seeds, observation, kw, record=False
+                )
+                per = res.per_episode
+                report(
+                    {"timesteps": int(self.num_timesteps), **{k: float(np.mean(per[k])) for k in REPORT_KEYS}}
+                )
+            return True
+
+    return ReportCallback()
+
+
+def trial(config: dict[str, Any], space: dict[str, Any]) -> None:
+    """Tune trainable: one SB3 run with the sampled ``hp.*`` / ``rewards.*`` of ``config``."""
+    from ray import tune
+
+    from drill_env.envs.config import RewardWeights
+    from training.train import train
+
+    hp = {k[3:]: v for k, v in config.items() if k.startswith("hp.")}
+    weights = {k[8:]: v for k, v in config.items() if k.startswith("rewards.")}
+    env_kwargs = dict(space["env_kwargs"])
+    if weights:
+        env_kwargs["rewards"] = RewardWeights(**weights)
+    out = Path(tune.get_context().get_trial_dir()) / "run"
+    cb = _report_callback(space, env_kwargs, tune.report)
+    train(
+        space["algo"], space["env"], seed=int(space["seed"]), timesteps=int(space["timesteps"]), out=out,
+        overrides=hp, n_envs=int(space["n_envs"]), env_kwargs=env_kwargs, eval_freq=10**12,
+        checkpoint_freq=10**12, progress=False, torch_threads=1, extra_callbacks=[cb],
+        command=f"training.tune trial {json.dumps(config, default=float)}",
+    )  # fmt: skip
+
+
+# ---------------------------------------------------------------------- the search
+def scheduler(space: dict[str, Any]) -> Any:
+    from ray.tune.schedulers import ASHAScheduler, FIFOScheduler
+
+    s = dict(space["scheduler"] or {"type": "fifo"})
+    kind = s.pop("type", "asha")
+    if kind == "fifo":
+        return FIFOScheduler()
+    if kind != "asha":
+        raise ValueError(f"scheduler.type must be asha or fifo, got {kind!r}")
+    max_t = max(1, int(space["timesteps"]) // int(space["eval_freq"]))
+    return ASHAScheduler(time_attr="training_iteration", max_t=max_t, **s)
+
+
+def search(
+    space_file: str | Path,
+    *,
+    num_samples: int = 8,
+    out: str | Path = "runs/tune",
+    address: str | None = None,
+    algo: str | None = None,
+    cpus_per_trial: float = 1.0,
+    max_concurrent: int | None = None,
+    figures: bool = True,
+    command: str | None = None,
+) -> list[dict[str, Any]]:
+    """Run the search; writes the files of the module docstring and returns the table rows (best first)."""
+    from ray import tune
+
+    from drill_env.cli import make_output_dir
+    from drill_env.parallel import connect_ray
+    from training.train import ALGOS
+
+    space = load_space(space_file)
+    if algo is not None:
+        space["algo"] = algo.lower()
+    if "algo" not in space:
+        raise ValueError(f"{space_file}: no algo (set algo: ppo in the file or pass --algo)")
+    if space["algo"] not in ALGOS:
+        raise ValueError(f"algo must be one of {ALGOS}, got {space['algo']!r}")
+    if num_samples < 1:
+        raise ValueError(f"num_samples must be >= 1, got {num_samples}")
+    out_dir = make_output_dir(out).resolve()
+    (out_dir / "space.yml").write_text(yaml.safe_dump(space, sort_keys=False))
+    with (out_dir / "command.txt").open("a") as fh:
+        fh.write((command or shlex.join([sys.executable, "-m", "training.tune", *sys.argv[1:]])) + "\n")
+    connect_ray(address)
+    t0 = time.perf_counter()
+    trainable = tune.with_resources(tune.with_parameters(trial, space=space), {"cpu": cpus_per_trial})
+    tuner = tune.Tuner(
+        trainable,
+        param_space=param_space(space),
+        tune_config=tune.TuneConfig(
+            metric=space["metric"], mode=space["mode"], num_samples=num_samples, scheduler=scheduler(space),
+            max_concurrent_trials=max_concurrent,
+        ),
+        run_config=tune.RunConfig(storage_path=str(out_dir), name="tune", verbose=1),
+    )  # fmt: skip
+    grid = tuner.fit()
+    rows = table(grid, space)
+    write_table(out_dir, rows, space, seconds=time.perf_counter() - t0)
+    if figures:
+        figure(out_dir / "search.png", grid, rows, space)
+    return rows
+
+
+def table(grid: Any, space: dict[str, Any]) -> list[dict[str, Any]]:
+    """One row per trial: sampled values, best and last report, reports made, error; best first."""
+    metric, sign = space["metric"], (1.0 if space["mode"] == "max" else -1.0)
+    rows = []
+    for res in grid:
+        df = res.metrics_dataframe
+        hist = df[metric].to_numpy(dtype=float) if df is not None and metric in df else np.array([])
+        row: dict[str, Any] = {"trial": str((res.metrics or {}).get("trial_id", Path(res.path or "?").name))}
+        row.update({k: v for k, v in res.config.items()})
+        row["reports"] = int(hist.size)
+        row["timesteps"] = int(df["timesteps"].iloc[-1]) if hist.size else 0
+        row[f"best_{metric}"] = float(hist[np.argmax(sign * hist)]) if hist.size else float("nan")
+        row[f"last_{metric}"] = float(hist[-1]) if hist.size else float("nan")
+        for k in REPORT_KEYS:
+            if k != metric and df is not None and k in df and hist.size:
+                row[f"last_{k}"] = float(df[k].iloc[-1])
+        row["stopped_early"] = bool(
+            hist.size and row["timesteps"] < int(space["timesteps"]) and res.error is None
+        )
+        row["error"] = "" if res.error is None else type(res.error).__name__
+        row["path"] = res.path
+        rows.append(row)
+    key = f"best_{metric}"
+    rows.sort(key=lambda r: -sign * r[key] if np.isfinite(r[key]) else np.inf)
+    return rows
+
+
+def write_table(out: Path, rows: Sequence[dict[str, Any]], space: dict[str, Any], seconds: float) -> None:
+    keys = list(dict.fromkeys(k for r in rows for k in r))
+    with (out / "results.csv").open("w", newline="") as fh:
+        w = csv.DictWriter(fh, fieldnames=keys)
+        w.writeheader()
+        for r in rows:
+            w.writerow({k: (f"{v:.6g}" if isinstance(v, float) else v) for k, v in r.items()})
+    shown = [k for k in keys if k not in ("path",)]
+    lines = [
+        f"Search `{space['algo']}` on `{space['env']}`: {len(rows)} trials, metric {space['metric']} "
+        f"({space['mode']}), {space['timesteps']} timesteps per trial at most, {seconds:.0f} s.\n",
+        "| " + " | ".join(shown) + " |",
+        "|" + "---|" * len(shown),
+    ]
+    for r in rows:
+        lines.append("| " + " | ".join(f"{r.get(k, ''):.4g}" if isinstance(r.get(k), float) else str(r.get(k, ""))
+                                       for k in shown) + " |")  # fmt: skip
+    (out / "results.md").write_text("\n".join(lines) + "\n")
+
+
+def figure(path: Path, grid: Any, rows: Sequence[dict[str, Any]], space: dict[str, Any]) -> None:
+    """Left: the metric at every report per trial (ASHA's stops visible); right: best metric against each
+    sampled value (one small panel per sampled parameter)."""
+    from drill_env.render.figures import plt_close, plt_figure
+
+    metric = space["metric"]
+    sampled = [k for k in rows[0] if k.startswith(("hp.", "rewards.")) and len({str(r[k]) for r in rows}) > 1]
+    n_right = max(len(sampled), 1)
+    fig, axes = plt_figure(1, 1 + n_right, figsize=(5.5 + 3.2 * n_right, 4.4))
+    ax = axes[0, 0]
+    stopped = {r["trial"]: r["stopped_early"] for r in rows}
+    label = METRIC_LABELS.get(metric, metric)
+    for res in grid:
+        df = res.metrics_dataframe
+        if df is not None and metric in df:
+            tid = str((res.metrics or {}).get("trial_id", "?"))
+            (line,) = ax.plot(df["timesteps"], df[metric], marker="o", ms=3, lw=1, label=tid)
+            if stopped.get(tid):
+                ax.plot(
+                    df["timesteps"].iloc[-1], df[metric].iloc[-1], "x", color=line.get_color(), ms=9, mew=2
+                )
+    ax.set(xlabel="timesteps", ylabel=label, title=f"{len(rows)} trials, held-out evaluation at each report")
+    if len(rows) <= 12:
+        ax.legend(fontsize=7, title="trial (x: stopped early)", title_fontsize=7)
+    best = f"best_{metric}"
+    for j, k in enumerate(sampled or [None]):
+        a = axes[0, 1 + j]
+        if k is None:
+            a.set_axis_off()
+            continue
+        vals = [r[k] for r in rows]
+        numeric = all(isinstance(v, (int, float)) for v in vals)
+        x = np.asarray(vals, dtype=float) if numeric else np.arange(len(vals))
+        a.scatter(x, [r[best] for r in rows], c=["C3" if r["stopped_early"] else "C0" for r in rows], s=24)
+        spec = space["hyperparams" if k.startswith("hp.") else "rewards"].get(k.split(".", 1)[1])
+        if isinstance(spec, dict) and "loguniform" in spec:
+            from matplotlib.ticker import NullFormatter
+
+            a.set_xscale("log")
+            a.xaxis.set_minor_formatter(NullFormatter())
+        if not numeric:
+            a.set_xticks(x, [str(v) for v in vals], rotation=30, ha="right")
+        a.set(xlabel=k, ylabel=f"best {label}" if j == 0 else "")
+    fig.text(0.5, 0.005, "right panels: best report per trial; red = stopped early by the scheduler",
+             ha="center", fontsize=8)  # fmt: skip
+    fig.tight_layout(rect=(0.0, 0.04, 1.0, 1.0))
+    fig.savefig(path, dpi=110)
+    plt_close(fig)
+
+
+# ---------------------------------------------------------------------- command line
+def main(argv: Sequence[str] | None = None) -> int:
+    p = argparse.ArgumentParser(prog="python -m training.tune", description=__doc__.split("\n")[0])
+    p.add_argument("--algo", default=None, help="SB3 algorithm (default: the space file's algo)")
+    p.add_argument("--space", default="training/search/ppo.yml", help="search-space YAML")
+    p.add_argument("--num-samples", type=int, default=8, help="trials (default 8)")
+    p.add_argument("--out", default="runs/tune", help="output folder (default runs/tune)")
+    p.add_argument(
+        "--address", default=None, help="Ray cluster to join (auto, host:6379); default a local Ray"
+    )
+    p.add_argument(
+        "--cpus-per-trial", type=float, default=1.0, help="CPUs Tune reserves per trial (default 1)"
+    )
+    p.add_argument("--max-concurrent", type=int, default=None, help="trials at once (default: as CPUs allow)")
+    p.add_argument("--no-figures", action="store_true", help="tables only")
+    args = p.parse_args(argv)
+    try:
+        rows = search(
+            args.space, num_samples=args.num_samples, out=args.out, address=args.address, algo=args.algo,
+            cpus_per_trial=args.cpus_per_trial, max_concurrent=args.max_concurrent, figures=not args.no_figures,
+        )  # fmt: skip
+    except (ValueError, FileNotFoundError) as exc:
+        print(f"python -m training.tune: error: {exc}", file=sys.stderr)
+        return 2
+    print((Path(args.out) / "results.md").read_text(), end="")
+    print(f"written to {args.out}; best trial {rows[0]['trial']}")
+    return 0
+
+
+if __name__ == "__main__":  # pragma: no cover
+    raise SystemExit(main())
