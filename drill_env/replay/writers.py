@@ -22,12 +22,15 @@ def json_default(o: Any) -> Any:
     raise TypeError(f"not JSON-serialisable: {type(o).__name__}")
 
 
-def _cells(v: np.ndarray) -> np.ndarray:
+def _cells(v: np.ndarray) -> list[str]:
     """Text cells of a column: integers as they are, floats with 10 significant digits, NaN → empty."""
     if v.dtype.kind in "iub":
-        return v.astype(str)
+        return list(map(str, v.tolist()))
     fin = np.isfinite(v)
-    return np.where(fin, np.char.mod("%.10g", np.where(fin, v, 0.0)), "")
+    out = list(map("%.10g".__mod__, np.where(fin, v, 0.0).tolist()))
+    for i in np.flatnonzero(~fin).tolist():
+        out[i] = ""
+    return out
 
 
 def _cell(v: Any) -> str:
@@ -48,7 +51,7 @@ def write_columns(path: Path, cols: Mapping[str, np.ndarray]) -> None:
         w = csv.writer(fh, lineterminator="\n")
         w.writerow(list(cols))
         for a in range(0, n, BLOCK_ROWS):
-            w.writerows(zip(*(_cells(v[a : a + BLOCK_ROWS]).tolist() for v in arrays)))
+            w.writerows(zip(*(_cells(v[a : a + BLOCK_ROWS]) for v in arrays)))
 
 
 def write_rows(path: Path, names: Sequence[str], rows: Sequence[Mapping[str, Any]]) -> None:
