@@ -1,0 +1,449 @@
+"""Closed-loop observer benchmark: does the choice of ROP estimator change what a controller drills?
+
+``drill-env benchmark-closed-loop --out DIR`` runs scenarios × controllers × observers × seeds, one episode per
+cell, in the env itself (:class:`~drill_env.envs.DrillingVectorEnv`, the rig acting on its sensed signals), with
+the observer in the loop (``DrillingEnvConfig(estimator=...)``): the controller reads the observer's ROP estimate
+in its observation and steers WOB and RPM on it. Every observer of a (scenario, controller) is run on the same
+seeds (same formation draws and sensor noise), so their differences are paired.
+
+Observers (:func:`observer_setting`):
+
+* ``truth``: the controller sees the true ROP, depth and WOB rows (``observation="true"``), the oracle of
+  estimation; the regret of every other observer is measured against it;
+* ``raw``: the sample-to-sample derivative of measured depth (registry ``raw_diff_md``, the paper's "raw ROP");
+* ``measured``: the env's ``observation="measured"`` rows, the measured-depth difference over one control period
+  (the ROP a rig's depth tracker shows);
+* every causal name of :data:`drill_env.estimation.observers.OBSERVERS` (``kf_paper``, the compiled default, and
+  ``kf_tuned``, ``kf_no_dyn``, ``ukf``, ``alpha_beta``, …).
+
+Per cell (one episode; :func:`run_cell`):
+
+* ``footage_rate_m_per_h``: metres drilled (true bit depth) / the scheduled episode time, so that nothing counts
+  after a termination (torque trip, worn-out bit), as in :mod:`training.evaluate` and ``drill-env map``;
+* ``rop_rmse_m_per_h``: RMSE of the ROP the controller read (unclipped) against the true ROP of each control
+  step, after the first ``RMSE_SETTLE_S`` s;
+* ``stick_slip_time_frac``: fraction of the steps with stick-slip severity > ``SSI_THRESHOLD`` (as evaluate);
+* ``cost``: mean of ``info["cost"]`` per step (stick-slip, torque-limit and off-bottom indicators);
+* ``env_steps_per_s``: env steps per wall second of the episode (timed inside the worker, under its load).
+
+Aggregated (:func:`aggregate`): means over seeds; the regret ``footage(truth) − footage(observer)`` per seed,
+its mean and its paired 95 % Student-t interval over seeds; and the same paired interval for the difference of
+regret against the paper's KF (``regret − regret(kf_paper)`` = ``footage(kf_paper) − footage(observer)``).
+"""
+
+from __future__ import annotations
+
+import math
+import time
+from collections import defaultdict
+from collections.abc import Callable, Sequence
+from dataclasses import dataclass, replace
+from typing import Any
+
+import numpy as np
+
+__all__ = [
+    "DEFAULT_CONTROLLERS",
+    "DEFAULT_OBSERVERS",
+    "DEFAULT_SCENARIOS",
+    "Cell",
+    "aggregate",
+    "available_observers",
+    "benchmark_closed_loop",
+    "make_cells",
+    "observer_setting",
+    "overall",
+    "paired_t_interval",
+    "run_cell",
+    "run_closed_loop",
+]
+
+TRUTH, RAW, MEASURED, REFERENCE = "truth", "raw", "measured", "kf_paper"
+RAW_ESTIMATOR = "raw_diff_md"
+DEFAULT_SCENARIOS = ("default", "heave", "rig_1hz", "hookload_drift")
+DEFAULT_CONTROLLERS = ("rop_seeker", "extremum_seeking", "constant_best")
+DEFAULT_OBSERVERS = (TRUTH, "kf_paper", "kf_tuned", "kf_no_dyn", "ukf", "alpha_beta", MEASURED, RAW)
+QUICK_SCENARIOS = ("heave", "hookload_drift")
+QUICK_OBSERVERS = (TRUTH, "kf_paper", "alpha_beta", RAW)
+DEFAULT_SEED_BASE = 300_000  # disjoint from training (0…), EvalCallback (10000…) and evaluate (100000…)
+SSI_THRESHOLD = 0.5  # [-] stick-slip severity counted as stick-slip time (training.evaluate's threshold)
+RMSE_SETTLE_S = 30.0  # [s] the observers' start-up transient left out of the ROP RMSE
+METRICS = (
+    "footage_rate_m_per_h",
+    "rop_rmse_m_per_h",
+    "stick_slip_time_frac",
+    "cost",
+    "metres_drilled",
+    "episode_s",
+    "torque_trip",
+    "worn_out",
+    "mean_wob_kn",
+    "mean_rpm",
+    "env_steps_per_s",
+)
+
+
+def available_observers() -> tuple[str, ...]:
+    """Names :func:`observer_setting` accepts: ``truth``, ``raw``, ``measured`` and the causal registry names."""
+    from drill_env.envs.estimator import causal_observers
+
+    return (TRUTH, RAW, MEASURED, *causal_observers())
+
+
+def observer_setting(name: str) -> tuple[str, str, str]:
+    """(estimator, observation mode, info key of the ROP the controller reads) of an observer label.
+
+    Raises:
+        ValueError: for an unknown name, listing the available ones.
+    """
+    if name == TRUTH:
+        return REFERENCE, "true", "rop_true_m_per_h"
+    if name == RAW:
+        return RAW_ESTIMATOR, "estimated", "rop_est_m_per_h"
+    if name == MEASURED:
+        return REFERENCE, "measured", "rop_measured_m_per_h"
+    names = available_observers()
+    if name not in names:
+        raise ValueError(f"observer must be one of {names}, got {name!r}")
+    return name, "estimated", "rop_est_m_per_h"
+
+
+def _check_names(kind: str, given: Sequence[str], allowed: Sequence[str]) -> list[str]:
+    given = list(given)
+    if not given:
+        raise ValueError(f"{kind}: at least one name is needed; choose from {sorted(allowed)}")
+    bad = [g for g in given if g not in allowed]
+    if bad:
+        raise ValueError(f"{kind}: unknown name(s) {bad}; choose from {sorted(allowed)}")
+    dup = sorted({g for g in given if given.count(g) > 1})
+    if dup:
+        raise ValueError(f"{kind}: name(s) {dup} given more than once")
+    return given
+
+
+@dataclass(frozen=True)
+class Cell:
+    """One episode: everything its result depends on (so serial and parallel runs give the same numbers)."""
+
+    scenario: str
+    controller: str
+    observer: str
+    seed: int
+    duration_s: float  # [s] episode length (the scenario's duration, shortened in --quick)
+
+
+def make_cells(
+    scenarios: Sequence[str],
+    controllers: Sequence[str],
+    observers: Sequence[str],
+    seeds: Sequence[int],
+    duration_s: float | None = None,
+) -> list[Cell]:
+    """The full, paired matrix (every observer of a (scenario, controller) on the same seeds); names checked.
+
+    ``duration_s`` None keeps each scenario's own duration. ``truth`` is added to the observers if absent (the
+    regret needs it).
+    """
+    import agents
+    from drill_env.envs.config import SCENARIOS
+
+    scenarios = _check_names("scenarios", scenarios, list(SCENARIOS))
+    controllers = _check_names("controllers", controllers, list(agents.BASELINES))
+    observers = _check_names("observers", observers, available_observers())
+    if TRUTH not in observers:
+        observers = [TRUTH, *observers]
+    if not seeds:
+        raise ValueError("seeds: at least one seed is needed")
+    if duration_s is not None and not (1.0 <= float(duration_s) <= 7 * 86400.0):
+        raise ValueError(f"duration_s must be in [1, 604800] s, got {duration_s!r}")
+    cells = []
+    for s in scenarios:
+        dur = float(SCENARIOS[s].duration_s if duration_s is None else duration_s)
+        for c in controllers:
+            for o in observers:
+                cells.extend(Cell(s, c, o, int(seed), dur) for seed in seeds)
+    return cells
+
+
+def cell_config(cell: Cell) -> Any:
+    """The :class:`~drill_env.envs.config.DrillingEnvConfig` of a cell (the scenario's rig changes included)."""
+    from drill_env.envs.config import DrillingEnvConfig, get_scenario
+
+    estimator, observation, _ = observer_setting(cell.observer)
+    sc = replace(get_scenario(cell.scenario), duration_s=cell.duration_s)
+    return DrillingEnvConfig.for_scenario(
+        cell.scenario, scenario=sc, estimator=estimator, observation=observation
+    )
+
+
+def run_cell(cell: Cell) -> dict[str, Any]:
+    """One episode of ``cell``: its row of metrics (module docstring) with the cell's keys."""
+    import agents
+    from drill_env.envs.vector import DrillingVectorEnv
+
+    cfg = cell_config(cell)
+    _, _, rop_key = observer_setting(cell.observer)
+    env = DrillingVectorEnv(num_envs=1, config=cfg)
+    agent = agents.make_baseline(cell.controller, config=cfg)
+    dt = cfg.control_period_s
+    n_steps = int(round(cell.duration_s / dt))
+    settle = int(round(RMSE_SETTLE_S / dt))
+    t0 = time.perf_counter()
+    obs, _ = env.reset(seed=[cell.seed])
+    start = np.ones(1, dtype=bool)
+    metres = ss = cost = sq = wob = rpm = 0.0
+    n_sq = steps = 0
+    trip = worn = False
+    for k in range(n_steps):
+        action, _ = agent.predict(obs, episode_start=start, deterministic=True)
+        start[:] = False
+        obs, _, term, trunc, info = env.step(np.asarray(action, dtype=np.float32).reshape(1, 2))
+        rop_true = float(info["rop_true_m_per_h"][0])
+        metres += rop_true * dt / 3600.0
+        ss += float(info["stick_slip_index"][0] > SSI_THRESHOLD)
+        cost += float(info["cost"][0])
+        wob += float(info["wob_true_kn"][0])
+        rpm += float(info["rpm_setpoint"][0])
+        if k >= settle:
+            sq += (float(info[rop_key][0]) - rop_true) ** 2
+            n_sq += 1
+        trip |= bool(info["torque_trip"][0])
+        worn |= bool(info["worn_out"][0])
+        steps += 1
+        if term[0] or trunc[0]:
+            break
+    wall = time.perf_counter() - t0
+    env.close()
+    return {
+        "scenario": cell.scenario,
+        "controller": cell.controller,
+        "observer": cell.observer,
+        "seed": cell.seed,
+        "footage_rate_m_per_h": metres / (cell.duration_s / 3600.0),
+        "rop_rmse_m_per_h": math.sqrt(sq / n_sq) if n_sq else math.nan,
+        "stick_slip_time_frac": ss / steps,
+        "cost": cost / steps,
+        "metres_drilled": metres,
+        "episode_s": steps * dt,
+        "torque_trip": float(trip),
+        "worn_out": float(worn),
+        "mean_wob_kn": wob / steps,
+        "mean_rpm": rpm / steps,
+        "env_steps_per_s": steps / wall if wall > 0 else math.nan,
+    }
+
+
+def paired_t_interval(d: Sequence[float], level: float = 0.95) -> tuple[float, float, float]:
+    """(mean, low, high): the Student-t interval of the mean of paired differences ``d`` (n − 1 degrees of
+    freedom; the statistic of :func:`training.evaluate.t_interval`). One value: (d, NaN, NaN); all equal: a
+    zero-width interval."""
+    x = np.asarray(d, dtype=np.float64)
+    x = x[np.isfinite(x)]
+    if x.size == 0:
+        return math.nan, math.nan, math.nan
+    m = float(x.mean())
+    if x.size < 2:
+        return m, math.nan, math.nan
+    from scipy import stats
+
+    half = float(stats.t.ppf(0.5 + level / 2.0, x.size - 1) * x.std(ddof=1) / math.sqrt(x.size))
+    return m, m - half, m + half
+
+
+def aggregate(rows: Sequence[dict[str, Any]]) -> list[dict[str, Any]]:
+    """The leaderboard: one row per (scenario, controller, observer), means over seeds, the regret against
+    ``truth`` and the regret difference against ``kf_paper`` with paired 95 % t-intervals, ranked within each
+    (scenario, controller) by footage rate (best first; rank 1 = most metres; ties share the mean rank)."""
+    by: dict[tuple[str, str, str], dict[int, dict[str, Any]]] = defaultdict(dict)
+    for r in rows:
+        by[(r["scenario"], r["controller"], r["observer"])][int(r["seed"])] = r
+    out: list[dict[str, Any]] = []
+    groups = list(dict.fromkeys((s, c) for s, c, _ in by))
+    for s, c in groups:
+        truth = by.get((s, c, TRUTH), {})
+        ref = by.get((s, c, REFERENCE), {})
+        group = []
+        for (s2, c2, o), per in by.items():
+            if (s2, c2) != (s, c):
+                continue
+            seeds = sorted(per)
+            row: dict[str, Any] = {"scenario": s, "controller": c, "observer": o, "n_seeds": len(seeds)}
+            for m in METRICS:
+                row[m] = float(np.mean([per[k][m] for k in seeds]))
+            fr = {k: per[k]["footage_rate_m_per_h"] for k in seeds}
+            d = [truth[k]["footage_rate_m_per_h"] - fr[k] for k in seeds if k in truth]
+            row["regret_m_per_h"], row["regret_ci_low_m_per_h"], row["regret_ci_high_m_per_h"] = (
+                paired_t_interval(d) if len(d) == len(seeds) else (math.nan,) * 3
+            )
+            d2 = [ref[k]["footage_rate_m_per_h"] - fr[k] for k in seeds if k in ref]
+            key = "regret_vs_kf_paper_m_per_h"
+            row[key], row[f"{key}_ci_low"], row[f"{key}_ci_high"] = (
+                paired_t_interval(d2) if len(d2) == len(seeds) else (math.nan,) * 3
+            )
+            lo, hi = row[f"{key}_ci_low"], row[f"{key}_ci_high"]
+            row["vs_kf_paper"] = (
+                "" if not (math.isfinite(lo) and math.isfinite(hi)) else
+                "worse" if lo > 0 else "better" if hi < 0 else "same"
+            )  # fmt: skip
+            group.append(row)
+        group.sort(key=lambda r: -r["footage_rate_m_per_h"])
+        fr_sorted = [r["footage_rate_m_per_h"] for r in group]
+        for r in group:
+            ties = [i + 1 for i, v in enumerate(fr_sorted) if v == r["footage_rate_m_per_h"]]
+            r["footage_rank"] = float(np.mean(ties))
+        out.extend(group)
+    return out
+
+
+def overall(agg: Sequence[dict[str, Any]], controllers: Sequence[str] | None = None) -> list[dict[str, Any]]:
+    """Per observer over the (scenario, controller) groups of observation-driven controllers: mean footage rank,
+    mean regret, median RMSE and the mean RMSE rank (1 = most accurate); sorted by mean footage rank."""
+    import agents
+
+    def driven(c: str) -> bool:
+        return bool(agents.make_baseline(c).uses_observation)
+
+    use = [
+        c for c in dict.fromkeys(r["controller"] for r in agg) if (controllers is None or c in controllers)
+    ]
+    use = [c for c in use if driven(c)]
+    groups: dict[tuple[str, str], list[dict[str, Any]]] = defaultdict(list)
+    for r in agg:
+        if r["controller"] in use:
+            groups[(r["scenario"], r["controller"])].append(r)
+    stats: dict[str, dict[str, list[float]]] = defaultdict(lambda: defaultdict(list))
+    for rs in groups.values():
+        est = [r for r in rs if r["observer"] != TRUTH]
+        order = sorted(est, key=lambda r: r["rop_rmse_m_per_h"])
+        by_fr = sorted(est, key=lambda r: -r["footage_rate_m_per_h"])
+        for r in est:
+            st = stats[r["observer"]]
+            st["fr_rank"].append(by_fr.index(r) + 1)
+            st["rmse_rank"].append(order.index(r) + 1)
+            st["regret"].append(r["regret_m_per_h"])
+            st["rmse"].append(r["rop_rmse_m_per_h"])
+            st["footage"].append(r["footage_rate_m_per_h"])
+            st["steps_per_s"].append(r["env_steps_per_s"])
+    out = [
+        {
+            "observer": o,
+            "groups": len(st["fr_rank"]),
+            "mean_footage_rank": float(np.mean(st["fr_rank"])),
+            "mean_rmse_rank": float(np.mean(st["rmse_rank"])),
+            "mean_regret_m_per_h": float(np.mean(st["regret"])),
+            "mean_footage_rate_m_per_h": float(np.mean(st["footage"])),
+            "median_rop_rmse_m_per_h": float(np.median(st["rmse"])),
+            "median_env_steps_per_s": float(np.median(st["steps_per_s"])),
+        }
+        for o, st in stats.items()
+    ]
+    out.sort(key=lambda r: (r["mean_footage_rank"], r["mean_regret_m_per_h"]))
+    return out
+
+
+def run_closed_loop(
+    cells: Sequence[Cell],
+    *,
+    workers: int | None = None,
+    ray_address: str | None = None,
+    on_result: Callable[[int, dict[str, Any]], None] | None = None,
+) -> list[dict[str, Any]]:
+    """Run every cell (serially, in ``workers`` processes, or as Ray tasks); the rows in cell order."""
+    from drill_env.parallel import run_cells
+
+    return run_cells(run_cell, list(cells), ray_address=ray_address, workers=workers, on_result=on_result)
+
+
+QUICK_SEEDS, QUICK_DURATION_S = (
+    3,
+    240.0,
+)  # --quick: 2 scenarios × 3 controllers × 4 observers × 3 seeds × 240 s
+DEFAULT_SEEDS, DEFAULT_DURATION_S = 10, 900.0  # full run (see the README for its wall time here)
+
+
+def benchmark_closed_loop(
+    out_dir: str | Any,
+    *,
+    quick: bool = False,
+    workers: int | None = None,
+    n_seeds: int | None = None,
+    scenarios: Sequence[str] | None = None,
+    controllers: Sequence[str] | None = None,
+    observers: Sequence[str] | None = None,
+    duration_s: float | None = None,
+    seed_base: int = DEFAULT_SEED_BASE,
+    ray_address: str | None = None,
+    figures: bool = True,
+    progress: bool = True,
+) -> dict[str, Any]:
+    """Run the matrix and write ``runs.csv``, ``leaderboard.{csv,md}``, ``overall.csv``, ``summary.md``,
+    ``config.json`` and the figures (``closed_loop_regret.png``, ``closed_loop_regret_vs_rmse.png``) into
+    ``out_dir``; returns the config with the leaderboard, the overall ranking and the summary.
+
+    Seeds ``seed_base … seed_base + n_seeds − 1`` (default 10, quick 3); episodes of ``duration_s`` (default
+    900 s, quick 240 s; ``duration_s=0`` keeps each scenario's own duration).
+    """
+    import json
+    from pathlib import Path
+
+    from drill_env.observer_bench.closed_loop_report import summary_paragraph, write_figures, write_tables
+
+    n = (QUICK_SEEDS if quick else DEFAULT_SEEDS) if n_seeds is None else n_seeds
+    if not isinstance(n, (int, np.integer)) or isinstance(n, bool) or not 1 <= n <= 1000:
+        raise ValueError(f"n_seeds must be an integer in [1, 1000], got {n_seeds!r}")
+    if workers is not None and (not isinstance(workers, (int, np.integer)) or workers < 1):
+        raise ValueError(f"workers must be an integer >= 1, got {workers!r}")
+    if duration_s is None:
+        duration_s = QUICK_DURATION_S if quick else DEFAULT_DURATION_S
+    dur = None if duration_s == 0 else float(duration_s)
+    seeds = list(range(int(seed_base), int(seed_base) + int(n)))
+    scenarios = list(scenarios or (QUICK_SCENARIOS if quick else DEFAULT_SCENARIOS))
+    controllers = list(controllers or DEFAULT_CONTROLLERS)
+    observers = list(observers or (QUICK_OBSERVERS if quick else DEFAULT_OBSERVERS))
+    cells = make_cells(scenarios, controllers, observers, seeds, dur)  # checks every name
+    observers = list(dict.fromkeys(c.observer for c in cells))
+    out = Path(out_dir)
+    out.mkdir(parents=True, exist_ok=True)
+    bar = None
+    if progress:
+        from tqdm.auto import tqdm
+
+        bar = tqdm(total=len(cells), desc="closed-loop", unit="episode")
+    t0 = time.perf_counter()
+    try:
+        rows = run_closed_loop(
+            cells, workers=workers, ray_address=ray_address, on_result=lambda i, r: bar and bar.update(1)
+        )
+    finally:
+        if bar is not None:
+            bar.close()
+    elapsed = time.perf_counter() - t0
+    agg = aggregate(rows)
+    ov = overall(agg)
+    durations = sorted({c.duration_s for c in cells})
+    config: dict[str, Any] = {
+        "quick": bool(quick),
+        "seeds": seeds,
+        "scenarios": scenarios,
+        "controllers": controllers,
+        "observers": observers,
+        "observer_settings": {
+            o: dict(zip(("estimator", "observation", "rop_read_from"), observer_setting(o), strict=True))
+            for o in observers
+        },
+        "duration_s": durations[0] if len(durations) == 1 else durations,
+        "duration_desc": (f"{durations[0]:g} s" if len(durations) == 1 else "each scenario's duration"),
+        "interval": "paired 95 % Student-t over seeds (n - 1 degrees of freedom)",
+        "ssi_threshold": SSI_THRESHOLD,
+        "rmse_settle_s": RMSE_SETTLE_S,
+        "workers": workers,
+        "ray_address": ray_address,
+        "n_cells": len(cells),
+        "elapsed_s": elapsed,
+    }
+    text = summary_paragraph(agg, ov, config)
+    write_tables(out, rows, agg, ov, config, text)
+    (out / "summary.md").write_text(text + "\n")
+    config["figures"] = write_figures(out, agg, config, prefix="closed_loop_") if figures else []
+    (out / "config.json").write_text(json.dumps(config, indent=2))
+    return {**config, "leaderboard": agg, "overall": ov, "summary": text}

@@ -1,0 +1,87 @@
+"""``drill-env benchmark-closed-loop --out DIR [--quick] [--workers N] …`` (thin: calls
+:func:`~drill_env.observer_bench.closed_loop.benchmark_closed_loop`)."""
+
+from __future__ import annotations
+
+import argparse
+
+__all__ = ["add_cli"]
+
+
+def _names(text: str | None) -> list[str] | None:
+    if text is None:
+        return None
+    return [s for s in (p.strip() for p in text.split(",")) if s]
+
+
+def _run(args: argparse.Namespace) -> int:
+    from drill_env.cli import make_output_dir
+    from drill_env.observer_bench.closed_loop import benchmark_closed_loop
+
+    out = make_output_dir(args.out)
+    res = benchmark_closed_loop(
+        out,
+        quick=args.quick,
+        workers=args.workers,
+        n_seeds=args.seeds,
+        scenarios=_names(args.scenarios),
+        controllers=_names(args.controllers),
+        observers=_names(args.observers),
+        duration_s=args.duration,
+        seed_base=args.seed_base,
+        ray_address=args.ray,
+        figures=not args.no_figures,
+        progress=not args.no_progress,
+    )
+    print(
+        f"closed-loop benchmark ({res['n_cells']} episodes) written to {args.out} in {res['elapsed_s']:.1f} s"
+    )
+    for r in res["overall"]:
+        print(
+            f"  {r['observer']:<12s} footage rank {r['mean_footage_rank']:.2f}  RMSE rank "
+            f"{r['mean_rmse_rank']:.2f}  mean regret {r['mean_regret_m_per_h']:+.1f} m/h"
+        )
+    return 0
+
+
+def add_cli(subparsers: argparse._SubParsersAction) -> None:
+    """Add the ``benchmark-closed-loop`` sub-command (sets ``func``)."""
+    from drill_env.observer_bench.closed_loop import DEFAULT_SEED_BASE
+
+    p = subparsers.add_parser(
+        "benchmark-closed-loop",
+        help="observers in the loop: footage rate, estimator regret, RMSE, stick-slip and cost per controller",
+        description="Scenarios × controllers × observers × seeds, paired: each controller acts on each "
+        "observer's ROP estimate inside the env; regret against the same controller acting on the truth. "
+        "Writes leaderboard.csv/.md, overall.csv, runs.csv, summary.md, config.json and figures.",
+    )
+    p.add_argument("--out", required=True, help="output directory (created if absent)")
+    p.add_argument(
+        "--quick", action="store_true",
+        help="2 scenarios, 4 observers, 3 seeds, 240 s episodes (< 2 min on 2 cores)",
+    )  # fmt: skip
+    p.add_argument("--workers", type=int, default=None, help="local processes (default 1: in-process)")
+    p.add_argument("--seeds", type=int, default=None, help="number of seeds (default 10, --quick 3)")
+    p.add_argument("--seed-base", type=int, default=DEFAULT_SEED_BASE, help="first seed")
+    p.add_argument(
+        "--duration", type=float, default=None, metavar="S",
+        help="episode length [s] (default 900, --quick 240; 0: each scenario's own duration)",
+    )  # fmt: skip
+    p.add_argument("--scenarios", default=None, help="comma-separated env scenarios (default: default,heave,"
+                   "rig_1hz,hookload_drift)")  # fmt: skip
+    p.add_argument(
+        "--controllers", default=None,
+        help="comma-separated baselines (default: rop_seeker,extremum_seeking,constant_best)",
+    )  # fmt: skip
+    p.add_argument(
+        "--observers", default=None,
+        help="comma-separated: truth, raw (raw_diff_md), measured, or causal registry names (default: truth,"
+        "kf_paper,kf_tuned,kf_no_dyn,ukf,alpha_beta,measured,raw); truth is always added",
+    )  # fmt: skip
+    p.add_argument(
+        "--ray", nargs="?", const="local", default=None, metavar="ADDR",
+        help="run the episodes as Ray tasks (a local Ray, or the cluster at ADDR); same numbers",
+    )  # fmt: skip
+    p.add_argument("--no-figures", action="store_true", help="tables only")
+    p.add_argument("--no-progress", action="store_true", help="no progress bar")
+    p.set_defaults(func=_run)

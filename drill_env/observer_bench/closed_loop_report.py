@@ -1,0 +1,331 @@
+"""Tables (CSV, Markdown), the summary paragraph and the figures of a closed-loop observer benchmark run."""
+
+from __future__ import annotations
+
+import csv
+import math
+from collections.abc import Sequence
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from drill_env.observer_bench.closed_loop import METRICS, RAW, REFERENCE, TRUTH
+
+__all__ = ["LEADERBOARD_COLUMNS", "summary_paragraph", "write_figures", "write_tables"]
+
+LEADERBOARD_COLUMNS = (
+    "scenario",
+    "controller",
+    "observer",
+    "footage_rank",
+    "footage_rate_m_per_h",
+    "regret_m_per_h",
+    "regret_ci_low_m_per_h",
+    "regret_ci_high_m_per_h",
+    "regret_vs_kf_paper_m_per_h",
+    "regret_vs_kf_paper_m_per_h_ci_low",
+    "regret_vs_kf_paper_m_per_h_ci_high",
+    "vs_kf_paper",
+    "rop_rmse_m_per_h",
+    "stick_slip_time_frac",
+    "cost",
+    "n_seeds",
+    "metres_drilled",
+    "torque_trip",
+    "worn_out",
+    "mean_wob_kn",
+    "mean_rpm",
+    "env_steps_per_s",
+)
+OVERALL_COLUMNS = (
+    "observer",
+    "groups",
+    "mean_footage_rank",
+    "mean_rmse_rank",
+    "mean_regret_m_per_h",
+    "mean_footage_rate_m_per_h",
+    "median_rop_rmse_m_per_h",
+    "median_env_steps_per_s",
+)
+
+
+def _num(v: Any) -> Any:
+    if isinstance(v, float):
+        return f"{v:.6g}"
+    return v
+
+
+def _write_csv(path: Path, rows: Sequence[dict[str, Any]], keys: Sequence[str]) -> None:
+    with path.open("w", newline="") as fh:
+        w = csv.DictWriter(fh, fieldnames=list(keys), extrasaction="ignore")
+        w.writeheader()
+        for r in rows:
+            w.writerow({k: _num(r.get(k)) for k in keys})
+
+
+def _f(v: float, digits: int = 1) -> str:
+    if not math.isfinite(v):
+        return "–"
+    return f"{v:.{digits}f}"
+
+
+def _ci(m: float, lo: float, hi: float, digits: int = 1) -> str:
+    if not math.isfinite(m):
+        return "–"
+    if not (math.isfinite(lo) and math.isfinite(hi)):
+        return _f(m, digits)
+    return f"{_f(m, digits)} [{_f(lo, digits)}, {_f(hi, digits)}]"
+
+
+def _rmse(v: float) -> str:
+    if not math.isfinite(v):
+        return "–"
+    return f"{v:.0f}" if v >= 100 else f"{v:.2g}" if v < 1 else f"{v:.3g}"
+
+
+def write_tables(
+    out: Path,
+    rows: Sequence[dict[str, Any]],
+    agg: Sequence[dict[str, Any]],
+    ov: Sequence[dict[str, Any]],
+    config: dict[str, Any],
+    summary: str = "",
+) -> None:
+    """``runs.csv`` (one row per cell), ``leaderboard.csv`` / ``leaderboard.md`` and ``overall.csv``."""
+    _write_csv(out / "runs.csv", rows, ["scenario", "controller", "observer", "seed", *METRICS])
+    _write_csv(out / "leaderboard.csv", agg, LEADERBOARD_COLUMNS)
+    _write_csv(out / "overall.csv", ov, OVERALL_COLUMNS)
+    n = len(config["seeds"])
+    md = [
+        "# Closed-loop observer benchmark",
+        "",
+        f"{len(config['scenarios'])} scenarios × {len(config['controllers'])} controllers × "
+        f"{len(config['observers'])} observers × {n} seeds ({'quick' if config['quick'] else 'full'} run, "
+        f"seeds {config['seeds'][0]}–{config['seeds'][-1]}, episodes of {config['duration_desc']}). "
+        "The controller acts on the observer's ROP estimate; the rig acts on its sensed signals. "
+        "Footage rate = metres drilled / episode time [m/h]. Regret = footage rate of the same controller and "
+        'seed acting on the truth (`truth`, `observation="true"`) minus acting on the observer, mean and '
+        f"paired 95 % Student-t interval over the {n} seeds (n − 1 degrees of freedom). "
+        "`Δ vs kf_paper` = regret − regret of the paper's KF (= footage of kf_paper − footage of the observer), "
+        "paired the same way: `worse` / `better` where its interval excludes zero. ROP RMSE against the true ROP "
+        "of each 1 s control step, after the first 30 s. Stick-slip time: steps with severity > 0.5. "
+        'Cost: mean of `info["cost"]` per step. Rows ranked by footage rate within each (scenario, '
+        "controller); `constant_best` (122 kN, 160 rpm) ignores its observation, so its rows differ only in "
+        "RMSE (the observers' open-loop accuracy on that trajectory).",
+        "",
+    ]
+    if summary:
+        md += ["## Summary", "", summary, ""]
+    if ov:
+        md += [
+            "## Overall (observation-driven controllers)",
+            "",
+            "Mean over (scenario, controller) groups of the rank by closed-loop footage rate and of the rank by "
+            "ROP RMSE among the observers (1 = best; `truth` not ranked).",
+            "",
+            "| observer | footage rank | RMSE rank | mean regret [m/h] | mean footage [m/h] | median ROP RMSE "
+            "[m/h] | env-steps/s (in the run) |",
+            "|---|---|---|---|---|---|---|",
+        ]
+        for r in ov:
+            md.append(
+                f"| {r['observer']} | {_f(r['mean_footage_rank'], 2)} | {_f(r['mean_rmse_rank'], 2)} | "
+                f"{_f(r['mean_regret_m_per_h'])} | {_f(r['mean_footage_rate_m_per_h'])} | "
+                f"{_rmse(r['median_rop_rmse_m_per_h'])} | {r['median_env_steps_per_s']:.0f} |"
+            )
+        md.append("")
+    for s in dict.fromkeys(r["scenario"] for r in agg):
+        md += [
+            f"## `{s}`",
+            "",
+            "| controller | rank | observer | footage [m/h] | regret [m/h] (95 % CI) | Δ vs kf_paper [m/h] "
+            "(95 % CI) | ROP RMSE [m/h] | stick-slip [%] | cost |",
+            "|---|---|---|---|---|---|---|---|---|",
+        ]
+        for r in agg:
+            if r["scenario"] != s:
+                continue
+            d = _ci(
+                r["regret_vs_kf_paper_m_per_h"],
+                r["regret_vs_kf_paper_m_per_h_ci_low"],
+                r["regret_vs_kf_paper_m_per_h_ci_high"],
+            )
+            tag = f" **{r['vs_kf_paper']}**" if r["vs_kf_paper"] in ("worse", "better") else ""
+            md.append(
+                f"| {r['controller']} | {r['footage_rank']:g} | {r['observer']} | "
+                f"{_f(r['footage_rate_m_per_h'])} | "
+                f"{_ci(r['regret_m_per_h'], r['regret_ci_low_m_per_h'], r['regret_ci_high_m_per_h'])} | "
+                f"{d}{tag} | {_rmse(r['rop_rmse_m_per_h'])} | {_f(100 * r['stick_slip_time_frac'])} | "
+                f"{r['cost']:.3f} |"
+            )
+        md.append("")
+    (out / "leaderboard.md").write_text("\n".join(md))
+
+
+def _find(agg: Sequence[dict[str, Any]], s: str, c: str, o: str) -> dict[str, Any] | None:
+    return next((r for r in agg if (r["scenario"], r["controller"], r["observer"]) == (s, c, o)), None)
+
+
+def _spearman(a: Sequence[float], b: Sequence[float]) -> float:
+    if len(a) < 3:
+        return math.nan
+    from scipy import stats
+
+    return float(stats.spearmanr(a, b).statistic)
+
+
+def summary_paragraph(
+    agg: Sequence[dict[str, Any]], ov: Sequence[dict[str, Any]], config: dict[str, Any]
+) -> str:
+    """What the run says, from its numbers: where acting on raw ROP costs significantly more than acting on the
+    paper's KF, and how the closed-loop ranking compares with the RMSE ranking."""
+    import agents
+
+    parts = []
+    scen = list(dict.fromkeys(r["scenario"] for r in agg))
+    ctrl = [
+        c for c in dict.fromkeys(r["controller"] for r in agg) if agents.make_baseline(c).uses_observation
+    ]
+    if any(r["observer"] == RAW for r in agg) and any(r["observer"] == REFERENCE for r in agg):
+        sig, not_sig = [], []
+        for s in scen:
+            for c in ctrl:
+                r = _find(agg, s, c, RAW)
+                if r is None:
+                    continue
+                txt = (
+                    f"`{s}`/{c} {r['regret_vs_kf_paper_m_per_h']:+.1f} m/h "
+                    f"[{r['regret_vs_kf_paper_m_per_h_ci_low']:+.1f}, {r['regret_vs_kf_paper_m_per_h_ci_high']:+.1f}]"
+                )
+                (sig if r["vs_kf_paper"] == "worse" else not_sig).append(txt)
+        n = len(config["seeds"])
+        parts.append(
+            f"Regret of acting on raw measured-depth ROP (`raw`) minus acting on the paper's KF, paired over {n} "
+            f"seeds: significantly larger (95 % interval above zero) in {len(sig)} of {len(sig) + len(not_sig)} "
+            f"(scenario, controller) groups" + (f": {'; '.join(sig)}." if sig else ".")
+        )
+        if not_sig:
+            parts.append(f"Not significant: {'; '.join(not_sig)}.")
+    if ov:
+        fr = [r["mean_footage_rank"] for r in ov]
+        rr = [r["mean_rmse_rank"] for r in ov]
+        rho = _spearman(fr, rr)
+        by_rmse = [r["observer"] for r in sorted(ov, key=lambda r: r["mean_rmse_rank"])]
+        by_fr = [r["observer"] for r in ov]
+        parts.append(
+            f"Ranked by closed-loop footage rate (mean rank over the observation-driven groups): "
+            f"{', '.join(by_fr)}; by ROP RMSE: {', '.join(by_rmse)} (Spearman ρ between the two mean ranks "
+            f"{rho:.2f})."
+        )
+    return " ".join(parts)
+
+
+OBS_COLOURS = {
+    "kf_paper": "C0",
+    "kf_tuned": "C1",
+    "kf_no_dyn": "C2",
+    "ukf": "C4",
+    "alpha_beta": "C5",
+    "measured": "C7",
+    "raw": "C3",
+}
+
+
+def _colour(o: str, k: int) -> str:
+    return OBS_COLOURS.get(o, f"C{(k + 8) % 10}")
+
+
+def write_figures(
+    out: Path, agg: Sequence[dict[str, Any]], config: dict[str, Any], prefix: str = ""
+) -> list[str]:
+    """``<prefix>regret.png`` (regret per observer with its paired 95 % interval, one panel per scenario ×
+    observation-driven controller) and ``<prefix>regret_vs_rmse.png``; returns the file names."""
+    import agents
+    from drill_env.render.figures import plt_close, plt_figure
+
+    scen = list(dict.fromkeys(r["scenario"] for r in agg))
+    ctrl = [
+        c for c in dict.fromkeys(r["controller"] for r in agg) if agents.make_baseline(c).uses_observation
+    ]
+    observers = [o for o in config["observers"] if o != TRUTH]
+    written: list[str] = []
+    if not ctrl or not observers:
+        return written
+    n = len(config["seeds"])
+    fig, axes = plt_figure(
+        len(ctrl), len(scen), figsize=(3.3 * len(scen) + 1.2, 0.32 * len(observers) * len(ctrl) + 1.6),
+        sharey=True,
+    )  # fmt: skip
+    y = np.arange(len(observers))[::-1]
+    for i, c in enumerate(ctrl):
+        for j, s in enumerate(scen):
+            ax = axes[i, j]
+            for k, o in enumerate(observers):
+                r = _find(agg, s, c, o)
+                if r is None:
+                    continue
+                m, lo, hi = r["regret_m_per_h"], r["regret_ci_low_m_per_h"], r["regret_ci_high_m_per_h"]
+                err = [[m - lo], [hi - m]] if math.isfinite(lo) else None
+                worse = r["vs_kf_paper"] == "worse"
+                ax.barh(
+                    y[k], m, xerr=err, color=_colour(o, k), capsize=2.5, height=0.7,
+                    hatch="//" if worse else None, edgecolor="k" if worse else None, linewidth=0.5,
+                )  # fmt: skip
+            ax.axvline(0.0, color="k", lw=0.8)
+            ax.grid(True, axis="x", alpha=0.3)
+            if i == 0:
+                ax.set_title(s, fontsize=10)
+            if j == 0:
+                ax.set_ylabel(c, fontsize=10)
+                ax.set_yticks(y, observers, fontsize=8)
+            if i == len(ctrl) - 1:
+                ax.set_xlabel("regret [m/h]", fontsize=9)
+            ax.tick_params(axis="x", labelsize=8)
+    fig.suptitle(
+        f"Estimator regret: footage rate acting on the truth − acting on the observer (n = {n} seeds)",
+        fontsize=11,
+    )
+    fig.text(
+        0.5, 0.005, "whiskers: paired 95 % t-interval over seeds; hatched: regret significantly larger than the "
+        "paper's KF (kf_paper) on the same seeds", ha="center", fontsize=8,
+    )  # fmt: skip
+    fig.tight_layout(rect=(0.0, 0.03, 1.0, 0.97))
+    name = f"{prefix}regret.png"
+    fig.savefig(out / name, dpi=110)
+    plt_close(fig)
+    written.append(name)
+
+    # regret against ROP RMSE: does the more accurate observer drill more?
+    fig, axes = plt_figure(1, len(ctrl), figsize=(5.2 * len(ctrl) + 2.2, 4.4))
+    markers = "osD^v<>pPX*hH"
+    for i, c in enumerate(ctrl):
+        ax = axes[0, i]
+        for j, s in enumerate(scen):
+            for k, o in enumerate(observers):
+                r = _find(agg, s, c, o)
+                if r is None or not math.isfinite(r["rop_rmse_m_per_h"]):
+                    continue
+                ax.scatter(
+                    max(r["rop_rmse_m_per_h"], 1e-2), r["regret_m_per_h"], color=_colour(o, k),
+                    marker=markers[j % len(markers)], s=40, edgecolors="k", linewidths=0.4, zorder=3,
+                )  # fmt: skip
+        ax.set(
+            xscale="log", xlabel="ROP RMSE of what the controller read [m/h]", ylabel="regret [m/h]", title=c
+        )
+        ax.axhline(0.0, color="k", lw=0.8)
+        ax.grid(True, which="both", alpha=0.3)
+    handles = [
+        axes[0, 0].scatter([], [], color=_colour(o, k), marker="s", label=o) for k, o in enumerate(observers)
+    ] + [
+        axes[0, 0].scatter([], [], color="w", edgecolors="k", marker=markers[j % len(markers)], label=s)
+        for j, s in enumerate(scen)
+    ]
+    axes[0, -1].legend(handles=handles, loc="upper left", bbox_to_anchor=(1.02, 1.0), fontsize=8)
+    fig.suptitle(f"Regret against estimation error (mean over {n} seeds per point)", fontsize=11)
+    fig.tight_layout()
+    name = f"{prefix}regret_vs_rmse.png"
+    fig.savefig(out / name, dpi=110)
+    plt_close(fig)
+    written.append(name)
+    return written

@@ -1,0 +1,180 @@
+"""Closed-loop observer benchmark (drill_env.observer_bench.closed_loop): tables, regret pairing, determinism,
+serial == parallel, clear errors. Tiny episodes only (a few tens of control steps)."""
+
+from __future__ import annotations
+
+import csv
+import json
+import math
+
+import pytest
+from scipy import stats
+
+from drill_env.observer_bench import closed_loop as cl
+from drill_env.observer_bench.closed_loop_report import LEADERBOARD_COLUMNS
+
+REQUIRED = (
+    "scenario",
+    "controller",
+    "observer",
+    "footage_rate_m_per_h",
+    "regret_m_per_h",
+    "regret_ci_low_m_per_h",
+    "regret_ci_high_m_per_h",
+    "rop_rmse_m_per_h",
+    "stick_slip_time_frac",
+    "cost",
+)
+SEEDS = [300_000, 300_001]
+
+
+def _strip_timing(row: dict) -> dict:
+    return {k: v for k, v in row.items() if k != "env_steps_per_s"}
+
+
+@pytest.fixture(scope="module")
+def tiny_run(tmp_path_factory: pytest.TempPathFactory) -> tuple:
+    out = tmp_path_factory.mktemp("closed_loop")
+    res = cl.benchmark_closed_loop(
+        out, scenarios=["default"], controllers=["rop_seeker", "constant_best"],
+        observers=["kf_paper", "raw", "alpha_beta"], n_seeds=2, duration_s=40.0, progress=False,
+    )  # fmt: skip
+    return out, res
+
+
+def test_tiny_run_writes_the_leaderboard_with_the_named_columns(tiny_run: tuple) -> None:
+    out, res = tiny_run
+    with (out / "leaderboard.csv").open() as fh:
+        reader = csv.DictReader(fh)
+        rows = list(reader)
+    assert set(REQUIRED) <= set(reader.fieldnames or ())
+    assert tuple(reader.fieldnames or ()) == LEADERBOARD_COLUMNS
+    # truth is added: 2 controllers x 4 observers
+    assert len(rows) == 8
+    assert {r["observer"] for r in rows} == {"truth", "kf_paper", "raw", "alpha_beta"}
+    for r in rows:
+        assert math.isfinite(float(r["footage_rate_m_per_h"])) and float(r["footage_rate_m_per_h"]) > 0
+        assert 0.0 <= float(r["stick_slip_time_frac"]) <= 1.0
+        assert float(r["cost"]) >= 0.0
+    # ranked by footage rate within each (scenario, controller)
+    for c in ("rop_seeker", "constant_best"):
+        fr = [float(r["footage_rate_m_per_h"]) for r in rows if r["controller"] == c]
+        assert fr == sorted(fr, reverse=True)
+    with (out / "runs.csv").open() as fh:
+        runs = list(csv.DictReader(fh))
+    assert len(runs) == 8 * 2 and {int(r["seed"]) for r in runs} == set(SEEDS)
+    md = (out / "leaderboard.md").read_text()
+    assert "## `default`" in md and "paired 95 % Student-t" in md
+    cfg = json.loads((out / "config.json").read_text())
+    assert cfg["seeds"] == SEEDS and cfg["observers"][0] == "truth" and cfg["n_cells"] == 16
+    for name in cfg["figures"]:
+        assert (out / name).stat().st_size > 10_000
+    assert (out / "summary.md").read_text().strip() == res["summary"]
+
+
+def test_regret_of_the_truth_against_itself_is_exactly_zero(tiny_run: tuple) -> None:
+    _, res = tiny_run
+    truth = [r for r in res["leaderboard"] if r["observer"] == "truth"]
+    assert len(truth) == 2
+    for r in truth:
+        assert (r["regret_m_per_h"], r["regret_ci_low_m_per_h"], r["regret_ci_high_m_per_h"]) == (
+            0.0,
+            0.0,
+            0.0,
+        )
+        assert r["rop_rmse_m_per_h"] == 0.0
+    # an open-loop controller drills the same whatever the estimator: the estimator never reaches the rig
+    for r in res["leaderboard"]:
+        if r["controller"] == "constant_best":
+            assert r["regret_m_per_h"] == 0.0 and r["regret_vs_kf_paper_m_per_h"] == 0.0
+    rmse = {
+        r["observer"]: r["rop_rmse_m_per_h"] for r in res["leaderboard"] if r["controller"] == "constant_best"
+    }
+    assert rmse["raw"] > 10 * rmse["kf_paper"]  # 100 Hz differentiation of measured depth is noise-dominated
+
+
+def test_same_seed_same_result_and_serial_equals_parallel() -> None:
+    cells = cl.make_cells(["default"], ["extremum_seeking"], ["kf_paper", "alpha_beta"], SEEDS, 40.0)
+    serial = [_strip_timing(r) for r in cl.run_closed_loop(cells)]
+    again = [_strip_timing(cl.run_cell(c)) for c in cells]
+    parallel = [_strip_timing(r) for r in cl.run_closed_loop(cells, workers=2)]
+    assert serial == again == parallel
+    by_seed = {(r["observer"], r["seed"]): r["footage_rate_m_per_h"] for r in serial}
+    assert by_seed[("kf_paper", SEEDS[0])] != by_seed[("kf_paper", SEEDS[1])]  # the seed matters
+
+
+def test_aggregate_pairs_by_seed() -> None:
+    def row(o: str, seed: int, fr: float) -> dict:
+        return {"scenario": "s", "controller": "c", "observer": o, "seed": seed, "footage_rate_m_per_h": fr,
+                **{m: 1.0 for m in cl.METRICS if m != "footage_rate_m_per_h"}}  # fmt: skip
+
+    rows = [row("truth", 1, 10.0), row("truth", 2, 20.0), row("truth", 3, 30.0)]
+    rows += [row("kf_paper", 1, 9.0), row("kf_paper", 2, 19.0), row("kf_paper", 3, 29.0)]
+    rows += [row("raw", 3, 20.0), row("raw", 1, 4.0), row("raw", 2, 12.0)]  # seed order must not matter
+    agg = {r["observer"]: r for r in cl.aggregate(rows)}
+    assert agg["kf_paper"]["regret_m_per_h"] == pytest.approx(1.0)
+    assert agg["kf_paper"]["regret_ci_low_m_per_h"] == agg["kf_paper"]["regret_ci_high_m_per_h"] == 1.0
+    d = [6.0, 8.0, 10.0]  # truth − raw per seed
+    half = stats.t.ppf(0.975, 2) * 2.0 / math.sqrt(3)
+    assert agg["raw"]["regret_m_per_h"] == pytest.approx(8.0)
+    assert agg["raw"]["regret_ci_low_m_per_h"] == pytest.approx(8.0 - half)
+    assert agg["raw"]["regret_ci_high_m_per_h"] == pytest.approx(8.0 + half)
+    assert agg["raw"]["regret_vs_kf_paper_m_per_h"] == pytest.approx(sum(d) / 3 - 1.0)
+    assert agg["raw"]["vs_kf_paper"] == "worse" and agg["kf_paper"]["vs_kf_paper"] == "same"
+    assert [agg[o]["footage_rank"] for o in ("truth", "kf_paper", "raw")] == [1.0, 2.0, 3.0]
+
+
+def test_paired_t_interval() -> None:
+    m, lo, hi = cl.paired_t_interval([1.0, 2.0, 3.0])
+    half = stats.t.ppf(0.975, 2) / math.sqrt(3)
+    assert (m, lo, hi) == pytest.approx((2.0, 2.0 - half, 2.0 + half))
+    assert cl.paired_t_interval([4.0, 4.0]) == (4.0, 4.0, 4.0)
+    m1, lo1, hi1 = cl.paired_t_interval([5.0])
+    assert m1 == 5.0 and math.isnan(lo1) and math.isnan(hi1)
+
+
+def test_observer_settings() -> None:
+    assert cl.observer_setting("truth")[1] == "true"
+    assert cl.observer_setting("raw")[0] == "raw_diff_md"
+    assert cl.observer_setting("measured")[1] == "measured"
+    assert cl.observer_setting("ukf") == ("ukf", "estimated", "rop_est_m_per_h")
+    assert "rts" not in cl.available_observers()  # offline: not usable in the loop
+
+
+@pytest.mark.parametrize(
+    ("kwargs", "match"),
+    [
+        (
+            {"scenarios": ["no_such_scenario"]},
+            r"scenarios: unknown name\(s\) \['no_such_scenario'\]; choose from",
+        ),
+        ({"controllers": ["ppo"]}, r"controllers: unknown name\(s\) \['ppo'\]; choose from .*rop_seeker"),
+        ({"observers": ["kalman"]}, r"observers: unknown name\(s\) \['kalman'\]; choose from .*kf_paper"),
+        ({"observers": ["rts"]}, r"observers: unknown name\(s\) \['rts'\]"),
+        ({"observers": ["raw", "raw"]}, r"given more than once"),
+        ({"n_seeds": 0}, r"n_seeds must be an integer in \[1, 1000\]"),
+        ({"workers": 0}, r"workers must be an integer >= 1"),
+        ({"duration_s": -5.0}, r"duration_s must be in \[1, 604800\] s"),
+    ],
+)
+def test_bad_input_gives_clear_errors(tmp_path, kwargs: dict, match: str) -> None:  # type: ignore[no-untyped-def]
+    with pytest.raises(ValueError, match=match):
+        cl.benchmark_closed_loop(tmp_path, progress=False, figures=False, **{"n_seeds": 1, **kwargs})
+    assert not (tmp_path / "leaderboard.csv").exists()
+    with pytest.raises(ValueError, match=r"observer must be one of \('truth', 'raw', 'measured'"):
+        cl.observer_setting("nope")
+
+
+def test_cli_parses_and_reports_bad_names(tmp_path, capsys) -> None:  # type: ignore[no-untyped-def]
+    import argparse
+
+    from drill_env.observer_bench.closed_loop_cli import add_cli
+
+    p = argparse.ArgumentParser(prog="drill-env")
+    add_cli(p.add_subparsers(dest="command", required=True))
+    args = p.parse_args(
+        ["benchmark-closed-loop", "--out", str(tmp_path), "--quick", "--observers", "kf_paper,x"]
+    )
+    assert args.quick and args.observers == "kf_paper,x"
+    with pytest.raises(ValueError, match=r"observers: unknown name\(s\) \['x'\]"):
+        args.func(args)
