@@ -183,7 +183,12 @@ def main(argv: Sequence[str] | None = None) -> int:
             raise
         print(
             f"drill-env {args.command}: error: needs {exc.name}, part of the `{extra}` extra: "
-            f"pip install -e '.[{extra}]' (or uv run --extra {extra} drill-env …)",
+            f"pip install -e '.[{extra}]'"
+            + (
+                " (install the torch build for your machine first: README, Install)"
+                if extra == "train"
+                else ""
+            ),
             file=sys.stderr,
         )
         return 2

@@ -27,7 +27,7 @@ _MISSING = re.compile(r"No module named '([A-Za-z0-9_]+)")
 
 def skip_reason(module: str) -> str:
     extra = OPTIONAL_MODULES[module]
-    return f"needs {module} (extra `{extra}`: pip install -e '.[{extra}]' or uv run --extra {extra} pytest)"
+    return f"needs {module} (extra `{extra}`: pip install -e '.[{extra}]'; for torch see README, Install)"
 
 
 @pytest.hookimpl(wrapper=True)
