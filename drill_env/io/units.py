@@ -2,8 +2,9 @@
 
 Unit strings are written in many ways in real files (``"kkgf"``, ``"kN.m"``, ``"ft-lbf"``, ``"c/s"``, ``"m/h"``,
 ``"1/min"``, ``"M3/S"``, ``"KLBF"``). :func:`parse_unit` first looks the string up in :data:`UNIT_ALIASES`
-(exact, then case-folded), then normalises it (``.``/``-``/``·`` between names become ``*``, ``m3`` becomes
-``m**3``) and hands it to one module-level pint ``UnitRegistry`` built lazily on first use. Conversion factors
+(exact, then case-folded), else normalises it (``.``/``-``/``·`` between names become ``*``, ``m3`` becomes
+``m**3``) and checks it against an allow-list grammar (all in :mod:`drill_env.io.unitnames`), then hands it to
+one module-level pint ``UnitRegistry`` built lazily on first use. Conversion factors
 come from pint, never from hand-written constants.
 
 Rotary speed needs care: pint treats the radian as dimensionless, so a bare frequency (``"1/min"``, ``"1/s"``,
@@ -18,10 +19,29 @@ from __future__ import annotations
 
 import functools
 import math
-import re
 from typing import Any
 
 import numpy as np
+
+from drill_env.io.unitnames import TOKEN_ALIASES, UNIT_ALIASES, check_grammar, normalise
+
+__all__ = [
+    "SI_LABELS",
+    "SI_UNITS",
+    "TOKEN_ALIASES",
+    "UNIT_ALIASES",
+    "base_si",
+    "base_si_affine",
+    "channel_factor",
+    "conversion_factor",
+    "parse_unit",
+    "rad_per_s_to_rpm",
+    "rpm_to_rad_per_s",
+    "si_label",
+    "si_unit_for",
+    "to_si",
+    "unit_registry",
+]
 
 #: SI unit (pint expression) each canonical channel is stored in.
 SI_UNITS: dict[str, str] = {
@@ -50,188 +70,7 @@ SI_LABELS: dict[str, str] = {
     "dimensionless": "1",
 }
 
-#: Unit strings found in drilling files → pint expressions. Keys are matched exactly first, then case-folded
-#: (so ``"KLBF"`` finds ``"klbf"``). In drilling files ``"MPA"`` means megapascal and ``"M"`` metre, which is
-#: why the case-folded table exists at all (pint would read ``"M"`` as molar).
-UNIT_ALIASES: dict[str, str] = {
-    # dimensionless / codes
-    "": "dimensionless",
-    "-": "dimensionless",
-    "1": "dimensionless",
-    "unitless": "dimensionless",
-    "none": "dimensionless",
-    "code": "dimensionless",
-    "euc": "dimensionless",
-    "%": "percent",
-    "pct": "percent",
-    "percent": "percent",
-    # length
-    "m": "meter",
-    "ft": "foot",
-    "feet": "foot",
-    "in": "inch",
-    "f": "foot",  # LAS 2.0 writes feet as F (pint would read farad)
-    "usft": "survey_foot",  # US survey foot (pint would read micro-survey-foot)
-    "ftus": "survey_foot",
-    # force
-    "n": "newton",
-    "kn": "kilonewton",
-    "dan": "10 * newton",
-    "kdan": "1e4 * newton",
-    "lbf": "pound_force",
-    "klbf": "1000 * pound_force",
-    "kip": "1000 * pound_force",
-    "kips": "1000 * pound_force",
-    "klb": "1000 * pound_force",  # LAS hook load / WOB "KLB": kilo-pound force
-    "klbs": "1000 * pound_force",
-    "kgf": "kilogram_force",
-    "kkgf": "1000 * kilogram_force",
-    "tonf": "1000 * kilogram_force",
-    # torque
-    "n.m": "newton * meter",
-    "n·m": "newton * meter",
-    "nm": "newton * meter",
-    "kn.m": "kilonewton * meter",
-    "kn·m": "kilonewton * meter",
-    "knm": "kilonewton * meter",
-    "kn-m": "kilonewton * meter",
-    "ft.lbf": "foot * pound_force",
-    "ft-lbf": "foot * pound_force",
-    "ft·lbf": "foot * pound_force",
-    "ftlbf": "foot * pound_force",
-    "lbf.ft": "foot * pound_force",
-    "lbf-ft": "foot * pound_force",
-    "kft.lbf": "1000 * foot * pound_force",
-    "kft-lbf": "1000 * foot * pound_force",
-    "kft·lbf": "1000 * foot * pound_force",
-    "klbf.ft": "1000 * foot * pound_force",
-    "klbf-ft": "1000 * foot * pound_force",
-    "ft.lb": "foot * pound_force",  # LAS torque "FT.LB"
-    "ft-lb": "foot * pound_force",
-    "lb.ft": "foot * pound_force",
-    "lb-ft": "foot * pound_force",
-    "kft.lb": "1000 * foot * pound_force",
-    "kft-lb": "1000 * foot * pound_force",
-    # speed
-    "m/h": "meter / hour",
-    "m/hr": "meter / hour",
-    "ft/h": "foot / hour",
-    "ft/hr": "foot / hour",
-    "m/min": "meter / minute",
-    "ft/min": "foot / minute",
-    "m/s": "meter / second",
-    "ft/s": "foot / second",
-    # rotary speed / frequency
-    "rpm": "revolution / minute",
-    "c/s": "revolution / second",
-    "c/min": "revolution / minute",
-    "rev/min": "revolution / minute",
-    "rev/s": "revolution / second",
-    "rps": "revolution / second",
-    "1/min": "1 / minute",
-    "1/s": "1 / second",
-    "spm": "1 / minute",
-    "hz": "hertz",
-    "rad/s": "radian / second",
-    # pressure
-    "pa": "pascal",
-    "kpa": "kilopascal",
-    "mpa": "megapascal",
-    "bar": "bar",
-    "psi": "psi",
-    "psig": "psi",
-    "kpsi": "1000 * psi",
-    # flow
-    "m3/s": "meter ** 3 / second",
-    "m3/min": "meter ** 3 / minute",
-    "m3/h": "meter ** 3 / hour",
-    "l/min": "liter / minute",
-    "lpm": "liter / minute",
-    "l/s": "liter / second",
-    "gpm": "gallon / minute",
-    "galus/min": "gallon / minute",
-    "usgal/min": "gallon / minute",
-    "usgpm": "gallon / minute",
-    "bbl/min": "oil_barrel / minute",
-    # angle
-    "deg": "degree",
-    "dega": "degree",
-    "degree": "degree",
-    "degrees": "degree",
-    "rad": "radian",
-    # time
-    "s": "second",
-    "sec": "second",
-    "ms": "millisecond",
-    "min": "minute",
-    "h": "hour",
-    "hr": "hour",
-    "d": "day",
-    "day": "day",
-}
-
 _ROTARY_CHANNELS = frozenset({"rpm"})
-
-#: Unit names inside longer expressions that pint would misread (matched case-insensitively, whole names).
-TOKEN_ALIASES: dict[str, str] = {
-    "usft": "survey_foot",
-    "ftus": "survey_foot",
-    "usgal": "gallon",
-    "galus": "gallon",
-    "klb": "kip",
-    "klbf": "kip",
-}
-
-#: Limits of the unit grammar (an untrusted file must not hand pint an expression that never returns).
-MAX_UNIT_CHARS = 64
-MAX_UNIT_TOKENS = 40
-MAX_EXPONENT = 12
-_TOKEN = re.compile(
-    r"\s*(?:(?P<num>\d+(?:\.\d*)?(?:[eE][+-]?\d{1,2})?)|(?P<name>[A-Za-z_°µμΩ%][A-Za-z_0-9°µμΩ]*)"
-    r"|(?P<pow>(?:\*\*|\^)\s*[+-]?)|(?P<op>[*/()]))"
-)
-
-
-def check_grammar(expr: str, text: str) -> None:
-    """Accept only products and quotients of unit names and plain numbers, with small integer exponents.
-
-    ``name (** | ^) [+-]int`` with |int| <= :data:`MAX_EXPONENT`, at most one exponent per factor (no towers such as
-    ``ft**9**9**9`` or ``10^10^9``), numbers of at most 12 significant characters, parentheses nested 3 deep.
-
-    Raises:
-        ValueError: naming the unit string and what is not allowed.
-    """
-    bad = f"unit {text!r} is not a unit expression this reader accepts"
-    if len(expr) > MAX_UNIT_CHARS:
-        raise ValueError(f"{bad}: longer than {MAX_UNIT_CHARS} characters")
-    pos, tokens, depth = 0, [], 0
-    while pos < len(expr):
-        m = _TOKEN.match(expr, pos)
-        if m is None or m.end() == pos:
-            if expr[pos:].strip() == "":
-                break
-            raise ValueError(f"{bad}: unexpected {expr[pos : pos + 8]!r}")
-        pos = m.end()
-        kind = m.lastgroup or ""
-        tokens.append((kind, m.group(kind)))
-        if len(tokens) > MAX_UNIT_TOKENS:
-            raise ValueError(f"{bad}: more than {MAX_UNIT_TOKENS} tokens")
-    for i, (kind, val) in enumerate(tokens):
-        if kind == "op" and val == "(":
-            depth += 1
-            if depth > 3:
-                raise ValueError(f"{bad}: parentheses nested deeper than 3")
-        elif kind == "op" and val == ")":
-            depth -= 1
-        elif kind == "num" and len(val) > 12:
-            raise ValueError(f"{bad}: number {val!r} too long")
-        elif kind == "pow":
-            nxt = tokens[i + 1] if i + 1 < len(tokens) else ("", "")
-            if nxt[0] != "num" or not nxt[1].isdigit() or int(nxt[1]) > MAX_EXPONENT:
-                raise ValueError(f"{bad}: an exponent must be an integer 0..{MAX_EXPONENT}")
-            after = tokens[i + 2] if i + 2 < len(tokens) else ("", "")
-            if after[0] == "pow":
-                raise ValueError(f"{bad}: chained exponents (a tower such as x**a**b)")
 
 
 @functools.lru_cache(maxsize=1)
@@ -250,15 +89,6 @@ def unit_registry() -> Any:
     return pint.UnitRegistry()
 
 
-def _normalise(text: str) -> str:
-    """Rewrite a unit string into pint syntax: ``kN.m`` → ``kN*m``, ``m3/s`` → ``m**3/s``, ``h`` → ``hour``."""
-    s = text.strip().replace("·", "*").replace("²", "**2").replace("³", "**3")
-    s = re.sub(r"(?<=[A-Za-z])[.\-](?=[A-Za-z])", "*", s)  # product written with '.' or '-'
-    s = re.sub(r"(?<=[A-Za-z])(\d+)", r"**\1", s)  # m3 → m**3 (a digit right after a name is an exponent)
-    s = re.sub(r"\b(h|hr|hrs)\b", "hour", s)  # pint reads a bare 'h' as Planck's constant in older versions
-    return re.sub(r"[A-Za-z_]+", lambda m: TOKEN_ALIASES.get(m.group(0).lower(), m.group(0)), s)
-
-
 @functools.lru_cache(maxsize=512)
 def _parse_cached(text: str) -> Any:
     ureg = unit_registry()
@@ -267,7 +97,7 @@ def _parse_cached(text: str) -> Any:
     elif text.strip().lower() in UNIT_ALIASES:
         expr = UNIT_ALIASES[text.strip().lower()]
     else:
-        expr = _normalise(text)
+        expr = normalise(text)
         check_grammar(expr, text)  # before pint: untrusted text must not be able to hang it
     if expr == "dimensionless":
         return ureg.Quantity(1.0, "")
