@@ -20,8 +20,9 @@ The run folder (``--out``, default ``runs/rllib_<algo>_<env>_s<seed>``) mirrors 
     summary.json          timesteps, seconds, finished / interrupted
 
 Checkpoints are written to a temporary folder and renamed, so a killed run never leaves a half-written one;
-``--resume`` restores the newest and continues to the same total ``--timesteps`` (RLlib keeps its step counters
-in the checkpoint). Seeds: RLlib seeds runner w with ``seed + w``; its vector env gets ``(seed + w)·M + j`` for
+``--resume`` restores the newest and continues to the given total ``--timesteps`` with the settings of
+config.yml (RLlib keeps its step counters in the checkpoint; env options that are Python objects are stored by
+repr, so pass the same ``env_kwargs`` to :func:`train` to resume such a run). Seeds: RLlib seeds runner w with ``seed + w``; its vector env gets ``(seed + w)·M + j`` for
 env j, so no two runners step the same scenario sequence.
 """
 
@@ -355,7 +356,8 @@ def train(
             int(s["num_env_runners"]),
             int(s["num_envs_per_env_runner"]),
         )
-        env_kwargs, hp, obs_filter = s["env_kwargs"], s["hp"], bool(s["obs_filter"])
+        hp, obs_filter = s["hp"], bool(s["obs_filter"])
+        env_kwargs = env_kwargs if env_kwargs else s["env_kwargs"]
     ckpt = latest_checkpoint(ckpt_dir) if resume else None
     if resume and ckpt is None:
         print(f"no checkpoint in {ckpt_dir}: starting a new run", file=sys.stderr)
@@ -406,7 +408,10 @@ def train(
         "created": prev.get("created", time.ctime()),
         "resumes": resumes,
     }
-    _write(out_dir / "config.yml", yaml.safe_dump(config, sort_keys=False))
+    from training.zoo import describe  # YAML-safe (objects in env_kwargs by repr: such a run resumes only
+    # through the Python API with the same env_kwargs)
+
+    _write(out_dir / "config.yml", yaml.safe_dump(describe(config), sort_keys=False))
     writer = _summary_writer(tb_dir)
     stop = GracefulStop().install()
     steps, iters, last_ckpt, last_eval = 0, 0, 0, 0

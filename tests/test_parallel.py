@@ -1,0 +1,70 @@
+"""drill_env.parallel.run_cells: results in cell order whatever the mode; serial == processes (== Ray)."""
+
+from __future__ import annotations
+
+import os
+
+import numpy as np
+import pytest
+
+from drill_env.parallel import run_cells
+
+
+def _cell(c: tuple[int, int]) -> tuple[int, int, float]:
+    """A cell whose result depends only on the cell (its seed), and which says where it ran."""
+    seed, n = c
+    return seed, os.getpid(), float(np.random.default_rng(seed).standard_normal(n).sum())
+
+
+def _fail(c: int) -> int:
+    if c == 2:
+        raise RuntimeError(f"cell {c} failed")
+    return c
+
+
+def test_serial_keeps_order_and_reports_each_cell():
+    cells = [(s, 100) for s in (5, 3, 9, 1)]
+    seen: list[int] = []
+    res = run_cells(_cell, cells, on_result=lambda i, r: seen.append(i))
+    assert [r[0] for r in res] == [5, 3, 9, 1]
+    assert seen == [0, 1, 2, 3]
+    assert {r[1] for r in res} == {os.getpid()}
+
+
+def test_processes_equal_serial_in_cell_order():
+    cells = [(s, 1000) for s in range(6)]
+    serial = run_cells(_cell, cells)
+    seen: list[int] = []
+    par = run_cells(_cell, cells, workers=2, on_result=lambda i, r: seen.append(i))
+    assert [(r[0], r[2]) for r in par] == [(r[0], r[2]) for r in serial]
+    assert sorted(seen) == list(range(6))
+    assert os.getpid() not in {r[1] for r in par}  # really ran elsewhere
+
+
+def test_bad_workers_and_failing_cell():
+    with pytest.raises(ValueError, match="workers must be >= 1"):
+        run_cells(_cell, [(0, 1)], workers=0)
+    with pytest.raises(RuntimeError, match="cell 2 failed"):
+        run_cells(_fail, [0, 1, 2, 3], workers=2)
+    assert run_cells(_cell, []) == []
+
+
+def test_ray_equals_serial():
+    ray = pytest.importorskip("ray", reason="needs ray (extra `ray`: pip install -e '.[ray]')")
+    import sys
+
+    from ray import cloudpickle
+
+    cloudpickle.register_pickle_by_value(sys.modules[__name__])  # the workers cannot import this test module
+    cells = [(s, 1000) for s in range(4)]
+    serial = run_cells(_cell, cells)
+    started = not ray.is_initialized()
+    try:
+        if started:
+            ray.init(num_cpus=2, include_dashboard=False, log_to_driver=False)
+        par = run_cells(_cell, cells, ray_address="local")
+    finally:
+        if started:
+            ray.shutdown()
+    assert [(r[0], r[2]) for r in par] == [(r[0], r[2]) for r in serial]
+    assert os.getpid() not in {r[1] for r in par}
