@@ -70,7 +70,7 @@ def valid_code_mask(codes: np.ndarray, table: str) -> np.ndarray:
     """True where a finite code is a valid entry of ``table`` (non-negative integer of the right form)."""
     c = np.asarray(codes, dtype=np.float64)
     with np.errstate(invalid="ignore"):
-        ok = np.isfinite(c) & (c >= 0) & (c == np.round(c))
+        ok = np.isfinite(c) & (c >= 0) & (c < 1e6) & (c == np.round(c))  # < 1e6: no int64 overflow below
     ci = np.where(ok, c, 0).astype(np.int64)
     if table == "wits":
         return ok & (ci < 100)

@@ -171,7 +171,8 @@ def check_grammar(expr: str, text: str) -> None:
     Raises:
         ValueError: naming the unit string and what is not allowed.
     """
-    bad = f"unit {text!r} is not a unit expression this reader accepts"
+    shown = text if len(text) <= 40 else text[:37] + "..."
+    bad = f"unit {shown!r} is not a unit expression this reader accepts"
     if len(expr) > MAX_UNIT_CHARS:
         raise ValueError(f"{bad}: longer than {MAX_UNIT_CHARS} characters")
     pos, tokens, depth = 0, [], 0
