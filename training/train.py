@@ -56,8 +56,16 @@ def planned_timesteps(algo: str, done: int, total: int, n_envs: int, algo_kwargs
     if algo in ON_POLICY_DEFAULT_N_STEPS:
         chunk = int(algo_kwargs.get("n_steps", ON_POLICY_DEFAULT_N_STEPS[algo])) * n_envs
     else:
-        chunk = n_envs
+        chunk = _train_freq_steps(algo_kwargs) * n_envs
     return done + -(-remaining // chunk) * chunk
+
+
+def _train_freq_steps(algo_kwargs: dict[str, Any]) -> int:
+    """Env steps per collection of an off-policy algorithm (``train_freq`` k or (k, "step"); episodes: 1)."""
+    tf = algo_kwargs.get("train_freq", 1)
+    if isinstance(tf, (list, tuple)):
+        return int(tf[0]) if len(tf) == 2 and str(tf[1]) == "step" else 1
+    return int(tf)
 
 
 def rounding_note(algo: str, asked: int, planned: int, n_envs: int, algo_kwargs: dict[str, Any]) -> str:
@@ -69,8 +77,11 @@ def rounding_note(algo: str, asked: int, planned: int, n_envs: int, algo_kwargs:
         why = f"{algo.upper()} collects whole rollouts of n_steps {k} x {n_envs} envs = {k * n_envs} steps"
         fix = f"ask for a multiple of {k * n_envs}, or set --hp n_steps=… / --n-envs …"
     else:
-        why = f"{algo.upper()} steps all {n_envs} envs at once"
-        fix = f"ask for a multiple of {n_envs}"
+        k = _train_freq_steps(algo_kwargs)
+        why = f"{algo.upper()} steps all {n_envs} envs at once" + (
+            f", {k} steps per collection" if k > 1 else ""
+        )
+        fix = f"ask for a multiple of {k * n_envs}"
     return f"timesteps: asked for {asked}, will run {planned} ({why}; {fix})"
 
 

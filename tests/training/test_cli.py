@@ -42,6 +42,7 @@ def test_train_rounding_is_announced_and_algos_have_yaml(tmp_path: Path, capsys)
     assert planned_timesteps("ppo", 0, 20_000, 64, {"n_steps": 512}) == 32_768
     assert planned_timesteps("ppo", 0, 32_768, 64, {"n_steps": 512}) == 32_768
     assert planned_timesteps("sac", 0, 1001, 4, {}) == 1004
+    assert planned_timesteps("td3", 0, 1001, 4, {"train_freq": [2, "step"]}) == 1008
     assert "32768" in rounding_note("ppo", 20_000, 32_768, 64, {"n_steps": 512})
     run = tmp_path / "run"
     rc = main(["train", "--algo", "ppo", "--timesteps", "300", "--n-envs", "2", "--hp", "n_steps=128",
