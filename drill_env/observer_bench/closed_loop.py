@@ -295,45 +295,60 @@ def aggregate(rows: Sequence[dict[str, Any]]) -> list[dict[str, Any]]:
     return out
 
 
-def overall(agg: Sequence[dict[str, Any]], controllers: Sequence[str] | None = None) -> list[dict[str, Any]]:
-    """Per observer over the (scenario, controller) groups of observation-driven controllers: mean footage rank,
-    mean regret, median RMSE and the mean RMSE rank (1 = most accurate); sorted by mean footage rank."""
+def overall(agg: Sequence[dict[str, Any]]) -> list[dict[str, Any]]:
+    """Per observer (``truth`` not ranked), sorted by mean footage rank:
+
+    * over the (scenario, controller) groups of observation-driven controllers: the mean rank by closed-loop
+      footage rate, the mean rank by the ROP RMSE of that closed loop (1 = best), the mean regret and footage,
+      and in how many groups the regret is significantly larger / smaller than the paper's KF's;
+    * over the groups of open-loop controllers (``constant_best``: the trajectory does not depend on the
+      observer), the mean rank by ROP RMSE: the open-loop accuracy ranking on the same scenarios and seeds.
+    """
     import agents
 
-    def driven(c: str) -> bool:
-        return bool(agents.make_baseline(c).uses_observation)
-
-    use = [
-        c for c in dict.fromkeys(r["controller"] for r in agg) if (controllers is None or c in controllers)
-    ]
-    use = [c for c in use if driven(c)]
+    driven = {c: bool(agents.make_baseline(c).uses_observation) for c in {r["controller"] for r in agg}}
     groups: dict[tuple[str, str], list[dict[str, Any]]] = defaultdict(list)
     for r in agg:
-        if r["controller"] in use:
+        if r["observer"] != TRUTH:
             groups[(r["scenario"], r["controller"])].append(r)
     stats: dict[str, dict[str, list[float]]] = defaultdict(lambda: defaultdict(list))
-    for rs in groups.values():
-        est = [r for r in rs if r["observer"] != TRUTH]
-        order = sorted(est, key=lambda r: r["rop_rmse_m_per_h"])
+    for (_, c), est in groups.items():
+        by_rmse = sorted(est, key=lambda r: r["rop_rmse_m_per_h"])
+        if not driven[c]:
+            for r in est:
+                stats[r["observer"]]["open_loop_rmse_rank"].append(by_rmse.index(r) + 1)
+            continue
         by_fr = sorted(est, key=lambda r: -r["footage_rate_m_per_h"])
         for r in est:
             st = stats[r["observer"]]
             st["fr_rank"].append(by_fr.index(r) + 1)
-            st["rmse_rank"].append(order.index(r) + 1)
+            st["rmse_rank"].append(by_rmse.index(r) + 1)
             st["regret"].append(r["regret_m_per_h"])
             st["rmse"].append(r["rop_rmse_m_per_h"])
             st["footage"].append(r["footage_rate_m_per_h"])
             st["steps_per_s"].append(r["env_steps_per_s"])
+            st["worse"].append(float(r["vs_kf_paper"] == "worse"))
+            st["better"].append(float(r["vs_kf_paper"] == "better"))
+
+    def mean(v: list[float]) -> float:
+        return float(np.mean(v)) if v else math.nan
+
+    def median(v: list[float]) -> float:
+        return float(np.median(v)) if v else math.nan
+
     out = [
         {
             "observer": o,
             "groups": len(st["fr_rank"]),
-            "mean_footage_rank": float(np.mean(st["fr_rank"])),
-            "mean_rmse_rank": float(np.mean(st["rmse_rank"])),
-            "mean_regret_m_per_h": float(np.mean(st["regret"])),
-            "mean_footage_rate_m_per_h": float(np.mean(st["footage"])),
-            "median_rop_rmse_m_per_h": float(np.median(st["rmse"])),
-            "median_env_steps_per_s": float(np.median(st["steps_per_s"])),
+            "mean_footage_rank": mean(st["fr_rank"]),
+            "mean_rmse_rank": mean(st["rmse_rank"]),
+            "open_loop_rmse_rank": mean(st["open_loop_rmse_rank"]),
+            "mean_regret_m_per_h": mean(st["regret"]),
+            "mean_footage_rate_m_per_h": mean(st["footage"]),
+            "median_rop_rmse_m_per_h": median(st["rmse"]),
+            "groups_worse_than_kf_paper": int(sum(st["worse"])),
+            "groups_better_than_kf_paper": int(sum(st["better"])),
+            "median_env_steps_per_s": median(st["steps_per_s"]),
         }
         for o, st in stats.items()
     ]

@@ -43,25 +43,24 @@ OVERALL_COLUMNS = (
     "groups",
     "mean_footage_rank",
     "mean_rmse_rank",
+    "open_loop_rmse_rank",
     "mean_regret_m_per_h",
     "mean_footage_rate_m_per_h",
     "median_rop_rmse_m_per_h",
+    "groups_worse_than_kf_paper",
+    "groups_better_than_kf_paper",
     "median_env_steps_per_s",
 )
 
 
-def _num(v: Any) -> Any:
-    if isinstance(v, float):
-        return f"{v:.6g}"
-    return v
-
-
-def _write_csv(path: Path, rows: Sequence[dict[str, Any]], keys: Sequence[str]) -> None:
+def _write_csv(path: Path, rows: Sequence[dict[str, Any]], keys: Sequence[str], digits: int = 6) -> None:
     with path.open("w", newline="") as fh:
         w = csv.DictWriter(fh, fieldnames=list(keys), extrasaction="ignore")
         w.writeheader()
         for r in rows:
-            w.writerow({k: _num(r.get(k)) for k in keys})
+            w.writerow(
+                {k: (f"{v:.{digits}g}" if isinstance(v, float) else v) for k, v in r.items() if k in keys}
+            )
 
 
 def _f(v: float, digits: int = 1) -> str:
@@ -93,7 +92,8 @@ def write_tables(
     summary: str = "",
 ) -> None:
     """``runs.csv`` (one row per cell), ``leaderboard.csv`` / ``leaderboard.md`` and ``overall.csv``."""
-    _write_csv(out / "runs.csv", rows, ["scenario", "controller", "observer", "seed", *METRICS])
+    # per cell at full precision (the leaderboard can be rebuilt from it exactly: aggregate(rows))
+    _write_csv(out / "runs.csv", rows, ["scenario", "controller", "observer", "seed", *METRICS], digits=17)
     _write_csv(out / "leaderboard.csv", agg, LEADERBOARD_COLUMNS)
     _write_csv(out / "overall.csv", ov, OVERALL_COLUMNS)
     n = len(config["seeds"])
@@ -119,20 +119,25 @@ def write_tables(
         md += ["## Summary", "", summary, ""]
     if ov:
         md += [
-            "## Overall (observation-driven controllers)",
+            "## Overall",
             "",
-            "Mean over (scenario, controller) groups of the rank by closed-loop footage rate and of the rank by "
-            "ROP RMSE among the observers (1 = best; `truth` not ranked).",
+            "Over the (scenario, controller) groups of the observation-driven controllers: mean rank by "
+            "closed-loop footage rate and by the ROP RMSE of that closed loop (1 = best; `truth` not ranked), "
+            "mean regret and footage, groups where the regret is significantly larger / smaller than kf_paper's. "
+            "Open-loop RMSE rank: mean rank by ROP RMSE under `constant_best`, whose trajectory does not depend on "
+            "the observer (the open-loop accuracy ranking on the same scenarios and seeds).",
             "",
-            "| observer | footage rank | RMSE rank | mean regret [m/h] | mean footage [m/h] | median ROP RMSE "
-            "[m/h] | env-steps/s (in the run) |",
-            "|---|---|---|---|---|---|---|",
+            "| observer | footage rank | closed-loop RMSE rank | open-loop RMSE rank | mean regret [m/h] | mean "
+            "footage [m/h] | median ROP RMSE [m/h] | worse / better than kf_paper | env-steps/s (in the run) |",
+            "|---|---|---|---|---|---|---|---|---|",
         ]
         for r in ov:
             md.append(
                 f"| {r['observer']} | {_f(r['mean_footage_rank'], 2)} | {_f(r['mean_rmse_rank'], 2)} | "
-                f"{_f(r['mean_regret_m_per_h'])} | {_f(r['mean_footage_rate_m_per_h'])} | "
-                f"{_rmse(r['median_rop_rmse_m_per_h'])} | {r['median_env_steps_per_s']:.0f} |"
+                f"{_f(r['open_loop_rmse_rank'], 2)} | {_f(r['mean_regret_m_per_h'])} | "
+                f"{_f(r['mean_footage_rate_m_per_h'])} | {_rmse(r['median_rop_rmse_m_per_h'])} | "
+                f"{r['groups_worse_than_kf_paper']} / {r['groups_better_than_kf_paper']} of {r['groups']} | "
+                f"{_f(r['median_env_steps_per_s'], 0)} |"
             )
         md.append("")
     for s in dict.fromkeys(r["scenario"] for r in agg):
@@ -208,16 +213,23 @@ def summary_paragraph(
         if not_sig:
             parts.append(f"Not significant: {'; '.join(not_sig)}.")
     if ov:
-        fr = [r["mean_footage_rank"] for r in ov]
-        rr = [r["mean_rmse_rank"] for r in ov]
-        rho = _spearman(fr, rr)
-        by_rmse = [r["observer"] for r in sorted(ov, key=lambda r: r["mean_rmse_rank"])]
         by_fr = [r["observer"] for r in ov]
-        parts.append(
+        by_rmse = [r["observer"] for r in sorted(ov, key=lambda r: r["mean_rmse_rank"])]
+        text = (
             f"Ranked by closed-loop footage rate (mean rank over the observation-driven groups): "
-            f"{', '.join(by_fr)}; by ROP RMSE: {', '.join(by_rmse)} (Spearman ρ between the two mean ranks "
-            f"{rho:.2f})."
+            f"{', '.join(by_fr)}; by the ROP RMSE of those closed loops: {', '.join(by_rmse)}"
         )
+        rho = _spearman([r["mean_footage_rank"] for r in ov], [r["mean_rmse_rank"] for r in ov])
+        if math.isfinite(rho):
+            text += f" (Spearman ρ {rho:.2f})"
+        ol = [r for r in ov if math.isfinite(r["open_loop_rmse_rank"])]
+        if ol:
+            by_ol = [r["observer"] for r in sorted(ol, key=lambda r: r["open_loop_rmse_rank"])]
+            rho_ol = _spearman([r["mean_footage_rank"] for r in ol], [r["open_loop_rmse_rank"] for r in ol])
+            text += f"; by open-loop RMSE (under constant_best): {', '.join(by_ol)}"
+            if math.isfinite(rho_ol):
+                text += f" (Spearman ρ with the footage ranking {rho_ol:.2f})"
+        parts.append(text + ".")
     return " ".join(parts)
 
 
