@@ -50,3 +50,18 @@ def test_data_command_prints_shipped_log(capsys):
     assert p.name == "SampleData1.csv" and p.is_file()
     assert (p.parent / "LICENSE").is_file() and "Apache" in (p.parent / "NOTICE").read_text()
     assert main(["data"]) == 0 and "pdc_sample1" in capsys.readouterr().out
+
+
+def test_every_option_of_every_command_has_help():
+    import argparse
+
+    from drill_env.cli import build_parser
+
+    sub = next(a for a in build_parser()._actions if isinstance(a, argparse._SubParsersAction))
+    missing = [
+        f"{name} {'/'.join(a.option_strings) or a.dest}"
+        for name, sp in sub.choices.items()
+        for a in sp._actions
+        if not a.help and not isinstance(a, argparse._HelpAction)
+    ]
+    assert not missing, missing
