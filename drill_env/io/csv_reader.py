@@ -45,8 +45,8 @@ CHUNK_ROWS = 65_536
 class _Columns:
     """The mapped columns of a delimited file, read block by block: time cells as text, channels parsed."""
 
-    def __init__(self, need: list[int], tcol: int, width: int, nulls: NullSpec) -> None:
-        self.need, self.tcol, self.width, self.nulls = need, tcol, width, nulls
+    def __init__(self, need: list[int], tcol: int, width: int, nulls: NullSpec, decimal: str = ".") -> None:
+        self.need, self.tcol, self.width, self.nulls, self.decimal = need, tcol, width, nulls, decimal
         self.time: list[str] = []
         self._parsed: dict[int, list[tuple[np.ndarray, np.ndarray]]] = {j: [] for j in need}
         self.n_rows = self.ragged = 0
@@ -61,7 +61,10 @@ class _Columns:
         fields = list(zip(*block))
         self.time.extend(fields[self.tcol])
         for j in self.need:
-            self._parsed[j].append(parse_cells(np.array(fields[j], dtype=str), self.nulls))
+            cells = np.array(fields[j], dtype=str)
+            if self.decimal != ".":  # decimal commas: "1000,5" is 1000.5
+                cells = np.char.replace(cells, self.decimal, ".")
+            self._parsed[j].append(parse_cells(cells, self.nulls))
         self.n_rows += len(block)
 
     def column(self, j: int) -> tuple[np.ndarray, np.ndarray]:
@@ -78,6 +81,12 @@ def _rows(reader: Any, spec: Any, blank: list[int]) -> Iterator[list[str]]:
         if comment and row[0].lstrip().startswith(comment):
             continue
         yield row
+
+
+def _time_cells(cells: list[str], m: LogMapping) -> np.ndarray:
+    t = np.array(cells, dtype=str)
+    numeric = m.time is not None and m.time.format in (None, "epoch")
+    return np.char.replace(t, m.csv.decimal, ".") if numeric and m.csv.decimal != "." else t
 
 
 def _header(first: list[str] | None, path: Path, m: LogMapping) -> tuple[list[str], list[list[str]]]:
@@ -190,7 +199,7 @@ def load_csv(
                     raise MappingError(f"{where}: {key} needs `unit` for CSV files")
                 j = find_column(header, cs.column, where=f"{where}: {key} in {src}")
                 chans.append((name, j, unit, cs.scale, is_extra))
-            cols = _Columns(sorted({c[1] for c in chans}), tcol, len(header), nulls)
+            cols = _Columns(sorted({c[1] for c in chans}), tcol, len(header), nulls, spec.decimal)
             block = pending
             for row in rows:
                 block.append(row)
@@ -226,7 +235,7 @@ def load_csv(
         notes.append(f"unmapped columns: {', '.join(unmapped)}")
     return assemble_log(
         source=src,
-        time_cells=np.array(cols.time, dtype=str),
+        time_cells=_time_cells(cols.time, m),
         time_format=m.time.format,
         time_unit=m.time.unit,
         channels=raw,

@@ -14,6 +14,7 @@ Format (every table optional except where a reader needs it; unknown keys are er
     skip_rows = 0                  # lines skipped before the header (or the data when header = false)
     comment = "#"                  # lines starting with this are ignored
     encoding = "utf-8"
+    decimal = "."                  # "," for decimal commas (then delimiter = ";")
 
     [time]                         # either an absolute timestamp column with a strptime format, or relative time
     column = "TIME"                # CSV column name (or 0-based index); LAS curve mnemonic

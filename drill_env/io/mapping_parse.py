@@ -21,7 +21,7 @@ __all__ = ["FORMATS", "MAX_COLUMNS", "MAX_MAPPING_BYTES", "MAX_NULLS", "MAX_SKIP
 
 _TOP_KEYS = ("source", "csv", "time", "nulls", "channels", "mnemonics", "extra", "rig_state", "quality")
 _SOURCE_KEYS = ("description", "match", "format", "attribution")
-_CSV_KEYS = ("header", "columns", "delimiter", "skip_rows", "comment", "encoding")
+_CSV_KEYS = ("header", "columns", "delimiter", "skip_rows", "comment", "encoding", "decimal")
 _TIME_KEYS = ("column", "format", "unit")
 _CHANNEL_KEYS = ("column", "unit", "scale")
 _RIG_KEYS = ("codes", "file", "column", "delimiter")
@@ -150,7 +150,12 @@ def parse_mapping(doc: Mapping[str, Any], where: str = "<dict>") -> LogMapping:
         raise _err(
             where, "csv", f"encoding {encoding!r} is not a text encoding Python knows (e.g. utf-8, latin-1)"
         ) from None
-    csv_spec = CsvSpec(header, columns, delim, skip, comment, encoding)
+    decimal = _str(c.get("decimal", "."), where, "csv.decimal")
+    if decimal not in (".", ","):
+        raise _err(where, "csv", f'decimal must be "." or ",", got {decimal!r}')
+    if decimal == delim:
+        raise _err(where, "csv", f'decimal and delimiter are both {decimal!r}; use e.g. delimiter = ";"')
+    csv_spec = CsvSpec(header, columns, delim, skip, comment, encoding, decimal)
 
     time_spec = None
     if "time" in doc:

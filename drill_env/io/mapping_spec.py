@@ -36,6 +36,7 @@ class CsvSpec:
     skip_rows: int = 0
     comment: str | None = None
     encoding: str = "utf-8-sig"
+    decimal: str = "."  # "," for files written with decimal commas (then the delimiter is not ",")
 
 
 @dataclass(frozen=True)

@@ -86,7 +86,7 @@ def measured_depth(
         raise ValueError(
             f"{log.source or 'log'}: replay needs bit_depth or block_position with values: "
             f"{_why_unusable(log, 'bit_depth')}; {_why_unusable(log, 'block_position')} "
-            "(check the column, its unit and the null markers in the mapping)"
+            "(check the column, its unit, the null markers and, for decimal commas, [csv] decimal in the mapping)"
         )
     slips, how = _slips_mask(log, states, rules)
     idx = np.flatnonzero(np.isfinite(blk))

@@ -293,3 +293,12 @@ def test_las_duplicate_mnemonics_are_named(write, tmp_path: Path) -> None:
         replay(p, None, tmp_path / "o", figure=False)
     log = load_log(p, {"channels": {"bit_depth": {"column": "BDEP:1"}}})
     np.testing.assert_allclose(log["bit_depth"], [1000.0, 1000.1, 1000.2])
+
+
+def test_decimal_commas_are_read_when_declared(write) -> None:
+    rows = 'T;BD\n0;"1000,5"\n1;1000,6\n2;1000,7\n'
+    m = write("m.toml", _map(extra='[csv]\ndelimiter = ";"\ndecimal = ","\n'))
+    log = load_csv(write("d.csv", rows), m)
+    np.testing.assert_allclose(log["bit_depth"], [1000.5, 1000.6, 1000.7])
+    with pytest.raises(MappingError, match="decimal and delimiter"):
+        load_mapping({"csv": {"decimal": ","}})
