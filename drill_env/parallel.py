@@ -24,9 +24,12 @@ LOCAL = "local"
 """``ray_address`` value that starts (or reuses) a Ray on this machine instead of joining a cluster."""
 
 
-def connect_ray(address: str | None = LOCAL, num_cpus: int | None = None) -> Any:
+def connect_ray(
+    address: str | None = LOCAL, num_cpus: int | None = None, env_vars: dict[str, str] | None = None
+) -> Any:
     """Initialise Ray once: reuse a running session, else join ``address`` or start a local Ray (``"local"``,
-    ``""`` or None; ``num_cpus`` caps it). Returns the ``ray`` module; a clear error if Ray is not installed."""
+    ``""`` or None; ``num_cpus`` caps it), with ``env_vars`` set in every worker of this job. Returns the ``ray``
+    module; a clear error if Ray is not installed."""
     try:
         import ray
     except ImportError:  # pragma: no cover - depends on the installation
@@ -34,10 +37,11 @@ def connect_ray(address: str | None = LOCAL, num_cpus: int | None = None) -> Any
             'Ray is not installed: pip install "drill_env[ray]" (or "ray[rllib,tune]")'
         ) from None
     if not ray.is_initialized():
+        runtime_env = {"env_vars": dict(env_vars)} if env_vars else None
         if address in (None, "", LOCAL):
-            ray.init(num_cpus=num_cpus, include_dashboard=False, log_to_driver=False)
+            ray.init(num_cpus=num_cpus, include_dashboard=False, log_to_driver=False, runtime_env=runtime_env)
         else:
-            ray.init(address=address, log_to_driver=False)
+            ray.init(address=address, log_to_driver=False, runtime_env=runtime_env)
     return ray
 
 
@@ -48,6 +52,7 @@ def run_cells(
     ray_address: str | None = None,
     workers: int | None = None,
     on_result: Callable[[int, R], None] | None = None,
+    cpus_per_cell: int = 1,
 ) -> list[R]:
     """``[fn(c) for c in cells]``, serially, in ``workers`` local processes, or as Ray tasks.
 
@@ -59,6 +64,9 @@ def run_cells(
             of a local Ray started here (default: all).
         on_result: called as ``on_result(index, result)`` when a cell finishes (in completion order), e.g. a
             progress bar.
+        cpus_per_cell: CPUs Ray reserves per task, and the numba threads the batch simulator uses in it
+            (``NUMBA_NUM_THREADS`` of the task's worker; without it every task would spread over all cores of
+            its node and the tasks would fight for them).
 
     Returns:
         The results in cell order.
@@ -69,7 +77,10 @@ def run_cells(
     results: list[Any] = [None] * len(cells)
     if ray_address is not None:
         ray = connect_ray(ray_address, num_cpus=workers)
-        task = ray.remote(num_cpus=1)(fn)
+        c = int(cpus_per_cell)
+        if c < 1:
+            raise ValueError(f"cpus_per_cell must be >= 1, got {cpus_per_cell!r}")
+        task = ray.remote(num_cpus=c, runtime_env={"env_vars": {"NUMBA_NUM_THREADS": str(c)}})(fn)
         refs = [task.remote(c) for c in cells]
         index = {r: i for i, r in enumerate(refs)}
         pending = list(refs)

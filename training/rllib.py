@@ -71,7 +71,8 @@ def make_env(env_id: str, env_config: Any = None) -> Any:
 
     With ``num_envs`` in ``env_config`` (RLlib's vector entry point) it returns the native
     :class:`~drill_env.envs.DrillingVectorEnv`, whose ``reset(seed=s)`` is mapped to the disjoint seeds
-    ``s·num_envs + j``; without, one ``gym.make`` env.
+    ``s·num_envs + j``, stepping on as many threads as the runner has CPUs (``num_cpus_per_env_runner``, default
+    1; ``num_threads`` in the env options overrides); without, one ``gym.make`` env.
     """
     import gymnasium as gym
 
@@ -81,7 +82,24 @@ def make_env(env_id: str, env_config: Any = None) -> Any:
     n = kw.pop("num_envs", None)
     if n is None:
         return gym.make(env_id, **kw)
+    kw.setdefault("num_threads", _assigned_cpus())
     return StridedSeeds(gym.make_vec(env_id, num_envs=int(n), vectorization_mode="vector_entry_point", **kw))
+
+
+def _assigned_cpus() -> int | None:
+    """The CPUs Ray gave this worker (the batch simulator's threads), None outside a Ray worker (all cores)."""
+    try:
+        import ray
+
+        if not ray.is_initialized():
+            return None
+        ctx = ray.get_runtime_context()
+        if ctx.worker.mode != ray.WORKER_MODE:
+            return None
+        cpus = ctx.get_assigned_resources().get("CPU")
+    except Exception:  # no Ray, or an API change: the simulator's default
+        return None
+    return max(1, int(cpus)) if cpus else None
 
 
 def _strided_seeds_class() -> type:

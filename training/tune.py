@@ -244,7 +244,8 @@ def search(
     (out_dir / "space.yml").write_text(yaml.safe_dump(space, sort_keys=False))
     with (out_dir / "command.txt").open("a") as fh:
         fh.write((command or shlex.join([sys.executable, "-m", "training.tune", *sys.argv[1:]])) + "\n")
-    connect_ray(address)
+    # one numba thread per reserved CPU in each trial (the batch simulator would otherwise use every core)
+    connect_ray(address, env_vars={"NUMBA_NUM_THREADS": str(max(1, int(cpus_per_trial)))})
     t0 = time.perf_counter()
     trainable = tune.with_resources(tune.with_parameters(trial, space=space), {"cpu": cpus_per_trial})
     tuner = tune.Tuner(

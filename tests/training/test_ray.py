@@ -56,7 +56,7 @@ def test_plain_env_id_builds_in_a_ray_worker(local_ray):
     register_envs()
 
     @ray.remote
-    def build(env_id: str) -> tuple[str, np.ndarray, np.ndarray]:
+    def build(env_id: str) -> tuple[str, np.ndarray, np.ndarray, int]:
         from ray.tune.registry import ENV_CREATOR, _global_registry
 
         creator = _global_registry.get(ENV_CREATOR, env_id)
@@ -64,10 +64,11 @@ def test_plain_env_id_builds_in_a_ray_worker(local_ray):
         obs, _ = venv.reset(seed=3)
         single = creator({})
         obs1, _ = single.reset(seed=5)
-        return type(venv.unwrapped).__name__, obs, obs1
+        return type(venv.unwrapped).__name__, obs, obs1, venv.unwrapped.sim.num_threads
 
-    name, obs, obs1 = ray.get(build.remote("drill_env/RopControl-v0"))
+    name, obs, obs1, threads = ray.get(build.remote("drill_env/RopControl-v0"))
     assert name == "DrillingVectorEnv"
+    assert threads == 1  # the task's one CPU, not every core of the node
     ref = DrillingVectorEnv(num_envs=2)
     want, _ = ref.reset(seed=[6, 7])  # runner seed 3, 2 envs: seeds 3*2 + j (disjoint across runners)
     np.testing.assert_array_equal(obs, want)
