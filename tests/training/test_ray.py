@@ -181,3 +181,15 @@ def test_ray_rate_map_equals_serial(local_ray, tmp_path):
             np.testing.assert_array_equal(va, vb, err_msg=f.name)
     sa, sb = write_map(a, tmp_path / "a"), write_map(b, tmp_path / "b")
     assert json.dumps(sa) == json.dumps(sb)
+
+
+def test_cluster_launcher_yaml_is_valid():
+    """training/cluster.yaml passes Ray's own cluster-config schema (``ray up`` itself needs the machines)."""
+    import yaml
+    from ray.autoscaler._private.util import prepare_config, validate_config
+
+    path = Path(__file__).resolve().parents[2] / "training" / "cluster.yaml"
+    cfg = prepare_config(yaml.safe_load(path.read_text()))
+    validate_config(cfg)
+    assert cfg["provider"]["type"] == "local"
+    assert any("drill_env[ray]" in c for c in cfg["setup_commands"])
