@@ -16,7 +16,7 @@ from __future__ import annotations
 from collections.abc import Callable, Sequence
 from typing import Any, TypeVar
 
-__all__ = ["LOCAL", "connect_ray", "run_cells"]
+__all__ = ["LOCAL", "SETUP_HOOK", "connect_ray", "run_cells", "setup_worker"]
 
 T = TypeVar("T")
 R = TypeVar("R")
@@ -24,12 +24,24 @@ LOCAL = "local"
 """``ray_address`` value that starts (or reuses) a Ray on this machine instead of joining a cluster."""
 
 
+SETUP_HOOK = "drill_env.parallel.setup_worker"
+"""Ray ``worker_process_setup_hook`` that :func:`connect_ray` installs: every worker imports ``drill_env``."""
+
+
+def setup_worker() -> None:
+    """Runs at the start of every Ray worker of a job started by :func:`connect_ray`: importing ``drill_env``
+    registers ``drill_env/RopControl-v0`` & co. with Gymnasium there, so plain ids resolve in any task or actor
+    (RLlib env runners included: ``PPOConfig().environment("drill_env/RopControl-v0")`` needs nothing else)."""
+    import drill_env  # noqa: F401
+
+
 def connect_ray(
     address: str | None = LOCAL, num_cpus: int | None = None, env_vars: dict[str, str] | None = None
 ) -> Any:
     """Initialise Ray once: reuse a running session, else join ``address`` or start a local Ray (``"local"``,
-    ``""`` or None; ``num_cpus`` caps it), with ``env_vars`` set in every worker of this job. Returns the ``ray``
-    module; a clear error if Ray is not installed."""
+    ``""`` or None; ``num_cpus`` caps it), with ``env_vars`` set in every worker of this job and
+    :func:`setup_worker` as the workers' setup hook. Returns the ``ray`` module; a clear error if Ray is not
+    installed."""
     try:
         import ray
     except ImportError:  # pragma: no cover - depends on the installation
@@ -37,7 +49,9 @@ def connect_ray(
             'Ray is not installed: pip install "drill_env[ray]" (or "ray[rllib,tune]")'
         ) from None
     if not ray.is_initialized():
-        runtime_env = {"env_vars": dict(env_vars)} if env_vars else None
+        runtime_env: dict[str, Any] = {"worker_process_setup_hook": SETUP_HOOK}
+        if env_vars:
+            runtime_env["env_vars"] = dict(env_vars)
         if address in (None, "", LOCAL):
             ray.init(num_cpus=num_cpus, include_dashboard=False, log_to_driver=False, runtime_env=runtime_env)
         else:

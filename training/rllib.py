@@ -7,7 +7,9 @@ cluster (``ray start --head`` / ``ray start --address``) instead of starting a l
 
 The plain env ids work inside the env runners: :func:`register_envs` registers every ``drill_env/…`` id as an RLlib
 env creator (stored in Ray's cluster-wide registry, so every worker finds it; the creator imports ``drill_env``
-on the worker). Call it yourself before ``PPOConfig().environment("drill_env/RopControl-v0")`` in your own script.
+on the worker). In your own script, either call it before ``PPOConfig().environment("drill_env/RopControl-v0")``,
+or start Ray with :func:`drill_env.parallel.connect_ray` (its workers import ``drill_env`` at start, so the plain
+id resolves through Gymnasium even without a registered creator).
 
 The run folder (``--out``, default ``runs/rllib_<algo>_<env>_s<seed>``) mirrors :mod:`training.train`::
 
@@ -226,14 +228,9 @@ def versions() -> dict[str, str]:
 
 def init_ray(address: str | None = None, num_cpus: int | None = None) -> None:
     """Connect to ``address`` (a running cluster, ``auto`` or ``ray://host:10001``) or start a local Ray."""
-    import ray
+    from drill_env.parallel import LOCAL, connect_ray
 
-    if ray.is_initialized():
-        return
-    if address:
-        ray.init(address=address)
-    else:
-        ray.init(num_cpus=num_cpus, include_dashboard=False)
+    connect_ray(address or LOCAL, num_cpus=num_cpus)  # workers import drill_env at start (setup hook)
 
 
 # ---------------------------------------------------------------------- checkpoints

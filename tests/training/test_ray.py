@@ -28,9 +28,29 @@ SHORT = dataclasses.replace(SCENARIOS["default"], name="short", duration_s=120.0
 
 @pytest.fixture(scope="module")
 def local_ray():
-    ray.init(num_cpus=2, include_dashboard=False, log_to_driver=False)
+    from drill_env.parallel import connect_ray
+
+    assert not ray.is_initialized()
+    connect_ray("local", num_cpus=2)  # a local Ray with 2 CPUs, workers import drill_env at start
     yield ray
     ray.shutdown()
+
+
+def test_workers_know_the_plain_ids_without_a_creator(local_ray):
+    """connect_ray's setup hook: a fresh worker has drill_env imported, so Gymnasium (and RLlib's own
+    gym.make_vec path, when no creator is registered) resolves the plain id."""
+
+    @ray.remote
+    def make(env_id: str) -> tuple[bool, str]:
+        import sys
+
+        imported = "drill_env" in sys.modules  # before this task imports anything of ours
+        import gymnasium as gym
+
+        env = gym.make_vec(env_id, num_envs=2, vectorization_mode="vector_entry_point")
+        return imported, type(env.unwrapped).__name__
+
+    assert ray.get(make.remote("drill_env/RopControlRandom-v0")) == (True, "DrillingVectorEnv")
 
 
 def _rows_equal(a: list[dict], b: list[dict], skip: tuple[str, ...] = ("seconds",)) -> list[str]:
