@@ -133,11 +133,31 @@ def test_paired_t_interval() -> None:
     assert m1 == 5.0 and math.isnan(lo1) and math.isnan(hi1)
 
 
+def test_truth_replaces_only_the_estimate_rows() -> None:
+    import numpy as np
+
+    from drill_env.envs import DrillingEnvConfig, DrillingVectorEnv
+
+    cfg = DrillingEnvConfig.for_scenario("heave")
+    env = DrillingVectorEnv(num_envs=2, config=cfg)
+    env.reset(seed=[1, 2])
+    for _ in range(3):
+        obs, _, _, _, info = env.step(np.zeros((2, 2), dtype=np.float32))
+    true = cl.inject_truth(obs, info, cfg.string.length_m)
+    assert true.dtype == np.float32 and true.shape == obs.shape
+    np.testing.assert_array_equal(true[:, 5:], obs[:, 5:])  # sensed rows untouched
+    np.testing.assert_array_equal(true[:, 0], info["rop_true_m_per_h"].astype(np.float32))
+    np.testing.assert_array_equal(true[:, [1, 4]], 0.0)
+    np.testing.assert_allclose(true[:, 2], info["bit_depth_true_m"] - cfg.string.length_m, rtol=1e-6)
+    assert np.all(np.abs(obs[:, 0] - true[:, 0]) > 0)  # the KF's estimate on heave is not the truth
+
+
 def test_observer_settings() -> None:
-    assert cl.observer_setting("truth")[1] == "true"
+    assert cl.observer_setting("truth") == ("kf_paper", "estimated", "rop_true_m_per_h", True)
+    assert cl.observer_setting("true_obs").observation == "true"
     assert cl.observer_setting("raw")[0] == "raw_diff_md"
     assert cl.observer_setting("measured")[1] == "measured"
-    assert cl.observer_setting("ukf") == ("ukf", "estimated", "rop_est_m_per_h")
+    assert cl.observer_setting("ukf") == ("ukf", "estimated", "rop_est_m_per_h", False)
     assert "rts" not in cl.available_observers()  # offline: not usable in the loop
 
 
@@ -161,7 +181,7 @@ def test_bad_input_gives_clear_errors(tmp_path, kwargs: dict, match: str) -> Non
     with pytest.raises(ValueError, match=match):
         cl.benchmark_closed_loop(tmp_path, progress=False, figures=False, **{"n_seeds": 1, **kwargs})
     assert not (tmp_path / "leaderboard.csv").exists()
-    with pytest.raises(ValueError, match=r"observer must be one of \('truth', 'raw', 'measured'"):
+    with pytest.raises(ValueError, match=r"observer must be one of \('truth', 'true_obs', 'raw', 'measured'"):
         cl.observer_setting("nope")
 
 

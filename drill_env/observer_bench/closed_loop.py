@@ -8,8 +8,13 @@ seeds (same formation draws and sensor noise), so their differences are paired.
 
 Observers (:func:`observer_setting`):
 
-* ``truth``: the controller sees the true ROP, depth and WOB rows (``observation="true"``), the oracle of
-  estimation; the regret of every other observer is measured against it;
+* ``truth``: the oracle of estimation, against which every regret is measured: the observation's estimate rows
+  (ROP, its standard deviation, depth drilled, ΔL_dyn, its standard deviation) are replaced by the truth
+  (``info["rop_true_m_per_h"]``, …) before the controller reads them; every other row (surface WOB, hook load,
+  torque, top-drive speed) stays as sensed, so only the estimate differs from the observers' runs;
+* ``true_obs``: the env's own ``observation="true"``, which also replaces the surface-WOB row by the true WOB (an
+  ablation of WOB sensing as well as of estimation; not a regret reference: with hook-load drift the true WOB it
+  shows disagrees with the sensed WOB the autodriller holds);
 * ``raw``: the sample-to-sample derivative of measured depth (registry ``raw_diff_md``, the paper's "raw ROP");
 * ``measured``: the env's ``observation="measured"`` rows, the measured-depth difference over one control period
   (the ROP a rig's depth tracker shows);
@@ -38,7 +43,7 @@ import time
 from collections import defaultdict
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass, replace
-from typing import Any
+from typing import Any, NamedTuple
 
 import numpy as np
 
@@ -47,9 +52,11 @@ __all__ = [
     "DEFAULT_OBSERVERS",
     "DEFAULT_SCENARIOS",
     "Cell",
+    "ObserverSetting",
     "aggregate",
     "available_observers",
     "benchmark_closed_loop",
+    "inject_truth",
     "make_cells",
     "observer_setting",
     "overall",
@@ -58,11 +65,12 @@ __all__ = [
     "run_closed_loop",
 ]
 
-TRUTH, RAW, MEASURED, REFERENCE = "truth", "raw", "measured", "kf_paper"
+TRUTH, TRUE_OBS, RAW, MEASURED, REFERENCE = "truth", "true_obs", "raw", "measured", "kf_paper"
+ORACLES = (TRUTH, TRUE_OBS)  # not estimators: not ranked
 RAW_ESTIMATOR = "raw_diff_md"
 DEFAULT_SCENARIOS = ("default", "heave", "rig_1hz", "hookload_drift")
 DEFAULT_CONTROLLERS = ("rop_seeker", "extremum_seeking", "constant_best")
-DEFAULT_OBSERVERS = (TRUTH, "kf_paper", "kf_tuned", "kf_no_dyn", "ukf", "alpha_beta", MEASURED, RAW)
+DEFAULT_OBSERVERS = (TRUTH, TRUE_OBS, "kf_paper", "kf_tuned", "kf_no_dyn", "ukf", "alpha_beta", MEASURED, RAW)
 QUICK_SCENARIOS = ("heave", "hookload_drift")
 QUICK_OBSERVERS = (TRUTH, "kf_paper", "alpha_beta", RAW)
 DEFAULT_SEED_BASE = 300_000  # disjoint from training (0…), EvalCallback (10000…) and evaluate (100000…)
@@ -84,28 +92,59 @@ METRICS = (
 
 
 def available_observers() -> tuple[str, ...]:
-    """Names :func:`observer_setting` accepts: ``truth``, ``raw``, ``measured`` and the causal registry names."""
+    """Names :func:`observer_setting` accepts: ``truth``, ``true_obs``, ``raw``, ``measured`` and the causal
+    registry names."""
     from drill_env.envs.estimator import causal_observers
 
-    return (TRUTH, RAW, MEASURED, *causal_observers())
+    return (TRUTH, TRUE_OBS, RAW, MEASURED, *causal_observers())
 
 
-def observer_setting(name: str) -> tuple[str, str, str]:
-    """(estimator, observation mode, info key of the ROP the controller reads) of an observer label.
+class ObserverSetting(NamedTuple):
+    """How a cell of an observer label is run."""
+
+    estimator: str  # DrillingEnvConfig.estimator
+    observation: str  # DrillingEnvConfig.observation
+    rop_read_from: str  # info key of the ROP the controller reads (for its RMSE)
+    inject_truth: bool  # replace the estimate rows by the truth before the controller reads them
+
+
+def observer_setting(name: str) -> ObserverSetting:
+    """The :class:`ObserverSetting` of an observer label (module docstring).
 
     Raises:
         ValueError: for an unknown name, listing the available ones.
     """
     if name == TRUTH:
-        return REFERENCE, "true", "rop_true_m_per_h"
+        return ObserverSetting(REFERENCE, "estimated", "rop_true_m_per_h", True)
+    if name == TRUE_OBS:
+        return ObserverSetting(REFERENCE, "true", "rop_true_m_per_h", False)
     if name == RAW:
-        return RAW_ESTIMATOR, "estimated", "rop_est_m_per_h"
+        return ObserverSetting(RAW_ESTIMATOR, "estimated", "rop_est_m_per_h", False)
     if name == MEASURED:
-        return REFERENCE, "measured", "rop_measured_m_per_h"
+        return ObserverSetting(REFERENCE, "measured", "rop_measured_m_per_h", False)
     names = available_observers()
     if name not in names:
         raise ValueError(f"observer must be one of {names}, got {name!r}")
-    return name, "estimated", "rop_est_m_per_h"
+    return ObserverSetting(name, "estimated", "rop_est_m_per_h", False)
+
+
+def inject_truth(obs: np.ndarray, info: dict[str, np.ndarray], hole_depth0_m: float) -> np.ndarray:
+    """The observation with its five estimate rows (ROP, its std, depth drilled, ΔL_dyn, its std) replaced by
+    the truth of ``info`` (standard deviations 0), clipped to the observation bounds as the env clips."""
+    from drill_env.envs.observation import OBS_FIELDS
+
+    out = np.array(obs, dtype=np.float32, copy=True)
+    true_rows = (
+        info["rop_true_m_per_h"],
+        np.zeros_like(info["rop_true_m_per_h"]),
+        info["bit_depth_true_m"] - hole_depth0_m,
+        info["dl_dyn_true_m"],
+        np.zeros_like(info["rop_true_m_per_h"]),
+    )
+    for j, v in enumerate(true_rows):
+        lo, hi = OBS_FIELDS[j][2], OBS_FIELDS[j][3]
+        out[:, j] = np.clip(np.nan_to_num(np.asarray(v, dtype=np.float64)), lo, hi)
+    return out
 
 
 def _check_names(kind: str, given: Sequence[str], allowed: Sequence[str]) -> list[str]:
@@ -169,10 +208,10 @@ def cell_config(cell: Cell) -> Any:
     """The :class:`~drill_env.envs.config.DrillingEnvConfig` of a cell (the scenario's rig changes included)."""
     from drill_env.envs.config import DrillingEnvConfig, get_scenario
 
-    estimator, observation, _ = observer_setting(cell.observer)
+    setting = observer_setting(cell.observer)
     sc = replace(get_scenario(cell.scenario), duration_s=cell.duration_s)
     return DrillingEnvConfig.for_scenario(
-        cell.scenario, scenario=sc, estimator=estimator, observation=observation
+        cell.scenario, scenario=sc, estimator=setting.estimator, observation=setting.observation
     )
 
 
@@ -182,19 +221,23 @@ def run_cell(cell: Cell) -> dict[str, Any]:
     from drill_env.envs.vector import DrillingVectorEnv
 
     cfg = cell_config(cell)
-    _, _, rop_key = observer_setting(cell.observer)
+    setting = observer_setting(cell.observer)
+    rop_key = setting.rop_read_from
     env = DrillingVectorEnv(num_envs=1, config=cfg)
     agent = agents.make_baseline(cell.controller, config=cfg)
     dt = cfg.control_period_s
     n_steps = int(round(cell.duration_s / dt))
     settle = int(round(RMSE_SETTLE_S / dt))
     t0 = time.perf_counter()
-    obs, _ = env.reset(seed=[cell.seed])
+    obs, info = env.reset(seed=[cell.seed])
+    hole0 = cfg.string.length_m
     start = np.ones(1, dtype=bool)
     metres = ss = cost = sq = wob = rpm = 0.0
     n_sq = steps = 0
     trip = worn = False
     for k in range(n_steps):
+        if setting.inject_truth:
+            obs = inject_truth(obs, info, hole0)
         action, _ = agent.predict(obs, episode_start=start, deterministic=True)
         start[:] = False
         obs, _, term, trunc, info = env.step(np.asarray(action, dtype=np.float32).reshape(1, 2))
@@ -309,7 +352,7 @@ def overall(agg: Sequence[dict[str, Any]]) -> list[dict[str, Any]]:
     driven = {c: bool(agents.make_baseline(c).uses_observation) for c in {r["controller"] for r in agg}}
     groups: dict[tuple[str, str], list[dict[str, Any]]] = defaultdict(list)
     for r in agg:
-        if r["observer"] != TRUTH:
+        if r["observer"] not in ORACLES:
             groups[(r["scenario"], r["controller"])].append(r)
     stats: dict[str, dict[str, list[float]]] = defaultdict(lambda: defaultdict(list))
     for (_, c), est in groups.items():
@@ -373,7 +416,7 @@ QUICK_SEEDS, QUICK_DURATION_S = (
     3,
     240.0,
 )  # --quick: 2 scenarios × 3 controllers × 4 observers × 3 seeds × 240 s
-DEFAULT_SEEDS, DEFAULT_DURATION_S = 10, 900.0  # full run (see the README for its wall time here)
+DEFAULT_SEEDS, DEFAULT_DURATION_S = 16, 900.0  # full run (see the README for its wall time here)
 
 
 def benchmark_closed_loop(
@@ -395,7 +438,7 @@ def benchmark_closed_loop(
     ``config.json`` and the figures (``closed_loop_regret.png``, ``closed_loop_regret_vs_rmse.png``) into
     ``out_dir``; returns the config with the leaderboard, the overall ranking and the summary.
 
-    Seeds ``seed_base … seed_base + n_seeds − 1`` (default 10, quick 3); episodes of ``duration_s`` (default
+    Seeds ``seed_base … seed_base + n_seeds − 1`` (default 16, quick 3); episodes of ``duration_s`` (default
     900 s, quick 240 s; ``duration_s=0`` keeps each scenario's own duration).
     """
     import json
@@ -442,10 +485,7 @@ def benchmark_closed_loop(
         "scenarios": scenarios,
         "controllers": controllers,
         "observers": observers,
-        "observer_settings": {
-            o: dict(zip(("estimator", "observation", "rop_read_from"), observer_setting(o), strict=True))
-            for o in observers
-        },
+        "observer_settings": {o: observer_setting(o)._asdict() for o in observers},
         "duration_s": durations[0] if len(durations) == 1 else durations,
         "duration_desc": (f"{durations[0]:g} s" if len(durations) == 1 else "each scenario's duration"),
         "interval": "paired 95 % Student-t over seeds (n - 1 degrees of freedom)",

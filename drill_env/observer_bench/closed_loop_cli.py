@@ -4,6 +4,7 @@
 from __future__ import annotations
 
 import argparse
+import os
 
 __all__ = ["add_cli"]
 
@@ -22,7 +23,7 @@ def _run(args: argparse.Namespace) -> int:
     res = benchmark_closed_loop(
         out,
         quick=args.quick,
-        workers=args.workers,
+        workers=args.workers if args.workers is not None else (os.cpu_count() or 1),
         n_seeds=args.seeds,
         scenarios=_names(args.scenarios),
         controllers=_names(args.controllers),
@@ -60,8 +61,10 @@ def add_cli(subparsers: argparse._SubParsersAction) -> None:
         "--quick", action="store_true",
         help="2 scenarios, 4 observers, 3 seeds, 240 s episodes (< 2 min on 2 cores)",
     )  # fmt: skip
-    p.add_argument("--workers", type=int, default=None, help="local processes (default 1: in-process)")
-    p.add_argument("--seeds", type=int, default=None, help="number of seeds (default 10, --quick 3)")
+    p.add_argument(
+        "--workers", type=int, default=None, help="local processes (default: CPU count; 1 = in-process)"
+    )
+    p.add_argument("--seeds", type=int, default=None, help="number of seeds (default 16, --quick 3)")
     p.add_argument("--seed-base", type=int, default=DEFAULT_SEED_BASE, help="first seed")
     p.add_argument(
         "--duration", type=float, default=None, metavar="S",
@@ -75,8 +78,8 @@ def add_cli(subparsers: argparse._SubParsersAction) -> None:
     )  # fmt: skip
     p.add_argument(
         "--observers", default=None,
-        help="comma-separated: truth, raw (raw_diff_md), measured, or causal registry names (default: truth,"
-        "kf_paper,kf_tuned,kf_no_dyn,ukf,alpha_beta,measured,raw); truth is always added",
+        help="comma-separated: truth, true_obs, raw (raw_diff_md), measured, or causal registry names "
+        "(default: truth,true_obs,kf_paper,kf_tuned,kf_no_dyn,ukf,alpha_beta,measured,raw); truth is always added",
     )  # fmt: skip
     p.add_argument(
         "--ray", nargs="?", const="local", default=None, metavar="ADDR",

@@ -10,7 +10,7 @@ from typing import Any
 
 import numpy as np
 
-from drill_env.observer_bench.closed_loop import METRICS, RAW, REFERENCE, TRUTH
+from drill_env.observer_bench.closed_loop import METRICS, ORACLES, RAW, REFERENCE
 
 __all__ = ["LEADERBOARD_COLUMNS", "summary_paragraph", "write_figures", "write_tables"]
 
@@ -105,14 +105,16 @@ def write_tables(
         f"seeds {config['seeds'][0]}–{config['seeds'][-1]}, episodes of {config['duration_desc']}). "
         "The controller acts on the observer's ROP estimate; the rig acts on its sensed signals. "
         "Footage rate = metres drilled / episode time [m/h]. Regret = footage rate of the same controller and "
-        'seed acting on the truth (`truth`, `observation="true"`) minus acting on the observer, mean and '
+        "seed acting on the truth (`truth`: the observation's estimate rows replaced by the true ROP, depth and "
+        "ΔL_dyn, every sensed row unchanged) minus acting on the observer, mean and "
         f"paired 95 % Student-t interval over the {n} seeds (n − 1 degrees of freedom). "
         "`Δ vs kf_paper` = regret − regret of the paper's KF (= footage of kf_paper − footage of the observer), "
         "paired the same way: `worse` / `better` where its interval excludes zero. ROP RMSE against the true ROP "
         "of each 1 s control step, after the first 30 s. Stick-slip time: steps with severity > 0.5. "
         'Cost: mean of `info["cost"]` per step. Rows ranked by footage rate within each (scenario, '
         "controller); `constant_best` (122 kN, 160 rpm) ignores its observation, so its rows differ only in "
-        "RMSE (the observers' open-loop accuracy on that trajectory).",
+        "RMSE (the observers' open-loop accuracy on that trajectory). `true_obs` is the env's `observation=\"true\"`, "
+        "which also shows the true WOB instead of the sensed surface WOB.",
         "",
     ]
     if summary:
@@ -122,7 +124,7 @@ def write_tables(
             "## Overall",
             "",
             "Over the (scenario, controller) groups of the observation-driven controllers: mean rank by "
-            "closed-loop footage rate and by the ROP RMSE of that closed loop (1 = best; `truth` not ranked), "
+            "closed-loop footage rate and by the ROP RMSE of that closed loop (1 = best; `truth`, `true_obs` not ranked), "
             "mean regret and footage, groups where the regret is significantly larger / smaller than kf_paper's. "
             "Open-loop RMSE rank: mean rank by ROP RMSE under `constant_best`, whose trajectory does not depend on "
             "the observer (the open-loop accuracy ranking on the same scenarios and seeds).",
@@ -260,7 +262,7 @@ def write_figures(
     ctrl = [
         c for c in dict.fromkeys(r["controller"] for r in agg) if agents.make_baseline(c).uses_observation
     ]
-    observers = [o for o in config["observers"] if o != TRUTH]
+    observers = [o for o in config["observers"] if o not in ORACLES]
     written: list[str] = []
     if not ctrl or not observers:
         return written
