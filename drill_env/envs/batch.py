@@ -144,6 +144,7 @@ class BatchDrillingSim:
         self.ad_sensed = cfg.rig_feedback == "sensed"
         self.td_sensed = self.ad_sensed and cfg.sensors.sample_period_s <= TD_SENSED_MAX_PERIOD_S
         self.meas_buf = np.zeros((n_envs, cfg.samples_per_step, self.bank.n_channels))
+        self._control_step = loop.control_step_for(self.bank.all_fast, self.num_threads > 1)
         hv = cfg.heave
         self.loop_settings = loop.LoopSettings(
             float(cfg.dt_phys_s), int(self.substeps), int(self.samples),
@@ -335,9 +336,7 @@ class BatchDrillingSim:
         )  # fmt: skip
         if self.num_threads > 1:
             numba.set_num_threads(self.num_threads)
-            loop.control_step_parallel(*args)
-        else:
-            loop.control_step(*args)
+        self._control_step(*args)
         self.bank.end(sensors, counts)
         meas = self.meas_buf
         _step.measure_step(c, self.env, self.rig_state, self.params, meas, self.y_buf)

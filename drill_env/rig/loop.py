@@ -29,7 +29,7 @@ import numpy as np
 from drill_env.physics.lumped import substep, substep_consts
 from drill_env.physics.lumped_state import hookload_n, load_state, store_state, string_torque_nm
 from drill_env.rig.heave import vessel_heave_m
-from drill_env.sensing._kernel import sense_sample
+from drill_env.sensing._kernel import sense_sample, sense_sample_fast
 
 # true-channel columns written at each sensor instant (the first 7 follow drill_env.sensing's channel order: the
 # sensor bank processes channels generically along this axis)
@@ -166,13 +166,28 @@ class LoopSettings(NamedTuple):
 
 @nb.njit(cache=True)
 def advance_rig(
-    i, o, params, rig, rig_state, states, surf, eps, true_out, stats, sensors, meas_out, time_s, heave_phase
+    i,
+    o,
+    params,
+    rig,
+    rig_state,
+    states,
+    surf,
+    eps,
+    true_out,
+    stats,
+    sensors,
+    fast,
+    meas_out,
+    time_s,
+    heave_phase,
 ):  # type: ignore[no-untyped-def]
     """Advance string ``i`` by one control period in place (module docstring); arguments as :func:`control_step`."""
+    nb.literally(fast)
     dt, substeps, n_samples, om_rate_limit = o.dt, o.substeps, o.n_samples, o.om_rate_limit
     ad_sensed, td_sensed = o.ad_sensed, o.td_sensed
     heave_amp, heave_omega, sample_dt = o.heave_amplitude_m, o.heave_omega, o.sample_dt
-    n_ch = meas_out.shape[2]
+    fpar, ipar, z, u, cz, cu, lmask, lg, kk, scale, d0, d1, offset, reg, gap, buf, play = sensors
     inv_n = 1.0 / (substeps * n_samples)
     p = params[i]
     r = rig[i]
@@ -235,12 +250,21 @@ def advance_rig(
             true_out[i, k, T_BLOCK] += vessel_heave_m(
                 heave_amp, heave_omega, heave_phase[i], time_s[i] + (k + 1) * sample_dt
             )
-        m = meas_out[i, k]
-        sense_sample(sensors, i, k, true_out[i, k, :n_ch], m)
-        if m[T_HOOKLOAD] == m[T_HOOKLOAD]:  # a valid reading (NaN: dropout, the rig holds the last one)
-            hl_fb = m[T_HOOKLOAD]
-        if m[T_TD_SPEED] == m[T_TD_SPEED]:
-            om_fb = m[T_TD_SPEED]
+        if fast:  # a compile-time constant (literally): only one of the two calls is compiled in
+            sense_sample_fast(
+                fpar, ipar, z, u, cz, cu, lmask, lg, kk, scale, d0, d1, offset, reg, gap, buf, play, i, k, true_out,
+                meas_out,
+            )  # fmt: skip
+        else:
+            sense_sample(
+                fpar, ipar, z, u, cz, cu, lmask, lg, kk, scale, d0, d1, offset, reg, gap, buf, play, i, k, true_out,
+                meas_out,
+            )  # fmt: skip
+        hl_read, om_read = meas_out[i, k, T_HOOKLOAD], meas_out[i, k, T_TD_SPEED]
+        if hl_read == hl_read:  # a valid reading (NaN: dropout, the rig holds the last one)
+            hl_fb = hl_read
+        if om_read == om_read:
+            om_fb = om_read
     store_state(states[i], s)
     g.hookload_sensed_n, g.om_top_sensed = hl_fb, om_fb
     g.om_top, g.td_integral, g.v_top, g.ad_integral, g.hookload_filtered, g.om_cmd = (
@@ -254,6 +278,12 @@ def advance_rig(
     st.wob_mean, st.tob_mean, st.hl_mean = wob_sum * inv_n, tob_sum * inv_n, hl_sum * inv_n
     st.sat, st.wear_work = n_sat * inv_n, work
     st.v_top_mean, st.wob_surf_mean = vt_sum * inv_n, wsurf_sum * inv_n
+
+
+# The per-sample sensing function is chosen when compiling (advance_rig's ``fast`` is a literal): calling the
+# general sense_sample where every channel takes its fast path slows the loop (its out-of-line branch alone costs
+# a third of the vector env's throughput), and passing the function from Python costs ~20 µs of dispatch a call.
+# So four wrappers: serial / parallel × fast-path sensing (SensorBank.all_fast) / general; control_step_for picks.
 
 
 @nb.njit(cache=True)
@@ -283,6 +313,32 @@ def control_step(
             true_out,
             stats,
             sensors,
+            False,
+            meas_out,
+            time_s,
+            heave_phase,
+        )
+
+
+@nb.njit(cache=True)
+def control_step_fast(
+    o, params, rig, rig_state, states, surf, eps, true_out, stats, sensors, meas_out, time_s, heave_phase
+):  # type: ignore[no-untyped-def]
+    """:func:`control_step` for a sensor suite whose every channel takes the fast path."""
+    for i in range(states.shape[0]):
+        advance_rig(
+            i,
+            o,
+            params,
+            rig,
+            rig_state,
+            states,
+            surf,
+            eps,
+            true_out,
+            stats,
+            sensors,
+            True,
             meas_out,
             time_s,
             heave_phase,
@@ -307,7 +363,40 @@ def control_step_parallel(
             true_out,
             stats,
             sensors,
+            False,
             meas_out,
             time_s,
             heave_phase,
         )
+
+
+@nb.njit(cache=True, parallel=True)
+def control_step_fast_parallel(
+    o, params, rig, rig_state, states, surf, eps, true_out, stats, sensors, meas_out, time_s, heave_phase
+):  # type: ignore[no-untyped-def]
+    """:func:`control_step_parallel` for a sensor suite whose every channel takes the fast path."""
+    for i in nb.prange(states.shape[0]):
+        advance_rig(
+            i,
+            o,
+            params,
+            rig,
+            rig_state,
+            states,
+            surf,
+            eps,
+            true_out,
+            stats,
+            sensors,
+            True,
+            meas_out,
+            time_s,
+            heave_phase,
+        )
+
+
+def control_step_for(all_fast: bool, parallel: bool):  # type: ignore[no-untyped-def]
+    """The control-step kernel for a sensor suite (``SensorBank.all_fast``) and a thread choice."""
+    if all_fast:
+        return control_step_fast_parallel if parallel else control_step_fast
+    return control_step_parallel if parallel else control_step

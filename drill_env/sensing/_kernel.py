@@ -28,8 +28,8 @@ from numba import njit
  F_HYST) = range(11)  # fmt: skip
 N_FPAR = 11
 # columns of the int parameter table ipar[C, N_IPAR]
-I_DELAY, I_PERIOD, I_KNOT, I_HOLD_BETWEEN, I_HAS_NOISE, I_HAS_DRIFT, I_HAS_EVENT, I_SURFACE = range(8)
-N_IPAR = 8
+I_DELAY, I_PERIOD, I_KNOT, I_HOLD_BETWEEN, I_HAS_NOISE, I_HAS_DRIFT, I_HAS_EVENT, I_SURFACE, I_FAST = range(9)
+N_IPAR = 9
 
 _MAX_GAP = 2.0**62  # [samples] cap on a drawn gap length (avoids int overflow for u → 1)
 
@@ -103,9 +103,10 @@ class SensorArrays(NamedTuple):
 
 
 @njit(cache=True)
-def begin_step(k, n_s, ipar, lg_p_start, lg_log_cont, u, lg_gap, cz, cu, lmask):  # type: ignore[no-untyped-def]
-    """Cursors of every channel's draws for the next ``n_s`` samples and the logger-gap mask (which consumes
-    the first ``n_s`` uniforms of each env)."""
+def begin_step(k, n_s, ipar, lg_p_start, lg_log_cont, u, lg_gap, cz, cu, cz_end, cu_end, lmask):  # type: ignore[no-untyped-def]
+    """Cursors of every channel's draws for the next ``n_s`` samples (start ``cz``/``cu``; end ``cz_end``/``cu_end``
+    to check them after the step) and the logger-gap mask (which consumes the first ``n_s`` uniforms of each
+    env)."""
     n_env = k.shape[0]
     n_c = ipar.shape[0]
     for b in range(n_env):
@@ -142,120 +143,226 @@ def begin_step(k, n_s, ipar, lg_p_start, lg_log_cont, u, lg_gap, cz, cu, lmask):
                 iz += k1 // kn - k0 // kn
             if ipar[c, I_HAS_EVENT] != 0:
                 iu += n_read
+            cz_end[b, c] = iz
+            cu_end[b, c] = iu
+
+
+@njit(cache=True)
+def cursors_at_end(cz, cz_end, cu, cu_end):  # type: ignore[no-untyped-def]
+    """True when every channel consumed exactly its counted draws (the check after a step)."""
+    for b in range(cz.shape[0]):
+        for c in range(cz.shape[1]):
+            if cz[b, c] != cz_end[b, c] or cu[b, c] != cu_end[b, c]:
+                return False
+    return True
 
 
 @njit(cache=True, inline="always")
-def sense_sample(sa, b, s, true_row, out_row):  # type: ignore[no-untyped-def]
-    """Sense base sample ``s`` of this step of env ``b``: ``true_row`` (C,) → ``out_row`` (C,), NaN if missing."""
-    fpar, ipar, z, u = sa.fpar, sa.ipar, sa.z, sa.u
-    g = sa.k[b] + 1 + s  # global index of this sample (1 = the first after reset)
-    sc = sa.scale[b]
+def sense_sample(  # type: ignore[no-untyped-def]
+    fpar,
+    ipar,
+    z,
+    u,
+    cz,
+    cu,
+    lmask,
+    logger_gaps,
+    k,
+    scale,
+    drift_prev,
+    drift_next,
+    offset,
+    reg,
+    gap,
+    buf,
+    play,
+    b,
+    s,
+    true,
+    out,
+):
+    """Sense base sample ``s`` of this step of env ``b``: ``true[b, s, :C]`` → ``out[b, s, :C]``, NaN if missing.
+
+    Channels read every sample with white noise, bias, quantisation and clip only (the paper's preset) take the
+    inlined fast path; the others go through :func:`_sense_channel` (kept out of line: inlining it slows the
+    fast path about tenfold). The arrays are the fields of :class:`SensorArrays`, passed one by one (``*sa``): taken
+    from a tuple inside the loop each access would cost a reference count.
+    """
+    sc = scale[b]
     for c in range(ipar.shape[0]):
-        sig = fpar[c, F_NOISE] * sc
-        bias = fpar[c, F_BIAS] + sa.offset[b, c]
+        if ipar[c, I_FAST] == 0 or (ipar[c, I_SURFACE] != 0 and logger_gaps):
+            x, d0, d1, rg, gr, pl, iz, iu = _sense_channel(
+                z, u, buf, fpar, ipar, b, c, k[b] + 1 + s, lmask[b, s], sc, offset[b, c],
+                drift_prev[b, c], drift_next[b, c], reg[b, c], gap[b, c], play[b, c], cz[b, c], cu[b, c],
+                true[b, s, c],
+            )  # fmt: skip
+            out[b, s, c] = x
+            drift_prev[b, c], drift_next[b, c], reg[b, c], gap[b, c] = d0, d1, rg, gr
+            play[b, c], cz[b, c], cu[b, c] = pl, iz, iu
+            continue
+        x = true[b, s, c] + (fpar[c, F_BIAS] + offset[b, c])
+        if ipar[c, I_HAS_NOISE] != 0:
+            x += (fpar[c, F_NOISE] * sc) * z[b, cz[b, c]]
+            cz[b, c] += 1
         q = fpar[c, F_QUANTUM]
-        inv_q = 1.0 / q if q > 0.0 else 0.0
-        lo = fpar[c, F_LOWER]
-        hi = fpar[c, F_UPPER]
-        dly = ipar[c, I_DELAY]
-        per = ipar[c, I_PERIOD]
-        has_noise = ipar[c, I_HAS_NOISE] != 0
-        has_drift = ipar[c, I_HAS_DRIFT] != 0
-        has_event = ipar[c, I_HAS_EVENT] != 0
-        logger = ipar[c, I_SURFACE] != 0
-        hyst = fpar[c, F_HYST]
-        if (
-            per == 1
-            and dly == 0
-            and hyst == 0.0
-            and not (has_drift or has_event or (logger and sa.logger_gaps))
-        ):
-            x = true_row[c] + bias
-            if has_noise:
-                x += sig * z[b, sa.cz[b, c]]
-                sa.cz[b, c] += 1
-            if q > 0.0:
-                x = math.floor(x * inv_q + 0.5) * q
-            if x < lo:
-                x = lo
-            elif x > hi:
-                x = hi
-            out_row[c] = x
-            sa.reg[b, c] = x
-            continue
-        if dly > 0:
-            slot = g % dly
-            tv = sa.buf[b, c, slot]
-            sa.buf[b, c, slot] = true_row[c]
-        else:
-            tv = true_row[c]
-        if hyst > 0.0:  # backlash: the element moves only when the value leaves the band around it
-            pl = min(max(sa.play[b, c], tv - 0.5 * hyst), tv + 0.5 * hyst)
-            sa.play[b, c] = pl
-            tv = pl
-        reading = g % per == 0
-        n_knot = ipar[c, I_KNOT]
-        knot_phase = g % n_knot
-        missing = False
-        if sa.gap[b, c] > 0:
-            missing = True
-            sa.gap[b, c] -= 1
-        if logger and sa.lmask[b, s]:
-            missing = True
-        if not reading:
-            if missing or ipar[c, I_HOLD_BETWEEN] == 0:
-                out_row[c] = np.nan
-            else:
-                out_row[c] = sa.reg[b, c]
-            continue
-        x = tv + bias
-        if has_noise:
-            x += sig * z[b, sa.cz[b, c]]
-            sa.cz[b, c] += 1
-        if has_drift:
-            d0, d1 = sa.drift_prev[b, c], sa.drift_next[b, c]
-            if knot_phase == 0:  # a knot (always a reading: n_knot is a multiple of per)
-                d0 = d1
-                d1 = d1 + fpar[c, F_DRIFT] * sc * z[b, sa.cz[b, c]]
-                sa.cz[b, c] += 1
-                x += d0
-            else:
-                x += d0 + (d1 - d0) * (knot_phase * (1.0 / n_knot))
-            sa.drift_prev[b, c], sa.drift_next[b, c] = d0, d1
         if q > 0.0:
-            x = math.floor(x * inv_q + 0.5) * q
+            x = math.floor(x * (1.0 / q) + 0.5) * q
+        lo, hi = fpar[c, F_LOWER], fpar[c, F_UPPER]
         if x < lo:
             x = lo
         elif x > hi:
             x = hi
-        stale = False
-        if has_event:
-            w = u[b, sa.cu[b, c]]
-            sa.cu[b, c] += 1
-            if not missing:
-                p_start = fpar[c, F_P_START]
-                if w < p_start:
-                    missing = True
-                    sa.gap[b, c] = _gap_length(w / p_start, fpar[c, F_LOG_CONT]) - 1
-                else:
-                    v = (w - p_start) * (1.0 / (1.0 - p_start) if p_start < 1.0 else 0.0)
-                    p_drop = fpar[c, F_P_DROP]
-                    if v < p_drop:
-                        missing = True
-                    elif v < p_drop + fpar[c, F_P_HOLD]:
-                        stale = True
-        if missing:
-            out_row[c] = np.nan
-        elif stale:
-            out_row[c] = sa.reg[b, c]
-        else:
-            sa.reg[b, c] = x
-            out_row[c] = x
+        out[b, s, c] = x
+        reg[b, c] = x
+
+
+@njit(cache=True, inline="always")
+def sense_sample_fast(  # type: ignore[no-untyped-def]
+    fpar,
+    ipar,
+    z,
+    u,
+    cz,
+    cu,
+    lmask,
+    logger_gaps,
+    k,
+    scale,
+    drift_prev,
+    drift_next,
+    offset,
+    reg,
+    gap,
+    buf,
+    play,
+    b,
+    s,
+    true,
+    out,
+):
+    """:func:`sense_sample` for a suite whose every channel takes the fast path (``SensorBank.all_fast``): the
+    same numbers without the out-of-line branch, whose mere presence slows the loop about threefold."""
+    sc = scale[b]
+    for c in range(ipar.shape[0]):
+        x = true[b, s, c] + (fpar[c, F_BIAS] + offset[b, c])
+        if ipar[c, I_HAS_NOISE] != 0:
+            x += (fpar[c, F_NOISE] * sc) * z[b, cz[b, c]]
+            cz[b, c] += 1
+        q = fpar[c, F_QUANTUM]
+        if q > 0.0:
+            x = math.floor(x * (1.0 / q) + 0.5) * q
+        lo, hi = fpar[c, F_LOWER], fpar[c, F_UPPER]
+        if x < lo:
+            x = lo
+        elif x > hi:
+            x = hi
+        out[b, s, c] = x
+        reg[b, c] = x
 
 
 @njit(cache=True)
-def sense_samples(sa, true, out):  # type: ignore[no-untyped-def]
-    """All samples of all envs of one step, sample by sample."""
+def _sense_channel(
+    z, u, buf, fpar, ipar, b, c, g, logger_gap, sc, offset, d0, d1, rg, gr, pl, iz, iu, true_value
+):  # type: ignore[no-untyped-def]
+    """One sample of one channel with the whole error model (delay, hysteresis, slow reading period, drift, gaps,
+    dropouts, hold), as a function of the channel's state; returns (reading, NaN if missing, and the new state
+    d0, d1, rg, gr, pl, iz, iu). Kept out of line (inlined, it slows the fast path of :func:`sense_sample` several times);
+    array rows are indexed here, not passed as views (a view per call costs as much again)."""
+    sig = fpar[c, F_NOISE] * sc
+    bias = fpar[c, F_BIAS] + offset
+    q = fpar[c, F_QUANTUM]
+    inv_q = 1.0 / q if q > 0.0 else 0.0
+    dly = ipar[c, I_DELAY]
+    per = ipar[c, I_PERIOD]
+    hyst = fpar[c, F_HYST]
+    if dly > 0:
+        slot = g % dly
+        tv = buf[b, c, slot]
+        buf[b, c, slot] = true_value
+    else:
+        tv = true_value
+    if hyst > 0.0:  # backlash: the element moves only when the value leaves the band around it
+        pl = min(max(pl, tv - 0.5 * hyst), tv + 0.5 * hyst)
+        tv = pl
+    n_knot = ipar[c, I_KNOT]
+    knot_phase = g % n_knot
+    missing = False
+    if gr > 0:
+        missing = True
+        gr -= 1
+    if ipar[c, I_SURFACE] != 0 and logger_gap:
+        missing = True
+    if g % per != 0:  # between readings of a slow channel
+        x = np.nan if (missing or ipar[c, I_HOLD_BETWEEN] == 0) else rg
+        return x, d0, d1, rg, gr, pl, iz, iu
+    x = tv + bias
+    if ipar[c, I_HAS_NOISE] != 0:
+        x += sig * z[b, iz]
+        iz += 1
+    if ipar[c, I_HAS_DRIFT] != 0:
+        if knot_phase == 0:  # a knot (always a reading: n_knot is a multiple of per)
+            d0 = d1
+            d1 = d1 + fpar[c, F_DRIFT] * sc * z[b, iz]
+            iz += 1
+            x += d0
+        else:
+            x += d0 + (d1 - d0) * (knot_phase * (1.0 / n_knot))
+    if q > 0.0:
+        x = math.floor(x * inv_q + 0.5) * q
+    lo, hi = fpar[c, F_LOWER], fpar[c, F_UPPER]
+    if x < lo:
+        x = lo
+    elif x > hi:
+        x = hi
+    stale = False
+    if ipar[c, I_HAS_EVENT] != 0:
+        w = u[b, iu]
+        iu += 1
+        if not missing:
+            p_start = fpar[c, F_P_START]
+            if w < p_start:
+                missing = True
+                gr = _gap_length(w / p_start, fpar[c, F_LOG_CONT]) - 1
+            else:
+                v = (w - p_start) * (1.0 / (1.0 - p_start) if p_start < 1.0 else 0.0)
+                if v < fpar[c, F_P_DROP]:
+                    missing = True
+                elif v < fpar[c, F_P_DROP] + fpar[c, F_P_HOLD]:
+                    stale = True
+    if missing:
+        return np.nan, d0, d1, rg, gr, pl, iz, iu
+    if stale:
+        return rg, d0, d1, rg, gr, pl, iz, iu
+    return x, d0, d1, x, gr, pl, iz, iu
+
+
+@njit(cache=True)
+def sense_samples(sa, true, out, sense):  # type: ignore[no-untyped-def]
+    """All samples of all envs of one step, sample by sample, with ``sense`` = :func:`sense_sample` or
+    :func:`sense_sample_fast` (``SensorBank.sense_fn``)."""
+    fpar, ipar, z, u, cz, cu, lmask, lg, k, scale, d0, d1, offset, reg, gap, buf, play = sa
     for b in range(true.shape[0]):
         for s in range(true.shape[1]):
-            sense_sample(sa, b, s, true[b, s], out[b, s])
+            sense(
+                fpar,
+                ipar,
+                z,
+                u,
+                cz,
+                cu,
+                lmask,
+                lg,
+                k,
+                scale,
+                d0,
+                d1,
+                offset,
+                reg,
+                gap,
+                buf,
+                play,
+                b,
+                s,
+                true,
+                out,
+            )

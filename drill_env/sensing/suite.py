@@ -36,6 +36,7 @@ from drill_env.sensing._kernel import (
     F_QUANTUM,
     F_UPPER,
     I_DELAY,
+    I_FAST,
     I_HAS_DRIFT,
     I_HAS_EVENT,
     I_HAS_NOISE,
@@ -48,6 +49,9 @@ from drill_env.sensing._kernel import (
     SensorArrays,
     begin_step,
     count_draws,
+    cursors_at_end,
+    sense_sample,
+    sense_sample_fast,
     sense_samples,
 )
 from drill_env.sensing.config import SensorConfig
@@ -111,6 +115,11 @@ def pack_channel_tables(config: SensorConfig) -> tuple[np.ndarray, np.ndarray]:
         ipar[c, I_HAS_DRIFT] = spec.drift_std_per_sqrt_s > 0.0
         ipar[c, I_HAS_EVENT] = fpar[c, F_P_START] > 0.0 or spec.dropout_prob > 0.0 or spec.hold_prob > 0.0
         ipar[c, I_SURFACE] = c < config.n_surface
+        # white noise, bias, quantisation and clip only: the kernel's fast path (logger gaps checked there)
+        ipar[c, I_FAST] = (
+            per == 1 and ipar[c, I_DELAY] == 0 and spec.hysteresis == 0.0 and not ipar[c, I_HAS_DRIFT]
+            and not ipar[c, I_HAS_EVENT]
+        )  # fmt: skip
     return fpar, ipar
 
 
@@ -152,9 +161,22 @@ class SensorBank:
         self._play = np.zeros((b, n_c))
         self._ready = np.zeros(b, dtype=bool)
         self._pending = 0  # samples of an open begin()
+        self._all_fast = bool(np.all(self._ipar[:, I_FAST] != 0)) and not self._has_logger
         self._rngs: list[np.random.Generator | None] = [None] * b
 
     # ---------------------------------------------------------------- info
+
+    @property
+    def all_fast(self) -> bool:
+        """Every channel is read each sample with white noise, bias, quantisation and clip only (no delay, drift,
+        events, hysteresis or logger gaps): the kernel's fast path serves them all."""
+        return self._all_fast
+
+    @property
+    def sense_fn(self) -> Any:
+        """The compiled per-sample sensing function for this suite (:func:`~drill_env.sensing._kernel.sense_sample`
+        or its fast-path-only twin); compiled loops take it as an argument."""
+        return sense_sample_fast if self._all_fast else sense_sample
 
     @property
     def channel_names(self) -> tuple[str, ...]:
@@ -292,7 +314,7 @@ class SensorBank:
             )
         sa, counts = self.begin(t.shape[1])
         out = np.empty_like(t)
-        sense_samples(sa, t, out)
+        sense_samples(sa, t, out, self.sense_fn)
         self.end(sa, counts)
         return out
 
@@ -324,14 +346,29 @@ class SensorBank:
                 rng.random(out=u[i, :n])  # type: ignore[union-attr]
         cz = np.empty((b, c), dtype=np.int64)
         cu = np.empty((b, c), dtype=np.int64)
+        cz_end = np.empty((b, c), dtype=np.int64)
+        cu_end = np.empty((b, c), dtype=np.int64)
         lmask = np.empty((b, s), dtype=np.bool_)
-        begin_step(self._k, s, self._ipar, self._lg_p, self._lg_log_cont, u, self._lg_gap, cz, cu, lmask)
+        begin_step(
+            self._k,
+            s,
+            self._ipar,
+            self._lg_p,
+            self._lg_log_cont,
+            u,
+            self._lg_gap,
+            cz,
+            cu,
+            cz_end,
+            cu_end,
+            lmask,
+        )
         sa = SensorArrays(
             self._fpar, self._ipar, z, u, cz, cu, lmask, bool(self._has_logger), self._k, self._scale,
             self._drift_prev, self._drift_next, self._offset, self._reg, self._gap, self._buf, self._play,
         )  # fmt: skip
         self._pending = s
-        return sa, (nz, nu, cz.copy(), cu.copy())
+        return sa, (cz_end, cu_end)
 
     def last_reported(self, env_ids: np.ndarray) -> np.ndarray:
         """The last value each channel reported (the reset value before any sample), (n, C)."""
@@ -343,14 +380,7 @@ class SensorBank:
 
     def end(self, sa: SensorArrays, counts: tuple[np.ndarray, ...]) -> None:
         """Close a :meth:`begin`: check every draw was consumed and advance the sample counters."""
-        nz, nu, cz0, cu0 = counts
-        ok = (
-            np.array_equal(sa.cz[:, :-1], cz0[:, 1:])
-            and np.array_equal(sa.cu[:, :-1], cu0[:, 1:])
-            and np.array_equal(sa.cz[:, -1], nz)
-            and np.array_equal(sa.cu[:, -1], nu)
-        )
-        if not ok:  # pragma: no cover
+        if not cursors_at_end(sa.cz, counts[0], sa.cu, counts[1]):  # pragma: no cover
             raise RuntimeError("SensorBank: random draws consumed differ from those counted (bug)")
         self._k += self._pending
         self._pending = 0
