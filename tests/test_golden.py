@@ -48,6 +48,7 @@ ENV_CASES: dict[str, tuple[str, dict[str, Any]]] = {
     "sensed_random": ("drill_env/RopControlRandom-v0", {}),
     "sensed_connections": ("drill_env/RopControlConnections-v0", {**_CONN}),
 }
+PATH_KEYS = ("summary/source",)  # file paths in the recordings (compared by file name)
 # timings and paths are not results
 VOLATILE = ("compute_s", "runtime_s", "read_s", "elapsed_s", "files", "cost_us_per_step", "_s_wall")
 
@@ -210,6 +211,8 @@ def compare(name: str, got: dict[str, Any], want: dict[str, Any]) -> list[str]:
     for k in sorted(set(want) & set(got)):
         w, g = want[k], got[k]
         if isinstance(w, str) or isinstance(g, str):
+            if k in PATH_KEYS:  # where the data lies is not a result: compare the file name only
+                w, g = Path(str(w)).name, Path(str(g)).name
             if w != g:
                 errs.append(f"{name}/{k}: text differs")
             continue
