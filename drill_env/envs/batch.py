@@ -40,7 +40,9 @@ from drill_env.rig.params import pack_rig
 from drill_env.sensing import DOWNHOLE_CHANNEL_NAMES, SURFACE_CHANNEL_NAMES, SensorBank
 from drill_env.units import M_PER_H, RPM
 
-MAX_LAYERS = 12
+MAX_LAYERS = (
+    12  # columns of the layer tables at first (widened for longer formations) and of random formations
+)
 
 
 class StepResult:
@@ -256,6 +258,14 @@ class BatchDrillingSim:
             self.formations[i] = form
             self.scenario_names[i] = sc.name
             k = len(form.layers)
+            if k > tops.shape[1]:  # a long formation (e.g. calibrated on a log): widen the layer tables
+                pad = k - tops.shape[1]
+                self.layers = (
+                    np.pad(tops, ((0, 0), (0, pad)), constant_values=np.inf),
+                    np.pad(eps_l, ((0, 0), (0, pad))),
+                    np.pad(mu_l, ((0, 0), (0, pad))),
+                )
+                tops, eps_l, mu_l = self.layers
             tops[i] = np.inf
             tops[i, :k] = form.tops_m
             eps_l[i, :k] = [ly.rock_energy_pa for ly in form.layers]

@@ -122,6 +122,14 @@ class Scenario:
         if 0 < self.connection_interval_s <= self.connection_duration_s:
             raise ValueError("Scenario.connection_interval_s must exceed connection_duration_s (or be 0)")
 
+    @classmethod
+    def from_log(cls, log: object, mapping: object = None, **kwargs: object) -> Scenario:
+        """A scenario whose formation ε(depth) is calibrated on a real log (:func:`drill_env.io.scenario_from_log`:
+        Teale's MSE with the bit's friction handled as in the RGD law); ``kwargs`` go to the calibration."""
+        from drill_env.io.scenario_from_log import scenario_from_log
+
+        return scenario_from_log(log, mapping, **kwargs)[0]  # type: ignore[arg-type]
+
 
 SCENARIOS: dict[str, Scenario] = {
     "default": Scenario(),

@@ -18,6 +18,12 @@ def _run(args: argparse.Namespace) -> int:
     from drill_env.cli import make_output_dir
     from drill_env.observer_bench.bench import benchmark_observers
 
+    if args.real is not None:  # the leaderboard on real drilling logs
+        from drill_env.observer_bench.real import run_real
+
+        make_output_dir(args.out)
+        return run_real(args)
+
     res = benchmark_observers(
         make_output_dir(args.out),
         quick=args.quick,
@@ -55,4 +61,7 @@ def add_cli(subparsers: argparse._SubParsersAction) -> None:
         "--ray", nargs="?", const="local", default=None, metavar="ADDR",
         help="Ray tasks instead of the process pool: a local Ray, or the cluster at ADDR (auto, host:6379)",
     )  # fmt: skip
+    from drill_env.observer_bench.real import add_real_arguments
+
+    add_real_arguments(p)
     p.set_defaults(func=_run)

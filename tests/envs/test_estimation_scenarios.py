@@ -80,3 +80,16 @@ def test_telemetry_sub_is_late_sparse_and_in_the_observation() -> None:
 def test_rig_1hz_senses_once_per_control_step() -> None:
     env = gym.make("drill_env/RopControl-v0", scenario="rig_1hz").unwrapped
     assert env.config.samples_per_step == 1 and not env.sim.td_sensed and env.sim.ad_sensed
+
+
+def test_a_long_formation_widens_the_layer_tables() -> None:
+    from drill_env.envs.config import Scenario
+    from drill_env.physics.formation import Formation, Layer
+
+    layers = tuple(Layer(top_m=2.0 * j, rock_energy_pa=(20 + j % 50) * 1e6) for j in range(40))
+    sc = Scenario(name="many_layers", formation=Formation(layers))
+    env = DrillingEnv()
+    env.reset(seed=0, options={"scenario": sc})
+    infos = [env.step(np.array([0.8, 0.4], dtype=np.float32))[-1] for _ in range(60)]
+    assert env.sim.layers[0].shape[1] == 40
+    assert len({round(i["rock_energy_mpa"]) for i in infos}) > 1  # the bit crossed layers
