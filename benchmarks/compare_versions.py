@@ -3,7 +3,8 @@
 Run: ``python benchmarks/compare_versions.py --baseline DIR [--rounds 5]`` where DIR is a checkout of the
 baseline (e.g. ``git worktree add /tmp/base <commit>``). Each round runs every measurement once in a fresh
 process per tree (alternating which tree goes first), so machine noise hits both alike; it prints the median
-over rounds per tree and the ratio new / baseline. Measurements use only the public API both trees share:
+over rounds per tree and the ratio new / baseline. Times are the process's CPU time (``time.process_time``), which
+other load on a shared machine does not inflate the way it does wall time; on an idle core they are equal. One core. Measurements use only the public API both trees share:
 
 * ``physics_1`` / ``physics_64``: ``step_batch`` substeps/s (dt = 1 ms, ε = 110 MPa stick-slip), 1 and 64 strings;
 * ``simulate``: ``simulate_lumped`` substeps/s recording every substep;
@@ -33,7 +34,7 @@ def med(f, reps=5):
     f()
     ts = []
     for _ in range(reps):
-        t0 = time.perf_counter(); f(); ts.append(time.perf_counter() - t0)
+        t0 = time.process_time(); f(); ts.append(time.process_time() - t0)
     return statistics.median(ts)
 
 out = {}
@@ -60,7 +61,10 @@ def run_single():
         if te or tr:
             env.reset()
 out["env_single"] = 500 / med(run_single)
-venv = gym.make_vec("drill_env/RopControl-v0", num_envs=64, vectorization_mode="vector_entry_point")
+try:  # one core for both trees (the new one would use every core by default)
+    venv = gym.make_vec("drill_env/RopControl-v0", num_envs=64, vectorization_mode="vector_entry_point", num_threads=1)
+except (TypeError, ValueError):  # the baseline has no num_threads
+    venv = gym.make_vec("drill_env/RopControl-v0", num_envs=64, vectorization_mode="vector_entry_point")
 venv.reset(seed=0)
 acts = np.tile(a, (64, 1))
 def run_vec():

@@ -30,6 +30,12 @@ def _check_results(ns: dict) -> int:
         assert ns["x"].shape == (4,) and np.all(np.isfinite(ns["x"]))
         assert ns["K"].shape == (4, 2)
         checks += 1
+    if "user_env" in ns:  # estimator in the loop: a user observer and a registry one
+        assert (
+            ns["user_obs"][0] == pytest.approx(36.0) and ns["user_obs"][1] == 0.0 and ns["user_obs"][4] == 0.0
+        )
+        assert ns["ukf_env"].sim.estimator.name == "ukf"
+        checks += 1
     if "log" in ns:  # the shipped real-log excerpt
         log = ns["log"]
         assert log.quality.n_rows_kept == 5198  # the README's number: 5,200 rows, 2 duplicate timestamps

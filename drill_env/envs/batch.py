@@ -28,7 +28,7 @@ from drill_env.envs.config import (
     Scenario,
     get_scenario,
 )
-from drill_env.envs.estimator import N_EST, make_estimator
+from drill_env.envs.estimator import N_EST, PaperKF, make_estimator
 from drill_env.envs.info import INFO_DTYPE, info_keys
 from drill_env.envs.observation import OBSERVATION_MODES, obs_bounds
 from drill_env.envs.spaces import info_arrays
@@ -349,13 +349,21 @@ class BatchDrillingSim:
         self._control_step(*args)
         self.bank.end(sensors, counts)
         meas = self.meas_buf
-        _step.measure_step(c, self.env, self.rig_state, self.params, meas, self.y_buf)
-        self.estimator.run(self.y_buf, self.est)
-        _step.finish_step(
-            c, self.env, self.rig_state, self.params, st.rec, self.stats, meas, self.est, self.y_buf, self.last_meas,
-            self.layers, self.obs_low, self.obs_high, self.obs_buf, self.reward_buf, self.term_buf, self.trunc_buf,
-            self.info_buf,
-        )  # fmt: skip
+        kf = self.estimator
+        if isinstance(kf, PaperKF):  # the default: measurement, KF and the rest in one compiled call
+            _step.post_step_paper_kf(
+                c, self.env, self.rig_state, self.params, st.rec, self.stats, meas, kf.x, kf.P, kf.Q, kf.R, self.est,
+                self.y_buf, self.last_meas, self.layers, self.obs_low, self.obs_high, self.obs_buf, self.reward_buf,
+                self.term_buf, self.trunc_buf, self.info_buf,
+            )  # fmt: skip
+        else:
+            _step.measure_step(c, self.env, self.rig_state, self.params, meas, self.y_buf)
+            kf.run(self.y_buf, self.est)
+            _step.finish_step(
+                c, self.env, self.rig_state, self.params, st.rec, self.stats, meas, self.est, self.y_buf,
+                self.last_meas, self.layers, self.obs_low, self.obs_high, self.obs_buf, self.reward_buf,
+                self.term_buf, self.trunc_buf, self.info_buf,
+            )  # fmt: skip
         return StepResult(
             obs=self.obs_buf.astype(np.float32),
             reward=self.reward_buf.copy(),

@@ -22,6 +22,7 @@ import math
 import numba as nb
 import numpy as np
 
+from drill_env.envs.estimator import kf_estimates
 from drill_env.envs.observation import MODE_ESTIMATED, MODE_MEASURED, MODE_TRUE, write_observation
 from drill_env.envs.rewards import (
     MODE_COST_PER_METRE,
@@ -32,6 +33,7 @@ from drill_env.envs.rewards import (
     stick_slip_index,
 )
 from drill_env.estimation.measurement import rig_measurement
+from drill_env.estimation.rop_kf import rop_kf_run
 from drill_env.physics.bitrock import wear_flat_friction
 from drill_env.physics.depth import corrected_md_c, dynamic_elongation_lumped_c, measured_md
 from drill_env.physics.formation import layer_value
@@ -445,3 +447,39 @@ def reset_outputs(
             info[j], cfg, p, e, g, s, st, (0.0, 0.0, 0.0, 0.0), s.v, 0.0, ex, depth_true, e.md_prev_m,
             dl_true, 0.0, (False, False), t[T_TORQUE], dh, eps_now, 0.0, (0.0, 0.0, 0.0), 0.0, e.md_raw_prev_m, 0.0,
         )  # fmt: skip
+
+
+@nb.njit(cache=True)
+def post_step_paper_kf(
+    settings,
+    env,
+    rig_state,
+    params,
+    states,
+    stats,
+    meas,
+    kf_x,
+    kf_P,
+    kf_Q,
+    kf_R,
+    est,
+    y,
+    last_meas,
+    layers,
+    obs_low,
+    obs_high,
+    obs,
+    reward,
+    terminated,
+    truncated,
+    info,
+):  # type: ignore[no-untyped-def]
+    """:func:`measure_step`, the paper's KF (eqs. 41–47, compiled) and :func:`finish_step` in one call: the
+    default estimator's fast path (one dispatch instead of four; the same functions, the same numbers)."""
+    measure_step(settings, env, rig_state, params, meas, y)
+    rop_kf_run(kf_x, kf_P, settings[0].sensor_dt_s, kf_Q, kf_R, y, np.empty((0, 0, 4)), False)
+    kf_estimates(kf_x, kf_P, np.arange(kf_x.shape[0]), est)
+    finish_step(
+        settings, env, rig_state, params, states, stats, meas, est, y, last_meas, layers, obs_low, obs_high, obs,
+        reward, terminated, truncated, info,
+    )  # fmt: skip
