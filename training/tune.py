@@ -30,7 +30,8 @@ Samplers: ``uniform``, ``loguniform``, ``choice``, ``randint``, ``quniform: [lo,
 ``results.csv`` (one row per trial: sampled values, best and last report, stop reason), ``results.md``,
 ``search.png`` (metric over timesteps per trial, and the metric against each sampled value), ``space.yml`` (the
 file used), ``command.txt``, and ``tune/`` (Tune's experiment folder: each trial's training run folder under
-``<trial>/run``, with model.zip and TensorBoard logs).
+``<trial>/run``, with the final model.zip, the best-scoring policy as ``eval/best_model.zip`` and TensorBoard
+logs; a trial that ASHA stopped keeps its best policy, not a final model.zip).
 """
 
 from __future__ import annotations
@@ -147,19 +148,24 @@ class _LivePolicy:
         return self.model.predict(x, state=state, episode_start=episode_start, deterministic=deterministic)
 
 
-def _report_callback(space: dict[str, Any], env_kwargs: dict[str, Any], report: Any) -> Any:
+def _report_callback(space: dict[str, Any], env_kwargs: dict[str, Any], report: Any, out: Path) -> Any:
+    """SB3 callback: every ``eval_freq`` steps, the held-out evaluation reported to Tune; the policy with the best
+    ``metric`` so far saved as ``out/eval/best_model.zip`` (+ ``best_vecnormalize.pkl``, as training.train does)."""
     from stable_baselines3.common.callbacks import BaseCallback
 
+    from training.callbacks import atomic_save_model, atomic_save_pickle_obj
     from training.evaluate import run_episodes
 
     seeds = [int(space["eval_seed"]) + j for j in range(int(space["eval_episodes"]))]
     kw = dict(env_kwargs)
     observation = str(kw.pop("observation", "estimated"))
+    sign = 1.0 if space["mode"] == "max" else -1.0
 
     class ReportCallback(BaseCallback):
         def __init__(self) -> None:
             super().__init__(0)
             self.next_at = int(space["eval_freq"])
+            self.best = -np.inf
 
         def _on_step(self) -> bool:
             if self.num_timesteps >= self.next_at:
@@ -167,10 +173,16 @@ def _report_callback(space: dict[str, Any], env_kwargs: dict[str, Any], report: 
                 res = run_episodes(
                     _LivePolicy(self.model), space["env"], seeds, observation, kw, record=False
                 )
-                per = res.per_episode
-                report(
-                    {"timesteps": int(self.num_timesteps), **{k: float(np.mean(per[k])) for k in REPORT_KEYS}}
-                )
+                metrics = {k: float(np.mean(res.per_episode[k])) for k in REPORT_KEYS}
+                score = sign * metrics.get(space["metric"], np.nan)
+                if score > self.best:  # saved before reporting: ASHA may stop the trial at this report
+                    self.best = score
+                    (out / "eval").mkdir(parents=True, exist_ok=True)
+                    atomic_save_model(self.model, out / "eval" / "best_model.zip")
+                    vn = self.model.get_vec_normalize_env()
+                    if vn is not None:
+                        atomic_save_pickle_obj(vn.save, out / "eval" / "best_vecnormalize.pkl")
+                report({"timesteps": int(self.num_timesteps), **metrics})
             return True
 
     return ReportCallback()
@@ -189,7 +201,7 @@ def trial(config: dict[str, Any], space: dict[str, Any]) -> None:
     if weights:
         env_kwargs["rewards"] = RewardWeights(**weights)
     out = Path(tune.get_context().get_trial_dir()) / "run"
-    cb = _report_callback(space, env_kwargs, tune.report)
+    cb = _report_callback(space, env_kwargs, tune.report, out)
     train(
         space["algo"], space["env"], seed=int(space["seed"]), timesteps=int(space["timesteps"]), out=out,
         overrides=hp, n_envs=int(space["n_envs"]), env_kwargs=env_kwargs, eval_freq=10**12,
@@ -286,6 +298,8 @@ def table(grid: Any, space: dict[str, Any]) -> list[dict[str, Any]]:
         )
         row["error"] = "" if res.error is None else type(res.error).__name__
         row["path"] = res.path
+        best_model = Path(res.path or ".") / "run" / "eval" / "best_model.zip"
+        row["best_model"] = str(best_model) if best_model.is_file() else ""
         rows.append(row)
     key = f"best_{metric}"
     rows.sort(key=lambda r: -sign * r[key] if np.isfinite(r[key]) else np.inf)
@@ -299,7 +313,7 @@ def write_table(out: Path, rows: Sequence[dict[str, Any]], space: dict[str, Any]
         w.writeheader()
         for r in rows:
             w.writerow({k: (f"{v:.6g}" if isinstance(v, float) else v) for k, v in r.items()})
-    shown = [k for k in keys if k not in ("path",)]
+    shown = [k for k in keys if k not in ("path", "best_model")]
     lines = [
         f"Search `{space['algo']}` on `{space['env']}`: {len(rows)} trials, metric {space['metric']} "
         f"({space['mode']}), {space['timesteps']} timesteps per trial at most, {seconds:.0f} s.\n",
@@ -320,8 +334,16 @@ def figure(path: Path, grid: Any, rows: Sequence[dict[str, Any]], space: dict[st
     metric = space["metric"]
     sampled = [k for k in rows[0] if k.startswith(("hp.", "rewards.")) and len({str(r[k]) for r in rows}) > 1]
     n_right = max(len(sampled), 1)
-    fig, axes = plt_figure(1, 1 + n_right, figsize=(5.5 + 3.2 * n_right, 4.4))
-    ax = axes[0, 0]
+    ncols = min(n_right, 4)
+    nrows = -(-n_right // ncols)
+    fig, grid_axes = plt_figure(nrows, 2 + ncols, figsize=(6.0 + 3.0 * ncols, 1.0 + 3.2 * nrows))
+    gs = grid_axes[0, 0].get_gridspec()
+    for a in grid_axes[:, :2].ravel():
+        a.remove()
+    ax = fig.add_subplot(gs[:, :2])  # the learning curves, over the full height
+    right = list(grid_axes[:, 2:].ravel())
+    for a in right[n_right:]:
+        a.set_axis_off()
     stopped = {r["trial"]: r["stopped_early"] for r in rows}
     label = METRIC_LABELS.get(metric, metric)
     for res in grid:
@@ -338,7 +360,7 @@ def figure(path: Path, grid: Any, rows: Sequence[dict[str, Any]], space: dict[st
         ax.legend(fontsize=7, title="trial (x: stopped early)", title_fontsize=7)
     best = f"best_{metric}"
     for j, k in enumerate(sampled or [None]):
-        a = axes[0, 1 + j]
+        a = right[j]
         if k is None:
             a.set_axis_off()
             continue
@@ -354,7 +376,7 @@ def figure(path: Path, grid: Any, rows: Sequence[dict[str, Any]], space: dict[st
             a.xaxis.set_minor_formatter(NullFormatter())
         if not numeric:
             a.set_xticks(x, [str(v) for v in vals], rotation=30, ha="right")
-        a.set(xlabel=k, ylabel=f"best {label}" if j == 0 else "")
+        a.set(xlabel=k, ylabel=f"best {label}" if j % ncols == 0 else "")
     fig.text(0.5, 0.005, "right panels: best report per trial; red = stopped early by the scheduler",
              ha="center", fontsize=8)  # fmt: skip
     fig.tight_layout(rect=(0.0, 0.04, 1.0, 1.0))

@@ -158,8 +158,12 @@ def test_tune_two_trials(local_ray, tmp_path):
     with (tmp_path / "tune" / "results.csv").open() as fh:
         assert len(list(csv.DictReader(fh))) == 2
     assert (tmp_path / "tune" / "search.png").stat().st_size > 10_000
-    # each trial trained with its own reward weights
+    # each trial trained with its own reward weights; its best-scoring policy is kept and loads as an agent
+    from agents import SB3Agent
+
     for r in rows:
+        agent = SB3Agent.load(r["best_model"])
+        assert agent.vecnormalize is not None  # the statistics saved beside it
         cfg = (Path(r["path"]) / "run" / "config.yml").read_text()
         assert f"vibration={r['rewards.vibration']!r}" in cfg or f"vibration={r['rewards.vibration']}" in cfg
 

@@ -2,7 +2,8 @@
 # PPO on the default scenario: learning rate, discount, rollout length, entropy bonus, and the reward weights of
 # the stick-slip, torque and bit-bounce penalties. Trials are compared on the held-out footage rate (metres per
 # hour of the scenario: independent of the reward weights, and zero after a torque trip or a worn-out bit).
-# 8 trials x 300k steps: ~25 min on 2 cores; ASHA stops the trailing half at 100k and 200k steps.
+# ASHA stops the trailing half of the trials at 100k and 200k steps. Measured: 4 trials in 105 s on 2 shared cores
+# (one trial ran the full 300k steps in 87 s, three were stopped at 100k).
 algo: ppo
 env: drill_env/RopControl-v0
 timesteps: 300000
