@@ -4,8 +4,8 @@ Run: ``python benchmarks/bench_vector.py [--quick] [--num-envs 64]``.
 
 For the native vector env (default config: 1 s control period, 2 ms physics = 500 substeps per step, 100 Hz
 sensors, the paper's KF) it prints env-steps/s with 1 and with all of numba's threads (the speed-up is the ratio,
-the same process), the bare batch physics kernel (``step_batch``, substeps/s) as the reference, the vector env's
-substep throughput as a fraction of it, and the time per step by stage: setpoints (pre_step), rig + physics +
+the same process, wall clock), the bare batch physics kernel (``step_batch``, substeps/s) as the reference, the
+vector env's substep throughput as a fraction of it (CPU time, one thread), and the time per step by stage: setpoints (pre_step), rig + physics +
 sensing loop, measurement, estimator, observation/reward/info (finish_step) and the Python around them.
 """
 
@@ -25,23 +25,23 @@ import numpy as np
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
 from drill_env.envs import DrillingVectorEnv
-from drill_env.envs import step as _step
 from drill_env.params import paper_table2
 from drill_env.physics.lumped import LumpedState, pack_params, set_steady_state, step_batch
-from drill_env.rig import loop
+
+ACTION = np.array([0.3, 0.4], dtype=np.float32)  # 101 kN, 152 rpm: steady drilling in the first layer
 
 
-def env_rate(b: int, threads: int, n: int, repeats: int) -> float:
+def env_rate(b: int, threads: int, n: int, repeats: int, clock=time.perf_counter) -> float:
     venv = DrillingVectorEnv(b, num_threads=threads)
     venv.reset(seed=0)
-    acts = np.tile(np.array([0.3, 0.4], dtype=np.float32), (b, 1))
+    acts = np.tile(ACTION, (b, 1))
     venv.step(acts)
     times = []
     for _ in range(repeats):
-        t0 = time.perf_counter()
+        t0 = clock()
         for _ in range(n):
             venv.step(acts)
-        times.append(time.perf_counter() - t0)
+        times.append(clock() - t0)
     return b * n / statistics.median(times)
 
 
@@ -56,60 +56,38 @@ def kernel_rate(b: int, n_steps: int, repeats: int) -> float:
     step_batch(st, params, n_steps=100, **kw)
     ts = []
     for _ in range(repeats):
-        t0 = time.perf_counter()
+        t0 = time.process_time()
         step_batch(st, params, n_steps=n_steps, **kw)
-        ts.append(time.perf_counter() - t0)
+        ts.append(time.process_time() - t0)
     return b * n_steps / statistics.median(ts)
 
 
 def breakdown(b: int, n: int) -> dict[str, float]:
-    """Median seconds per step of each stage, one thread (the stages of BatchDrillingSim.step, timed apart)."""
+    """Share of each stage in the vector env's step, one thread, from cProfile's own time of the compiled calls
+    (a compiled call's time is all its own) over ``n`` real steps; the rest is the Python around them."""
+    import cProfile
+    import pstats
+
     venv = DrillingVectorEnv(b, num_threads=1)
     venv.reset(seed=0)
-    sim = venv.sim
-    wob = np.full(b, 80e3)
-    rpm = np.full(b, 120.0)
-    sim.step(wob, rpm)
-    stages: dict[str, list[float]] = {k: [] for k in ("pre_step", "rig_physics_sensing", "measurement", "estimator",
-                                                      "finish_step", "total")}  # fmt: skip
-    st = sim.state
+    acts = np.tile(ACTION, (b, 1))
+    venv.step(acts)
+    prof = cProfile.Profile()
+    prof.enable()
     for _ in range(n):
-        t0 = time.perf_counter()
-        _step.pre_step(sim.settings, sim.env, sim.rig_state, sim.params, st.rec, sim.layers, wob, rpm)
-        t1 = time.perf_counter()
-        sensors, counts = sim.bank.begin(sim.samples)
-        loop.control_step(
-            sim.loop_settings,
-            sim.params,
-            sim.rig,
-            sim.rig_state,
-            st.rec,
-            st.surf,
-            sim.env["eps_pa"],
-            sim.true_buf,
-            sim.stats,
-            sensors,
-            sim.meas_buf,
-            sim.env["time_s"],
-            sim.env["heave_phase"],
-        )
-        sim.bank.end(sensors, counts)
-        t2 = time.perf_counter()
-        _step.measure_step(sim.settings, sim.env, sim.rig_state, sim.params, sim.meas_buf, sim.y_buf)
-        t3 = time.perf_counter()
-        sim.estimator.run(sim.y_buf, sim.est)
-        t4 = time.perf_counter()
-        _step.finish_step(sim.settings, sim.env, sim.rig_state, sim.params, st.rec, sim.stats, sim.meas_buf, sim.est,
-                          sim.y_buf, sim.last_meas, sim.layers, sim.obs_low, sim.obs_high, sim.obs_buf,
-                          sim.reward_buf, sim.term_buf, sim.trunc_buf, sim.info_buf)  # fmt: skip
-        t5 = time.perf_counter()
-        for k, v in zip(("pre_step", "rig_physics_sensing", "measurement", "estimator", "finish_step"),
-                        (t1 - t0, t2 - t1, t3 - t2, t4 - t3, t5 - t4)):  # fmt: skip
-            stages[k].append(v)
-        t6 = time.perf_counter()
-        venv.step(np.tile(np.array([0.0, 0.0], dtype=np.float32), (b, 1)))
-        stages["total"].append(time.perf_counter() - t6)
-    return {k: statistics.median(v) for k, v in stages.items()}
+        venv.step(acts)
+    prof.disable()
+    st = pstats.Stats(prof).stats  # type: ignore[attr-defined]
+    total = sum(v[2] for v in st.values())  # tottime summed = the profiled run
+    names = {
+        "pre_step": "pre_step",
+        "rig_physics_sensing": "control_step",
+        "sensor draws (begin)": "begin",
+        "measure + KF + finish": "post_step_paper_kf",
+    }
+    out = {k: sum(v[2] for key, v in st.items() if key[2].startswith(fn)) / total for k, fn in names.items()}
+    out["python around them"] = 1.0 - sum(out.values())
+    return out
 
 
 def main() -> None:
@@ -125,20 +103,20 @@ def main() -> None:
     substeps = 500  # per env-step at the default config
     kern = kernel_rate(b, 500 if a.quick else 2000, reps)
     print(f"bare batch kernel step_batch ({b} strings, 1 thread): {kern / 1e6:.1f} M substeps/s")
-    rates = {}
-    for t in sorted({1, cores}):
-        rates[t] = env_rate(b, t, n, reps)
-        print(f"DrillingVectorEnv({b}), {t} thread(s): {rates[t]:,.0f} env-steps/s = "
-              f"{rates[t] * substeps / 1e6:.1f} M substeps/s ({rates[t] * substeps / kern:.2f}x the bare kernel)")  # fmt: skip
-    if cores > 1:
-        print(f"speed-up 1 -> {cores} threads: {rates[cores] / rates[1]:.2f}x")
-    bd = breakdown(b, n)
-    total = bd["total"]
-    print(f"time per step by stage, 1 thread ({b} envs; total {total * 1e3:.2f} ms):")
-    for k in ("pre_step", "rig_physics_sensing", "measurement", "estimator", "finish_step"):
-        print(f"  {k:<22} {bd[k] * 1e3:7.3f} ms  {bd[k] / total:6.1%}")
-    rest = total - sum(bd[k] for k in bd if k != "total")
-    print(f"  {'python around them':<22} {rest * 1e3:7.3f} ms  {rest / total:6.1%}")
+    one = env_rate(b, 1, n, reps, clock=time.process_time)
+    print(f"DrillingVectorEnv({b}), 1 thread: {one:,.0f} env-steps/s = {one * substeps / 1e6:.1f} M substeps/s "
+          f"({one * substeps / kern:.2f}x the bare kernel)")  # fmt: skip
+    bd = breakdown(b, 4 * n)
+    print(f"share of the step by stage, 1 thread ({b} envs; cProfile own time of the compiled calls):")
+    for k, v in bd.items():
+        print(f"  {k:<24} {v:6.1%}")
+
+    if cores > 1:  # wall time: the speed-up is what a user waits for (a loaded machine shows its load here)
+        r1 = env_rate(b, 1, n, reps)
+        rn = env_rate(b, cores, n, reps)
+        print(
+            f"wall clock: 1 thread {r1:,.0f}, {cores} threads {rn:,.0f} env-steps/s: speed-up {rn / r1:.2f}x"
+        )
 
 
 if __name__ == "__main__":
