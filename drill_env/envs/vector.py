@@ -52,7 +52,14 @@ class DrillingVectorEnv(VectorEnv):
             raise ValueError(
                 f"render_mode must be one of {self.metadata['render_modes']} or None, got {render_mode!r}"
             )
-        overrides.pop("max_episode_steps", None)  # the env truncates itself at the scenario duration
+        max_steps = overrides.pop(
+            "max_episode_steps", None
+        )  # as gym.make_vec(..., max_episode_steps=N) passes it
+        if max_steps is not None and not (
+            isinstance(max_steps, (int, np.integer)) and not isinstance(max_steps, bool) and max_steps >= 1
+        ):
+            raise ValueError(f"max_episode_steps must be an integer >= 1 or None, got {max_steps!r}")
+        self.max_episode_steps = None if max_steps is None else int(max_steps)
         self.config = make_config(config, overrides)
         self.num_envs = int(num_envs)
         self.render_mode = render_mode
@@ -64,6 +71,7 @@ class DrillingVectorEnv(VectorEnv):
         self._rngs: list[np.random.Generator] = [seeding.np_random(None)[0] for _ in range(self.num_envs)]
         self._scenario = self.config.scenario
         self._autoreset = np.zeros(self.num_envs, dtype=bool)
+        self._elapsed = np.zeros(self.num_envs, dtype=np.int64)  # steps since each env's reset
         self._started = False
         self._chart = StripChart()
         self.dt = self.config.control_period_s
@@ -94,6 +102,7 @@ class DrillingVectorEnv(VectorEnv):
         self.sim.reset(ids, self._rngs, self._scenario)
         res = self.sim.observe_reset(ids)
         self._autoreset[:] = False
+        self._elapsed[:] = 0
         self._started = True
         self._chart.clear()
         return res.obs, self._with_masks(res.info)
@@ -113,27 +122,24 @@ class DrillingVectorEnv(VectorEnv):
         obs, reward = res.obs, res.reward.astype(np.float64)
         terminated, truncated = res.terminated.copy(), res.truncated.copy()
         info = res.info
+        self._elapsed += 1
+        if self.max_episode_steps is not None:  # Gymnasium's TimeLimit, per env
+            truncated |= (self._elapsed >= self.max_episode_steps) & ~terminated
         if resetting.any():
             ids = np.flatnonzero(resetting)
             sim.reset(ids, [self._rngs[i] for i in ids], self._scenario)
-            r0 = sim.observe_reset(ids)
+            r0 = sim.observe_reset(ids)  # the same keys and types as a step's info
             obs = obs.copy()
             obs[ids] = r0.obs
             reward[ids] = 0.0
             terminated[ids] = False
             truncated[ids] = False
+            self._elapsed[ids] = 0
             info = {k: v.copy() for k, v in info.items()}
             for k, v in info.items():
-                if k in r0.info:
-                    v[ids] = r0.info[k]
-                else:
-                    v[ids] = 0
+                v[ids] = r0.info[k]
         self._autoreset = terminated | truncated
         out = self._with_masks(info)
-        if resetting.any():
-            for k in list(info):
-                if k not in r0.info:
-                    out[f"_{k}"] = ~resetting
         if self.render_mode is not None:
             self._chart.append({k: v[0] for k, v in info.items()})
         return obs, reward, terminated, truncated, out

@@ -40,3 +40,19 @@ def test_num_threads_is_validated() -> None:
     with pytest.raises(ValueError, match="num_threads must be an integer"):
         DrillingVectorEnv(4, num_threads=0)
     assert DrillingVectorEnv(1).sim.num_threads == 1  # one env never pays for threads
+
+
+def test_make_vec_honours_max_episode_steps_like_sync_mode() -> None:
+    kw = {"num_envs": 2, "max_episode_steps": 5}
+    native = gym.make_vec("drill_env/RopControl-v0", vectorization_mode="vector_entry_point", **kw)
+    sync = gym.make_vec("drill_env/RopControl-v0", vectorization_mode="sync", **kw)
+    for venv in (native, sync):
+        venv.reset(seed=0)
+        ends = []
+        for _ in range(12):
+            *_, tr, _ = venv.step(np.zeros((2, 2), dtype=np.float32))
+            ends.append(bool(tr[0]))
+        # truncated at steps 5 and 11 (step 6 is the autoreset step of NEXT_STEP mode)
+        assert [i for i, e in enumerate(ends) if e] == [4, 10]
+    with pytest.raises(ValueError, match="max_episode_steps must be an integer"):
+        DrillingVectorEnv(2, max_episode_steps=0)
