@@ -195,25 +195,27 @@ def summary_paragraph(
         c for c in dict.fromkeys(r["controller"] for r in agg) if agents.make_baseline(c).uses_observation
     ]
     if any(r["observer"] == RAW for r in agg) and any(r["observer"] == REFERENCE for r in agg):
-        sig, not_sig = [], []
+        found: dict[str, list[str]] = {"worse": [], "better": [], "same": []}
         for s in scen:
             for c in ctrl:
                 r = _find(agg, s, c, RAW)
-                if r is None:
+                if r is None or r["vs_kf_paper"] not in found:
                     continue
-                txt = (
+                found[r["vs_kf_paper"]].append(
                     f"`{s}`/{c} {r['regret_vs_kf_paper_m_per_h']:+.1f} m/h "
                     f"[{r['regret_vs_kf_paper_m_per_h_ci_low']:+.1f}, {r['regret_vs_kf_paper_m_per_h_ci_high']:+.1f}]"
                 )
-                (sig if r["vs_kf_paper"] == "worse" else not_sig).append(txt)
         n = len(config["seeds"])
+        total = sum(len(v) for v in found.values())
         parts.append(
             f"Regret of acting on raw measured-depth ROP (`raw`) minus acting on the paper's KF, paired over {n} "
-            f"seeds: significantly larger (95 % interval above zero) in {len(sig)} of {len(sig) + len(not_sig)} "
-            f"(scenario, controller) groups" + (f": {'; '.join(sig)}." if sig else ".")
+            f"seeds: significantly larger (95 % interval above zero) in {len(found['worse'])} of {total} "
+            "(scenario, controller) groups" + (f": {'; '.join(found['worse'])}." if found["worse"] else ".")
         )
-        if not_sig:
-            parts.append(f"Not significant: {'; '.join(not_sig)}.")
+        if found["better"]:
+            parts.append(f"Significantly smaller: {'; '.join(found['better'])}.")
+        if found["same"]:
+            parts.append(f"Not significant: {'; '.join(found['same'])}.")
     if ov:
         by_fr = [r["observer"] for r in ov]
         by_rmse = [r["observer"] for r in sorted(ov, key=lambda r: r["mean_rmse_rank"])]
@@ -329,9 +331,9 @@ def write_figures(
         )
         ax.axhline(0.0, color="k", lw=0.8)
         ax.grid(True, which="both", alpha=0.3)
-    handles = [
-        axes[0, 0].scatter([], [], color=_colour(o, k), marker="s", label=o) for k, o in enumerate(observers)
-    ] + [
+    from matplotlib.patches import Patch
+
+    handles = [Patch(color=_colour(o, k), label=o) for k, o in enumerate(observers)] + [
         axes[0, 0].scatter([], [], color="w", edgecolors="k", marker=markers[j % len(markers)], label=s)
         for j, s in enumerate(scen)
     ]
