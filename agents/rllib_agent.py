@@ -123,7 +123,7 @@ class RLlibAgent:
             if deterministic:
                 dist = dist.to_deterministic()
             act = dist.sample().cpu().numpy()
-        act = np.clip(act.astype(np.float32), self._low, self._high)  # RLlib's normalize_actions on [-1, 1]
+        act = np.clip(act.astype(np.float32), self._low, self._high)  # what the env does with an action
         return (act[0] if single else act), state
 
     def reset(self, mask: np.ndarray | None = None) -> None:

@@ -193,7 +193,9 @@ def build_config(
 
     cfg = (
         PPOConfig()
-        .environment(env_id, env_config=dict(env_kwargs or {}))
+        # the action box is already [-1, 1] and the env clips to it (counted in info): RLlib's per-env
+        # unsquash / clip connector would only cost time (~10 % of sampling)
+        .environment(env_id, env_config=dict(env_kwargs or {}), normalize_actions=False, clip_actions=False)
         .env_runners(
             num_env_runners=num_env_runners,
             num_envs_per_env_runner=num_envs_per_env_runner,
