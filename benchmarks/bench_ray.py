@@ -7,9 +7,10 @@ Run: ``python benchmarks/bench_ray.py [--quick] [--envs-per-runner 16] [--addres
    ``gym_env_vectorize_mode="vector_entry_point"``): env steps/s sampled by one runner alone, and by 1 and 2
    runners at once (each runner's own rate and the total over the wall time of the parallel call); one full
    training iteration (sampling + learner, 10 epochs) in env steps/s.
-2. **SB3 PPO** in this process, one core (torch 1 thread), the same envs per process (``training.vec_env``, one
-   batch simulator) and the same network: the sampling loop of ``collect_rollouts`` (policy forward + VecEnv
-   step) and one ``learn`` iteration with the same rollout and update sizes.
+2. **SB3 PPO** in this process, one core (torch 1 thread, ``NUMBA_NUM_THREADS=1`` unless set), the same envs per
+   process (``training.vec_env``, one batch simulator) and the same network: the sampling loop of
+   ``collect_rollouts`` (policy forward + VecEnv step) and one ``learn`` iteration with the same rollout and
+   update sizes; measured before Ray starts and again after RLlib (back to back).
 3. **Ray task overhead** per cell of :func:`drill_env.parallel.run_cells`: an empty cell (round trip of one task,
    and throughput of many), and a real evaluation cell (``training.evaluate``'s ``_episode_cell``: the constant
    baseline over N seeds), serial vs Ray with the CPUs of the machine, plus the first-call cost on a fresh worker
@@ -31,6 +32,9 @@ from pathlib import Path
 import numpy as np
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
+# one numba thread per process (before numba is imported): SB3 here and every Ray worker (they inherit it) step
+# their batch on one core, so "per runner" and "SB3, one process" compare one core with one core
+os.environ.setdefault("NUMBA_NUM_THREADS", "1")
 
 ENV_ID = "drill_env/RopControl-v0"
 
@@ -173,24 +177,26 @@ def main() -> None:
     print(f"machine: {platform.machine()} {os.cpu_count()} cpus, Python {platform.python_version()}, ray "
           f"{ray.__version__}, gymnasium {gymnasium.__version__}, torch {torch.__version__}, numba threads "
           f"{os.environ.get('NUMBA_NUM_THREADS', 'default')}; shared machines give noisy numbers")  # fmt: skip
-    if a.address:
-        ray.init(address=a.address, log_to_driver=False)
-    else:
-        ray.init(num_cpus=2, include_dashboard=False, log_to_driver=False)
     torch.set_num_threads(1)
     m, frag = a.envs_per_runner, a.fragment
     print(
         f"\n1-2. sampling throughput [env steps/s], {m} envs per runner / process, {frag} steps per env per call"
     )
-    sb3 = sb3_part(m, frag, repeats)
-    print(f"  SB3 PPO, this process, 1 core:   sampling {sb3['sampling']:8.0f}   iteration (+10 epochs) "
+    sb3_before = sb3_part(m, frag, repeats)  # before Ray starts (its idle workers cost CPU while they boot)
+    if a.address:
+        ray.init(address=a.address, log_to_driver=False)
+    else:
+        ray.init(num_cpus=2, include_dashboard=False, log_to_driver=False)
+    rl = {} if a.skip_rllib else {n: rllib_part(n, m, frag, repeats) for n in (1, 2)}
+    sb3_after = sb3_part(m, frag, repeats)  # and again after RLlib: back to back, drift visible
+    sb3 = {k: statistics.median([sb3_before[k], sb3_after[k]]) for k in sb3_before}
+    print(f"  SB3 PPO, this process, 1 core:   sampling {sb3['sampling']:8.0f} (before / after RLlib "
+          f"{sb3_before['sampling']:.0f} / {sb3_after['sampling']:.0f})   iteration (+10 epochs) "
           f"{sb3['iteration']:8.0f}")  # fmt: skip
-    if not a.skip_rllib:
-        for n in (1, 2):
-            r = rllib_part(n, m, frag, repeats)
-            print(f"  RLlib PPO, {n} env runner{'s' if n > 1 else ' '}:        per runner {r['per_runner']:8.0f}   "
-                  f"total {r['total']:8.0f} ({r['total'] / sb3['sampling']:.2f}x SB3)   iteration "
-                  f"{r['iteration']:8.0f} ({r['iteration'] / sb3['iteration']:.2f}x SB3)")  # fmt: skip
+    for n, r in rl.items():
+        print(f"  RLlib PPO, {n} env runner{'s' if n > 1 else ' '}:        per runner {r['per_runner']:8.0f}   "
+              f"total {r['total']:8.0f} ({r['total'] / sb3['sampling']:.2f}x SB3)   iteration "
+              f"{r['iteration']:8.0f} ({r['iteration'] / sb3['iteration']:.2f}x SB3)")  # fmt: skip
     n_seeds = 2 if a.quick else 4
     n_cells = 4
     o = overhead_part(n_seeds, n_cells, max(2, repeats // 2))
