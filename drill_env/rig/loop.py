@@ -301,23 +301,7 @@ def control_step(
         the heave's φ₀ [rad].
     """
     for i in range(states.shape[0]):
-        advance_rig(
-            i,
-            o,
-            params,
-            rig,
-            rig_state,
-            states,
-            surf,
-            eps,
-            true_out,
-            stats,
-            sensors,
-            False,
-            meas_out,
-            time_s,
-            heave_phase,
-        )
+        advance_rig(i, o, params, rig, rig_state, states, surf, eps, true_out, stats, sensors, False, meas_out, time_s, heave_phase)  # fmt: skip
 
 
 @nb.njit(cache=True)
@@ -326,23 +310,7 @@ def control_step_fast(
 ):  # type: ignore[no-untyped-def]
     """:func:`control_step` for a sensor suite whose every channel takes the fast path."""
     for i in range(states.shape[0]):
-        advance_rig(
-            i,
-            o,
-            params,
-            rig,
-            rig_state,
-            states,
-            surf,
-            eps,
-            true_out,
-            stats,
-            sensors,
-            True,
-            meas_out,
-            time_s,
-            heave_phase,
-        )
+        advance_rig(i, o, params, rig, rig_state, states, surf, eps, true_out, stats, sensors, True, meas_out, time_s, heave_phase)  # fmt: skip
 
 
 @nb.njit(cache=True, parallel=True)
@@ -351,23 +319,7 @@ def control_step_parallel(
 ):  # type: ignore[no-untyped-def]
     """:func:`control_step` with the strings spread over numba's threads (same results: strings are independent)."""
     for i in nb.prange(states.shape[0]):
-        advance_rig(
-            i,
-            o,
-            params,
-            rig,
-            rig_state,
-            states,
-            surf,
-            eps,
-            true_out,
-            stats,
-            sensors,
-            False,
-            meas_out,
-            time_s,
-            heave_phase,
-        )
+        advance_rig(i, o, params, rig, rig_state, states, surf, eps, true_out, stats, sensors, False, meas_out, time_s, heave_phase)  # fmt: skip
 
 
 @nb.njit(cache=True, parallel=True)
@@ -376,23 +328,7 @@ def control_step_fast_parallel(
 ):  # type: ignore[no-untyped-def]
     """:func:`control_step_parallel` for a sensor suite whose every channel takes the fast path."""
     for i in nb.prange(states.shape[0]):
-        advance_rig(
-            i,
-            o,
-            params,
-            rig,
-            rig_state,
-            states,
-            surf,
-            eps,
-            true_out,
-            stats,
-            sensors,
-            True,
-            meas_out,
-            time_s,
-            heave_phase,
-        )
+        advance_rig(i, o, params, rig, rig_state, states, surf, eps, true_out, stats, sensors, True, meas_out, time_s, heave_phase)  # fmt: skip
 
 
 def control_step_for(all_fast: bool, parallel: bool):  # type: ignore[no-untyped-def]

@@ -241,7 +241,9 @@ def sense_sample_fast(  # type: ignore[no-untyped-def]
     out,
 ):
     """:func:`sense_sample` for a suite whose every channel takes the fast path (``SensorBank.all_fast``): the
-    same numbers without the out-of-line branch, whose mere presence slows the loop about threefold."""
+    same numbers without the out-of-line branch, whose mere presence slows the loop about threefold. The fast path
+    is written out here and in :func:`sense_sample` on purpose: factored into an inlined helper taking the arrays,
+    numba's reference counting of its arguments makes every sample five times dearer (measured)."""
     sc = scale[b]
     for c in range(ipar.shape[0]):
         x = true[b, s, c] + (fpar[c, F_BIAS] + offset[b, c])
