@@ -113,7 +113,13 @@ def _data(args: argparse.Namespace) -> int:
 
 # Modules that add their own sub-commands: each defines ``add_cli(subparsers)`` which adds one parser and sets
 # ``func=<callable(args) -> int>`` as its default.
-_COMMAND_MODULES = ("drill_env.replay", "drill_env.observer_bench.cli", "drill_env.envs.cli", "training.cli")
+_COMMAND_MODULES = (
+    "drill_env.replay",
+    "drill_env.observer_bench.cli",
+    "drill_env.observer_bench.closed_loop_cli",
+    "drill_env.envs.cli",
+    "training.cli",
+)
 
 
 def _add_module_commands(sub: argparse._SubParsersAction) -> None:
