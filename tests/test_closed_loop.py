@@ -172,9 +172,9 @@ def test_observer_settings() -> None:
         ({"observers": ["kalman"]}, r"observers: unknown name\(s\) \['kalman'\]; choose from .*kf_paper"),
         ({"observers": ["rts"]}, r"observers: unknown name\(s\) \['rts'\]"),
         ({"observers": ["raw", "raw"]}, r"given more than once"),
-        ({"n_seeds": 0}, r"n_seeds must be an integer in \[1, 1000\]"),
-        ({"workers": 0}, r"workers must be an integer >= 1"),
-        ({"duration_s": -5.0}, r"duration_s must be in \[1, 604800\] s"),
+        ({"n_seeds": 0}, r"n_seeds \(--seeds\) must be an integer in \[1, 1000\]"),
+        ({"workers": 0}, r"workers \(--workers\) must be an integer >= 1"),
+        ({"duration_s": -5.0}, r"duration_s \(--duration\) must be in \[1, 604800\] s"),
     ],
 )
 def test_bad_input_gives_clear_errors(tmp_path, kwargs: dict, match: str) -> None:  # type: ignore[no-untyped-def]

@@ -194,7 +194,7 @@ def make_cells(
     if not seeds:
         raise ValueError("seeds: at least one seed is needed")
     if duration_s is not None and not (1.0 <= float(duration_s) <= 7 * 86400.0):
-        raise ValueError(f"duration_s must be in [1, 604800] s, got {duration_s!r}")
+        raise ValueError(f"duration_s (--duration) must be in [1, 604800] s, got {duration_s!r}")
     cells = []
     for s in scenarios:
         dur = float(SCENARIOS[s].duration_s if duration_s is None else duration_s)
@@ -448,9 +448,9 @@ def benchmark_closed_loop(
 
     n = (QUICK_SEEDS if quick else DEFAULT_SEEDS) if n_seeds is None else n_seeds
     if not isinstance(n, (int, np.integer)) or isinstance(n, bool) or not 1 <= n <= 1000:
-        raise ValueError(f"n_seeds must be an integer in [1, 1000], got {n_seeds!r}")
+        raise ValueError(f"n_seeds (--seeds) must be an integer in [1, 1000], got {n_seeds!r}")
     if workers is not None and (not isinstance(workers, (int, np.integer)) or workers < 1):
-        raise ValueError(f"workers must be an integer >= 1, got {workers!r}")
+        raise ValueError(f"workers (--workers) must be an integer >= 1, got {workers!r}")
     if duration_s is None:
         duration_s = QUICK_DURATION_S if quick else DEFAULT_DURATION_S
     dur = None if duration_s == 0 else float(duration_s)
