@@ -217,3 +217,37 @@ def test_cluster_launcher_yaml_is_valid():
     validate_config(cfg)
     assert cfg["provider"]["type"] == "local"
     assert any("drill_env[ray]" in c for c in cfg["setup_commands"])
+
+
+def test_commands_on_a_two_node_cluster(tmp_path):
+    """The README's cluster path: two Ray nodes (one CPU each, so the two env runners land on different nodes);
+    ``python -m training.rllib --address`` and ``drill-env evaluate --ray ADDR`` as a user runs them."""
+    import subprocess
+    import sys
+
+    from ray.cluster_utils import Cluster
+
+    cluster = Cluster(initialize_head=True, head_node_args={"num_cpus": 1, "include_dashboard": False})
+    cluster.add_node(num_cpus=1)
+    cluster.wait_for_nodes()
+    try:
+        out = tmp_path / "rllib"
+        r = subprocess.run(
+            [sys.executable, "-m", "training.rllib", "--num-env-runners", "2", "--num-envs-per-env-runner", "2",
+             "--timesteps", "128", "--hp", "rollout_fragment_length=32", "minibatch_size=64", "num_epochs=1",
+             "--eval-freq", "0", "--out", str(out), "--address", cluster.address],
+            capture_output=True, text=True, timeout=600,
+        )  # fmt: skip
+        assert r.returncode == 0, r.stderr[-2000:]
+        assert (out / "checkpoint" / "rllib_checkpoint.json").is_file()
+        assert "ray_cluster_cpus: 2.0" in (out / "config.yml").read_text()
+        r = subprocess.run(
+            [sys.executable, "-m", "drill_env.cli", "evaluate", "--agents", "constant", f"rllib={out}", "--seeds",
+             "2", "--no-regret", "--no-figures", "--no-progress", "--out", str(tmp_path / "eval"), "--ray",
+             cluster.address],
+            capture_output=True, text=True, timeout=600,
+        )  # fmt: skip
+        assert r.returncode == 0, r.stderr[-2000:]
+        assert "| rllib |" in r.stdout and (tmp_path / "eval" / "results.csv").is_file()
+    finally:
+        cluster.shutdown()
