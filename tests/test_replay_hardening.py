@@ -111,3 +111,13 @@ def test_in_range_depth_spikes_do_not_reach_the_observer(tmp_path: Path) -> None
     assert any("depth spikes" in n for n in res.summary["notes"])
     est = [r["rop_est_mean_m_per_h"] for r in res.segments if r["duration_s"] > 600]
     assert est and all(e == pytest.approx(20.0, rel=0.05) for e in est)
+
+
+def test_cli_names_the_shipped_mapping_it_picked_by_file_name(tmp_path, capsys) -> None:
+    import drill_env.data
+    from drill_env.cli import main
+
+    pytest.importorskip("pint", reason="the log readers need pint (extra `logs`)")
+    log = drill_env.data.path("pdc_sample1")
+    assert main(["replay", str(log), "--out", str(tmp_path / "r"), "--no-figure"]) == 0
+    assert "mapping 'pdc_sample1' (shipped, matched by the file name)" in capsys.readouterr().out

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import argparse
 import sys
+from pathlib import Path
 
 from drill_env.replay.options import DYN_MODES, GATINGS, RIG_SOURCES
 
@@ -24,8 +25,14 @@ _EPILOG = (
 
 
 def _run(args: argparse.Namespace) -> int:
+    from drill_env.io.csv_reader import find_shipped_mapping
+    from drill_env.io.loader import sniff_format
     from drill_env.replay.pipeline import replay
 
+    if args.mapping is None and Path(args.log).is_file() and sniff_format(args.log) == "csv":
+        found = find_shipped_mapping(args.log)
+        if found is not None:
+            print(f"drill-env replay: mapping {Path(found.path).stem!r} (shipped, matched by the file name)")
     res = replay(
         args.log,
         args.mapping,
@@ -65,7 +72,14 @@ def add_cli(subparsers: argparse._SubParsersAction) -> argparse.ArgumentParser:
         epilog=_EPILOG,
     )
     p.add_argument("log", help="the data file")
-    p.add_argument("--mapping", default=None, help="mapping TOML or shipped name (optional for WITSML/LAS)")
+    p.add_argument(
+        "--mapping",
+        default=None,
+        help=(
+            "mapping TOML or shipped name (see drill_env/io/mappings/). Optional for WITSML/LAS; for a CSV without "
+            "--mapping the shipped mapping whose [source] match globs fit the file name is used, and named"
+        ),
+    )
     p.add_argument("--out", required=True, help="output directory")
     p.add_argument(
         "--observer",
