@@ -271,7 +271,9 @@ def replay_log(
     if opts.figure:
         from drill_env.render.replay import replay_figure
 
-        files["figure_png"] = replay_figure(out / "replay.png", Path(log.source).name, cols, rows)
+        files["figure_png"] = replay_figure(
+            out / "replay.png", Path(log.source).name, cols, rows, depth_relative=not md_absolute
+        )
     summary["runtime_s"] = time.perf_counter() - t_start
     summary["files"] = {k: str(v) for k, v in files.items()}
     files["summary_json"] = out / "summary.json"
