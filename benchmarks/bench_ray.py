@@ -64,10 +64,13 @@ def rllib_part(n_runners: int, m: int, frag: int, repeats: int) -> dict[str, flo
         per += [k / dt for k, dt in res]
         walls.append(wall)
         totals.append(sum(k for k, _ in res) / wall)
+    prev = algo.train()["env_runners"]["num_env_steps_sampled_lifetime"]  # warm-up (counts the samples above)
     it = []
     for _ in range(max(2, repeats // 2)):
-        r = algo.train()
-        it.append(r["env_runners"]["num_env_steps_sampled"] / r["time_this_iter_s"])
+        t0 = time.perf_counter()
+        life = algo.train()["env_runners"]["num_env_steps_sampled_lifetime"]
+        it.append((life - prev) / (time.perf_counter() - t0))
+        prev = life
     algo.stop()
     return {
         "per_runner": statistics.median(per),
@@ -139,11 +142,10 @@ def overhead_part(n_seeds: int, n_cells: int, repeats: int) -> dict[str, float]:
         (spec, cfg, ENV_ID, [s + 1000 * i for s in seeds], "estimated", {}, False) for i in range(n_cells)
     ]
     _episode_cell(cells[0])  # compiled in this process
-    # first call on fresh workers: time of the first parallel round minus a warm round
-    t0 = time.perf_counter()
+    t0 = time.perf_counter()  # first round on fresh workers (import + numba cache load)
     run_cells(_episode_cell, cells, ray_address="local")
     first = time.perf_counter() - t0
-    ser, par = [], []
+    ser, par, lat, inside = [], [], [], []
     for _ in range(repeats):
         t0 = time.perf_counter()
         run_cells(_episode_cell, cells)
@@ -151,6 +153,11 @@ def overhead_part(n_seeds: int, n_cells: int, repeats: int) -> dict[str, float]:
         t0 = time.perf_counter()
         run_cells(_episode_cell, cells, ray_address="local")
         par.append(time.perf_counter() - t0)
+        for c in cells[:2]:  # one cell at a time: latency against the cell's own time in the worker
+            t0 = time.perf_counter()
+            ((_, sec),) = run_cells(_episode_cell, [c], ray_address="local")
+            lat.append(time.perf_counter() - t0)
+            inside.append(sec)
     return {
         "roundtrip_ms": 1e3 * statistics.median(rt),
         "per_task_many_ms": 1e3 * many,
@@ -158,6 +165,8 @@ def overhead_part(n_seeds: int, n_cells: int, repeats: int) -> dict[str, float]:
         "serial_s": statistics.median(ser),
         "ray_s": statistics.median(par),
         "first_round_s": first,
+        "cell_overhead_s": statistics.median(np.subtract(lat, inside)),
+        "cell_in_worker_s": statistics.median(inside),
     }
 
 
@@ -208,12 +217,13 @@ def main() -> None:
     print(f"  evaluation cell (constant baseline, {n_seeds} seeds x 1800 steps): {o['cell_s']:.2f} s; "
           f"{n_cells} cells serial {o['serial_s']:.2f} s, Ray {o['ray_s']:.2f} s "
           f"({o['serial_s'] / o['ray_s']:.2f}x), first round on fresh workers {o['first_round_s']:.2f} s")  # fmt: skip
-    # Ray time ~ (cells / CPUs) * (cell + o): the overhead o per warm cell; Ray pays when cell > o / (CPUs - 1)
-    over = max(o["ray_s"] * cpus / n_cells - o["cell_s"], o["per_task_many_ms"] / 1e3)
+    over = o["cell_overhead_s"]
     warm = max(o["first_round_s"] - o["ray_s"], 0.0)
-    print(f"  overhead per warm cell ~{over * 1e3:.0f} ms -> Ray pays for cells longer than ~"
-          f"{over / max(cpus - 1, 1):.3f} s on {cpus:.0f} CPUs; once per fresh worker ~{warm:.1f} s (import + numba "
-          f"cache), so a job must be longer than ~{warm * cpus / max(cpus - 1, 1):.0f} s serially to gain")  # fmt: skip
+    print(f"  one cell at a time through Ray: {o['cell_in_worker_s']:.2f} s in the worker + {over * 1e3:.0f} ms "
+          f"overhead (dispatch, arguments, result)")  # fmt: skip
+    print(f"  -> with free cores Ray pays for cells longer than ~{over / max(cpus - 1, 1) * 1e3:.0f} ms on "
+          f"{cpus:.0f} CPUs (cell > overhead / (CPUs - 1)); fresh workers cost ~{warm:.1f} s once (import + numba "
+          f"cache); on a loaded machine the parallel speed-up is whatever cores are free")  # fmt: skip
     ray.shutdown()
 
 
