@@ -58,7 +58,9 @@ def _obs_filter(ckpt: Path, observation_space: Any) -> Any:
     f = MeanStdFilter()
     f.input_observation_space = observation_space  # (the filtered Box has the raw one's shape)
     f.set_state(state)
-    return f._filters[None]  # the per-agent running-statistics filter (single agent)
+    filters = f._filters
+    assert filters is not None  # set_state made them
+    return filters[None]  # the per-agent running-statistics filter (single agent)
 
 
 class RLlibAgent:
@@ -97,8 +99,8 @@ class RLlibAgent:
         if not mdir.is_dir():
             have = sorted(p.name for p in ckpt.joinpath(*MODULE_PATH).iterdir() if p.is_dir())
             raise FileNotFoundError(f"module {module_id!r} not in {ckpt}; modules there: {have}")
-        module = RLModule.from_checkpoint(mdir)
-        module.eval()
+        module: Any = RLModule.from_checkpoint(mdir)
+        module.eval()  # a torch module: inference mode
         return cls(module, _obs_filter(ckpt, module.observation_space), label=label or "rllib_ppo")
 
     def predict(

@@ -91,10 +91,10 @@ def run_cells(
     results: list[Any] = [None] * len(cells)
     if ray_address is not None:
         ray = connect_ray(ray_address, num_cpus=workers)
-        c = int(cpus_per_cell)
-        if c < 1:
+        ncpu = int(cpus_per_cell)
+        if ncpu < 1:
             raise ValueError(f"cpus_per_cell must be >= 1, got {cpus_per_cell!r}")
-        task = ray.remote(num_cpus=c, runtime_env={"env_vars": {"NUMBA_NUM_THREADS": str(c)}})(fn)
+        task = ray.remote(num_cpus=ncpu, runtime_env={"env_vars": {"NUMBA_NUM_THREADS": str(ncpu)}})(fn)
         refs = [task.remote(c) for c in cells]
         index = {r: i for i, r in enumerate(refs)}
         pending = list(refs)

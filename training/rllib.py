@@ -301,7 +301,7 @@ def _summary_writer(tb_dir: Path) -> Any:
     try:
         from torch.utils.tensorboard import SummaryWriter
     except ImportError:  # tensorboard not installed: tensorboardX comes with ray[tune]
-        from tensorboardX import SummaryWriter
+        from tensorboardX import SummaryWriter  # type: ignore[no-redef]
     return SummaryWriter(str(tb_dir))
 
 
