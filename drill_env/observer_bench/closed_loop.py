@@ -416,7 +416,7 @@ QUICK_SEEDS, QUICK_DURATION_S = (
     3,
     240.0,
 )  # --quick: 2 scenarios × 3 controllers × 4 observers × 3 seeds × 240 s
-DEFAULT_SEEDS, DEFAULT_DURATION_S = 16, 900.0  # full run (see the README for its wall time here)
+DEFAULT_SEEDS, DEFAULT_DURATION_S = 12, 0.0  # full run: 12 seeds, each scenario's own duration (1800 s)
 
 
 def benchmark_closed_loop(
@@ -438,8 +438,8 @@ def benchmark_closed_loop(
     ``config.json`` and the figures (``closed_loop_regret.png``, ``closed_loop_regret_vs_rmse.png``) into
     ``out_dir``; returns the config with the leaderboard, the overall ranking and the summary.
 
-    Seeds ``seed_base … seed_base + n_seeds − 1`` (default 16, quick 3); episodes of ``duration_s`` (default
-    900 s, quick 240 s; ``duration_s=0`` keeps each scenario's own duration).
+    Seeds ``seed_base … seed_base + n_seeds − 1`` (default 12, quick 3); episodes of ``duration_s`` (default
+    0 = each scenario's own duration, 1800 s; quick 240 s).
     """
     import json
     from pathlib import Path

@@ -64,11 +64,11 @@ def add_cli(subparsers: argparse._SubParsersAction) -> None:
     p.add_argument(
         "--workers", type=int, default=None, help="local processes (default: CPU count; 1 = in-process)"
     )
-    p.add_argument("--seeds", type=int, default=None, help="number of seeds (default 16, --quick 3)")
+    p.add_argument("--seeds", type=int, default=None, help="number of seeds (default 12, --quick 3)")
     p.add_argument("--seed-base", type=int, default=DEFAULT_SEED_BASE, help="first seed")
     p.add_argument(
         "--duration", type=float, default=None, metavar="S",
-        help="episode length [s] (default 900, --quick 240; 0: each scenario's own duration)",
+        help="episode length [s] (default 0: each scenario's own duration, 1800 s; --quick 240)",
     )  # fmt: skip
     p.add_argument("--scenarios", default=None, help="comma-separated env scenarios (default: default,heave,"
                    "rig_1hz,hookload_drift)")  # fmt: skip
