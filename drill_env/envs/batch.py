@@ -331,8 +331,11 @@ class BatchDrillingSim:
         return StepResult(obs.astype(np.float32), np.zeros(k), zeros, zeros.copy(), info, self.info_keys)
 
     # ------------------------------------------------------------------ step
-    def step(self, wob_target_n: np.ndarray, rpm_target: np.ndarray) -> StepResult:
-        """One control step of every env: setpoints [N], [rpm] (B,) → :class:`StepResult`."""
+    def step(self, wob_target_n: np.ndarray, rpm_target: np.ndarray, *, copy: bool = True) -> StepResult:
+        """One control step of every env: setpoints [N], [rpm] (B,) → :class:`StepResult`.
+
+        ``copy=False`` returns the sim's own reward, flag and info buffers (overwritten by the next step): for a
+        caller that reads them at once (the single env)."""
         st = self.state
         c = self.settings
         _step.pre_step(
@@ -363,6 +366,11 @@ class BatchDrillingSim:
                 c, self.env, self.rig_state, self.params, st.rec, self.stats, meas, self.est, self.y_buf,
                 self.last_meas, self.layers, self.obs_low, self.obs_high, self.obs_buf, self.reward_buf,
                 self.term_buf, self.trunc_buf, self.info_buf,
+            )  # fmt: skip
+        if not copy:
+            return StepResult(
+                self.obs_buf.astype(np.float32), self.reward_buf, self.term_buf, self.trunc_buf, self.info_buf,
+                self.info_keys,
             )  # fmt: skip
         return StepResult(
             obs=self.obs_buf.astype(np.float32),

@@ -128,7 +128,7 @@ class DrillingEnv(gym.Env):
         a = check_actions(action, 1, "DrillingEnv.step", single=True)
         wob, rpm, clipped = rescale(a, self.config)
         self.sim.n_clipped += clipped
-        res = self.sim.step(wob, rpm)
+        res = self.sim.step(wob, rpm, copy=False)  # read at once below
         info = info_scalars(res.info_table[0], res.info_keys)
         terminated, truncated = bool(res.terminated[0]), bool(res.truncated[0])
         self._needs_reset = terminated or truncated

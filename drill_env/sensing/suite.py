@@ -161,6 +161,8 @@ class SensorBank:
         self._play = np.zeros((b, n_c))
         self._ready = np.zeros(b, dtype=bool)
         self._pending = 0  # samples of an open begin()
+        self._all_ready = False  # every env reset once (then always: reset keeps them ready)
+        self._cursors: tuple[np.ndarray, ...] | None = None
         self._all_fast = bool(np.all(self._ipar[:, I_FAST] != 0)) and not self._has_logger
         self._rngs: list[np.random.Generator | None] = [None] * b
 
@@ -325,10 +327,12 @@ class SensorBank:
         For a loop that senses sample by sample (the rig acting on its readings inside the compiled control
         step); :meth:`sense` is ``begin`` + every sample + ``end``.
         """
-        if not self._ready.all():
-            raise RuntimeError(
-                f"SensorBank.sense: reset the envs first (not reset: {np.flatnonzero(~self._ready).tolist()})"
-            )
+        if not self._all_ready:
+            if not self._ready.all():
+                raise RuntimeError(
+                    f"SensorBank.sense: reset the envs first (not reset: {np.flatnonzero(~self._ready).tolist()})"
+                )
+            self._all_ready = True
         b, c, s = self.n_envs, self.n_channels, int(n_samples)
         nz = np.empty(b, dtype=np.int64)
         nu = np.empty(b, dtype=np.int64)
@@ -344,11 +348,14 @@ class SensorBank:
             n = nu[i]
             if n:
                 rng.random(out=u[i, :n])  # type: ignore[union-attr]
-        cz = np.empty((b, c), dtype=np.int64)
-        cu = np.empty((b, c), dtype=np.int64)
-        cz_end = np.empty((b, c), dtype=np.int64)
-        cu_end = np.empty((b, c), dtype=np.int64)
-        lmask = np.empty((b, s), dtype=np.bool_)
+        if (
+            self._cursors is None or self._cursors[4].shape[1] != s
+        ):  # reused step after step (all overwritten)
+            self._cursors = (
+                *(np.empty((b, c), dtype=np.int64) for _ in range(4)),
+                np.empty((b, s), dtype=np.bool_),
+            )
+        cz, cu, cz_end, cu_end, lmask = self._cursors
         begin_step(
             self._k,
             s,
@@ -450,6 +457,7 @@ class SensorBank:
         self._buf[:] = state["delay_buffer"]
         self._play[:] = state["hysteresis_play"]
         self._ready[:] = ready
+        self._all_ready = False
         if rs is not None:
             for i, st in enumerate(rs):
                 if st is None:
