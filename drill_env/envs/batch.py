@@ -124,7 +124,7 @@ class BatchDrillingSim:
     def __init__(self, config: DrillingEnvConfig, n_envs: int, num_threads: int | None = None) -> None:
         if not (isinstance(n_envs, int) and n_envs >= 1):
             raise ValueError(f"n_envs must be an integer >= 1, got {n_envs!r}")
-        max_threads = int(numba.config.NUMBA_NUM_THREADS)
+        max_threads = int(numba.config.NUMBA_NUM_THREADS)  # type: ignore[attr-defined]
         if num_threads is not None and not (
             isinstance(num_threads, (int, np.integer))
             and not isinstance(num_threads, bool)

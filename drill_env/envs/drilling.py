@@ -138,7 +138,7 @@ class DrillingEnv(gym.Env):
             self.render()
         return res.obs[0], float(res.reward[0]), terminated, truncated, info
 
-    def render(self) -> np.ndarray | None:
+    def render(self) -> Any:  # an H×W×3 uint8 frame in rgb_array mode, else None
         if self.render_mode is None:
             gym.logger.warn("render() called without a render_mode; pass render_mode='rgb_array' or 'human'")
             return None

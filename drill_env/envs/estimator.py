@@ -65,7 +65,7 @@ def _is_factory(value: Any) -> bool:
 
 
 @nb.njit(cache=True)
-def kf_estimates(x, P, ids, est):  # type: ignore[no-untyped-def]
+def kf_estimates(x, P, ids, est):
     """Estimate rows of the compiled KF for envs ``ids``: (ROP, √P₀₀, Δz_bit, ΔL_dyn, √P₂₂)."""
     for j in range(ids.shape[0]):
         i = ids[j]

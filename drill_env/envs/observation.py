@@ -62,14 +62,14 @@ def obs_index(config: DrillingEnvConfig | None = None) -> dict[str, int]:
 
 
 @nb.njit(cache=True, inline="always")
-def _put(o, j, v, low, high):  # type: ignore[no-untyped-def]
+def _put(o, j, v, low, high):
     if not math.isfinite(v):
         v = 0.0
     o[j] = min(max(v, low[j]), high[j])
 
 
 @nb.njit(cache=True, inline="always")
-def write_observation(o, est, surface, setpoints, downhole, low, high):  # type: ignore[no-untyped-def]
+def write_observation(o, est, surface, setpoints, downhole, low, high):
     """Fill one observation row ``o`` (driller's units; see OBS_FIELDS).
 
     Args:

@@ -25,14 +25,14 @@ MODE_ROP, MODE_COST_PER_METRE = 0, 1  # reward modes (REWARD_MODES order)
 
 
 @nb.njit(cache=True, inline="always")
-def stick_slip_index(om_min, om_max, om_mean, cap):  # type: ignore[no-untyped-def]
+def stick_slip_index(om_min, om_max, om_mean, cap):
     """Stick-slip severity (ω_max − ω_min)/(2 ω_mean) over the step, capped (the cap also when ω̄ ≤ 0.1 rad/s)."""
     ssi = (om_max - om_min) / (2.0 * max(om_mean, 1e-9)) if om_mean > 0.1 else cap
     return min(ssi, cap)
 
 
 @nb.njit(cache=True, inline="always")
-def reward_terms(cfg, rop_obs_m_per_s, ssi, tq_mean_nm, off_contact_fraction, drilling):  # type: ignore[no-untyped-def]
+def reward_terms(cfg, rop_obs_m_per_s, ssi, tq_mean_nm, off_contact_fraction, drilling):
     """(reward_rop, reward_vibration, reward_torque, reward_bounce); ``cfg`` is the env's settings record."""
     d = 1.0 if drilling else 0.0
     lim = cfg.torque_limit_nm
@@ -44,7 +44,7 @@ def reward_terms(cfg, rop_obs_m_per_s, ssi, tq_mean_nm, off_contact_fraction, dr
 
 
 @nb.njit(cache=True, inline="always")
-def cost_terms(cfg, ssi, tq_mean_nm, off_contact_fraction, drilling):  # type: ignore[no-untyped-def]
+def cost_terms(cfg, ssi, tq_mean_nm, off_contact_fraction, drilling):
     """Indicators (cost_stick_slip, cost_torque, cost_off_bottom) of the constraint channel (CostLimits)."""
     c_ss = 1.0 if ssi > cfg.cost_ssi_threshold else 0.0
     c_tq = 1.0 if tq_mean_nm > cfg.torque_limit_nm else 0.0
@@ -53,7 +53,7 @@ def cost_terms(cfg, ssi, tq_mean_nm, off_contact_fraction, drilling):  # type: i
 
 
 @nb.njit(cache=True, inline="always")
-def cost_per_metre(cfg, time_s, metres, wear_used_m, bit_depth_m, worn):  # type: ignore[no-untyped-def]
+def cost_per_metre(cfg, time_s, metres, wear_used_m, bit_depth_m, worn):
     """Drilling cost per metre so far (DrillingEconomics): (C_rig (t + t_trip) + C_bit · wear fraction) / metres."""
     t_trip = 2.0 * bit_depth_m / cfg.trip_speed_m_per_s if worn else 0.0
     cost = cfg.rig_rate_usd_per_s * (time_s + t_trip) + cfg.bit_cost_usd * wear_used_m / cfg.max_wear_flat_m
@@ -61,7 +61,7 @@ def cost_per_metre(cfg, time_s, metres, wear_used_m, bit_depth_m, worn):  # type
 
 
 @nb.njit(cache=True, inline="always")
-def episode_end(cfg, wear_flat_m, tq_mean_nm, time_s, duration_s):  # type: ignore[no-untyped-def]
+def episode_end(cfg, wear_flat_m, tq_mean_nm, time_s, duration_s):
     """(worn_out, torque_trip, terminated, truncated)."""
     worn = wear_flat_m >= cfg.max_wear_flat_m
     trip = tq_mean_nm > cfg.torque_trip_factor * cfg.torque_limit_nm

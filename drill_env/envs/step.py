@@ -119,7 +119,7 @@ ENV_DTYPE = np.dtype(
 
 
 @nb.njit(cache=True, inline="always")
-def connection_phase(time_s, interval_s, duration_s):  # type: ignore[no-untyped-def]
+def connection_phase(time_s, interval_s, duration_s):
     """(phase, block speed override [m/s], NaN = autodriller) of a connection schedule at ``time_s``."""
     if interval_s > 0.0:
         tc = (time_s % interval_s) - (interval_s - duration_s)
@@ -134,7 +134,7 @@ def connection_phase(time_s, interval_s, duration_s):  # type: ignore[no-untyped
 
 
 @nb.njit(cache=True, inline="always")
-def _update_bit(cfg, p, e, layers, depth, wear_flat):  # type: ignore[no-untyped-def]
+def _update_bit(cfg, p, e, layers, depth, wear_flat):
     """ε of the layer at ``depth`` into ``e.eps_pa``; W_f, T_f from the wear flat and the layer's μ into ``p``."""
     tops, eps_by_layer, mu_by_layer = layers
     e.eps_pa = layer_value(tops, eps_by_layer, depth)
@@ -145,7 +145,7 @@ def _update_bit(cfg, p, e, layers, depth, wear_flat):  # type: ignore[no-untyped
 
 
 @nb.njit(cache=True)
-def pre_step(settings, env, rig_state, params, states, layers, wob_target, rpm_target):  # type: ignore[no-untyped-def]
+def pre_step(settings, env, rig_state, params, states, layers, wob_target, rpm_target):
     """Before the rig loop, for every env in place: slew-limit the setpoints, set the connection phase and the
     block-speed override, the layer's ε and the bit's friction (``layers`` = (tops, ε, μ), each (B, n_layers))."""
     cfg = settings[0]
@@ -164,7 +164,7 @@ def pre_step(settings, env, rig_state, params, states, layers, wob_target, rpm_t
 
 
 @nb.njit(cache=True)
-def refresh_bit(settings, env, params, states, layers, ids):  # type: ignore[no-untyped-def]
+def refresh_bit(settings, env, params, states, layers, ids):
     """:func:`pre_step`'s layer and bit update alone, for the envs ``ids`` (after a reset)."""
     cfg = settings[0]
     for j in range(ids.shape[0]):
@@ -201,7 +201,7 @@ def _write_info(
     cpm,
     md_raw,
     rop_raw,
-):  # type: ignore[no-untyped-def]
+):
     """Fill the info record ``f`` (drill_env.envs.info.INFO_FIELDS) of one env."""
     hole0 = cfg.hole_depth0_m
     f.reward_rop, f.reward_vibration, f.reward_torque, f.reward_bounce = rewards
@@ -251,7 +251,7 @@ def _write_info(
 
 
 @nb.njit(cache=True, inline="always")
-def heave_compensation_m(cfg, e, t_s):  # type: ignore[no-untyped-def]
+def heave_compensation_m(cfg, e, t_s):
     """The rig's heave estimate at ``t_s``, subtracted from the sensed block position (0 on a fixed rig)."""
     return heave_estimate_m(
         cfg.heave_amplitude_m, cfg.heave_omega, e.heave_phase, cfg.heave_gain, cfg.heave_phase_error, t_s
@@ -259,7 +259,7 @@ def heave_compensation_m(cfg, e, t_s):  # type: ignore[no-untyped-def]
 
 
 @nb.njit(cache=True)
-def measure_step(settings, env, rig_state, params, meas, y):  # type: ignore[no-untyped-def]
+def measure_step(settings, env, rig_state, params, meas, y):
     """1. measurement: y = [MD̃, ΔL_dyn] per env and sample (eqs. 35, 22) from the sensed block position and hook
     load into ``y`` (B, S, 2); NaN where a sample is missing."""
     cfg = settings[0]
@@ -299,7 +299,7 @@ def finish_step(
     terminated,
     truncated,
     info,
-):  # type: ignore[no-untyped-def]
+):
     """3–9, after the estimator (2) has written its estimate rows ``est`` (B, 5; drill_env.envs.estimator):
     wear, the rig's view, truth, observation, reward, episode end and info, for every env in place."""
     cfg = settings[0]
@@ -404,7 +404,7 @@ def reset_outputs(
     obs_high,
     obs,
     info,
-):  # type: ignore[no-untyped-def]
+):
     """Observation and info of the envs ``ids`` right after a reset (rows j of ``obs`` / ``info``), through the
     step's writers: ROP is the bit's instantaneous velocity, the rig's channels the last (initial) readings, the
     torque spread 0; ``stats`` (B,) is filled with the instantaneous state (a step of zero length)."""
@@ -473,7 +473,7 @@ def post_step_paper_kf(
     terminated,
     truncated,
     info,
-):  # type: ignore[no-untyped-def]
+):
     """:func:`measure_step`, the paper's KF (eqs. 41–47, compiled) and :func:`finish_step` in one call: the
     default estimator's fast path (one dispatch instead of four; the same functions, the same numbers)."""
     measure_step(settings, env, rig_state, params, meas, y)

@@ -15,7 +15,7 @@ from drill_env.physics.depth import dynamic_elongation_hookload_c, md_tilde_c, m
 
 
 @nb.njit(cache=True, inline="always")
-def rig_measurement(  # type: ignore[no-untyped-def]
+def rig_measurement(
     y_out,
     block_m,
     hookload_n,

@@ -33,31 +33,31 @@ def string_compliance_m_per_n(string: DrillString) -> float:
 
 
 @nb.njit(cache=True, inline="always")
-def measured_md(md_start_m, block_m, block_start_m):  # type: ignore[no-untyped-def]
+def measured_md(md_start_m, block_m, block_start_m):
     """Measured (tally) depth: the depth at the start plus block travel since then. # [m]"""
     return md_start_m + (block_m - block_start_m)
 
 
 @nb.njit(cache=True, inline="always")
-def md_tilde_c(md_measured_m, md_initial_m, dl_static_m):  # type: ignore[no-untyped-def]
+def md_tilde_c(md_measured_m, md_initial_m, dl_static_m):
     """Paper eq. (35) compiled: MD̃ = MD_measured − MD_initial + ΔL_static. # [m]"""
     return md_measured_m - md_initial_m + dl_static_m
 
 
 @nb.njit(cache=True, inline="always")
-def corrected_md_c(md_measured_m, dl_static_m, dl_dynamic_m):  # type: ignore[no-untyped-def]
+def corrected_md_c(md_measured_m, dl_static_m, dl_dynamic_m):
     """Paper eqs. (23)–(24) compiled: MD = MD_measured + ΔL_static + ΔL_dynamic. # [m]"""
     return md_measured_m + dl_static_m + dl_dynamic_m
 
 
 @nb.njit(cache=True, inline="always")
-def dynamic_elongation_c(wob_n, wob_ref_n, compliance_m_per_n):  # type: ignore[no-untyped-def]
+def dynamic_elongation_c(wob_n, wob_ref_n, compliance_m_per_n):
     """Paper eq. (22) compiled: ΔL_dyn = −(W − W_ref) · Σ L/(EA). # [m]"""
     return -(wob_n - wob_ref_n) * compliance_m_per_n
 
 
 @nb.njit(cache=True, inline="always")
-def dynamic_elongation_hookload_c(hookload_n, hookload_ref_n, wob_ref_n, compliance_m_per_n):  # type: ignore[no-untyped-def]
+def dynamic_elongation_hookload_c(hookload_n, hookload_ref_n, wob_ref_n, compliance_m_per_n):
     """Paper eq. (22) on hook load: with surface WOB = HL_ref − HL, −(W − W_ref)·c = (HL − (HL_ref − W_ref))·c.
 
     ``hookload_ref_n`` is the off-bottom hook load the weight indicator is zeroed on. # [m]
@@ -66,7 +66,7 @@ def dynamic_elongation_hookload_c(hookload_n, hookload_ref_n, wob_ref_n, complia
 
 
 @nb.njit(cache=True, inline="always")
-def dynamic_elongation_lumped_c(x_m, u_top_m, submerged_weight_n, wob_ref_n, axial_stiffness_n_per_m):  # type: ignore[no-untyped-def]
+def dynamic_elongation_lumped_c(x_m, u_top_m, submerged_weight_n, wob_ref_n, axial_stiffness_n_per_m):
     """Spring-deflection fluctuation of the lumped string about its static value, compiled. # [m]"""
     return (x_m - u_top_m) - (submerged_weight_n - wob_ref_n) / axial_stiffness_n_per_m
 

@@ -102,14 +102,14 @@ class SubstepConsts(NamedTuple):
 
 
 @nb.njit(cache=True, inline="always")
-def substep_consts(p, n_cells, dt):  # type: ignore[no-untyped-def]
+def substep_consts(p, n_cells, dt):
     """:class:`SubstepConsts` of the parameter record ``p`` for a memory of ``n_cells`` nodes and substep ``dt``."""
     inv_h = p.n_blades * n_cells / (2.0 * math.pi)
     return SubstepConsts(dt / p.m, dt / p.inertia, 1.0 / inv_h, inv_h)
 
 
 @nb.njit(cache=True, inline="always")
-def substep(p, c, eps, v_top, om_top, wob_applied, s, surf, dt):  # type: ignore[no-untyped-def]
+def substep(p, c, eps, v_top, om_top, wob_applied, s, surf, dt):
     """One semi-implicit Euler substep of one string (paper eqs. 14–21): the next :class:`StringState`.
 
     Args:
@@ -192,14 +192,14 @@ SCHEDULE_DTYPE = np.dtype(
 
 
 @nb.njit(cache=True, inline="always")
-def _record(r, s):  # type: ignore[no-untyped-def]
+def _record(r, s):
     r.x, r.v, r.phi, r.omega, r.wob, r.tob, r.u_top, r.theta_top = (
         s.x, s.v, s.phi, s.omega, s.wob, s.tob, s.u_top, s.theta_top
     )  # fmt: skip
 
 
 @nb.njit(cache=True)
-def _run_batch(params, eps, v_top, om_top, wob_applied, states, surf, dt, n_steps, record_every, rec):  # type: ignore[no-untyped-def]
+def _run_batch(params, eps, v_top, om_top, wob_applied, states, surf, dt, n_steps, record_every, rec):
     """Advance B independent strings by ``n_steps`` substeps; after every ``record_every``-th substep write a
     sample into ``rec`` (B, n_steps // record_every) of REC_DTYPE (``record_every`` 0: none)."""
     n_rec = rec.shape[1]
@@ -385,7 +385,7 @@ def simulate_lumped(
 
 
 @nb.njit(cache=True)
-def _run_schedule(params, eps_seq, v_top_seq, om_top_seq, wob_seq, states, surf, dt, substeps, rec):  # type: ignore[no-untyped-def]
+def _run_schedule(params, eps_seq, v_top_seq, om_top_seq, wob_seq, states, surf, dt, substeps, rec):
     """One string (``params[0]``, ``states[0]``, memory ``surf``) driven by piecewise-constant inputs, one value per interval of
     ``substeps`` substeps; ``rec`` (K,) of SCHEDULE_DTYPE gets the state and the interval-mean bit velocity at
     each interval end."""

@@ -16,7 +16,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
-from typing import NamedTuple
+from typing import ClassVar, NamedTuple
 
 import numba as nb
 import numpy as np
@@ -70,20 +70,20 @@ class StringState(NamedTuple):
 
 
 @nb.njit(cache=True, inline="always")
-def load_state(r):  # type: ignore[no-untyped-def]
+def load_state(r):
     """The record ``r`` (one row of a STATE_DTYPE array) as a :class:`StringState`."""
     return StringState(r.x, r.v, r.phi, r.omega, r.u_top, r.theta_top, r.last_old, r.phi_max, r.wob, r.tob)
 
 
 @nb.njit(cache=True, inline="always")
-def store_state(r, s):  # type: ignore[no-untyped-def]
+def store_state(r, s):
     """Write the :class:`StringState` ``s`` into the record ``r``."""
     r.x, r.v, r.phi, r.omega, r.u_top, r.theta_top = s.x, s.v, s.phi, s.omega, s.u_top, s.theta_top
     r.last_old, r.phi_max, r.wob, r.tob = s.last_old, s.phi_max, s.wob, s.tob
 
 
 @nb.njit(cache=True, inline="always")
-def hookload_n(ka, ca, x, u_top, v, v_top):  # type: ignore[no-untyped-def]
+def hookload_n(ka, ca, x, u_top, v, v_top):
     """Hook load of the lumped string K_a (X − U_top) + C_a (Ẋ − V_top) (= W_s − W in steady state). # [N]
 
     Floats inside the kernels, arrays from Python: the one implementation.
@@ -92,7 +92,7 @@ def hookload_n(ka, ca, x, u_top, v, v_top):  # type: ignore[no-untyped-def]
 
 
 @nb.njit(cache=True, inline="always")
-def string_torque_nm(kt, ct, theta_top, phi, om_top, omega):  # type: ignore[no-untyped-def]
+def string_torque_nm(kt, ct, theta_top, phi, om_top, omega):
     """Torque the string applies at the top drive, K_t (Θ_top − Φ) + C_t (Ω_top − Φ̇). # [N·m]"""
     return kt * (theta_top - phi) + ct * (om_top - omega)
 
@@ -112,6 +112,18 @@ def pack_params(model: LumpedModel) -> np.ndarray:
     row["body_k"] = b.body_contact_stiffness_n_per_m
     row["body_torque_per_n"] = b.body_torque_per_n_m
     return row
+
+
+class _Field:
+    """A field of :class:`LumpedState`'s record array, as a writable view (``state.x[i] = …`` writes ``rec``)."""
+
+    def __init__(self, name: str) -> None:
+        self.name = name
+
+    def __get__(self, obj: LumpedState | None, owner: type) -> np.ndarray:
+        if obj is None:
+            raise AttributeError(self.name)
+        return obj.rec[self.name]
 
 
 @dataclass
@@ -134,6 +146,17 @@ class LumpedState:
 
     rec: np.ndarray
     surf: np.ndarray
+    # writable views of the record fields (class attributes, not dataclass fields)
+    x: ClassVar[_Field] = _Field("x")
+    v: ClassVar[_Field] = _Field("v")
+    phi: ClassVar[_Field] = _Field("phi")
+    omega: ClassVar[_Field] = _Field("omega")
+    u_top: ClassVar[_Field] = _Field("u_top")
+    theta_top: ClassVar[_Field] = _Field("theta_top")
+    last_old: ClassVar[_Field] = _Field("last_old")
+    phi_max: ClassVar[_Field] = _Field("phi_max")
+    wob: ClassVar[_Field] = _Field("wob")
+    tob: ClassVar[_Field] = _Field("tob")
 
     @classmethod
     def zeros(cls, n: int, n_cells: int = N_CELLS_DEFAULT) -> LumpedState:
@@ -157,17 +180,6 @@ class LumpedState:
         return np.asarray(
             string_torque_nm(params["kt"], params["ct"], self.theta_top, self.phi, om_top, self.omega)
         )
-
-
-def _field(name: str) -> property:
-    def get(self: LumpedState) -> np.ndarray:
-        return self.rec[name]
-
-    return property(get, doc=f"``{name}`` of every string (a writable view of ``rec``).")
-
-
-for _name in STATE_FIELDS:
-    setattr(LumpedState, _name, _field(_name))
 
 
 def set_steady_state(

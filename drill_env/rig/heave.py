@@ -47,12 +47,12 @@ class HeaveParams:
 
 
 @nb.njit(cache=True, inline="always")
-def vessel_heave_m(amplitude_m, omega, phase0, t_s):  # type: ignore[no-untyped-def]
+def vessel_heave_m(amplitude_m, omega, phase0, t_s):
     """h(t) = A sin(ω t + φ₀), positive downward like depth. # [m]"""
     return amplitude_m * math.sin(omega * t_s + phase0) if amplitude_m > 0.0 else 0.0
 
 
 @nb.njit(cache=True, inline="always")
-def heave_estimate_m(amplitude_m, omega, phase0, gain, phase_error, t_s):  # type: ignore[no-untyped-def]
+def heave_estimate_m(amplitude_m, omega, phase0, gain, phase_error, t_s):
     """The compensation's estimate ĥ(t) = (1 − r) A sin(ω t + φ₀ + δ); ``gain`` = 1 − r. # [m]"""
     return gain * amplitude_m * math.sin(omega * t_s + phase0 + phase_error) if amplitude_m > 0.0 else 0.0

@@ -80,7 +80,7 @@ STATS_DTYPE = np.dtype(
 
 
 @nb.njit(cache=True, inline="always")
-def top_drive(r, om_cmd, om_set, om_top, om_meas, td_int, t_string, om_rate_limit, dt):  # type: ignore[no-untyped-def]
+def top_drive(r, om_cmd, om_set, om_top, om_meas, td_int, t_string, om_rate_limit, dt):
     """One substep of the top-drive speed loop acting on the speed ``om_meas`` it measures (Ω_top itself, or the
     sensed reading): returns (Ω_cmd, Ω_top, integrator, saturated)."""
     step_om = om_rate_limit * dt
@@ -113,7 +113,7 @@ def top_drive(r, om_cmd, om_set, om_top, om_meas, td_int, t_string, om_rate_limi
 
 
 @nb.njit(cache=True, inline="always")
-def autodriller(r, w_surf, wob_set, v_override, ad_int, dt):  # type: ignore[no-untyped-def]
+def autodriller(r, w_surf, wob_set, v_override, ad_int, dt):
     """One substep of the autodriller on surface WOB (or the scenario's block speed): returns (V_block, integrator)."""
     if v_override == v_override:  # not NaN: scenario override (pick-up, slips, slack-off)
         return v_override, (v_override if v_override > 0.0 else 0.0)
@@ -129,7 +129,7 @@ def autodriller(r, w_surf, wob_set, v_override, ad_int, dt):  # type: ignore[no-
 
 
 @nb.njit(cache=True, inline="always")
-def sample_true(o, p, s, om_top, v_top):  # type: ignore[no-untyped-def]
+def sample_true(o, p, s, om_top, v_top):
     """Write the true channels of string state ``s`` into ``o`` (N_TRUE,), in the sensors' channel order."""
     o[T_BLOCK] = s.u_top
     o[T_HOOKLOAD] = hookload_n(p.ka, p.ca, s.x, s.u_top, s.v, v_top)
@@ -142,7 +142,7 @@ def sample_true(o, p, s, om_top, v_top):  # type: ignore[no-untyped-def]
 
 
 @nb.njit(cache=True)
-def true_now(params, states, rig_state, ids, out):  # type: ignore[no-untyped-def]
+def true_now(params, states, rig_state, ids, out):
     """True channels of strings ``ids`` right now (after a reset), into ``out`` (len(ids), N_TRUE)."""
     for j in range(ids.shape[0]):
         i = ids[j]
@@ -181,7 +181,7 @@ def advance_rig(
     meas_out,
     time_s,
     heave_phase,
-):  # type: ignore[no-untyped-def]
+):
     """Advance string ``i`` by one control period in place (module docstring); arguments as :func:`control_step`."""
     nb.literally(fast)
     dt, substeps, n_samples, om_rate_limit = o.dt, o.substeps, o.n_samples, o.om_rate_limit
@@ -289,7 +289,7 @@ def advance_rig(
 @nb.njit(cache=True)
 def control_step(
     o, params, rig, rig_state, states, surf, eps, true_out, stats, sensors, meas_out, time_s, heave_phase
-):  # type: ignore[no-untyped-def]
+):
     """Advance B strings by one control period in place, one after the other (module docstring).
 
     Args:
@@ -307,7 +307,7 @@ def control_step(
 @nb.njit(cache=True)
 def control_step_fast(
     o, params, rig, rig_state, states, surf, eps, true_out, stats, sensors, meas_out, time_s, heave_phase
-):  # type: ignore[no-untyped-def]
+):
     """:func:`control_step` for a sensor suite whose every channel takes the fast path."""
     for i in range(states.shape[0]):
         advance_rig(i, o, params, rig, rig_state, states, surf, eps, true_out, stats, sensors, True, meas_out, time_s, heave_phase)  # fmt: skip
@@ -316,7 +316,7 @@ def control_step_fast(
 @nb.njit(cache=True, parallel=True)
 def control_step_parallel(
     o, params, rig, rig_state, states, surf, eps, true_out, stats, sensors, meas_out, time_s, heave_phase
-):  # type: ignore[no-untyped-def]
+):
     """:func:`control_step` with the strings spread over numba's threads (same results: strings are independent)."""
     for i in nb.prange(states.shape[0]):
         advance_rig(i, o, params, rig, rig_state, states, surf, eps, true_out, stats, sensors, False, meas_out, time_s, heave_phase)  # fmt: skip
@@ -325,13 +325,13 @@ def control_step_parallel(
 @nb.njit(cache=True, parallel=True)
 def control_step_fast_parallel(
     o, params, rig, rig_state, states, surf, eps, true_out, stats, sensors, meas_out, time_s, heave_phase
-):  # type: ignore[no-untyped-def]
+):
     """:func:`control_step_parallel` for a sensor suite whose every channel takes the fast path."""
     for i in nb.prange(states.shape[0]):
         advance_rig(i, o, params, rig, rig_state, states, surf, eps, true_out, stats, sensors, True, meas_out, time_s, heave_phase)  # fmt: skip
 
 
-def control_step_for(all_fast: bool, parallel: bool):  # type: ignore[no-untyped-def]
+def control_step_for(all_fast: bool, parallel: bool):
     """The control-step kernel for a sensor suite (``SensorBank.all_fast``) and a thread choice."""
     if all_fast:
         return control_step_fast_parallel if parallel else control_step_fast

@@ -103,7 +103,7 @@ class SensorArrays(NamedTuple):
 
 
 @njit(cache=True)
-def begin_step(k, n_s, ipar, lg_p_start, lg_log_cont, u, lg_gap, cz, cu, cz_end, cu_end, lmask):  # type: ignore[no-untyped-def]
+def begin_step(k, n_s, ipar, lg_p_start, lg_log_cont, u, lg_gap, cz, cu, cz_end, cu_end, lmask):
     """Cursors of every channel's draws for the next ``n_s`` samples (start ``cz``/``cu``; end ``cz_end``/``cu_end``
     to check them after the step) and the logger-gap mask (which consumes the first ``n_s`` uniforms of each
     env)."""
@@ -148,7 +148,7 @@ def begin_step(k, n_s, ipar, lg_p_start, lg_log_cont, u, lg_gap, cz, cu, cz_end,
 
 
 @njit(cache=True)
-def cursors_at_end(cz, cz_end, cu, cu_end):  # type: ignore[no-untyped-def]
+def cursors_at_end(cz, cz_end, cu, cu_end):
     """True when every channel consumed exactly its counted draws (the check after a step)."""
     for b in range(cz.shape[0]):
         for c in range(cz.shape[1]):
@@ -158,7 +158,7 @@ def cursors_at_end(cz, cz_end, cu, cu_end):  # type: ignore[no-untyped-def]
 
 
 @njit(cache=True, inline="always")
-def sense_sample(  # type: ignore[no-untyped-def]
+def sense_sample(
     fpar,
     ipar,
     z,
@@ -217,7 +217,7 @@ def sense_sample(  # type: ignore[no-untyped-def]
 
 
 @njit(cache=True, inline="always")
-def sense_sample_fast(  # type: ignore[no-untyped-def]
+def sense_sample_fast(
     fpar,
     ipar,
     z,
@@ -265,7 +265,7 @@ def sense_sample_fast(  # type: ignore[no-untyped-def]
 @njit(cache=True)
 def _sense_channel(
     z, u, buf, fpar, ipar, b, c, g, logger_gap, sc, offset, d0, d1, rg, gr, pl, iz, iu, true_value
-):  # type: ignore[no-untyped-def]
+):
     """One sample of one channel with the whole error model (delay, hysteresis, slow reading period, drift, gaps,
     dropouts, hold), as a function of the channel's state; returns (reading, NaN if missing, and the new state
     d0, d1, rg, gr, pl, iz, iu). Kept out of line (inlined, it slows the fast path of :func:`sense_sample` several times);
@@ -339,7 +339,7 @@ def _sense_channel(
 
 
 @njit(cache=True)
-def sense_samples(sa, true, out, sense):  # type: ignore[no-untyped-def]
+def sense_samples(sa, true, out, sense):
     """All samples of all envs of one step, sample by sample, with ``sense`` = :func:`sense_sample` or
     :func:`sense_sample_fast` (``SensorBank.sense_fn``)."""
     fpar, ipar, z, u, cz, cu, lmask, lg, k, scale, d0, d1, offset, reg, gap, buf, play = sa

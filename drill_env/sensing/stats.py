@@ -8,7 +8,7 @@ import numba as nb
 
 
 @nb.njit(cache=True, inline="always")
-def mean_or_hold(samples, ch, held):  # type: ignore[no-untyped-def]
+def mean_or_hold(samples, ch, held):
     """Mean of channel ``ch`` of ``samples`` (S, C) over its valid samples; ``held`` when every sample is missing
     (the value shown through a full outage)."""
     total, n = 0.0, 0
@@ -21,7 +21,7 @@ def mean_or_hold(samples, ch, held):  # type: ignore[no-untyped-def]
 
 
 @nb.njit(cache=True, inline="always")
-def std_about(samples, ch, mean):  # type: ignore[no-untyped-def]
+def std_about(samples, ch, mean):
     """Standard deviation of the valid samples of channel ``ch`` about ``mean`` (0 with none)."""
     sq, n = 0.0, 0
     for k in range(samples.shape[0]):
