@@ -13,6 +13,8 @@ needs this package installed (``pip install "drill_env[ray]"``); results come ba
 
 from __future__ import annotations
 
+import os
+import sys
 from collections.abc import Callable, Sequence
 from typing import Any, TypeVar
 
@@ -35,6 +37,18 @@ def setup_worker() -> None:
     import drill_env  # noqa: F401
 
 
+def _no_uv_worker_env() -> None:
+    """Workers run with this interpreter, not through ``uv run``: under ``uv run`` Ray ≥ 2.43 otherwise starts each
+    worker with ``uv run`` in a copy of the working directory, whose environment uv builds without the project's
+    extras, so the workers die on ``import ray`` (seen under ``uv run pytest``). ``RAY_ENABLE_UV_RUN_RUNTIME_ENV=1``
+    set by the user keeps Ray's behaviour."""
+    if os.environ.get("RAY_ENABLE_UV_RUN_RUNTIME_ENV") is None:
+        os.environ["RAY_ENABLE_UV_RUN_RUNTIME_ENV"] = "0"
+        mod = sys.modules.get("ray._private.ray_constants")
+        if mod is not None:  # ray already imported: its constant was read at import
+            mod.RAY_ENABLE_UV_RUN_RUNTIME_ENV = False  # type: ignore[attr-defined]
+
+
 def connect_ray(
     address: str | None = LOCAL, num_cpus: int | None = None, env_vars: dict[str, str] | None = None
 ) -> Any:
@@ -42,6 +56,7 @@ def connect_ray(
     ``""`` or None; ``num_cpus`` caps it), with ``env_vars`` set in every worker of this job and
     :func:`setup_worker` as the workers' setup hook. Returns the ``ray`` module; a clear error if Ray is not
     installed."""
+    _no_uv_worker_env()
     try:
         import ray
     except ImportError:  # pragma: no cover - depends on the installation

@@ -8,6 +8,13 @@ with the install command, never a collection error. CI (``.ci/run``) installs ev
 
 from __future__ import annotations
 
+import os
+
+# Ray workers started from this process run with this interpreter, not through `uv run` (under `uv run pytest`
+# Ray >= 2.43 would start them with `uv run` in a copy of the project, built without the extras: see
+# drill_env.parallel._no_uv_worker_env). Set before any test imports ray.
+os.environ.setdefault("RAY_ENABLE_UV_RUN_RUNTIME_ENV", "0")
+
 import re
 
 import pytest
