@@ -140,5 +140,7 @@ def test_bad_estimators_fail_clearly() -> None:
 
 
 def test_sb3_checker_passes_with_a_non_default_observer() -> None:
-    sb3_env_checker = pytest.importorskip("stable_baselines3.common.env_checker", reason="needs stable-baselines3")
+    sb3_env_checker = pytest.importorskip(
+        "stable_baselines3.common.env_checker", reason="needs stable-baselines3"
+    )
     sb3_env_checker.check_env(DrillingEnv(estimator="alpha_beta", scenario=SHORT), warn=True)
