@@ -73,7 +73,8 @@ class DrillingVectorEnv(VectorEnv):
         self._autoreset = np.zeros(self.num_envs, dtype=bool)
         self._elapsed = np.zeros(self.num_envs, dtype=np.int64)  # steps since each env's reset
         self._started = False
-        self._chart = StripChart()
+        # one strip chart per env, kept only when rendering (render() returns one frame per env)
+        self._charts = [StripChart() for _ in range(self.num_envs)] if render_mode is not None else []
         self.dt = self.config.control_period_s
 
     @property
@@ -104,8 +105,12 @@ class DrillingVectorEnv(VectorEnv):
         self._autoreset[:] = False
         self._elapsed[:] = 0
         self._started = True
-        self._chart.clear()
-        return res.obs, self._with_masks(res.info)
+        for chart in self._charts:
+            chart.clear()
+        info = self._with_masks(res.info)
+        info["scenario"] = np.array(self.sim.scenario_names, dtype=object)  # as the single env's reset info
+        info["_scenario"] = np.ones(self.num_envs, dtype=bool)
+        return res.obs, info
 
     def step(self, actions: Any) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, dict[str, Any]]:
         if not self._started:
@@ -135,13 +140,15 @@ class DrillingVectorEnv(VectorEnv):
             terminated[ids] = False
             truncated[ids] = False
             self._elapsed[ids] = 0
+            for i in ids if self._charts else ():
+                self._charts[i].clear()
             info = {k: v.copy() for k, v in info.items()}
             for k, v in info.items():
                 v[ids] = r0.info[k]
         self._autoreset = terminated | truncated
         out = self._with_masks(info)
-        if self.render_mode is not None:
-            self._chart.append({k: v[0] for k, v in info.items()})
+        for i, chart in enumerate(self._charts):
+            chart.append({k: v[i] for k, v in info.items()})
         return obs, reward, terminated, truncated, out
 
     def _with_masks(self, info: dict[str, np.ndarray]) -> dict[str, Any]:
@@ -152,12 +159,13 @@ class DrillingVectorEnv(VectorEnv):
         return out
 
     def render(self) -> Any:
-        """Strip charts of env 0 (H×W×3 uint8) in ``rgb_array`` mode."""
+        """Gymnasium's vector convention: a tuple of frames, one per env (the strip charts of
+        :class:`~drill_env.envs.drilling.DrillingEnv`, H×W×3 uint8), in ``rgb_array`` mode; None otherwise.
+        Drawing costs about 0.3 s per env: render a small vector env, or a single env."""
         if self.render_mode != "rgb_array":
             return None
-        return self._chart.rgb_array()
+        return tuple(chart.rgb_array() for chart in self._charts)
 
     def close_extras(self, **kwargs: Any) -> None:
-        chart = getattr(self, "_chart", None)  # absent when __init__ failed
-        if chart is not None:
+        for chart in getattr(self, "_charts", ()):  # absent when __init__ failed
             chart.close()

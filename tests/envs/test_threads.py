@@ -56,3 +56,15 @@ def test_make_vec_honours_max_episode_steps_like_sync_mode() -> None:
         assert [i for i, e in enumerate(ends) if e] == [4, 10]
     with pytest.raises(ValueError, match="max_episode_steps must be an integer"):
         DrillingVectorEnv(2, max_episode_steps=0)
+
+
+def test_vector_render_is_a_tuple_of_frames_and_reset_info_names_the_scenario() -> None:
+    venv = DrillingVectorEnv(2, render_mode="rgb_array", scenario="connections")
+    _, info = venv.reset(seed=0)
+    assert list(info["scenario"]) == ["connections", "connections"] and info["_scenario"].all()
+    for _ in range(3):
+        venv.step(np.zeros((2, 2), dtype=np.float32))
+    frames = venv.render()
+    assert isinstance(frames, tuple) and len(frames) == 2
+    assert all(f.ndim == 3 and f.shape[2] == 3 and f.dtype == np.uint8 for f in frames)
+    venv.close()
