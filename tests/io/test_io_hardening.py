@@ -276,7 +276,8 @@ def test_quality_json_is_strict_json(write, tmp_path: Path) -> None:
         raise AssertionError(f"non-standard JSON constant {name}")
 
     for k in ("quality_json", "summary_json"):
-        json.loads(Path(res.files[k]).read_text(), parse_constant=refuse)
+        data = json.loads(Path(res.files[k]).read_text(), parse_constant=refuse)  # NaN/Infinity would raise
+        assert isinstance(data, dict) and data
 
 
 def test_las_duplicate_mnemonics_are_named(write, tmp_path: Path) -> None:
