@@ -28,6 +28,9 @@ OPTIONAL_MODULES = {
     "lasio": "logs",
     "pint": "logs",
     "defusedxml": "logs",
+    "minari": "offline",
+    "h5py": "offline",
+    "jax": "offline",
 }
 _MISSING = re.compile(r"No module named '([A-Za-z0-9_]+)")
 

@@ -130,6 +130,7 @@ class DrillingEnv(gym.Env):
         self.sim.n_clipped += clipped
         res = self.sim.step(wob, rpm, copy=False)  # read at once below
         info = info_scalars(res.info_table[0], res.info_keys)
+        info["scenario"] = self.sim.scenario_names[0]  # as in reset info: one key set (Minari)
         terminated, truncated = bool(res.terminated[0]), bool(res.truncated[0])
         self._needs_reset = terminated or truncated
         if self.render_mode is not None:

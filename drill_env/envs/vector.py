@@ -147,8 +147,8 @@ class DrillingVectorEnv(VectorEnv):
                 v[ids] = r0.info[k]
         self._autoreset = terminated | truncated
         out = self._with_masks(info)
-        for i, chart in enumerate(self._charts):
-            chart.append({k: v[i] for k, v in info.items()})
+        for env_index, chart in enumerate(self._charts):
+            chart.append({k: v[env_index] for k, v in info.items()})
         return obs, reward, terminated, truncated, out
 
     def _with_masks(self, info: dict[str, np.ndarray]) -> dict[str, Any]:

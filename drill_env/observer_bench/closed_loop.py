@@ -195,7 +195,7 @@ def make_cells(
         raise ValueError("seeds: at least one seed is needed")
     if duration_s is not None and not (1.0 <= float(duration_s) <= 7 * 86400.0):
         raise ValueError(f"duration_s (--duration) must be in [1, 604800] s, got {duration_s!r}")
-    cells = []
+    cells: list[Cell] = []
     for s in scenarios:
         dur = float(SCENARIOS[s].duration_s if duration_s is None else duration_s)
         for c in controllers:
