@@ -74,7 +74,7 @@ def run_demo(
         if bar is not None:
             bar.update(1)
         if info_keys is None:
-            info_keys = list(info)
+            info_keys = [k for k, v in info.items() if not isinstance(v, str)]  # no name
         rows.append([*np.asarray(action, dtype=float).ravel().tolist(), *obs.tolist(), reward,
                      *(float(info[k]) for k in info_keys)])  # fmt: skip
         if terminated or truncated:
