@@ -194,3 +194,25 @@ def steady_state(
     w0 = (wc + wf) if cutting else 0.0
     t0 = (tc + tf) if cutting else 0.0
     return {"t_n0_s": t_n0, "d_n0_m": d_n0, "d0_m": d0, "wob_n": w0, "tob_nm": t0}
+
+
+def steady_state_of_row(
+    params_row: Any, top_speed_m_per_s: float, rotary_speed_rad_per_s: float, rock_energy_pa: float
+) -> dict[str, float]:
+    """:func:`steady_state` with the bit law's parameters read from a packed parameter record (the lumped
+    ``PARAM_DTYPE`` row or the distributed string's): fields n_blades, zeta, radius, wf, tf, exposure, body_k and
+    body_torque_per_n, named as in both records."""
+    p = params_row
+    return steady_state(
+        float(top_speed_m_per_s),
+        float(rotary_speed_rad_per_s),
+        float(rock_energy_pa),
+        n_blades=int(p["n_blades"]),
+        zeta=float(p["zeta"]),
+        radius_m=float(p["radius"]),
+        wf_n=float(p["wf"]),
+        tf_nm=float(p["tf"]),
+        exposure_m=float(p["exposure"]),
+        body_k_n_per_m=float(p["body_k"]),
+        body_torque_per_n_m=float(p["body_torque_per_n"]),
+    )

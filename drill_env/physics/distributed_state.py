@@ -19,7 +19,7 @@ from typing import NamedTuple
 
 import numpy as np
 
-from drill_env.physics.bitrock import init_surface_steady, steady_state
+from drill_env.physics.bitrock import init_surface_steady, steady_state_of_row
 from drill_env.physics.distributed_params import (
     DIST_PARAM_DTYPE,
     ELEMENT_FIELDS,
@@ -178,10 +178,7 @@ def set_steady_state(
     v0, w0 = float(top_speed_m_per_s), float(rotary_speed_rad_per_s)
     ss: dict[str, float] = {}
     if rock_energy_pa is not None:
-        ss = steady_state(v0, w0, float(rock_energy_pa), n_blades=int(p["n_blades"]), zeta=float(p["zeta"]),
-                          radius_m=float(p["radius"]), wf_n=float(p["wf"]), tf_nm=float(p["tf"]),
-                          exposure_m=float(p["exposure"]), body_k_n_per_m=float(p["body_k"]),
-                          body_torque_per_n_m=float(p["body_torque_per_n"]))  # fmt: skip
+        ss = steady_state_of_row(p, v0, w0, rock_energy_pa)
         wob, tob = ss["wob_n"], ss["tob_nm"]
     else:
         wob, tob = 0.0, 0.0

@@ -22,7 +22,7 @@ import numba as nb
 import numpy as np
 
 from drill_env.params import LumpedModel
-from drill_env.physics.bitrock import init_surface_steady, steady_state
+from drill_env.physics.bitrock import init_surface_steady, steady_state_of_row
 
 N_CELLS_DEFAULT = 256  # nodes of the rock-surface memory per blade sector
 
@@ -199,19 +199,7 @@ def set_steady_state(
     ``params_row`` is a :data:`PARAM_DTYPE` record (:func:`pack_params`, or one row of a batch).
     """
     p = {k: float(params_row[k]) for k in PARAM_DTYPE.names}  # type: ignore[union-attr]
-    ss = steady_state(
-        top_speed_m_per_s,
-        rotary_speed_rad_per_s,
-        rock_energy_pa,
-        n_blades=int(p["n_blades"]),
-        zeta=p["zeta"],
-        radius_m=p["radius"],
-        wf_n=p["wf"],
-        tf_nm=p["tf"],
-        exposure_m=p["exposure"],
-        body_k_n_per_m=p["body_k"],
-        body_torque_per_n_m=p["body_torque_per_n"],
-    )
+    ss = steady_state_of_row(params_row, top_speed_m_per_s, rotary_speed_rad_per_s, rock_energy_pa)
     w0, t0 = ss["wob_n"], ss["tob_nm"]
     r = state.rec[i]
     r["x"] = x0_m + axial_kick_m
