@@ -119,7 +119,9 @@ def write_text(path: str | os.PathLike[str], text: str, *, encoding: str = "utf-
     return Path(path)
 
 
-def write_json(path: str | os.PathLike[str], obj: Any, *, indent: int | None = 2, sort_keys: bool = False) -> Path:
+def write_json(
+    path: str | os.PathLike[str], obj: Any, *, indent: int | None = 2, sort_keys: bool = False
+) -> Path:
     """Strict JSON (``allow_nan=False``: NaN and inf are refused, as no JSON reader agrees on them), atomically."""
     text = json.dumps(obj, indent=indent, sort_keys=sort_keys, allow_nan=False, ensure_ascii=False)
     return write_text(path, text + "\n")

@@ -9,17 +9,9 @@ import time
 from collections.abc import Callable, Sequence
 from pathlib import Path
 
-COMMANDS: dict[str, Callable[[argparse.Namespace], int]] = {}
+from drill_env.cliargs import missing_extra_message, seed
 
-# top-level modules of the optional extras -> the extra (for a one-line "install this" message)
-_EXTRA_OF = {
-    "stable_baselines3": "train",
-    "torch": "train",
-    "tensorboard": "train",
-    "lasio": "logs",
-    "pint": "logs",
-    "defusedxml": "logs",
-}
+COMMANDS: dict[str, Callable[[argparse.Namespace], int]] = {}
 
 
 class OutputDirError(ValueError):
@@ -170,7 +162,7 @@ def build_parser() -> argparse.ArgumentParser:
         "with the dynamic elongation as integrated strain beside the paper's lumped formula",
     )
     r.add_argument("--out", required=True, help="output directory (created if absent)")
-    r.add_argument("--seed", type=int, default=0, help="sensor-noise seed (case2, deviated; default 0)")
+    r.add_argument("--seed", type=seed, default=0, help="sensor-noise seed (case2, deviated; default 0)")
     r.add_argument("--no-progress", action="store_true", help="no progress bar")
 
     d = sub.add_parser(
@@ -182,7 +174,7 @@ def build_parser() -> argparse.ArgumentParser:
     d.add_argument("--out", default="drill_env_demo", help="output directory (default: ./drill_env_demo)")
     d.add_argument(
         "--seed",
-        type=int,
+        type=seed,
         default=0,
         help="seed passed to env.reset (sensor noise); default 0",
     )
@@ -195,29 +187,54 @@ def build_parser() -> argparse.ArgumentParser:
     return p
 
 
+def _numba_cache_present() -> bool:
+    """Whether this installation has compiled numba kernels cached (False on the very first run)."""
+    import os
+
+    root = os.environ.get("NUMBA_CACHE_DIR") or str(Path(__file__).resolve().parent)
+    return any(True for _ in Path(root).rglob("*.nbi"))
+
+
+def _first_run_notice(command: str) -> None:
+    if command in ("data", "cache") or _numba_cache_present():
+        return
+    print(
+        f"drill-env {command}: compiling the numba kernels ({FIRST_COMPILE_S}, once: they are cached for later runs)",
+        file=sys.stderr,
+        flush=True,
+    )
+
+
+# the first run's compile time of `drill-env demo` (benchmarks/readme_timings.py measures it)
+FIRST_COMPILE_S = "about 30-60 s on 2 cores"
+
+
 def main(argv: Sequence[str] | None = None) -> int:
     args = build_parser().parse_args(argv)
     try:
+        _first_run_notice(args.command)
         if getattr(args, "func", None) is not None:
             return int(args.func(args))
         return COMMANDS[args.command](args)
+    except KeyboardInterrupt:
+        print(f"\ndrill-env {args.command}: interrupted", file=sys.stderr)
+        return 130
     except (ValueError, FileNotFoundError) as exc:
         print(f"drill-env {args.command}: error: {exc}", file=sys.stderr)
         return 2
     except ModuleNotFoundError as exc:
-        extra = _EXTRA_OF.get((exc.name or "").split(".")[0])
-        if extra is None:
+        msg = missing_extra_message(exc.name or "")
+        if msg is None:
             raise
-        print(
-            f"drill-env {args.command}: error: needs {exc.name}, part of the `{extra}` extra: "
-            f"pip install -e '.[{extra}]'"
-            + (
-                " (install the torch build for your machine first: README, Install)"
-                if extra == "train"
-                else ""
-            ),
-            file=sys.stderr,
-        )
+        print(f"drill-env {args.command}: error: {msg}", file=sys.stderr)
+        return 2
+    except OSError as exc:  # a full disk, a read-only folder, … (AtomicWriteError: one line naming the path)
+        from drill_env.atomicio import AtomicWriteError
+
+        if not isinstance(exc, AtomicWriteError) and exc.filename is None:
+            raise
+        what = str(exc) if isinstance(exc, AtomicWriteError) else f"{exc.filename}: {exc.strerror}"
+        print(f"drill-env {args.command}: error: {what}", file=sys.stderr)
         return 2
 
 

@@ -47,7 +47,11 @@ def scenarios() -> str:
 
     rows = []
     for name, sc in SCENARIOS.items():
-        form = "random per reset" if sc.formation is None or sc.randomize else f"{len(sc.formation.layers)} layers"
+        form = (
+            "random per reset"
+            if sc.formation is None or sc.randomize
+            else f"{len(sc.formation.layers)} layers"
+        )
         conn = f"every {sc.connection_interval_s:g} s" if sc.connection_interval_s > 0 else "none"
         preset = ", ".join(f"`{k}`" for k in ESTIMATION_PRESETS.get(name, {})) or "—"
         rows.append([f"`{name}`", form, conn, f"{sc.duration_s:g} s", preset])

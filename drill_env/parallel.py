@@ -8,17 +8,18 @@ mode returns the same numbers; only the wall time differs. Used by ``drill-env e
 
 Ray pays when a cell is long against Ray's overhead per task (a few ms, ``benchmarks/bench_ray.py``) and the
 first call on a fresh worker pays the numba load from the on-disk cache (``NUMBA_CACHE_DIR``; seconds). Every node
-needs this package installed (``pip install "drill_env[ray]"``); results come back to the caller's process.
+needs this package installed (``uv pip install -e ".[ray]"`` from a clone); results come back to the caller's process.
 """
 
 from __future__ import annotations
 
+import contextlib
 import os
 import sys
-from collections.abc import Callable, Sequence
+from collections.abc import Callable, Iterator, Sequence
 from typing import Any, TypeVar
 
-__all__ = ["LOCAL", "SETUP_HOOK", "connect_ray", "run_cells", "setup_worker"]
+__all__ = ["LOCAL", "SETUP_HOOK", "connect_ray", "process_pool", "run_cells", "setup_worker"]
 
 T = TypeVar("T")
 R = TypeVar("R")
@@ -35,6 +36,28 @@ def setup_worker() -> None:
     registers ``drill_env/RopControl-v0`` & co. with Gymnasium there, so plain ids resolve in any task or actor
     (RLlib env runners included: ``PPOConfig().environment("drill_env/RopControl-v0")`` needs nothing else)."""
     import drill_env  # noqa: F401
+
+
+@contextlib.contextmanager
+def process_pool(max_workers: int, **kwargs: Any) -> Iterator[Any]:
+    """A ``ProcessPoolExecutor`` that stops at once when the caller fails or is interrupted (Ctrl-C): pending cells
+    are cancelled and the worker processes terminated, instead of waiting for the running cells to finish (the
+    executor's own ``with`` block waits). ``kwargs`` go to the executor (``mp_context``, ``initializer``, …)."""
+    from concurrent.futures import ProcessPoolExecutor
+
+    pool = ProcessPoolExecutor(max_workers=max_workers, **kwargs)
+    try:
+        yield pool
+    except BaseException:
+        procs = list(getattr(pool, "_processes", {}).values())
+        pool.shutdown(wait=False, cancel_futures=True)
+        for proc in procs:
+            if proc.is_alive():
+                proc.terminate()
+        for proc in procs:
+            proc.join(timeout=5.0)
+        raise
+    pool.shutdown(wait=True)
 
 
 def _no_uv_worker_env() -> None:
@@ -60,9 +83,9 @@ def connect_ray(
     try:
         import ray
     except ImportError:  # pragma: no cover - depends on the installation
-        raise ImportError(
-            'Ray is not installed: pip install "drill_env[ray]" (or "ray[rllib,tune]")'
-        ) from None
+        from drill_env.cliargs import missing_extra_message
+
+        raise ModuleNotFoundError(missing_extra_message("ray"), name="ray") from None
     if not ray.is_initialized():
         runtime_env: dict[str, Any] = {"worker_process_setup_hook": SETUP_HOOK}
         if env_vars:
@@ -128,9 +151,9 @@ def run_cells(
             if on_result is not None:
                 on_result(i, results[i])
         return results
-    from concurrent.futures import ProcessPoolExecutor, as_completed
+    from concurrent.futures import as_completed
 
-    with ProcessPoolExecutor(max_workers=min(n, len(cells))) as pool:
+    with process_pool(min(n, len(cells))) as pool:
         futs = {pool.submit(fn, c): i for i, c in enumerate(cells)}
         for f in as_completed(futs):
             i = futs[f]

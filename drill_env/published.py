@@ -141,7 +141,9 @@ def load(name: str, results_dir: str | os.PathLike[str] | None = None) -> dict[s
         with open(p, encoding="utf-8") as f:
             data = json.load(f)
     except FileNotFoundError:
-        raise FileNotFoundError(f"no result file {p} (written by the script that measures {name!r})") from None
+        raise FileNotFoundError(
+            f"no result file {p} (written by the script that measures {name!r})"
+        ) from None
     if data.get("schema") != SCHEMA:
         raise ValueError(f"{p}: schema {data.get('schema')!r}, expected {SCHEMA}")
     return data
@@ -175,7 +177,9 @@ def provenance(data: Mapping[str, Any]) -> str:
     if m in ("cpu", "wall", "mixed"):
         mach = data.get("machine", {})
         what = {"cpu": "CPU time", "wall": "wall-clock time", "mixed": "CPU and wall-clock time"}[m]
-        where = f" · {what} · {mach.get('cpu', '?')}, {mach.get('cores', '?')} cores · {data.get('date', '?')}"
+        where = (
+            f" · {what} · {mach.get('cpu', '?')}, {mach.get('cores', '?')} cores · {data.get('date', '?')}"
+        )
     return f"<sub>`{data['command']}`{where}</sub>"
 
 
@@ -219,7 +223,9 @@ def render_text(text: str, results_dir: str | os.PathLike[str] | None = None) ->
                 raise ValueError(f"results marker {arg!r}: expected '<!-- results: NAME TABLE -->'")
             data = get(parts[0])
             if parts[1] not in data["tables"]:
-                raise KeyError(f"result {parts[0]!r} has no table {parts[1]!r} (has {sorted(data['tables'])})")
+                raise KeyError(
+                    f"result {parts[0]!r} has no table {parts[1]!r} (has {sorted(data['tables'])})"
+                )
             body = render_table(data["tables"][parts[1]]) + "\n\n" + provenance(data)
         else:
             if not GENERATORS:
@@ -245,7 +251,9 @@ def markdown_files(root: str | os.PathLike[str] | None = None) -> list[Path]:
     return [f for f in files if f.is_file()]
 
 
-def render_files(files: Iterable[Path], results_dir: str | os.PathLike[str] | None = None, *, check: bool = False) -> list[Path]:
+def render_files(
+    files: Iterable[Path], results_dir: str | os.PathLike[str] | None = None, *, check: bool = False
+) -> list[Path]:
     """Re-render ``files`` in place (or, with ``check``, only compare); returns the files that were stale."""
     stale = []
     for f in files:
@@ -263,9 +271,13 @@ def main(argv: Sequence[str] | None = None) -> int:
         prog="python -m drill_env.published",
         description="Fill the results / value / generated markers of README.md and docs/ from docs/results/*.json.",
     )
-    ap.add_argument("files", nargs="*", type=Path, help="Markdown files (default: README.md and docs/**/*.md)")
+    ap.add_argument(
+        "files", nargs="*", type=Path, help="Markdown files (default: README.md and docs/**/*.md)"
+    )
     ap.add_argument("--check", action="store_true", help="change nothing; list stale files and exit 1 if any")
-    ap.add_argument("--results-dir", type=Path, default=None, help="folder of the result files (docs/results)")
+    ap.add_argument(
+        "--results-dir", type=Path, default=None, help="folder of the result files (docs/results)"
+    )
     a = ap.parse_args(argv)
     files = a.files or markdown_files()
     stale = render_files(files, a.results_dir, check=a.check)

@@ -30,6 +30,8 @@ from typing import Any
 
 import numpy as np
 
+from drill_env.cliargs import positive_int, seed
+
 POLICY_FILE = "policy.pt"
 META_FILE = "bc.json"
 
@@ -311,10 +313,10 @@ def add_arguments(p: argparse.ArgumentParser) -> argparse.ArgumentParser:
     p.add_argument("--dataset", required=True, help="dataset folder (…/rop_seeker-v0) or Minari dataset id")
     p.add_argument("--out", required=True, help="output folder (policy.pt, bc.json, results.md)")
     p.add_argument("--hidden", type=int, nargs="+", default=[256, 256], help="hidden layer widths")
-    p.add_argument("--epochs", type=int, default=30)
+    p.add_argument("--epochs", type=positive_int, default=30)
     p.add_argument("--lr", type=float, default=1e-3)
-    p.add_argument("--batch-size", type=int, default=512)
-    p.add_argument("--seed", type=int, default=0)
+    p.add_argument("--batch-size", type=positive_int, default=512)
+    p.add_argument("--seed", type=seed, default=0)
     p.add_argument("--val-fraction", type=float, default=0.2, help="episodes held out for a validation loss")
     p.add_argument("--eval-seeds", type=int, default=16, help="held-out evaluation episodes (0: none)")
     p.add_argument("--eval-seed-base", type=int, default=100_000)

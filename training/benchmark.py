@@ -56,6 +56,8 @@ from typing import Any
 
 import numpy as np
 
+from drill_env.cliargs import positive_int
+
 SCENARIO_ENV_IDS = {
     "default": "drill_env/RopControl-v0",
     "random": "drill_env/RopControlRandom-v0",
@@ -318,12 +320,14 @@ def train_all(
             record(spec, train_one(*a))
         return results
     import multiprocessing as mp
-    from concurrent.futures import ProcessPoolExecutor, as_completed
+    from concurrent.futures import as_completed
+
+    from drill_env.parallel import process_pool
 
     old = os.environ.get("NUMBA_NUM_THREADS")
     os.environ["NUMBA_NUM_THREADS"] = "1"  # inherited by the spawned workers
     try:
-        with ProcessPoolExecutor(
+        with process_pool(
             jobs, mp_context=mp.get_context("spawn"), initializer=watch_parent, initargs=(os.getpid(),)
         ) as pool:
             futs = {pool.submit(_train_worker, a): spec for spec, a in zip(todo, args)}
@@ -960,7 +964,7 @@ def make_figures(
 def add_arguments(p: argparse.ArgumentParser) -> argparse.ArgumentParser:
     p.add_argument("--algos", nargs="+", default=["ppo", "sac"], choices=BENCH_ALGOS, help="algorithms")
     p.add_argument(
-        "--seeds", type=int, default=5, help="training seeds per (algorithm, scenario) (default 5)"
+        "--seeds", type=positive_int, default=5, help="training seeds per (algorithm, scenario) (default 5)"
     )
     p.add_argument(
         "--scenarios", nargs="+", default=None, metavar="SCENARIO",
@@ -980,13 +984,17 @@ def add_arguments(p: argparse.ArgumentParser) -> argparse.ArgumentParser:
     p.add_argument(
         "--phase", nargs="+", default=list(PHASES), choices=PHASES, help="phases to run (default all)"
     )
-    p.add_argument("--jobs", type=int, default=1, help="training runs at once (default 1)")
-    p.add_argument("--eval-seeds", type=int, default=16, help="held-out seeds per evaluation scenario")
+    p.add_argument("--jobs", type=positive_int, default=1, help="training runs at once (default 1)")
     p.add_argument(
-        "--eval-points", type=int, default=6, help="validation evaluations per run (learning curves)"
+        "--eval-seeds", type=positive_int, default=16, help="held-out seeds per evaluation scenario"
     )
-    p.add_argument("--val-episodes", type=int, default=8, help="validation episodes per evaluation")
-    p.add_argument("--frame-stack", type=int, default=1, help="stack the last K observations (1: none)")
+    p.add_argument(
+        "--eval-points", type=positive_int, default=6, help="validation evaluations per run (learning curves)"
+    )
+    p.add_argument("--val-episodes", type=positive_int, default=8, help="validation episodes per evaluation")
+    p.add_argument(
+        "--frame-stack", type=positive_int, default=1, help="stack the last K observations (1: none)"
+    )
     p.add_argument(
         "--hp", nargs="*", default=None, metavar="ALGO:KEY=VALUE",
         help="hyperparameter overrides of one algorithm, e.g. sac:gradient_steps=1 (YAML values)",
@@ -996,7 +1004,9 @@ def add_arguments(p: argparse.ArgumentParser) -> argparse.ArgumentParser:
     )
     p.add_argument("--checkpoint", choices=("final", "best"), default="final",
                    help="evaluate the final model or EvalCallback's best on the validation seeds")  # fmt: skip
-    p.add_argument("--bootstrap-reps", type=int, default=5000, help="bootstrap replications (rliable)")
+    p.add_argument(
+        "--bootstrap-reps", type=positive_int, default=5000, help="bootstrap replications (rliable)"
+    )
     p.add_argument("--results-md", default=None, help="also write the report to this file")
     p.add_argument("--no-figures", action="store_true", help="no figures")
     p.add_argument("--figure-dir", default=None, help="write the figures here (default: the --out folder)")

@@ -23,6 +23,7 @@ import numpy as np
 
 from agents.sb3_agent import SB3Agent, stats_path_for
 from agents.sb3_agent import algo_class as sb3_algo_class
+from drill_env.cliargs import missing_extra_message
 
 
 def variant_class(algo: str) -> Any:
@@ -30,7 +31,7 @@ def variant_class(algo: str) -> Any:
         try:
             from sb3_contrib import RecurrentPPO
         except ImportError as exc:  # pragma: no cover - sb3-contrib is in the train extra
-            raise ValueError("recurrent_ppo needs sb3-contrib (pip install 'drill_env[train]')") from exc
+            raise ValueError(f"recurrent_ppo {missing_extra_message('sb3_contrib')}") from exc
         return RecurrentPPO
     return sb3_algo_class(algo)
 

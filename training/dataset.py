@@ -32,6 +32,8 @@ from typing import Any
 
 import numpy as np
 
+from drill_env.cliargs import positive_int, seed
+
 NAMESPACE = "drill_env"
 DEFAULT_AGENTS = ("rop_seeker", "extremum_seeking", "random")
 
@@ -177,10 +179,10 @@ def add_arguments(p: argparse.ArgumentParser) -> argparse.ArgumentParser:
         help="baseline names, SB3 model paths or label=path (default: rop_seeker extremum_seeking random); "
         "model files are pickles: load only files you trust",
     )  # fmt: skip
-    p.add_argument("--episodes", type=int, default=10, help="episodes per agent (default 10)")
+    p.add_argument("--episodes", type=positive_int, default=10, help="episodes per agent (default 10)")
     p.add_argument("--out", required=True, help="datasets root (MINARI_DATASETS_PATH for loading them)")
     p.add_argument("--env", default="drill_env/RopControl-v0", help="registered env id")
-    p.add_argument("--seed-base", type=int, default=0, help="reset seed of the first episode (default 0)")
+    p.add_argument("--seed-base", type=seed, default=0, help="reset seed of the first episode (default 0)")
     p.add_argument(
         "--env-kwargs", nargs="*", default=None, metavar="KEY=VALUE",
         help="env options (YAML values), stored in the dataset's env spec, e.g. scenario=random "

@@ -44,6 +44,8 @@ from typing import Any
 
 import numpy as np
 
+from drill_env.cliargs import positive_int, seed
+
 METRICS = (
     "rop_true_m_per_h",
     "rop_est_m_per_h",
@@ -268,7 +270,7 @@ def evaluate(
     (:func:`drill_env.parallel.run_cells`); the tables equal the serial run's (only ``seconds`` differs). Model
     paths must exist on the worker nodes too.
     """
-    from training.vec_env import env_config
+    from drill_env.envs.spaces import env_config
 
     kw = dict(env_kwargs or {})
     observation = str(kw.pop("observation", "estimated"))
@@ -489,8 +491,8 @@ def add_arguments(p: argparse.ArgumentParser) -> argparse.ArgumentParser:
         "baselines). Model files are pickles: load only files you trust",
     )  # fmt: skip
     p.add_argument("--env", default="drill_env/RopControl-v0", help="registered env id")
-    p.add_argument("--seeds", type=int, default=16, help="number of held-out seeds (default 16)")
-    p.add_argument("--seed-base", type=int, default=DEFAULT_SEED_BASE, help="first held-out seed")
+    p.add_argument("--seeds", type=positive_int, default=16, help="number of held-out seeds (default 16)")
+    p.add_argument("--seed-base", type=seed, default=DEFAULT_SEED_BASE, help="first held-out seed")
     p.add_argument("--out", default="runs/eval", help="output folder (default runs/eval)")
     p.add_argument("--no-regret", action="store_true", help="skip the observation='true' runs")
     p.add_argument(

@@ -45,6 +45,7 @@ from typing import Any
 import numpy as np
 import yaml
 
+from drill_env.cliargs import positive_int, seed
 from training.rllib_config import (  # re-exported: the public names of this module
     ALGOS,
     DEFAULT_HP,
@@ -362,7 +363,7 @@ def add_arguments(p: argparse.ArgumentParser) -> argparse.ArgumentParser:
     )
     p.add_argument(
         "--num-envs-per-env-runner",
-        type=int,
+        type=positive_int,
         default=16,
         help="drilling strings in each runner's native vector env",
     )
@@ -370,7 +371,9 @@ def add_arguments(p: argparse.ArgumentParser) -> argparse.ArgumentParser:
     p.add_argument("--out", default=None, help="run folder (default runs/rllib_<algo>_<env>_s<seed>)")
     p.add_argument("--address", default=None, help="Ray cluster to join (auto, host:6379, ray://host:10001)")
     p.add_argument("--resume", action="store_true", help="continue from the newest checkpoint in --out")
-    p.add_argument("--seed", type=int, default=0, help="RLlib seed; runner w's env j gets (seed + w) * M + j")
+    p.add_argument(
+        "--seed", type=seed, default=0, help="RLlib seed; runner w's env j gets (seed + w) * M + j"
+    )
     p.add_argument(
         "--hp", nargs="*", default=None, metavar="KEY=VALUE", help="RLlib training / model settings (YAML)"
     )
@@ -379,9 +382,11 @@ def add_arguments(p: argparse.ArgumentParser) -> argparse.ArgumentParser:
     )
     p.add_argument("--no-obs-filter", action="store_true", help="no MeanStdFilter on the observations")
     p.add_argument("--checkpoint-freq", type=int, default=100_000, help="env steps between checkpoints")
-    p.add_argument("--keep-checkpoints", type=int, default=3, help="newest checkpoints kept (default 3)")
+    p.add_argument(
+        "--keep-checkpoints", type=positive_int, default=3, help="newest checkpoints kept (default 3)"
+    )
     p.add_argument("--eval-freq", type=int, default=100_000, help="env steps between evaluations (0: none)")
-    p.add_argument("--eval-episodes", type=int, default=8, help="held-out evaluation episodes")
+    p.add_argument("--eval-episodes", type=positive_int, default=8, help="held-out evaluation episodes")
     p.add_argument("--eval-seed", type=int, default=10_000, help="first held-out evaluation seed")
     return p
 

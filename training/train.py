@@ -37,6 +37,7 @@ from typing import Any
 
 import yaml
 
+from drill_env.cliargs import positive_int, seed
 from training import zoo
 
 ALGOS = tuple(a for a in ("ppo", "sac", "td3", "a2c") if (zoo.HYPERPARAMS_DIR / f"{a}.yml").is_file())
@@ -343,7 +344,7 @@ def add_arguments(p: argparse.ArgumentParser) -> argparse.ArgumentParser:
         "--algo", required=True, choices=ALGOS, help="algorithm (those with a file in training/hyperparams/)"
     )
     p.add_argument("--env", default="drill_env/RopControl-v0", help="registered env id")
-    p.add_argument("--seed", type=int, default=0, help="SB3 / torch seed; training env i gets seed + i")
+    p.add_argument("--seed", type=seed, default=0, help="SB3 / torch seed; training env i gets seed + i")
     p.add_argument(
         "--timesteps",
         "-n",
@@ -361,7 +362,10 @@ def add_arguments(p: argparse.ArgumentParser) -> argparse.ArgumentParser:
         "--hp", nargs="*", default=None, metavar="KEY=VALUE", help="hyperparameter overrides (YAML)"
     )
     p.add_argument(
-        "--n-envs", type=int, default=None, help="parallel training envs (default: the YAML's n_envs)"
+        "--n-envs",
+        type=positive_int,
+        default=None,
+        help="parallel training envs (default: the YAML's n_envs)",
     )
     p.add_argument(
         "--env-kwargs",
@@ -371,13 +375,20 @@ def add_arguments(p: argparse.ArgumentParser) -> argparse.ArgumentParser:
         help="env options (YAML values), e.g. observation=measured; unknown options are refused",
     )
     p.add_argument("--checkpoint-freq", type=int, default=100_000, help="timesteps between checkpoints")
-    p.add_argument("--keep-checkpoints", type=int, default=3, help="newest checkpoints kept (default 3)")
+    p.add_argument(
+        "--keep-checkpoints", type=positive_int, default=3, help="newest checkpoints kept (default 3)"
+    )
     p.add_argument("--eval-freq", type=int, default=100_000, help="timesteps between evaluations")
-    p.add_argument("--eval-episodes", type=int, default=8, help="held-out evaluation episodes (one env each)")
+    p.add_argument(
+        "--eval-episodes", type=positive_int, default=8, help="held-out evaluation episodes (one env each)"
+    )
     p.add_argument("--eval-seed", type=int, default=10_000, help="first held-out evaluation seed")
     p.add_argument("--device", default="cpu", help="torch device: cpu (default), cuda, cuda:1, mps …")
     p.add_argument(
-        "--threads", type=int, default=1, help="torch threads (1: more contend on 2 cores, 40x slower)"
+        "--threads",
+        type=positive_int,
+        default=1,
+        help="torch threads (1: more contend on 2 cores, 40x slower)",
     )
     p.add_argument("--no-progress", action="store_true", help="no progress bar")
     p.add_argument("--verbose", type=int, default=0, help="SB3 verbosity: 0 (default), 1 or 2")

@@ -49,6 +49,8 @@ from typing import Any
 import numpy as np
 import yaml
 
+from drill_env.cliargs import positive_int
+
 SAMPLERS = ("uniform", "loguniform", "choice", "randint", "quniform")
 SPACE_KEYS = (
     "algo", "env", "timesteps", "n_envs", "eval_freq", "eval_episodes", "eval_seed", "metric", "mode",
@@ -389,7 +391,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     p = argparse.ArgumentParser(prog="python -m training.tune", description=__doc__.split("\n")[0])
     p.add_argument("--algo", default=None, help="SB3 algorithm (default: the space file's algo)")
     p.add_argument("--space", default="training/search/ppo.yml", help="search-space YAML")
-    p.add_argument("--num-samples", type=int, default=8, help="trials (default 8)")
+    p.add_argument("--num-samples", type=positive_int, default=8, help="trials (default 8)")
     p.add_argument("--out", default="runs/tune", help="output folder (default runs/tune)")
     p.add_argument(
         "--address", default=None, help="Ray cluster to join (auto, host:6379); default a local Ray"
@@ -397,7 +399,9 @@ def main(argv: Sequence[str] | None = None) -> int:
     p.add_argument(
         "--cpus-per-trial", type=float, default=1.0, help="CPUs Tune reserves per trial (default 1)"
     )
-    p.add_argument("--max-concurrent", type=int, default=None, help="trials at once (default: as CPUs allow)")
+    p.add_argument(
+        "--max-concurrent", type=positive_int, default=None, help="trials at once (default: as CPUs allow)"
+    )
     p.add_argument("--no-figures", action="store_true", help="tables only")
     args = p.parse_args(argv)
     try:

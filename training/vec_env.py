@@ -15,7 +15,6 @@ from __future__ import annotations
 from collections.abc import Sequence
 from typing import Any
 
-import gymnasium as gym
 import numpy as np
 from gymnasium.utils import seeding
 from stable_baselines3.common.vec_env import VecEnv
@@ -23,32 +22,18 @@ from stable_baselines3.common.vec_env import VecEnv
 import drill_env  # noqa: F401  (registers the env ids)
 from drill_env.envs.batch import BatchDrillingSim
 from drill_env.envs.config import DrillingEnvConfig
-from drill_env.envs.spaces import (
+from drill_env.envs.spaces import (  # noqa: F401  (re-exported)
+    DRILLING_ENTRY_POINT,
     action_space,
     check_actions,
+    env_config,
     info_keys_of,
+    is_drilling_env,
     make_config,
     observation_space,
     rescale,
     scenario_from_options,
 )
-
-DRILLING_ENTRY_POINT = "drill_env.envs.drilling:DrillingEnv"
-
-
-def is_drilling_env(env_id: str) -> bool:
-    try:
-        return gym.spec(env_id).entry_point == DRILLING_ENTRY_POINT
-    except gym.error.Error:
-        return False
-
-
-def env_config(env_id: str, env_kwargs: dict[str, Any] | None = None) -> DrillingEnvConfig:
-    """The :class:`DrillingEnvConfig` that ``gym.make(env_id, **env_kwargs)`` would build."""
-    kwargs = {**(gym.spec(env_id).kwargs or {}), **(env_kwargs or {})}
-    kwargs.pop("render_mode", None)
-    kwargs.pop("max_episode_steps", None)
-    return make_config(kwargs.pop("config", None), kwargs)
 
 
 class DrillingSB3VecEnv(VecEnv):

@@ -34,6 +34,8 @@ from typing import Any
 
 import yaml
 
+from drill_env.cliargs import missing_extra_message
+
 HYPERPARAMS_DIR = Path(__file__).resolve().parent / "hyperparams"
 ZOO_KEYS = ("n_envs", "n_timesteps", "policy", "normalize", "noise_type", "noise_std")
 UNSUPPORTED_ZOO_KEYS = ("env_wrapper", "frame_stack", "callback", "vec_env_wrapper", "normalize_kwargs")
@@ -292,7 +294,7 @@ def main(argv: Sequence[str] | None = None) -> None:
     try:
         from rl_zoo3.train import train
     except ImportError:
-        raise SystemExit("python -m training.zoo needs rl_zoo3 (pip install 'drill_env[zoo]')") from None
+        raise SystemExit(f"python -m training.zoo {missing_extra_message('rl_zoo3')}") from None
     args = list(sys.argv[1:] if argv is None else argv)
     if "--gym-packages" not in args:
         args += ["--gym-packages", "drill_env"]

@@ -6,6 +6,8 @@ import argparse
 import json
 import time
 
+from drill_env.cliargs import positive_int, seed
+
 
 def _run_map(args: argparse.Namespace) -> int:
     from drill_env.cli import make_output_dir
@@ -29,10 +31,10 @@ def add_cli(sub: argparse._SubParsersAction) -> None:
     )
     p.add_argument("--out", required=True, help="output directory (created if absent)")
     p.add_argument("--scenario", default="default", help="scenario name (default: default)")
-    p.add_argument("--n-wob", type=int, default=11, help="grid points in WOB (default 11)")
-    p.add_argument("--n-rpm", type=int, default=9, help="grid points in RPM (default 9)")
+    p.add_argument("--n-wob", type=positive_int, default=11, help="grid points in WOB (default 11)")
+    p.add_argument("--n-rpm", type=positive_int, default=9, help="grid points in RPM (default 9)")
     p.add_argument(
-        "--seeds", type=int, nargs="+", default=[0, 1], help="seeds averaged per point (default 0 1)"
+        "--seeds", type=seed, nargs="+", default=[0, 1], help="seeds averaged per point (default 0 1)"
     )
     p.add_argument("--no-progress", action="store_true", help="no progress bar")
     p.add_argument(

@@ -4,7 +4,10 @@ from __future__ import annotations
 
 import argparse
 import json
+import os
 from pathlib import Path
+
+from drill_env.cliargs import seed
 
 _FROM_LOG_DESCRIPTION = """\
 Build a scenario from a real log: the formation profile eps(depth) from the log's on-bottom WOB, RPM and ROP
@@ -32,6 +35,10 @@ def _from_log(args: argparse.Namespace) -> int:
         raise ValueError(f"--out {args.out}: is a folder; give a file name ending in .toml")
     if not out.parent.exists():
         raise ValueError(f"--out {args.out}: the folder {out.parent} does not exist")
+    if not out.parent.is_dir():
+        raise ValueError(f"--out {args.out}: {out.parent} is a file, not a folder")
+    if not os.access(out.parent, os.W_OK):
+        raise ValueError(f"--out {args.out}: the folder {out.parent} is not writable (permission denied)")
     sc, cal = scenario_from_log(
         args.log, args.mapping, name=args.name, layer_m=args.layer_m, holdout=args.holdout,
         holdout_block_m=args.holdout_block_m, log_bit_diameter_in=args.log_bit_diameter_in, passes=args.passes,
@@ -155,6 +162,6 @@ def add_cli(sub: argparse._SubParsersAction) -> None:
     r.add_argument("--out", required=True, help="output directory (created if absent)")
     r.add_argument("--control-period", type=float, default=10.0, help="env step [s] (default 10)")
     r.add_argument("--max-depth", type=float, default=None, help="stop after this many metres (default: all)")
-    r.add_argument("--seed", type=int, default=0, help="sensor-noise seed (default 0)")
+    r.add_argument("--seed", type=seed, default=0, help="sensor-noise seed (default 0)")
     r.add_argument("--no-figure", action="store_true", help="do not draw schedule_replay.png")
     r.set_defaults(func=_replay)

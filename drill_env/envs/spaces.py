@@ -13,6 +13,7 @@ from __future__ import annotations
 
 from typing import Any
 
+import gymnasium as gym
 import numpy as np
 from gymnasium import spaces
 
@@ -126,3 +127,22 @@ def scenario_from_options(options: dict[str, Any] | None, default: Any) -> Any:
     if options is None or "scenario" not in options:
         return default
     return get_scenario(options["scenario"])
+
+
+# the registered env ids' entry point; env_config: the config gym.make(env_id, **kwargs) builds (no SB3 needed)
+DRILLING_ENTRY_POINT = "drill_env.envs.drilling:DrillingEnv"
+
+
+def is_drilling_env(env_id: str) -> bool:
+    try:
+        return gym.spec(env_id).entry_point == DRILLING_ENTRY_POINT
+    except gym.error.Error:
+        return False
+
+
+def env_config(env_id: str, env_kwargs: dict[str, Any] | None = None) -> DrillingEnvConfig:
+    """The :class:`DrillingEnvConfig` that ``gym.make(env_id, **env_kwargs)`` would build."""
+    kwargs = {**(gym.spec(env_id).kwargs or {}), **(env_kwargs or {})}
+    kwargs.pop("render_mode", None)
+    kwargs.pop("max_episode_steps", None)
+    return make_config(kwargs.pop("config", None), kwargs)

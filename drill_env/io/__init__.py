@@ -22,7 +22,7 @@ turned into a number.
   :mod:`~drill_env.io.mapping_parse` (mappings), :mod:`~drill_env.io.scenario_from_log` (ε(depth) from a log).
 * CSV output with unit-carrying names: :meth:`DrillingLog.to_columns` (``hookload_N``, ``rpm_rad_per_s``, ...).
 
-pint, lasio and defusedxml are optional: ``pip install drill_env[logs]``.
+pint, lasio and defusedxml are optional: ``uv pip install -e ".[logs]"`` from a clone.
 """
 
 from drill_env.io.csv_reader import load_csv

@@ -1,4 +1,4 @@
-"""Reader for LAS 2.0 time logs through lasio (imported lazily: ``pip install drill_env[logs]``).
+"""Reader for LAS 2.0 time logs through lasio (imported lazily: the ``logs`` extra).
 
 The file is read with ``null_policy="none"`` so that the ``~Well NULL`` value (and a mapping's ``[nulls]``) is
 found and counted here rather than silently replaced. The time curve is the mapping's ``[time] column``, else the
@@ -29,8 +29,10 @@ def _lasio() -> Any:
     try:
         import lasio
     except ImportError as exc:  # pragma: no cover - exercised only without lasio
-        raise ImportError(
-            "reading LAS files needs lasio: pip install drill_env[logs]  (or: pip install lasio)"
+        from drill_env.cliargs import missing_extra_message
+
+        raise ModuleNotFoundError(
+            f"reading LAS files {missing_extra_message('lasio')}", name="lasio"
         ) from exc
     return lasio
 

@@ -83,9 +83,9 @@ def unit_registry() -> Any:
     try:
         import pint
     except ImportError as exc:  # pragma: no cover - exercised only without pint
-        raise ImportError(
-            "drill_env.io needs pint for unit conversion: pip install drill_env[logs]  (or: pip install pint)"
-        ) from exc
+        from drill_env.cliargs import missing_extra_message
+
+        raise ModuleNotFoundError(f"drill_env.io {missing_extra_message('pint')}", name="pint") from exc
     return pint.UnitRegistry()
 
 

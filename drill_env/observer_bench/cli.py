@@ -5,6 +5,8 @@ from __future__ import annotations
 
 import argparse
 
+from drill_env.cliargs import positive_int
+
 __all__ = ["add_cli"]
 
 
@@ -51,8 +53,10 @@ def add_cli(subparsers: argparse._SubParsersAction) -> None:
     )
     p.add_argument("--out", required=True, help="output directory (created if absent)")
     p.add_argument("--quick", action="store_true", help="short scenarios and one seed (< 1 min on 2 cores)")
-    p.add_argument("--workers", type=int, default=None, help="processes (default: CPU count; 1 = in-process)")
-    p.add_argument("--seeds", type=int, default=None, help="number of seeds (default 3, --quick 1)")
+    p.add_argument(
+        "--workers", type=positive_int, default=None, help="processes (default: CPU count; 1 = in-process)"
+    )
+    p.add_argument("--seeds", type=positive_int, default=None, help="number of seeds (default 3, --quick 1)")
     p.add_argument("--scenarios", default=None, help="comma-separated subset of the scenarios")
     p.add_argument("--observers", default=None, help="comma-separated subset of the observers")
     p.add_argument("--no-figures", action="store_true", help="tables only")

@@ -6,6 +6,8 @@ from __future__ import annotations
 import argparse
 import os
 
+from drill_env.cliargs import positive_int, seed
+
 __all__ = ["add_cli"]
 
 
@@ -62,10 +64,13 @@ def add_cli(subparsers: argparse._SubParsersAction) -> None:
         help="2 scenarios, 4 observers, 3 seeds, 240 s episodes (< 2 min on 2 cores)",
     )  # fmt: skip
     p.add_argument(
-        "--workers", type=int, default=None, help="local processes (default: CPU count; 1 = in-process)"
+        "--workers",
+        type=positive_int,
+        default=None,
+        help="local processes (default: CPU count; 1 = in-process)",
     )
-    p.add_argument("--seeds", type=int, default=None, help="number of seeds (default 12, --quick 3)")
-    p.add_argument("--seed-base", type=int, default=DEFAULT_SEED_BASE, help="first seed")
+    p.add_argument("--seeds", type=positive_int, default=None, help="number of seeds (default 12, --quick 3)")
+    p.add_argument("--seed-base", type=seed, default=DEFAULT_SEED_BASE, help="first seed")
     p.add_argument(
         "--duration", type=float, default=None, metavar="S",
         help="episode length [s] (default 0: each scenario's own duration, 1800 s; --quick 240)",

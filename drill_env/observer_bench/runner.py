@@ -15,7 +15,7 @@ import os
 import statistics
 import time
 from collections.abc import Iterable, Sequence
-from concurrent.futures import ProcessPoolExecutor, as_completed
+from concurrent.futures import as_completed
 from dataclasses import dataclass
 from typing import Any
 
@@ -25,6 +25,7 @@ from drill_env.estimation.observers import OBSERVERS, make_observer
 from drill_env.estimation.observers.smoother import RTSSmoother
 from drill_env.observer_bench import metrics
 from drill_env.observer_bench.scenarios import ScenarioData, scenario_names, simulate_scenario
+from drill_env.parallel import process_pool
 from drill_env.units import M_PER_H
 
 __all__ = ["METRICS", "TraceSpec", "run_matrix", "run_observer"]
@@ -225,7 +226,7 @@ def run_matrix(
                 if bar is not None:
                     bar.update(len(res))
         else:
-            with ProcessPoolExecutor(max_workers=n_workers) as pool:
+            with process_pool(n_workers) as pool:
                 futs = [pool.submit(_task, *t) for t in tasks]
                 for f in as_completed(futs):
                     res = f.result()
