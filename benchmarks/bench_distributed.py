@@ -2,7 +2,7 @@
 
 Run: ``python benchmarks/bench_distributed.py [--quick] [--tables] [--drillsim PATH]``.
 
-Speed: the compiled batch kernel (:func:`drill_env.physics.distributed.step_batch_distributed`) on the PHYSICS.md
+Speed: the compiled batch kernel (:func:`drill_env.physics.distributed.step_batch_distributed`) on the docs/physics.md
 §D.5 string (4,800 m pipe + 200 m collars, 167 elements of ≤ 30 m) at dt = 2 ms, (a) vertical and drag-free,
 (b) in a 4,000 m J-well (60° tangent) with wellbore friction, drilling at 20 m/h and 115 rpm; one string and a batch
 of 64, medians of repeats on one core, next to the lumped kernel (:func:`drill_env.physics.step_batch`, paper

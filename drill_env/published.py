@@ -286,5 +286,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     return 1 if (a.check and stale) else 0
 
 
-if __name__ == "__main__":
-    raise SystemExit(main())
+if __name__ == "__main__":  # run the imported module's main, where drill_env.docgen registers its generators
+    from drill_env.published import main as _main
+
+    raise SystemExit(_main())

@@ -61,7 +61,7 @@ def test_readme_python_block_runs(index, tmp_path, monkeypatch):
 
 def test_readme_points_only_at_what_a_user_has():
     text = README.read_text(encoding="utf-8")
-    assert "project briefs" not in text and "PHYSICS.md" not in text
+    assert "project briefs" not in text and "docs/physics.md" not in text
     for line in text.splitlines():  # commands run as written: the shared folder is only described as optional
         if line.startswith(("drill-env ", "uv run ", "python ")):
             assert "../shared" not in line, line

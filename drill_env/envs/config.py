@@ -193,7 +193,7 @@ ESTIMATION_PRESETS: dict[str, dict[str, object]] = {
 
 
 def deviated_well_string() -> DrillString:
-    """The ``deviated`` scenario's string: PHYSICS.md §D.5's 5" pipe over 200 m of 6.5" collars, 4,000 m MD in the
+    """The ``deviated`` scenario's string: docs/physics.md §D.5's 5" pipe over 200 m of 6.5" collars, 4,000 m MD in the
     J-well of :func:`~drill_env.physics.distributed_params.j_well_trajectory` (vertical to the kick-off at 800 m,
     3°/30 m build to a 60° tangent held from 1,400 m to TD; TVD at the bit ≈ 2,450 m), bit at TD."""
     return physics_d5_string(3800.0, 200.0, trajectory=j_well_trajectory(4000.0))
@@ -271,7 +271,7 @@ class DrillingEnvConfig:
             causal name of ``drill_env.estimation.observers.OBSERVERS``, an observer object (copied per env) or a
             zero-argument factory (:mod:`drill_env.envs.estimator`).
         string_model: ``"lumped"`` (default: the paper's single segment ``model`` in a vertical hole) or
-            ``"distributed"``: the axial–torsional chain of PHYSICS.md §D built from ``string`` (waves, along-string
+            ``"distributed"``: the axial–torsional chain of docs/physics.md §D built from ``string`` (waves, along-string
             Coulomb friction with stick, mud damping, the hydraulic force of eq. 6), with the same bit–rock law; the
             estimator keeps the paper's lumped depth model (eq. 22 with K_a of ``lumped_from_geometry(string)``),
             so it now carries a real model error against the string's integrated strain.

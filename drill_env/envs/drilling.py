@@ -35,7 +35,7 @@ class DrillingEnv(gym.Env):
 
         ## Description
         An 8.5" PDC bit on the Richard–Germay–Detournay lumped string (paper Table 2, M = 3.4e4 kg; the state-dependent
-        delay and stick / bounce of PHYSICS.md §A) drills a layered formation. The agent sets WOB and RPM; a top-drive
+        delay and stick / bounce of docs/physics.md §A) drills a layered formation. The agent sets WOB and RPM; a top-drive
         speed loop (stiff PI) and an autodriller (PI on surface WOB from hook load) turn them into block and top-drive
         motion. Sensors sample block position, hook load, surface torque and top-drive speed at 100 Hz (the paper's
         noise; ``SensorConfig.rig_1hz()`` and others in the config), and the rig acts on those readings: the

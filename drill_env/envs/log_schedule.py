@@ -17,7 +17,7 @@ the last 125 h of model time, until the episode's time ran out.)
 The profile was fitted to the same log, so this comparison is in-sample for ε: it shows how the env's dynamics
 reproduce the steady state the profile was fitted to; the calibration's held-out check is
 :attr:`~drill_env.io.scenario_from_log.LogCalibration.within_10pct_test`. Pearson correlation and the share of
-layers within 10 % are returned, with the steady-state prediction at the same setpoints (PHYSICS.md §A.4 (ii),
+layers within 10 % are returned, with the steady-state prediction at the same setpoints (docs/physics.md §A.4 (ii),
 paper eqs. 18–19) beside the env's ROP.
 
 :func:`plot_schedule_replay` draws ε(depth), the schedule, and model vs log ROP over depth.

@@ -4,12 +4,12 @@
   sensed hook load. The tare is the free-rotating off-bottom hook load with the pumps at the drilling rate (the
   careful driller's zero, taken with the sensor, so its calibration error cancels); it misses whatever changes
   between that state and drilling — in a deviated well the axial drag the string feels once it slides down at
-  the ROP (the combined law of PHYSICS.md §D.2: μ N v/√(v² + r²ω²)).
+  the ROP (the combined law of docs/physics.md §D.2: μ N v/√(v² + r²ω²)).
 * **Corrected**: the paper's iterative WOB-from-hook-load correction (§2.1, Fig. 1, eqs. 3–9:
   :func:`drill_env.physics.wob_correction._wob_batch`, the fixed-point iteration on torque & drag of the same
   :class:`~drill_env.params.DrillString` in its well), with the axial friction factor of the combined law at the
   rig's block speed and RPM (so torque & drag and the string share one friction split), and the hydraulic force of
-  eq. 6 at the current pump rate from the same hydraulics as the string (PHYSICS.md §D.4) taken out of the
+  eq. 6 at the current pump rate from the same hydraulics as the string (docs/physics.md §D.4) taken out of the
   measured hook load. The correction compares the model's absolute hook load with the sensor's, so a calibration
   error of the sensor goes into it (as on a rig).
 
@@ -81,7 +81,7 @@ class WobIndicator:
     def axial_friction_factor(
         self, block_speed_m_per_s: np.ndarray, rotary_speed_rad_per_s: np.ndarray
     ) -> np.ndarray:
-        """Signed axial share of μ for torque & drag: f · μ v/√(v² + r²ω²) (PHYSICS.md §D.2), v ≥ 0 downward."""
+        """Signed axial share of μ for torque & drag: f · μ v/√(v² + r²ω²) (docs/physics.md §D.2), v ≥ 0 downward."""
         v = np.maximum(np.asarray(block_speed_m_per_s, dtype=float), 0.0)
         rw = self.pipe_radius_m * np.abs(np.asarray(rotary_speed_rad_per_s, dtype=float))
         speed = np.hypot(v, rw)

@@ -1,4 +1,4 @@
-"""Generic linear Kalman filter: batched numba kernels plus a thin class (paper §4.2, eqs. 41–47; PHYSICS.md §C).
+"""Generic linear Kalman filter: batched numba kernels plus a thin class (paper §4.2, eqs. 41–47; docs/physics.md §C).
 
 The model is x(t+1) = F x(t) + ξ(t), y(t) = H x(t) + v(t) with ξ ~ N(0, Q), v ~ N(0, R). The paper writes F as A
 and H as C, and its input term B u is zero (eq. 37), so the prediction here carries no input. One filter step
@@ -486,7 +486,7 @@ def steady_state_gain(F: object, H: object, Q: object, R: object) -> SteadyState
 
 
 def observability_matrix(A: object, C: object) -> np.ndarray:
-    """O = [C; C A; C A²; …; C Aⁿ⁻¹], shape (n·m, n); (A, C) is observable iff rank O = n (PHYSICS.md §C.2).
+    """O = [C; C A; C A²; …; C Aⁿ⁻¹], shape (n·m, n); (A, C) is observable iff rank O = n (docs/physics.md §C.2).
 
     Raises:
         ValueError: if A is not square or C does not have n columns.

@@ -1,4 +1,4 @@
-"""The paper's 4-state Kalman ROP estimator (Sui & Aadnøy 2025, §4, eqs. 30–47; PHYSICS.md §C).
+"""The paper's 4-state Kalman ROP estimator (Sui & Aadnøy 2025, §4, eqs. 30–47; docs/physics.md §C).
 
 State x = [ROP, Δz_bit, ΔL_dynamic, β_d] in SI units (m/s, m, m, m/s):
 

@@ -2,7 +2,7 @@
 
 **The law.** For each on-bottom sample with WOB W, rotary speed Ω and ROP V (the log's ROP channel, else its
 hole-depth progress), the intrinsic specific energy that makes the model's steady drilling state with W and Ω
-imposed (PHYSICS.md §A.4 (ii); paper eqs. 18–19: W = ζ ε a d + σ a l, V = Ω d / 2π) produce V is, with the
+imposed (docs/physics.md §A.4 (ii); paper eqs. 18–19: W = ζ ε a d + σ a l, V = Ω d / 2π) produce V is, with the
 wear-flat friction W_f = σ a l of the RGD law carrying part of the WOB,
 
     ε_W = (W − W_f) Ω / (2π ζ a V).
@@ -185,7 +185,7 @@ class LogCalibration:
 
 
 def steady_rop(wob_n: Any, omega_rad_per_s: Any, eps_pa: Any, bit: BitParams, wf_n: float) -> np.ndarray:
-    """The model's steady ROP with W and Ω imposed (PHYSICS.md §A.4 (ii)): V = (W − W_f) Ω / (2π ζ a ε); 0 where
+    """The model's steady ROP with W and Ω imposed (docs/physics.md §A.4 (ii)): V = (W − W_f) Ω / (2π ζ a ε); 0 where
     W ≤ W_f (the bit does not cut). # [m/s]"""
     w = np.asarray(wob_n, dtype=np.float64)
     v = (

@@ -3,7 +3,7 @@
 * Geometry and materials: :class:`PipeSection`, :class:`DrillString`, :func:`paper_table1_string`,
   :func:`reference_rgd_string`.
 * Lumped dynamic model: :class:`BitParams`, :class:`LumpedStringParams`, :class:`LumpedModel`,
-  :func:`paper_table2` (M = 3.4e4 kg) and :func:`lumped_from_geometry` (PHYSICS.md §A.7).
+  :func:`paper_table2` (M = 3.4e4 kg) and :func:`lumped_from_geometry` (docs/physics.md §A.7).
 """
 
 from drill_env.params.geometry import (

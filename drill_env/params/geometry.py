@@ -1,7 +1,7 @@
 """Drill-string geometry and materials: tubular sections and the string they make.
 
-One geometry describes the string for both the static elongation (PHYSICS.md §B.1, the paper's eqs. 10–13)
-and the lumped dynamic model (PHYSICS.md §A.7, via :func:`drill_env.params.lumped.lumped_from_geometry`),
+One geometry describes the string for both the static elongation (docs/physics.md §B.1, the paper's eqs. 10–13)
+and the lumped dynamic model (docs/physics.md §A.7, via :func:`drill_env.params.lumped.lumped_from_geometry`),
 so that the two parts of the depth correction describe the same string.
 """
 
@@ -59,7 +59,7 @@ class PipeSection:
 
     @property
     def steel_area_m2(self) -> float:
-        """A_s = π/4 (OD² − ID²), the area in E·A (PHYSICS.md §B.3)."""
+        """A_s = π/4 (OD² − ID²), the area in E·A (docs/physics.md §B.3)."""
         return math.pi / 4.0 * (self.od_m**2 - self.id_m**2)
 
     @property
@@ -93,7 +93,7 @@ class PipeSection:
         return self.shear_modulus_pa * self.polar_moment_m4 / self.length_m
 
     def buoyed_weight_per_m(self, mud_density_kg_per_m3: float) -> float:
-        """w_b = (ρ_s A_s + ρ_i A_i − ρ_o A_o) g with the same fluid inside and outside (PHYSICS.md §B.1). # [N/m]"""
+        """w_b = (ρ_s A_s + ρ_i A_i − ρ_o A_o) g with the same fluid inside and outside (docs/physics.md §B.1). # [N/m]"""
         return GRAVITY_M_PER_S2 * self.steel_area_m2 * (self.density_kg_per_m3 - mud_density_kg_per_m3)
 
 
@@ -187,7 +187,7 @@ class DrillString:
 
 
 def pipe_5in_4p25in(length_m: float, **kw: float) -> PipeSection:
-    """5" × 4.25" drill pipe (OD 0.127 m, ID 0.10795 m): the paper's Table 1 areas (PHYSICS.md §B.3)."""
+    """5" × 4.25" drill pipe (OD 0.127 m, ID 0.10795 m): the paper's Table 1 areas (docs/physics.md §B.3)."""
     return PipeSection(length_m=length_m, od_m=0.127, id_m=0.10795, **kw)  # type: ignore[arg-type]
 
 
@@ -201,7 +201,7 @@ def paper_table1_string() -> DrillString:
 
 
 def reference_rgd_string(pipe_length_m: float = 1000.0, bha_length_m: float = 200.0) -> DrillString:
-    """RGD-type reference geometry of PHYSICS.md §A.7 from which Table 2's M, I, K_a, K_t are reconstructed.
+    """RGD-type reference geometry of docs/physics.md §A.7 from which Table 2's M, I, K_a, K_t are reconstructed.
 
     Pipe r_o = 0.0635, r_i = 0.054 m; collars r_o = 0.0762, r_i = 0.0286 m; E = 200 GPa, G = 77 GPa, ρ = 8000 kg/m³.
     """
@@ -214,7 +214,7 @@ def reference_rgd_string(pipe_length_m: float = 1000.0, bha_length_m: float = 20
 def physics_d5_string(
     pipe_length_m: float = 4800.0, collar_length_m: float = 200.0, **kw: Any
 ) -> DrillString:
-    """PHYSICS.md §D.5 example: 4,800 m of 5" × 4.25" pipe over 200 m of 6.5" × 2.8125" collars.
+    """docs/physics.md §D.5 example: 4,800 m of 5" × 4.25" pipe over 200 m of 6.5" × 2.8125" collars.
 
     E = 207 GPa, G = 79.6 GPa, ρ_s = 7,850 kg/m³ (closed-form free-bit frequencies: axial 0.2225 / 0.6836 /
     1.1719 Hz, torsional 0.1344 / 0.4168 / 0.7199 Hz). Extra keywords (``mud_density_kg_per_m3``,

@@ -1,8 +1,8 @@
-"""Parameters of the lumped axial–torsional RGD model (paper eqs. 14–21, Table 2; PHYSICS.md §A).
+"""Parameters of the lumped axial–torsional RGD model (paper eqs. 14–21, Table 2; docs/physics.md §A).
 
 Three frozen dataclasses:
 
-* :class:`BitParams` — the bit–rock interface law of PHYSICS.md §A.2 (ε comes from the formation).
+* :class:`BitParams` — the bit–rock interface law of docs/physics.md §A.2 (ε comes from the formation).
 * :class:`LumpedStringParams` — M, I, K_a, K_t, C_a, C_t and the submerged weight W_s.
 * :class:`LumpedModel` — both together; :func:`paper_table2` is the paper preset (with M = 3.4e4 kg, see below)
   and :func:`lumped_from_geometry` derives M, I, K_a, K_t from a :class:`~drill_env.params.geometry.DrillString`.
@@ -16,15 +16,15 @@ from dataclasses import dataclass, field
 from drill_env.params._validate import check_range, non_negative, positive
 from drill_env.params.geometry import DrillString, reference_rgd_string
 
-MUD_DENSITY_DEFAULT_KG_PER_M3 = 1200.0  # [kg/m³] the paper's mud density (PHYSICS.md §B.3)
+MUD_DENSITY_DEFAULT_KG_PER_M3 = 1200.0  # [kg/m³] the paper's mud density (docs/physics.md §B.3)
 
 
 @dataclass(frozen=True)
 class BitParams:
-    """PDC bit and bit–rock interface law (Detournay & Defourny 1992; paper eqs. 18–19; PHYSICS.md §A.2).
+    """PDC bit and bit–rock interface law (Detournay & Defourny 1992; paper eqs. 18–19; docs/physics.md §A.2).
 
     W_c = ζ ε a d, T_c = ½ ε a² d with d = n d_n the depth per revolution;
-    W_f = σ a l, T_f = ½ μ γ a W_f (l is the total wear-flat length, PHYSICS.md decision).
+    W_f = σ a l, T_f = ½ μ γ a W_f (l is the total wear-flat length, docs/physics.md decision).
 
     Founder point (optional, off in the paper preset): cutters stand out of the blade by ``cutter_exposure_m``
     per blade; once the per-blade depth of cut d_n exceeds it the blade body contacts the rock (Detournay,
@@ -88,7 +88,7 @@ class BitParams:
 
     @property
     def beta(self) -> float:
-        """β = μ γ ζ (PHYSICS.md §A.2, E0 = (1 − β) ε)."""
+        """β = μ γ ζ (docs/physics.md §A.2, E0 = (1 − β) ε)."""
         return self.friction_mu * self.gamma * self.zeta
 
     @property
@@ -99,12 +99,12 @@ class BitParams:
 
 @dataclass(frozen=True)
 class LumpedStringParams:
-    """Lumped string of paper eqs. (14)–(15) in the spring-driven form of PHYSICS.md §A.1.
+    """Lumped string of paper eqs. (14)–(15) in the spring-driven form of docs/physics.md §A.1.
 
     M Ẍ + C_a (Ẋ − V_top) + K_a (X − U_top) = W_s − W,   I Φ̈ + C_t (Φ̇ − Ω_top) + K_t (Φ − Θ_top) = −T.
     """
 
-    mass_kg: float = 3.4e4  # [kg] M (the paper's 3.4e3 is a typo: PHYSICS.md §A.7)
+    mass_kg: float = 3.4e4  # [kg] M (the paper's 3.4e3 is a typo: docs/physics.md §A.7)
     inertia_kg_m2: float = 116.0  # [kg·m²] I
     axial_stiffness_n_per_m: float = 7.0e5  # [N/m] K_a
     torsional_stiffness_nm_per_rad: float = 938.0  # [N·m/rad] K_t
@@ -176,7 +176,7 @@ class LumpedModel:
 
 def paper_table2(axial_mode: str = "spring") -> LumpedModel:
     """Table 2 of the paper with **M = 3.4e4 kg** (the printed 3.4e3 is inconsistent with its own η = 1.6 and both
-    5 % damping ratios; PHYSICS.md §A.7). W_s is the buoyed weight of the §A.7 reference geometry in 1200 kg/m³ mud."""
+    5 % damping ratios; docs/physics.md §A.7). W_s is the buoyed weight of the §A.7 reference geometry in 1200 kg/m³ mud."""
     ws = reference_rgd_string().buoyed_weight_n(MUD_DENSITY_DEFAULT_KG_PER_M3)
     return LumpedModel(
         string=LumpedStringParams(submerged_weight_n=ws), bit=BitParams(), axial_mode=axial_mode
@@ -190,7 +190,7 @@ def lumped_from_geometry(
     torsional_damping_ratio: float = 0.05,
     mud_density_kg_per_m3: float = MUD_DENSITY_DEFAULT_KG_PER_M3,
 ) -> LumpedStringParams:
-    """Derive M, I, K_a, K_t from string geometry by Rayleigh lumping (PHYSICS.md §A.7).
+    """Derive M, I, K_a, K_t from string geometry by Rayleigh lumping (docs/physics.md §A.7).
 
     Collars are a rigid mass at the bit; the compliant sections (pipe, HWDP) are springs in series whose own mass
     contributes one third (Rayleigh):

@@ -4,13 +4,13 @@ soft-string torque & drag and the WOB-from-hook-load correction. Never imports g
 Public API:
 
 * :func:`simulate_lumped` (paper eqs. 14–21) and the batch kernel :func:`step_batch` with :class:`LumpedState`;
-* :func:`linearize`, :func:`rightmost_root` (PHYSICS.md §A.6);
+* :func:`linearize`, :func:`rightmost_root` (docs/physics.md §A.6);
 * :class:`Formation`, :class:`Layer`, :func:`paper_time_varying_rock_energy`;
 * :func:`static_elongation` (paper eqs. 10–13), :class:`ThermalProfile`;
 * :class:`Trajectory`, :func:`torque_drag` (hook load, surface torque);
 * :func:`correct_wob`, :func:`correct_wob_series` (paper §2.1, eqs. 3–9, Fig. 1);
 * :func:`dynamic_elongation_from_force` (eq. 22), :func:`corrected_md` (eq. 24), :func:`md_tilde` (eq. 35);
-* distributed string (PHYSICS.md §D): :func:`build_distributed` (:class:`DistributedConfig`, :class:`Wellbore`,
+* distributed string (docs/physics.md §D): :func:`build_distributed` (:class:`DistributedConfig`, :class:`Wellbore`,
   :class:`MudRheology`) → :class:`DistributedModel`; :func:`simulate_distributed`; the batch kernel
   :func:`step_batch_distributed` over :class:`DistributedState` with :func:`stack_models` and
   :func:`set_distributed_steady_state`; :func:`max_stable_dt_s_distributed` / :func:`check_dt_distributed`.

@@ -1,10 +1,10 @@
 """Bit–rock interface law and the rock-surface memory that carries the state-dependent delay.
 
-Interface law (Detournay & Defourny 1992; paper eqs. 17–19, 21; PHYSICS.md §A.2), per blade depth of cut d_n:
+Interface law (Detournay & Defourny 1992; paper eqs. 17–19, 21; docs/physics.md §A.2), per blade depth of cut d_n:
 
     W_c = n ζ ε a ⟨d_n⟩,   T_c = ½ n ε a² ⟨d_n⟩,   W_f = σ a l g_a,   T_f = ½ μ γ a W_f g_t
 
-Delay (paper eq. 20; PHYSICS.md §A.3): d_n(t) = X(t) − X(t − t_n) with Φ(t) − Φ(t − t_n) = 2π/n. It is carried by a
+Delay (paper eq. 20; docs/physics.md §A.3): d_n(t) = X(t) − X(t − t_n) with Φ(t) − Φ(t − t_n) = 2π/n. It is carried by a
 **rock-surface memory**: S(ψ) on a grid of ``n_cells`` nodes over one blade sector ψ ∈ [0, 2π/n) keeps the deepest
 blade position reached at that angle, so d_n = X − S(Φ ahead). While the bit rotates forward this equals
 X(t) − X(t*) exactly (the blade ahead passed that angle one sector earlier); after a bounce or an off-bottom phase it
@@ -37,7 +37,7 @@ def wrap_index(g: Any, n_cells: int) -> Any:
 
 @nb.njit(cache=True, inline="always")
 def surface_below(surf: np.ndarray, last_old: float, phi: float, phi_max: float, inv_h: float) -> float:
-    """Rock surface S that the blade at angle ``phi`` cuts into (PHYSICS.md §A.3, rock-surface memory).
+    """Rock surface S that the blade at angle ``phi`` cuts into (docs/physics.md §A.3, rock-surface memory).
 
     Args:
         surf: surface memory of one string, shape (n_cells,). # [m]
@@ -97,7 +97,7 @@ def write_surface(
 def init_surface_steady(
     surf: np.ndarray, x0: float, phi0: float, axial_per_rad: float, h: float
 ) -> tuple[float, float]:
-    """Fill the memory with the steady-state pre-history X(t) = x0 + r (Φ(t) − phi0), r = V0/Ω0 (PHYSICS.md §A.9).
+    """Fill the memory with the steady-state pre-history X(t) = x0 + r (Φ(t) − phi0), r = V0/Ω0 (docs/physics.md §A.9).
 
     Returns (last_old, phi_max). Nodes behind the bit hold the current blade's pass, the node just behind it also
     keeps the previous blade's value (one sector, i.e. one steady depth of cut d_n0 = r·2π/n, shallower).
@@ -127,7 +127,7 @@ def interface_law(
 ) -> tuple[float, float, float, float]:
     """Cutting and maximum friction components (W_c, T_c, W_f, T_f) for a per-blade depth of cut ``d_n``.
 
-    Paper eqs. (17)–(19) with PHYSICS.md §A.2 decisions: W_c = n ζ ε a d_n, T_c = ½ n ε a² d_n; W_f = σ a l and
+    Paper eqs. (17)–(19) with docs/physics.md §A.2 decisions: W_c = n ζ ε a d_n, T_c = ½ n ε a² d_n; W_f = σ a l and
     T_f = ½ μ γ a W_f act only with contact (d_n > 0); bit bounce (d_n ≤ 0) gives W = T = 0.
 
     Beyond the cutter exposure h_e (``exposure_m``) the cut stays at h_e and the blade body carries
@@ -150,7 +150,7 @@ def interface_law(
 def wear_flat_friction(
     contact_strength_pa: float, radius_m: float, wear_flat_m: float, friction_mu: float, gamma: float
 ) -> tuple[float, float, float]:
-    """Friction of the wear flats (paper eq. 19; PHYSICS.md §A.2): W_f = σ a l, T_f = ½ μ γ a W_f.
+    """Friction of the wear flats (paper eq. 19; docs/physics.md §A.2): W_f = σ a l, T_f = ½ μ γ a W_f.
 
     Returns (W_f [N], T_f [N·m], ½ μ γ a [m]: torque per newton of contact force, also used for blade-body
     contact beyond the cutter exposure). The one implementation: the parameter presets, the env's bit wear and
@@ -175,7 +175,7 @@ def steady_state(
     body_k_n_per_m: float = 0.0,
     body_torque_per_n_m: float = 0.0,
 ) -> dict[str, float]:
-    """Steady state with V0 and Ω0 imposed (PHYSICS.md §A.4 (i)): t_n0, d_n0, d0, W0, T0.
+    """Steady state with V0 and Ω0 imposed (docs/physics.md §A.4 (i)): t_n0, d_n0, d0, W0, T0.
 
     With a finite cutter exposure the cutting part follows :func:`interface_law` (blade-body contact beyond h_e).
     """

@@ -1,6 +1,6 @@
-"""Dynamic elongation and the measured-depth correction (paper eqs. 22–24 and 34–35; PHYSICS.md decisions).
+"""Dynamic elongation and the measured-depth correction (paper eqs. 22–24 and 34–35; docs/physics.md decisions).
 
-Conventions (PHYSICS.md): elongation is positive when the string is longer than its tally, so the bit is deeper
+Conventions (docs/physics.md): elongation is positive when the string is longer than its tally, so the bit is deeper
 than the measured (tally + block) depth:
 
     true bit depth = MD_measured + ΔL_static + ΔL_dynamic                       (paper eqs. 23–24)
@@ -28,7 +28,7 @@ from drill_env.params import DrillString
 
 
 def string_compliance_m_per_n(string: DrillString) -> float:
-    """Axial compliance Σ L_i/(E A_s,i) of the whole string (steel area, PHYSICS.md §B.3). # [m/N]"""
+    """Axial compliance Σ L_i/(E A_s,i) of the whole string (steel area, docs/physics.md §B.3). # [m/N]"""
     return float(sum(s.length_m / (s.youngs_modulus_pa * s.steel_area_m2) for s in string.sections))
 
 

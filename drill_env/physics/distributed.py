@@ -1,6 +1,6 @@
 """Distributed axial–torsional drill string: N lumped elements, wellbore friction, hydraulics, bit–rock law at the bit.
 
-Equations (PHYSICS.md §D.1, Aarsnes & van de Wouw 2019; lumped-element form of Simulator4nDOF), for node i between
+Equations (docs/physics.md §D.1, Aarsnes & van de Wouw 2019; lumped-element form of Simulator4nDOF), for node i between
 elements i − 1 (above) and i (below), with element tension T_e = k_a,e (u_{e+1} − u_e) + c_a,e (v_{e+1} − v_e) and
 transmitted torque M_e = k_t,e (φ_e − φ_{e+1}) + c_t,e (ω_e − ω_{e+1}):
 
@@ -11,10 +11,10 @@ with (f_a, τ_f) the combined Coulomb wellbore friction with stick of :mod:`.wel
 the current element tensions, or the quasi-static profile), and at the bit node N, instead of the element below,
 the bit–rock interface law with its state-dependent delay: the **same** functions as the lumped model
 (:func:`~drill_env.physics.bitrock.interface_law`, the rock-surface memory :func:`~.bitrock.surface_below` /
-:func:`~.bitrock.write_surface`) and the same Karnopp stick logic (PHYSICS.md §A.2, §A.9). Top boundary: node 0
+:func:`~.bitrock.write_surface`) and the same Karnopp stick logic (docs/physics.md §A.2, §A.9). Top boundary: node 0
 moves with the block velocity V_top and the top-drive speed Ω_top. Hook load = T_0 + the top node's weight,
 hydraulic, friction and damping loads (+ block weight), surface torque = M_0 + its friction and damping torque,
-both from the strain at the top, i.e. after the waves have travelled (PHYSICS.md §D.3). Elongation as integrated
+both from the strain at the top, i.e. after the waves have travelled (docs/physics.md §D.3). Elongation as integrated
 strain u_N − u_0 (§D.3).
 
 Time stepping: semi-implicit (symplectic) Euler, forces from the positions and velocities at the start of the

@@ -1,4 +1,4 @@
-"""Stability bound, natural frequencies and energy of the distributed string (PHYSICS.md §D.5, §D.6).
+"""Stability bound, natural frequencies and energy of the distributed string (docs/physics.md §D.5, §D.6).
 
 * :func:`max_stable_dt_s` / :func:`check_dt` — the explicit scheme's limit. Symplectic Euler on a mode of
   frequency ω with damping rate d (= 2ζω) is stable iff ω² dt² + 2 d dt ≤ 4; with Gershgorin bounds on the chain's

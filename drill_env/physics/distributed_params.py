@@ -1,13 +1,13 @@
-"""Discretisation of a :class:`~drill_env.params.DrillString` into the distributed axial–torsional chain (PHYSICS.md §D).
+"""Discretisation of a :class:`~drill_env.params.DrillString` into the distributed axial–torsional chain (docs/physics.md §D).
 
 The string (pipe and, by default, the BHA collars) is cut into N elements, at most ``element_length_m`` long and
 never straddling a section joint; node 0 is the top (moved by the rig), node N the bit. Per element e (nodes e,
 e + 1): axial stiffness k_a = E A / Δs, torsional k_t = G J / Δs, its buoyed weight w_b ΔTVD, its curvature on the
 minimum-curvature well path (θ', sin θ φ' at the element's ends by finite difference of the unit tangents) and its
-annulus. Lumped masses (second-order lumped-mass finite differences of PHYSICS.md §D.1):
+annulus. Lumped masses (second-order lumped-mass finite differences of docs/physics.md §D.1):
 
 * element mass ρ A Δs and inertia ρ J Δs split half/half between its nodes, except the top element, whose upper
-  node is held by the rig: it gives its lower node one third (Rayleigh's static-shape lumping, PHYSICS.md §A.7), so
+  node is held by the rig: it gives its lower node one third (Rayleigh's static-shape lumping, docs/physics.md §A.7), so
   a single element with a rigid BHA is exactly the lumped model, M = M_b + m/3, I = I_b + i/3;
 * weight and hydraulic loads split half/half (the consistent load of a linear element: the element tension is
   then the exact tension at the element's midpoint, and the top node's half goes straight into the hook load);

@@ -7,7 +7,7 @@
 * :class:`DistributedState` — node arrays ``u, v, phi, omega`` (B, N_max + 1; node 0 is the top, driven by the
   rig), the rock-surface memory ``surf`` (B, n_cells) and a record per string (:data:`DIST_STATE_DTYPE`: the bit's
   memory frontier and the outputs of the last substep).
-* :func:`set_steady_state` — steady rotation off bottom or steady drilling at imposed top speeds (PHYSICS.md §A.4,
+* :func:`set_steady_state` — steady rotation off bottom or steady drilling at imposed top speeds (docs/physics.md §A.4,
   §D.2) with the exact discrete equilibrium of the kernel, so a run started there stays there.
 """
 
@@ -163,7 +163,7 @@ def set_steady_state(
 ) -> dict[str, float]:
     """Put string ``i`` at the steady state of the kernel for constant top speeds (every node at V0, Ω0).
 
-    On bottom (``rock_energy_pa`` given): W0, T0 of PHYSICS.md §A.4 (i) at the bit and the memory filled with the
+    On bottom (``rock_energy_pa`` given): W0, T0 of docs/physics.md §A.4 (i) at the bit and the memory filled with the
     steady pre-history; off bottom (``None``): the rock ``clearance_m`` below the bit, W = T = 0. The tension and
     torque are marched from the bit up through the same node balance the kernel uses (weight, hydraulics, mud
     damping, along-string friction f_a = −μ N V0/|V|, τ_f = −μ N r² Ω0/|V| with N from the tension itself in

@@ -12,7 +12,7 @@ import numpy as np
 
 from drill_env.params._validate import check_range
 
-EPS_MIN_PA = 1e6  # [Pa] ε = 0 is degenerate (no cutting, L_* → ∞, PHYSICS.md §A.7)
+EPS_MIN_PA = 1e6  # [Pa] ε = 0 is degenerate (no cutting, L_* → ∞, docs/physics.md §A.7)
 EPS_MAX_PA = 400e6  # [Pa]
 
 

@@ -1,4 +1,4 @@
-"""Annular mud hydraulics: the flow-induced axial force on the string (the paper's eq. 6; PHYSICS.md §D.4).
+"""Annular mud hydraulics: the flow-induced axial force on the string (the paper's eq. 6; docs/physics.md §D.4).
 
     F_hydraulic = ∫₀ᴸ (A_o p_q − π d_o τ_0) ds
 

@@ -1,6 +1,6 @@
 """Lumped axial–torsional drill string with bit–rock interaction and state-dependent delay (paper eqs. 14–21).
 
-Spring-driven form (PHYSICS.md §A.1, relative damping), top boundary moved by the rig:
+Spring-driven form (docs/physics.md §A.1, relative damping), top boundary moved by the rig:
 
     M Ẍ + C_a (Ẋ − V_top) + K_a (X − U_top) = W_s − W          (paper eq. 14)
     I Φ̈ + C_t (Φ̇ − Ω_top) + K_t (Φ − Θ_top) = −T              (paper eq. 15)
@@ -10,7 +10,7 @@ positive in the drilling direction, W and T positive when they resist motion. Th
 K_a (X − U_top) + C_a (Ẋ − V_top), equal to W_s − W in steady state.
 
 Integrator: semi-implicit (symplectic) Euler with a Moreau/Karnopp treatment of the set-valued contact laws
-(PHYSICS.md §A.2, §A.9): the bit sticks torsionally (Φ̇ = 0, and it is then held axially too) while the driving
+(docs/physics.md §A.2, §A.9): the bit sticks torsionally (Φ̇ = 0, and it is then held axially too) while the driving
 torque cannot overcome T_c + T_f; the axial friction g_a ∈ [0, 1] takes the value that stops the bit when Ẋ would
 cross zero; d_n ≤ 0 (bounce / off bottom) gives W = T = 0. The delay is the rock-surface memory of
 :mod:`drill_env.physics.bitrock`.
@@ -282,7 +282,7 @@ class LumpedResult:
     tob: np.ndarray  # [N·m]
     u_top: np.ndarray  # [m]
     theta_top: np.ndarray  # [rad]
-    steady: dict[str, float]  # steady state of PHYSICS.md §A.4 (i) for the imposed speeds
+    steady: dict[str, float]  # steady state of docs/physics.md §A.4 (i) for the imposed speeds
     params: LumpedModel
 
     @property

@@ -6,7 +6,7 @@
   plus the rock-surface memory ``surf`` (B, n_cells). ``state.x`` etc. are writable views of the fields.
 * :class:`StringState` — the same fields as an immutable named tuple of floats: the value a compiled substep takes
   and returns (kept in registers inside the hot loop; loaded from and stored to the record array around it).
-* :func:`set_steady_state` — PHYSICS.md §A.4 (i).
+* :func:`set_steady_state` — docs/physics.md §A.4 (i).
 
 Adding a bit–rock or string parameter: one field in :data:`PARAM_DTYPE`, one line in :func:`pack_params`, and its
 use in the kernel (``p.<name>``).
@@ -193,7 +193,7 @@ def set_steady_state(
     x0_m: float = 0.0,
     axial_kick_m: float = 0.0,
 ) -> dict[str, float]:
-    """Put string ``i`` at the steady state of PHYSICS.md §A.4 (i) for the imposed top speeds, plus an axial kick.
+    """Put string ``i`` at the steady state of docs/physics.md §A.4 (i) for the imposed top speeds, plus an axial kick.
 
     Relative damping: X − U_top = (W_s − W0)/K_a, Φ − Θ_top = −T0/K_t (the hook load then reads W_s − W0).
     ``params_row`` is a :data:`PARAM_DTYPE` record (:func:`pack_params`, or one row of a batch).

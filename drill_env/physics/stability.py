@@ -1,4 +1,4 @@
-"""Linear stability of the steady state of the lumped RGD model (PHYSICS.md §A.6).
+"""Linear stability of the steady state of the lumped RGD model (docs/physics.md §A.6).
 
 Perturbing X = V0 t + x0 + x, Φ = Ω0 t + φ0 + φ about the sliding steady state, with k_w = n ζ ε a,
 k_t = ½ n ε a², r = V0/Ω0, τ0 = 2π/(n Ω0) and E(s) = 1 − e^{−s τ0}, gives the characteristic equation
@@ -93,7 +93,7 @@ def linearize(
     rock_energy_pa: float,
     params: LumpedModel | None = None,
 ) -> LinearModel:
-    """Linearised model about the steady state for imposed V0, Ω0 and ε (PHYSICS.md §A.6)."""
+    """Linearised model about the steady state for imposed V0, Ω0 and ε (docs/physics.md §A.6)."""
     model = paper_table2() if params is None else params
     if not rotary_speed_rad_per_s > 0.0:
         raise ValueError(f"rotary_speed_rad_per_s must be > 0, got {rotary_speed_rad_per_s!r}")

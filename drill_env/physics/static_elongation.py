@@ -1,16 +1,16 @@
 """Static drill-string elongation: tension, drag, ballooning and thermal (the paper's §2.2, eqs. 10–13).
 
-PHYSICS.md §B.1/§B.3 fix the paper's loose points (equation numbers follow PHYSICS.md: §2.2 is eqs. 10–13, with
+docs/physics.md §B.1/§B.3 fix the paper's loose points (equation numbers follow docs/physics.md: §2.2 is eqs. 10–13, with
 the uniform thermal term β L ΔT as eq. 12). With s = MD along the string and A_s the steel area, and every integral
 taken section by section over the torque-and-drag element grid, this module computes
 
-    ΔL_tension    = ∫ F_eff,0(s)/(E A_s) ds             frictionless effective tension (not E·A_i, PHYSICS.md §B.3)
+    ΔL_tension    = ∫ F_eff,0(s)/(E A_s) ds             frictionless effective tension (not E·A_i, docs/physics.md §B.3)
     ΔL_drag       = ∫ [F_eff(s) − F_eff,0(s)]/(E A_s) ds  extra tension from axial friction
     ΔL_ballooning = −(2ν/E) ∫ (Δp_i A_i − Δp_o A_o)/A_s ds  Lubinski (1962), with Poisson's ratio
     ΔL_thermal    = β ∫ ΔT(s) ds                         = β L ΔT for a uniform ΔT (eq. 12)
     ΔL_static     = ΔL_tension + ΔL_drag + ΔL_ballooning + ΔL_thermal
 
-Sign: positive = the string is longer than its tally, so the bit is deeper than the measured depth (PHYSICS.md
+Sign: positive = the string is longer than its tally, so the bit is deeper than the measured depth (docs/physics.md
 decision: true bit depth = measured + elongation).
 
 Assumptions:
@@ -19,11 +19,11 @@ Assumptions:
   the soft-string model of :mod:`drill_env.physics.torque_drag`; F_eff uses the operation's friction. Rotating
   (``operation="drilling"`` or ``"rotating_off_bottom"``) has no axial drag, so ΔL_drag = 0 there, and ΔL_drag = 0
   in a vertical well for every operation. The torque does not stretch the string (no axial–torsional coupling).
-* Δp_i, Δp_o are pressure **changes** relative to the tally condition (PHYSICS.md §B.3: the paper's 35/15 MPa cannot
+* Δp_i, Δp_o are pressure **changes** relative to the tally condition (docs/physics.md §B.3: the paper's 35/15 MPa cannot
   be hydrostatic bottom-hole values); they are uniform, plus an optional hydrostatic part Δρ g TVD(s) from a change
   of mud density. Net internal over-pressure shortens the string.
 * The hydrostatic compression of the steel relative to the in-air tally, (1 − 2ν)/E ∫(p_i A_i − p_o A_o)/A_s ds with
-  p = ρ g TVD (the term the buoyed-weight formula omits, PHYSICS.md §B.1), is **off** by default to match the
+  p = ρ g TVD (the term the buoyed-weight formula omits, docs/physics.md §B.1), is **off** by default to match the
   paper; ``hydrostatic_compression=True`` reports it in the ``hydrostatic`` field and the total.
 * Thermal expansion is free expansion added to the length (with the bit on bottom it would change WOB instead).
   The paper's eq. 12, β L ΔT with one ΔT over the whole string, is the default (:class:`ThermalProfile` "uniform");
@@ -177,7 +177,7 @@ def static_elongation(
     hydrostatic_compression: bool = False,
     max_element_length_m: float = 5.0,
 ) -> StaticElongationResult:
-    """Static elongation of a string in a well (paper §2.2, eqs. 10–13; PHYSICS.md §B.1, §B.3).
+    """Static elongation of a string in a well (paper §2.2, eqs. 10–13; docs/physics.md §B.1, §B.3).
 
     With no arguments this is the paper's Table 1 case: :func:`~drill_env.params.geometry.paper_table1_string`
     (vertical 5000 m of 5" × 4.25" pipe, E = 2.05e11 Pa, ρ_s = 7850 kg/m³, ν = 0.3, β = 12e-6 1/K), mud 1200 kg/m³,

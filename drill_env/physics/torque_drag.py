@@ -1,12 +1,12 @@
 """Soft-string torque and drag along a minimum-curvature trajectory (Johancsik, Friesen & Dawson 1984).
 
-PHYSICS.md §B.1 and the paper's eqs. 1–7. The string is a cable lying on the low or high side of the hole; bending
+docs/physics.md §B.1 and the paper's eqs. 1–7. The string is a cable lying on the low or high side of the hole; bending
 stiffness is ignored. With σ the distance up from the bit, F the effective tension and n the contact (normal)
 force per unit length (the paper's F_c, eq. 2, with the friction factor taken out of the root):
 
     dF/dσ = w_b cos θ + f μ n + (A_o p_q − π d_o τ_0)               (eqs. 1, 4, 5, 7)
     dM/dσ = μ r n          (rotating only)
-    n     = √[(F sin θ φ')² + (F θ' − w_b sin θ)²]                   (eq. 2; PHYSICS.md §B.1)
+    n     = √[(F sin θ φ')² + (F θ' − w_b sin θ)²]                   (eq. 2; docs/physics.md §B.1)
 
 with f = +1 pulling out of hole (friction adds to the tension), f = −1 running in or slide drilling (friction
 subtracts) and f = 0 when the string rotates (all friction goes into torque, no axial drag). The boundary values at
@@ -16,7 +16,7 @@ weight is the hook load, and M at the top is the surface torque.
 Assumptions (stated once, valid for every function here):
 
 * Effective tension (Lubinski/Sparks): buoyancy enters through w_b = g(ρ_s A_s + ρ_i A_i − ρ_o A_o), same mud inside
-  and outside by default (PHYSICS.md §B.1); the effective force at an open-ended bit is −WOB.
+  and outside by default (docs/physics.md §B.1); the effective force at an open-ended bit is −WOB.
 * θ' and sin θ φ' are the exact curvature components of the minimum-curvature arc at each element midpoint
   (:meth:`~drill_env.physics.trajectory.Trajectory.elements`); the weight term uses the exact ΔTVD of the element.
 * Each element is integrated by Heun's method (trapezoidal predictor–corrector), second order in the element
@@ -401,7 +401,7 @@ def torque_drag(
     block_weight_n: float = 0.0,
     max_element_length_m: float = 5.0,
 ) -> TorqueDragResult:
-    """Soft-string torque and drag for one operation (Johancsik et al. 1984; paper eqs. 1–7; PHYSICS.md §B.1).
+    """Soft-string torque and drag for one operation (Johancsik et al. 1984; paper eqs. 1–7; docs/physics.md §B.1).
 
     Builds a :class:`TorqueDragModel` and runs it; build the model once when running many cases.
 

@@ -1,6 +1,6 @@
 """Well trajectory from survey stations by the minimum-curvature method.
 
-The trajectory feeds the soft-string torque-and-drag model (PHYSICS.md §B.1; the paper's eqs. 1–2 and Fig. 1 take
+The trajectory feeds the soft-string torque-and-drag model (docs/physics.md §B.1; the paper's eqs. 1–2 and Fig. 1 take
 the inclination θ, the azimuth φ and their MD derivatives θ', φ' as inputs). Between two survey stations the
 minimum-curvature method puts the well on a circular arc. The unit tangent is interpolated by spherical linear
 interpolation, and positions use the ratio factor RF = tan(β/2)/(β/2) of the dogleg β:

@@ -1,6 +1,6 @@
 """Wellbore contact along the string: hole sections, friction factors and the combined Coulomb law with stick.
 
-Soft-string contact (Johancsik, Friesen & Dawson 1984; PHYSICS.md §D.2): the normal force per length is
+Soft-string contact (Johancsik, Friesen & Dawson 1984; docs/physics.md §D.2): the normal force per length is
 
     n = √[(F sin θ φ')² + (F θ' − w_b sin θ)²]
 
@@ -95,7 +95,7 @@ class Wellbore:
 
 @nb.njit(cache=True, inline="always")
 def normal_force_c(tension: float, k_lat: float, k_hi: float, w_sin: float) -> float:
-    """Soft-string contact force per length n (PHYSICS.md §D.2; torque_drag's eq. 2). # [N/m]"""
+    """Soft-string contact force per length n (docs/physics.md §D.2; torque_drag's eq. 2). # [N/m]"""
     return _normal_force(tension, k_lat, k_hi, w_sin)
 
 

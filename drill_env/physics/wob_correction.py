@@ -5,7 +5,7 @@ model (eqs. 1–7), take the calculated hook load F_h,calc = F at the top, form 
 ΔF_h = F_h,calc − F_h (eq. 8) against the measured hook load and update WOB with a fixed step α until
 |ΔF_h| ≤ ε (eq. 9).
 
-Decision on the paper's loose signs (PHYSICS.md style): the printed eq. 3, F = WOB + F_t + F_hydraulic, and
+Decision on the paper's loose signs (docs/physics.md style): the printed eq. 3, F = WOB + F_t + F_hydraulic, and
 eq. 8's update (its operator sign is lost in the text) are not used literally. The physics is
 
     F_h,calc(WOB) = F_t(WOB) + F_hydraulic − WOB + W_block,       F_t = F_r + F_friction   (eqs. 3–5, 7)

@@ -2,7 +2,7 @@
 
 Static elongation from Table 1 (:func:`drill_env.physics.static_elongation`) at the steady WOB of the dynamic model;
 dynamic elongation from the Table 2 lumped model (M = 3.4e4 kg) through paper eq. (22) with the fluctuating bit force
-only, ΔL_dyn = −(W − W_ref) L/(E A) (sign per PHYSICS.md); corrected length = nominal + ΔL_static + ΔL_dyn (eq. 24).
+only, ΔL_dyn = −(W − W_ref) L/(E A) (sign per docs/physics.md); corrected length = nominal + ΔL_static + ΔL_dyn (eq. 24).
 
 As in the paper the string starts from rest with the bit on a flat bottom ("initial conditions set to zero") while
 the block and the top drive start at V0 and Ω0, so the 10 s show the start-up transient: WOB building up, the
@@ -223,10 +223,10 @@ def _figures(out: Path, t: np.ndarray, runs: dict, static: Any, total: dict) -> 
 def run_distributed(out_dir: str | Path, *, dt_s: float = 1e-3, duration_s: float = 10.0) -> dict[str, Any]:
     """Case 1 on the distributed string (``drill-env reproduce case1 --string distributed``).
 
-    The 5,000 m vertical string of PHYSICS.md §D.5 (4,800 m of 5" pipe over 200 m of 6.5" collars, 30 m elements,
+    The 5,000 m vertical string of docs/physics.md §D.5 (4,800 m of 5" pipe over 200 m of 6.5" collars, 30 m elements,
     5 % mud damping at the first modes) with the Table 2 bit starts as the paper's Case 1 does: at rest, hanging,
     the bit just touching a flat bottom, while the block and the top drive start at V0 and Ω0. The dynamic
-    elongation is the string's integrated strain u(L) − u(0) minus its value in steady drilling at V0, Ω0 (PHYSICS.md
+    elongation is the string's integrated strain u(L) − u(0) minus its value in steady drilling at V0, Ω0 (docs/physics.md
     §D.3), beside the paper's lumped formula eq. 22, ΔL_dyn = −(W − W_ref) L/(EA), applied to the bit's WOB (what
     Case 1 does) and to the surface WOB from the hook load (what a rig can apply). Writes
     ``case1_distributed_elongation.png``; returns the summary's ``distributed`` entry.
@@ -269,7 +269,7 @@ def run_distributed(out_dir: str | Path, *, dt_s: float = 1e-3, duration_s: floa
         return {"min_m": float(a.min()), "max_m": float(a.max()), "std_m": float(a[late].std())}
 
     res = {
-        "string": "PHYSICS.md §D.5: 4,800 m 5in pipe + 200 m 6.5in collars, vertical",
+        "string": "docs/physics.md §D.5: 4,800 m 5in pipe + 200 m 6.5in collars, vertical",
         "n_elements": model.n_elements,
         "dt_s": dt_s,
         "wob_ref_n": wob_ref,

@@ -3,7 +3,7 @@
 Simulated truth: the Table 2 lumped string (M = 3.4e4 kg) integrated at 1e-3 s (converged) and sampled at the
 paper's 0.01 s, driven through a well programme with on-bottom drilling at several block speeds, a time-varying ε
 sweeping the paper's 0–110 MPa range, an off-bottom pick-up, a 60 m wiper trip (tripping out and in with the top
-drive stopped) and a connection-like pick-up. Depth bookkeeping (PHYSICS.md decisions, paper eqs. 23–24, 34–35):
+drive stopped) and a connection-like pick-up. Depth bookkeeping (docs/physics.md decisions, paper eqs. 23–24, 34–35):
 
 * true bit depth z = z_0 + X(t) − X(0); measured depth MD_measured = tally + block travel;
 * ΔL_static from Table 1 (:func:`drill_env.physics.static_elongation`) at the reference WOB, constant over the run

@@ -1,4 +1,4 @@
-"""The compiled control-step loop around the **distributed** string (PHYSICS.md §D): the rig of
+"""The compiled control-step loop around the **distributed** string (docs/physics.md §D): the rig of
 :mod:`drill_env.rig.loop` (the same top drive, autodriller, hook-load filter, sensors and statistics) driving the
 axial–torsional chain of :mod:`drill_env.physics.distributed` instead of the lumped segment.
 
@@ -6,7 +6,7 @@ Per substep (the lumped loop's order):
 
 1. top drive (:func:`~drill_env.rig.loop.top_drive`, through the lumped loop's
    :func:`~drill_env.rig.loop.rig_substep`, with its statistics and feedback helpers) against the torque the
-   string applies at the top, the top element's twist (PHYSICS.md §D.3: what reaches the rig after the torsional
+   string applies at the top, the top element's twist (docs/physics.md §D.3: what reaches the rig after the torsional
    wave has travelled);
 2. autodriller (:func:`~drill_env.rig.loop.autodriller`) on the filtered hook load — the top element's strain
    plus the top node's loads, after the axial wave has travelled — against the weight indicator's zero
@@ -20,7 +20,7 @@ The bit's wear-flat friction (W_f, T_f, body torque: set per step from the wear 
 both string models drill with the same bit. After the step the bit and top states are mirrored into the lumped
 STATE_DTYPE record (x = u_N, v, Φ, Φ̇ of the bit, u_top = u_0, Θ_top = φ_0, memory frontier, W, T), which is what
 the estimator, rewards and ``info`` read, and the true dynamic elongation (integrated strain minus its value at the
-reference state, PHYSICS.md §D.3) into ``dl_true``.
+reference state, docs/physics.md §D.3) into ``dl_true``.
 """
 
 from __future__ import annotations

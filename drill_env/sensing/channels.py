@@ -82,7 +82,7 @@ BETWEEN_UPDATES = ("nan", "hold")
 
 PAPER_R_DIAG = (1e-4, 1e-3)  # [m², m²] the paper's measurement covariance R (MD̃, ΔL_dyn), §5.2
 PAPER_AXIAL_STIFFNESS_N_PER_M = (
-    7.0e5  # [N/m] K_a of Table 2 (= E A_s / L of 5" × 4.25" pipe, PHYSICS.md §A.7)
+    7.0e5  # [N/m] K_a of Table 2 (= E A_s / L of 5" × 4.25" pipe, docs/physics.md §A.7)
 )
 
 FT_M = 0.3048  # [m] one foot

@@ -81,7 +81,7 @@ def test_profile_recovered_and_held_out_rop_reproduced(tmp_path: Path, holdout: 
 
 
 def test_steady_rop_is_the_models_steady_state() -> None:
-    """V from (W, Ω, ε) inverts PHYSICS.md §A.4 (i): the steady state with that V imposed needs W."""
+    """V from (W, Ω, ε) inverts docs/physics.md §A.4 (i): the steady state with that V imposed needs W."""
     b = BitParams()
     wf, tf, _ = wear_flat_friction(b.contact_strength_pa, b.radius_m, b.wear_flat_m, b.friction_mu, b.gamma)
     for w, om, e in ((50e3, 10.0, 60e6), (120e3, 15.0, 250e6)):

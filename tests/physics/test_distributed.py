@@ -1,4 +1,4 @@
-"""Distributed string: modes, waves, lumped limit, energy (PHYSICS.md §D.5, §D.6)."""
+"""Distributed string: modes, waves, lumped limit, energy (docs/physics.md §D.5, §D.6)."""
 
 from __future__ import annotations
 
@@ -24,7 +24,7 @@ from drill_env.physics.distributed_sim import simulate_distributed
 from drill_env.physics.distributed_state import DistributedState, set_steady_state, stack_models
 from drill_env.physics.wellbore_friction import Wellbore
 
-D5_AXIAL = (0.2225, 0.6836, 1.1719)  # [Hz] PHYSICS.md §D.5
+D5_AXIAL = (0.2225, 0.6836, 1.1719)  # [Hz] docs/physics.md §D.5
 D5_TORSIONAL = (0.1344, 0.4168, 0.7199)  # [Hz]
 DT = 2e-3  # [s]
 UNDAMPED = DistributedConfig(axial_damping_ratio=0.0, torsional_damping_ratio=0.0)
@@ -242,7 +242,7 @@ def test_parallel_kernel_equals_serial() -> None:
 
 
 def test_hook_load_sees_a_bit_event_after_the_travel_time() -> None:
-    """A velocity kick of the bit reaches the hook load only after L/c (PHYSICS.md §D.3: the rig sees the bit late)."""
+    """A velocity kick of the bit reaches the hook load only after L/c (docs/physics.md §D.3: the rig sees the bit late)."""
     m, params, grid, st = _free_string()
     hook0 = float(st.rec[0]["hookload"])
     st.v[0, m.n_elements] = 0.05

@@ -97,7 +97,7 @@ def test_without_velocity_weakening_the_same_string_does_not_stick() -> None:
 
 
 def test_long_vertical_string_sticks_at_low_rpm_on_bottom() -> None:
-    """PHYSICS.md §D.5 string on bottom at 30 rpm, ε = 110 MPa: the bit–rock law (with its delay) makes the bit stall
+    """docs/physics.md §D.5 string on bottom at 30 rpm, ε = 110 MPa: the bit–rock law (with its delay) makes the bit stall
     repeatedly and overshoot the top-drive speed; at 100 rpm and ε = 60 MPa it drills smoothly."""
     m = build_distributed(physics_d5_string())
     kw = {

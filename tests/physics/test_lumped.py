@@ -1,4 +1,4 @@
-"""Analytic checks of the lumped RGD integrator: steady state (PHYSICS.md §A.4), linear growth rates (§A.6),
+"""Analytic checks of the lumped RGD integrator: steady state (docs/physics.md §A.4), linear growth rates (§A.6),
 stick-slip, bounce, the WOB-controlled variant, convergence in dt and parameter validation."""
 
 from __future__ import annotations
@@ -12,7 +12,7 @@ from drill_env.params import BitParams, LumpedModel, LumpedStringParams, paper_t
 from drill_env.physics.lumped import LumpedState, pack_params, set_steady_state, simulate_lumped, step_batch
 from drill_env.physics.stability import collocation_roots, linearize, newton_root, rightmost_root
 
-V0, OM0 = 0.01, 10.0  # 36 m/h, 95.49 rpm (the table of PHYSICS.md §A.4)
+V0, OM0 = 0.01, 10.0  # 36 m/h, 95.49 rpm (the table of docs/physics.md §A.4)
 
 
 @pytest.mark.parametrize(
@@ -24,7 +24,7 @@ V0, OM0 = 0.01, 10.0  # 36 m/h, 95.49 rpm (the table of PHYSICS.md §A.4)
     ],
 )
 def test_steady_state_matches_physics_table(eps, w0, t0, x_off, phi_off):
-    # PHYSICS.md §A.4 table: W0, T0 and the spring offsets (relative damping) with the string offset W_s removed.
+    # docs/physics.md §A.4 table: W0, T0 and the spring offsets (relative damping) with the string offset W_s removed.
     model = paper_table2()
     state = LumpedState.zeros(1)
     ss = set_steady_state(
@@ -96,7 +96,7 @@ def test_kick_grows_or_decays_at_rightmost_root(eps, om, duration):
 
 
 def test_stability_threshold_grows_with_rotary_speed():
-    # PHYSICS.md §A.6: the regenerative threshold ε_crit grows roughly like Ω0²; high RPM stabilises.
+    # docs/physics.md §A.6: the regenerative threshold ε_crit grows roughly like Ω0²; high RPM stabilises.
     def crit(om):
         lo, hi = 1e6, 400e6
         for _ in range(40):
@@ -133,7 +133,7 @@ def test_stick_slip_in_hard_rock_at_low_rpm():
     assert stuck > 0.01
     assert r.omega[late].max() > 2.0 * OM0  # peak bit speed several times Ω0
     assert np.all(r.omega >= 0.0)  # contact never lets the bit turn backwards
-    # imposed V0: mean ROP still equals the block speed (PHYSICS.md §A.6)
+    # imposed V0: mean ROP still equals the block speed (docs/physics.md §A.6)
     assert (r.x[-1] - r.x[0]) / r.t[-1] == pytest.approx(V0, rel=0.05)
     assert np.all(np.isfinite(r.wob)) and np.all(r.wob >= 0.0)
 
@@ -174,7 +174,7 @@ def test_off_bottom_when_block_lifts_then_tags_bottom_again():
 
 
 def test_wob_controlled_variant_reaches_rgd_steady_rop():
-    # PHYSICS.md §A.4 (ii): d0 = (W0 − σ a l)/(ζ ε a), V0 = Ω0 d0 / 2π. Stable case: ε = 10 MPa.
+    # docs/physics.md §A.4 (ii): d0 = (W0 − σ a l)/(ζ ε a), V0 = Ω0 d0 / 2π. Stable case: ε = 10 MPa.
     model = paper_table2(axial_mode="wob")
     w0, eps = 11847.5, 10e6
     d0 = (w0 - 7776.0) / (0.6 * eps * 0.108)

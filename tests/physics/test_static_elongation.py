@@ -1,4 +1,4 @@
-"""Static elongation (paper eqs. 10–14, PHYSICS.md §B.1/§B.3) against closed forms."""
+"""Static elongation (paper eqs. 10–14, docs/physics.md §B.1/§B.3) against closed forms."""
 
 from __future__ import annotations
 
