@@ -80,6 +80,9 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("--repeats", type=int, default=3, help="warm runs per command (default 3)")
     p.add_argument("--skip-observers", action="store_true", help="leave out benchmark-observers --quick")
     p.add_argument("--suite", action="store_true", help="also time the default test suite once")
+    p.add_argument(
+        "--results", default=None, help="also write the table as a drill_env.published result file"
+    )
     args = p.parse_args(argv)
     with tempfile.TemporaryDirectory(prefix="readme_timings_") as tmp:
         env = {**os.environ, "NUMBA_CACHE_DIR": str(Path(tmp) / "numba"), "PYTHONPATH": str(ROOT)}
@@ -113,6 +116,26 @@ def main(argv: list[str] | None = None) -> int:
     )
     if suite is not None:
         print(f"| `python -m pytest` (default suite, warm cache) | | {suite / 60:.1f} min (one run) | |")
+    if args.results:
+        from drill_env.published import record, table
+
+        trows = [[f"`{name}`", first, statistics.median(warm), f"{min(warm):.1f}–{max(warm):.1f}",
+                  statistics.median(warm) / b] for name, first, warm in rows]  # fmt: skip
+        trows.append(
+            ['start-up: `python -c "import drill_env"`', None, b, f"{min(base):.2f}–{max(base):.2f}", 1.0]
+        )
+        load = os.getloadavg()[0]
+        record(
+            args.results, name="command_timings", method="wall",
+            command="python benchmarks/readme_timings.py --repeats " + str(args.repeats) + " --results " + args.results,
+            notes=f"load average {load:.1f} at the end; first run: empty numba cache; warm: median of the repeats",
+            values={"load_average": load},
+            formats={"load_average": ".1f"},
+            tables={"commands": table(
+                ["command", "first run [s] (compiles)", "warm: median [s]", "warm: range [s]", "warm / start-up"],
+                trows, [None, ".1f", ".1f", None, ".0f"],
+            )},
+        )  # fmt: skip
     return 0
 
 

@@ -66,7 +66,7 @@ def _print_summary(summary: dict, keys: Sequence[str]) -> None:
 
 @_command("reproduce")
 def _reproduce(args: argparse.Namespace) -> int:
-    out = make_output_dir(args.out)
+    out = make_output_dir(args.out if args.out is not None else Path("drill_env_reproduce") / args.case)
     t0 = time.perf_counter()
     if args.case != "case1" and args.string != "lumped":
         print(f"drill-env reproduce: --string {args.string} applies to case1 only", file=sys.stderr)
@@ -77,6 +77,11 @@ def _reproduce(args: argparse.Namespace) -> int:
         s = case1.run(out, progress=not args.no_progress, string=args.string)
         print(f"case1 ({args.string} string) written to {out} in {time.perf_counter() - t0:.1f} s")
         _print_summary(s, ("static_m", "dynamic_elongation_m", "dt_convergence", "distributed"))
+    elif args.case == "scenarios":
+        from drill_env.reproduce import scenarios
+
+        s = scenarios.run(out, progress=not args.no_progress)
+        print(f"scenarios written to {out} in {time.perf_counter() - t0:.1f} s")
     elif args.case == "deviated":
         from drill_env.reproduce import deviated
 
@@ -89,6 +94,15 @@ def _reproduce(args: argparse.Namespace) -> int:
         s = case2.run(out, seed=args.seed, progress=not args.no_progress)
         print(f"case2 written to {out} in {time.perf_counter() - t0:.1f} s")
         _print_summary(s, ("rop_rmse_m_per_h", "md_error_m", "compute_s"))
+    if args.results is not None:
+        from drill_env.reproduce.publish import publish
+
+        cmd = f"drill-env reproduce {args.case}" + (f" --seed {args.seed}" if args.seed else "")
+        if args.string != "lumped":
+            cmd += f" --string {args.string}"
+        print(
+            f"results written to {publish(args.case, s, args.results, cmd + ' --results ' + str(args.results))}"
+        )
     return 0
 
 
@@ -96,8 +110,35 @@ def _reproduce(args: argparse.Namespace) -> int:
 def _demo(args: argparse.Namespace) -> int:
     from drill_env.demo import run_demo
 
-    run_demo(make_output_dir(args.out), seed=args.seed, progress=not args.no_progress)
+    s = run_demo(make_output_dir(args.out), seed=args.seed, progress=not args.no_progress)
+    if args.results is not None:
+        cmd = "drill-env demo" + (f" --seed {args.seed}" if args.seed else "") + f" --results {args.results}"
+        print(f"results written to {publish_demo(s, args.results, cmd)}")
     return 0
+
+
+DEMO_VALUES = {  # summary key -> format of the published demo figures (docs/quickstart.md)
+    "metres_drilled": ".1f",
+    "steps": ",.0f",
+    "mean_rop_true_m_per_h": ".1f",
+    "mean_rop_est_m_per_h": ".1f",
+    "rop_est_rmse_m_per_h": ".1f",
+    "final_md_error_uncorrected_m": ".2f",
+    "final_md_error_corrected_m": ".3f",
+}
+
+
+def publish_demo(summary: dict, path: str, command: str) -> Path:
+    """The demo's published figures (deterministic: its compute time is not among them)."""
+    from drill_env.published import record
+
+    values = {k: summary[k] for k in DEMO_VALUES} | {
+        "controller": summary["controller"],
+        "end": summary["episode_end"],
+    }
+    return record(
+        path, name="demo", command=command, method="deterministic", values=values, formats=DEMO_VALUES
+    )
 
 
 @_command("data")
@@ -150,9 +191,10 @@ def build_parser() -> argparse.ArgumentParser:
     r = sub.add_parser("reproduce", help="reproduce the paper's case studies (figures + summary.json)")
     r.add_argument(
         "case",
-        choices=["case1", "case2", "deviated"],
+        choices=["case1", "case2", "deviated", "scenarios"],
         help="case1: start-up transient; case2: 5500 s of operations; deviated: the WOB and depth corrections on "
-        "the distributed string in a J-well (drill_env/RopControlDeviated-v0)",
+        "the distributed string in a J-well (drill_env/RopControlDeviated-v0); scenarios: the KF and the raw depth "
+        "difference against the true ROP in the scenarios where estimation is hard",
     )
     r.add_argument(
         "--string",
@@ -161,9 +203,15 @@ def build_parser() -> argparse.ArgumentParser:
         help="case1's string: the paper's lumped model (default) or the distributed string of the same 5,000 m, "
         "with the dynamic elongation as integrated strain beside the paper's lumped formula",
     )
-    r.add_argument("--out", required=True, help="output directory (created if absent)")
+    r.add_argument(
+        "--out", default=None, help="output directory (created if absent; default ./drill_env_reproduce/CASE)"
+    )
     r.add_argument("--seed", type=seed, default=0, help="sensor-noise seed (case2, deviated; default 0)")
     r.add_argument("--no-progress", action="store_true", help="no progress bar")
+    r.add_argument(
+        "--results", default=None, metavar="FILE.json",
+        help="also write the published figures as a drill_env.published result file (e.g. docs/results/case2.json)",
+    )  # fmt: skip
 
     d = sub.add_parser(
         "demo",
@@ -179,6 +227,9 @@ def build_parser() -> argparse.ArgumentParser:
         help="seed passed to env.reset (sensor noise); default 0",
     )
     d.add_argument("--no-progress", action="store_true", help="no progress bar")
+    d.add_argument(
+        "--results", default=None, metavar="FILE.json", help="also write the published figures (JSON)"
+    )
 
     a = sub.add_parser("data", help="list the drilling logs shipped with the package, or print one's path")
     a.add_argument(

@@ -6,6 +6,8 @@ import csv
 import json
 from pathlib import Path
 
+import pytest
+
 from drill_env.cli import main
 
 
@@ -65,3 +67,16 @@ def test_every_option_of_every_command_has_help():
         if not a.help and not isinstance(a, argparse._HelpAction)
     ]
     assert not missing, missing
+
+
+def test_published_demo_figures_equal_a_recompute(tmp_path):
+    """docs/results/demo.json (the figures docs/quickstart.md quotes) is what the demo computes now."""
+    from drill_env.cli import DEMO_VALUES
+    from drill_env.demo import run_demo
+    from drill_env.published import load
+
+    got = load("demo")["values"]
+    s = run_demo(tmp_path, seed=0, progress=False)
+    for k in DEMO_VALUES:
+        assert got[k] == pytest.approx(s[k], rel=1e-9, abs=1e-12), k
+    assert got["end"] == s["episode_end"] and got["controller"] == s["controller"]

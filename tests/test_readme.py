@@ -15,7 +15,7 @@ BLOCKS = re.findall(r"```python\n(.*?)```", README.read_text(encoding="utf-8"), 
 def _check_results(ns: dict) -> int:
     """Assert on the variables the README examples define; returns how many checks applied."""
     checks = 0
-    if "env" in ns and "obs" in ns:  # quick start: gym.make / step / render / make_vec
+    if "env" in ns and "obs" in ns:  # the first example: gym.make / step / render / make_vec
         assert ns["env"].unwrapped.observation_space.contains(ns["env"].reset(seed=0)[0])
         info = ns["info"]  # the vector env's reset info by the end of the block: arrays of 64
         assert np.all(np.isfinite(info["rop_true_m_per_h"])) and np.all(np.isfinite(info["md_corrected_m"]))
@@ -23,30 +23,20 @@ def _check_results(ns: dict) -> int:
         assert frame.ndim == 3 and frame.shape[2] == 3 and frame.dtype == np.uint8
         assert ns["envs"].reset(seed=0)[0].shape == (64, 12)
         checks += 1
-    if "kf" in ns and "r" in ns:  # physics without gymnasium
-        r = ns["r"]
-        assert len(r.t) == len(r.x) == len(r.omega) == len(r.wob) > 1000
-        assert ns["s"].total == pytest.approx(15.434, abs=1e-3)  # Table 1, the README's number
-        assert ns["x"].shape == (4,) and np.all(np.isfinite(ns["x"]))
-        assert ns["K"].shape == (4, 2)
-        checks += 1
-    if "user_env" in ns:  # estimator in the loop: a user observer and a registry one
-        assert (
-            ns["user_obs"][0] == pytest.approx(36.0) and ns["user_obs"][1] == 0.0 and ns["user_obs"][4] == 0.0
-        )
-        assert ns["ukf_env"].sim.estimator.name == "ukf"
-        checks += 1
-    if "log" in ns:  # the shipped real-log excerpt
-        log = ns["log"]
-        assert log.quality.n_rows_kept == 5198  # the README's number: 5,200 rows, 2 duplicate timestamps
-        assert {"hookload", "block_position", "rig_state"} <= set(log.channels)
-        assert np.isfinite(log.channels["hookload"]).mean() > 0.99
-        checks += 1
     return checks
 
 
 def test_readme_has_python_examples():
-    assert len(BLOCKS) >= 2
+    assert len(BLOCKS) >= 1
+
+
+def test_readme_is_a_front_page():
+    lines = README.read_text(encoding="utf-8").splitlines()
+    assert len(lines) <= 250, f"README.md has {len(lines)} lines (a front page: at most 250)"
+    first = "\n".join(lines[:60])
+    assert "uv run drill-env demo" in first and "uv run pytest" in first  # the two commands up front
+    example = BLOCKS[0].strip().splitlines()
+    assert len(example) <= 20, "the first example stays short"
 
 
 @pytest.mark.parametrize("index", range(len(BLOCKS)))
@@ -61,7 +51,7 @@ def test_readme_python_block_runs(index, tmp_path, monkeypatch):
 
 def test_readme_points_only_at_what_a_user_has():
     text = README.read_text(encoding="utf-8")
-    assert "project briefs" not in text and "docs/physics.md" not in text
+    assert "project briefs" not in text and "PHYSICS.md" not in text
     for line in text.splitlines():  # commands run as written: the shared folder is only described as optional
         if line.startswith(("drill-env ", "uv run ", "python ")):
             assert "../shared" not in line, line
@@ -70,12 +60,12 @@ def test_readme_points_only_at_what_a_user_has():
         r"\]\(((?:docs|drill_env)/[^)#]+|LICENSE)\)", text
     ):  # linked files and figures exist
         assert (root / rel).exists(), rel
-    assert "3.4 × 10³" in text and "3.4e-4" not in text
+    assert "3.4e-4" not in text
 
 
 def test_ci_runs_the_readme_test_command_and_groups_match_extras():
     text = README.read_text(encoding="utf-8")
-    block = text.split("## The two commands", 1)[1].split("```bash\n", 1)[1].split("```", 1)[0]
+    block = text.split("## Two commands", 1)[1].split("```bash\n", 1)[1].split("```", 1)[0]
     test_cmd = block.splitlines()[1].split("#")[0].strip()
     assert test_cmd == "uv run pytest"
     ci = (README.parent / ".ci" / "run").read_text().strip().splitlines()
