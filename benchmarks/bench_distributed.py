@@ -130,24 +130,20 @@ def speed(quick: bool) -> None:
             print(f"{label:<44} {b:>3} {r / 1e6:>21.1f} {ratio:>10.2f} {r / ne * DT / b:>12.0f}")
 
 
-def tables() -> None:
-    from test_distributed_stickslip import _bit_rpm_series, _cycle_peaks, drillsim_inclined_bha
+ELEMENT_LENGTHS_M = (200.0, 100.0, 50.0, 30.0, 15.0, 7.5)
+DTS_S = (0.25e-3, 0.5e-3, 1e-3, 2e-3, 4e-3)
 
+
+def element_rows(lengths: tuple[float, ...] = ELEMENT_LENGTHS_M) -> list[list[float]]:
+    """Convergence in element length: [ds_max, N, axial f1..f3 error %, torsional f1..f3 error %, J-well hook
+    load error %, J-well surface torque error % (the mud's viscous torque taken out), stable dt ms]."""
     s = physics_d5_string()
     fa0, ft0 = closed_form_frequencies(s, "axial"), closed_form_frequencies(s, "torsional")
     traj = j_well_trajectory()
     sj = physics_d5_string(3800.0, 200.0, trajectory=traj)
     td = torque_drag(traj, sj, operation="rotating_off_bottom", friction_factor=0.25)
-    print(
-        "\nConvergence in element length (closed-form f: axial",
-        np.round(fa0, 4),
-        "torsional",
-        np.round(ft0, 4),
-        "Hz)",
-    )
-    print(f"{'ds_max m':>8} {'N':>5} {'axial f1/f2/f3 err %':>24} {'torsional f1/f2/f3 err %':>26} "
-          f"{'J-well hook err %':>18} {'torque err %':>13} {'dt_max ms':>10}")  # fmt: skip
-    for ds in (200.0, 100.0, 50.0, 30.0, 15.0, 7.5):
+    rows = []
+    for ds in lengths:
         cfg = DistributedConfig(element_length_m=ds)
         m = build_distributed(s, config=cfg)
         ea = (discrete_frequencies(m, "axial") / fa0 - 1) * 100
@@ -160,20 +156,23 @@ def tables() -> None:
         visc = float(np.sum(mj.node["ctm"])) * 10.0
         eh = (out["hookload_n"] / td.hookload_n - 1) * 100
         eq = ((out["surface_torque_nm"] - visc) / td.surface_torque_nm - 1) * 100
-        fmt = lambda a: "/".join(f"{x:+.3f}" for x in a)  # noqa: E731
-        print(f"{ds:>8.1f} {m.n_elements:>5} {fmt(ea):>24} {fmt(et):>26} {eh:>+18.4f} {eq:>+13.3f} "
-              f"{1e3 * max_stable_dt_s(m, 1e8, 20.0):>10.2f}")  # fmt: skip
+        rows.append([ds, float(m.n_elements), *map(float, ea), *map(float, et), float(eh), float(eq),
+                     1e3 * max_stable_dt_s(m, 1e8, 20.0)])  # fmt: skip
+    return rows
 
-    print("\nConvergence in dt (30 m elements): pulse travel time vs L/c, drillsim Inclined_BHA stick-slip")
-    print(
-        f"{'dt ms':>6} {'axial arrival err %':>20} {'torsional arrival err %':>24} {'period s':>9} {'peak rpm':>9}"
-    )
+
+def dt_rows(dts: tuple[float, ...] = DTS_S) -> list[list[float]]:
+    """Convergence in dt (30 m elements): [dt ms, axial and torsional pulse arrival error vs L/c %, drillsim
+    Inclined_BHA stick-slip period s, median peak bit speed rpm]."""
     import test_distributed_stickslip as tss
     from test_distributed import _free_string
+    from test_distributed_stickslip import _bit_rpm_series, _cycle_peaks, drillsim_inclined_bha
 
+    s = physics_d5_string()
     c_a, c_t = np.sqrt(2.07e11 / 7850.0), np.sqrt(7.96e10 / 7850.0)
     collar, pipe = s.sections
-    for dt in (0.25e-3, 0.5e-3, 1e-3, 2e-3, 4e-3):
+    rows = []
+    for dt in dts:
         errs = []
         for kind, c, zp, zc in (("axial", c_a, pipe.steel_area_m2, collar.steel_area_m2),
                                 ("torsional", c_t, pipe.polar_moment_m4, collar.polar_moment_m4)):  # fmt: skip
@@ -186,15 +185,48 @@ def tables() -> None:
             sig = rec[:, 1] / 0.01 if kind == "axial" else rec[:, 3]
             first = 4.0 * zp / (zp + zc)
             t = (np.arange(sig.size) + 1) * dt
-            errs.append((t[np.argmax(sig > 0.5 * first)] / (s.length_m / c) - 1) * 100)
+            errs.append(float((t[np.argmax(sig > 0.5 * first)] / (s.length_m / c) - 1) * 100))
+        old = tss.DT
         tss.DT = dt
-        tt, rpm, _ = _bit_rpm_series(drillsim_inclined_bha())
+        try:
+            tt, rpm, _ = _bit_rpm_series(drillsim_inclined_bha())
+        finally:
+            tss.DT = old
         k = tt > 20.0
         tp, pk = _cycle_peaks(tt[k], rpm[k], 60.0, 1.5)
-        print(
-            f"{dt * 1e3:>6.2f} {errs[0]:>+20.2f} {errs[1]:>+24.2f} {np.mean(np.diff(tp)):>9.2f} {np.median(pk):>9.1f}"
-        )
-    tss.DT = DT
+        rows.append([dt * 1e3, errs[0], errs[1], float(np.mean(np.diff(tp))), float(np.median(pk))])
+    return rows
+
+
+ELEMENT_COLUMNS = ["max element [m]", "elements (§D.5 string)", "axial f1 error [%]", "axial f2 error [%]",
+                   "axial f3 error [%]", "torsional f1 error [%]", "torsional f2 error [%]", "torsional f3 error [%]",
+                   "J-well hook load vs T&D [%]", "J-well torque vs T&D [%]", "stable dt [ms]"]  # fmt: skip
+DT_COLUMNS = ["dt [ms]", "axial arrival vs L/c [%]", "torsional arrival vs L/c [%]",
+              "Inclined_BHA stick-slip period [s]", "median peak bit speed [rpm]"]  # fmt: skip
+
+
+def tables(results: str | None = None) -> None:
+    er, dr = element_rows(), dt_rows()
+    print("\nConvergence in element length")
+    print(" ".join(f"{c[:14]:>14}" for c in ELEMENT_COLUMNS))
+    for r in er:
+        print(" ".join(f"{v:>14.4g}" for v in r))
+    print("\nConvergence in dt (30 m elements): pulse travel time vs L/c, drillsim Inclined_BHA stick-slip")
+    print(" ".join(f"{c[:14]:>14}" for c in DT_COLUMNS))
+    for r in dr:
+        print(" ".join(f"{v:>14.4g}" for v in r))
+    if results:
+        from drill_env.published import record, table
+
+        record(
+            results, name="distributed_convergence", method="deterministic",
+            command=f"python benchmarks/bench_distributed.py --tables --results {results}",
+            tables={
+                "element_length": table(ELEMENT_COLUMNS, er, [".1f", ".0f"] + ["+.3f"] * 6 + ["+.4f", "+.2f", ".1f"]),
+                "dt": table(DT_COLUMNS, dr, [".2f", "+.2f", "+.2f", ".2f", ".1f"]),
+            },
+        )  # fmt: skip
+        print(f"results written to {results}")
 
 
 def drillsim(path: str) -> None:
@@ -231,14 +263,17 @@ def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     ap.add_argument("--quick", action="store_true", help="fewer substeps and repeats")
     ap.add_argument("--tables", action="store_true", help="print the convergence tables")
+    ap.add_argument("--results", default=None, help="with --tables: write them as a drill_env.published file")
+    ap.add_argument("--no-speed", action="store_true", help="skip the speed measurement")
     ap.add_argument(
         "--drillsim", default="", help="path of a drillsim checkout (Dixit-Drillstring-Model-2023)"
     )
     a = ap.parse_args()
     print(machine())
-    speed(a.quick)
+    if not a.no_speed:
+        speed(a.quick)
     if a.tables:
-        tables()
+        tables(a.results)
     if a.drillsim:
         drillsim(a.drillsim)
     print(f"(RPM constant check: 40 rpm = {40 * RPM:.4f} rad/s)")

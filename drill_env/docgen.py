@@ -77,3 +77,51 @@ def info_fields() -> str:
 
     rows = [[f"`{k}`", t, u, m] for k, t, u, m in INFO_FIELDS]
     return _md_table(["key", "type", "unit", "meaning"], rows)
+
+
+@generator("table1_static")
+def table1_static() -> str:
+    """The paper's Table 1 string: the static elongation terms of eqs. 10–13 (``static_elongation()``)."""
+    from drill_env.physics import static_elongation
+
+    s = static_elongation()
+    terms = ("tension", "drag", "ballooning", "thermal", "total")
+    return _md_table(
+        ["", *terms],
+        [["ΔL_static, Table 1 [m]", *(f"{getattr(s, t):.3f}".replace("-", "−") for t in terms)]],
+    )
+
+
+@generator("kf_observability")
+def kf_observability() -> str:
+    """The paper's (A, C) at Δt = 0.01 s: rank and singular values of the observability matrix."""
+    import numpy as np
+
+    from drill_env.estimation.kalman import observability_matrix
+    from drill_env.estimation.rop_kf import rop_model
+
+    A, C, _, _ = rop_model(0.01)
+    sv = np.linalg.svd(observability_matrix(A, C), compute_uv=False)
+    return _md_table(
+        ["observability matrix [C; CA; CA²; CA³]", "rank", "singular values"],
+        [["the paper's A, C (Δt = 0.01 s)", str(int(np.linalg.matrix_rank(observability_matrix(A, C)))),
+          ", ".join(f"{v:.4g}" for v in sv)]],
+    )  # fmt: skip
+
+
+@generator("d5_frequencies")
+def d5_frequencies() -> str:
+    """Closed-form natural frequencies of the §D.5 string (rod + tip mass) and the 30 m-element model's."""
+    from drill_env.params.geometry import physics_d5_string
+    from drill_env.physics.distributed_check import closed_form_frequencies, discrete_frequencies
+    from drill_env.physics.distributed_params import build_distributed
+
+    s = physics_d5_string()
+    m = build_distributed(s)
+    rows = []
+    for kind in ("axial", "torsional"):
+        cf, dm = closed_form_frequencies(s, kind), discrete_frequencies(m, kind)
+        rows.append([kind, " / ".join(f"{f:.4f}" for f in cf[:3]), " / ".join(f"{f:.4f}" for f in dm[:3])])
+    return _md_table(
+        ["mode family", "closed form f1 / f2 / f3 [Hz]", f"model, {m.n_elements} elements [Hz]"], rows
+    )

@@ -280,7 +280,11 @@ def main(argv: Sequence[str] | None = None) -> int:
     )
     a = ap.parse_args(argv)
     files = a.files or markdown_files()
-    stale = render_files(files, a.results_dir, check=a.check)
+    try:
+        stale = render_files(files, a.results_dir, check=a.check)
+    except (FileNotFoundError, KeyError, ValueError) as exc:
+        print(f"python -m drill_env.published: error: {exc}", file=sys.stderr)
+        return 2
     for f in stale:
         print(f"{'stale' if a.check else 'rendered'}: {f}")
     return 1 if (a.check and stale) else 0
