@@ -38,6 +38,14 @@ def _run(args: argparse.Namespace) -> int:
         ray=args.ray,
     )
     print(f"observer benchmark written to {args.out} in {res['elapsed_s']:.1f} s")
+    if args.results is not None:
+        from drill_env.observer_bench.publish import publish_open_loop
+
+        cmd = "drill-env benchmark-observers" + (" --quick" if args.quick else "")
+        cmd += f" --seeds {args.seeds}" if args.seeds else ""
+        print(
+            f"results written to {publish_open_loop(args.out, args.results, cmd + ' --results ' + args.results)}"
+        )
     for r in res["overall"][:5]:
         print(
             f"  {r['observer']:<20s} RMSE ratio {r['rmse_ratio_geomean']:.2f}  lag {r['median_lag_s']:.1f} s"
@@ -60,6 +68,9 @@ def add_cli(subparsers: argparse._SubParsersAction) -> None:
     p.add_argument("--scenarios", default=None, help="comma-separated subset of the scenarios")
     p.add_argument("--observers", default=None, help="comma-separated subset of the observers")
     p.add_argument("--no-figures", action="store_true", help="tables only")
+    p.add_argument(
+        "--results", default=None, metavar="FILE.json", help="also write the published tables (JSON)"
+    )
     p.add_argument("--no-progress", action="store_true", help="no progress bar")
     p.add_argument(
         "--ray", nargs="?", const="local", default=None, metavar="ADDR",
