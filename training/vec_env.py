@@ -45,8 +45,8 @@ class DrillingSB3VecEnv(VecEnv):
         seed: env i is seeded with ``seed + i`` at the first reset (None: fresh entropy).
         fixed_seeds: re-seed with the same seeds at every ``reset()`` (a fixed evaluation set).
         info_keys: ``info`` keys copied per env and step (None: all the config reports).
-        num_threads: cores the batch spreads its strings over (None: all of numba's; 1: one core, e.g. one
-            process per core, or a loaded machine where numba's OpenMP threads wait actively; README, "Scaling out").
+        num_threads: cores the batch spreads its strings over (1, the default: one core, never slower on a shared
+            machine; ``"auto"`` or None: all of numba's threads; docs/scaling.md).
     """
 
     def __init__(
@@ -56,7 +56,7 @@ class DrillingSB3VecEnv(VecEnv):
         seed: int | None = None,
         fixed_seeds: bool = False,
         info_keys: Sequence[str] | None = None,
-        num_threads: int | None = None,
+        num_threads: int | str | None = 1,
     ) -> None:
         if not isinstance(num_envs, (int, np.integer)) or num_envs < 1:
             raise ValueError(f"num_envs must be an integer >= 1, got {num_envs!r}")

@@ -124,26 +124,34 @@ def _settings(cfg: DrillingEnvConfig, dl_static_m: float, sensor_dt_s: float) ->
     return s
 
 
+def resolve_num_threads(num_threads: int | str | None, max_threads: int) -> int:
+    """The thread count of ``num_threads`` (an integer ≥ 1, capped at ``max_threads``; ``"auto"`` or None: all)."""
+    if num_threads is None or num_threads == "auto":
+        return max_threads
+    if not (
+        isinstance(num_threads, (int, np.integer)) and not isinstance(num_threads, bool) and num_threads >= 1
+    ):
+        raise ValueError(
+            f"num_threads must be an integer in [1, {max_threads}], 'auto' or None, got {num_threads!r}"
+        )
+    return min(max_threads, int(num_threads))
+
+
 class BatchDrillingSim:
     """B rigs stepping together. ``reset(env_ids, rngs, scenario)`` then ``step(wob_setpoint_n, rpm_setpoint)``.
 
-    ``num_threads``: cores the rig + physics loop spreads the strings over (numba threads; None: all of numba's,
-    ``NUMBA_NUM_THREADS``, by default the machine's cores; 1: one core). Results do not depend on it.
+    ``num_threads``: cores the rig + physics loop spreads the strings over (numba threads). The default, 1, is
+    never slower than one core, also on a shared or loaded machine, where numba's OpenMP threads waiting for a core
+    that another job holds make a threaded step several times slower; ``"auto"`` (or None) uses all of numba's
+    threads (``NUMBA_NUM_THREADS``, by default the machine's cores: 1.9× on 2 idle cores, docs/scaling.md); an
+    integer caps it. Results do not depend on it.
     """
 
-    def __init__(self, config: DrillingEnvConfig, n_envs: int, num_threads: int | None = None) -> None:
+    def __init__(self, config: DrillingEnvConfig, n_envs: int, num_threads: int | str | None = 1) -> None:
         if not (isinstance(n_envs, int) and n_envs >= 1):
             raise ValueError(f"n_envs must be an integer >= 1, got {n_envs!r}")
         max_threads = int(numba.config.NUMBA_NUM_THREADS)  # type: ignore[attr-defined]
-        if num_threads is not None and not (
-            isinstance(num_threads, (int, np.integer))
-            and not isinstance(num_threads, bool)
-            and num_threads >= 1
-        ):
-            raise ValueError(
-                f"num_threads must be an integer in [1, {max_threads}] or None, got {num_threads!r}"
-            )
-        self.num_threads = min(max_threads, n_envs, max_threads if num_threads is None else int(num_threads))
+        self.num_threads = min(n_envs, resolve_num_threads(num_threads, max_threads))
         self.config = cfg = config
         self.n = n = n_envs
         self.distributed = cfg.string_model == "distributed"

@@ -43,7 +43,7 @@ class DrillingVectorEnv(VectorEnv):
         num_envs: int = 1,
         config: DrillingEnvConfig | None = None,
         render_mode: str | None = None,
-        num_threads: int | None = None,
+        num_threads: int | str | None = 1,
         **overrides: Any,
     ) -> None:
         if not isinstance(num_envs, (int, np.integer)) or isinstance(num_envs, bool) or num_envs < 1:
