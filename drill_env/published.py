@@ -73,7 +73,8 @@ def table(
     columns: Sequence[str], rows: Iterable[Sequence[Any]], formats: Sequence[str | None] | None = None
 ) -> dict[str, Any]:
     """A table for :func:`record`: column titles, rows of numbers or texts, an optional format per column
-    (``".1f"``, ``",.0f"``, ``"+.1f"``; None: numbers in ``g`` form). ``None`` cells render as "—"."""
+    (``".1f"``, ``",.0f"``, ``"+.1f"``, ``"sig3"``: three significant digits, fixed notation; None: numbers in
+    ``g`` form). ``None`` cells render as "—"."""
     cols = [str(c) for c in columns]
     body = [list(r) for r in rows]
     for r in body:
@@ -82,6 +83,9 @@ def table(
     fmts = list(formats) if formats is not None else [None] * len(cols)
     if len(fmts) != len(cols):
         raise ValueError(f"table formats {fmts!r} do not match the {len(cols)} columns")
+    for f in fmts:
+        if f is not None:
+            _check_spec(f)
     return {"columns": cols, "rows": body, "formats": fmts}
 
 
@@ -106,7 +110,7 @@ def record(
     for k, fmt in (formats or {}).items():
         if k not in vals:
             raise ValueError(f"record: a format for {k!r}, which is not among the values")
-        format(0.0, fmt)  # a bad format spec fails here, not when rendering
+        _check_spec(fmt)
     payload = {
         "schema": SCHEMA,
         "name": name,
@@ -157,9 +161,31 @@ def fmt_cell(value: Any, spec: str | None = None) -> str:
     if isinstance(value, bool) or isinstance(value, str):
         return str(value)
     if isinstance(value, (int, float)):
-        v = format(value, spec) if spec else format(value, ".4g")
+        if spec == "sig3":
+            v = _sig3(float(value))
+        else:
+            v = format(value, spec) if spec else format(value, ".4g")
         return v.replace("-", "−") if not v.startswith("0x") else v  # typographic minus, as the docs write it
     return str(value)
+
+
+def _sig3(v: float) -> str:
+    """Three significant digits in fixed notation (0.891, 1.30, 58.0, 856, 5,121); never scientific."""
+    if v != v or v in (float("inf"), float("-inf")):
+        return "—"
+    a = abs(v)
+    if a >= 100:
+        return f"{v:,.0f}"
+    if a >= 10:
+        return f"{v:.1f}"
+    if a >= 1:
+        return f"{v:.2f}"
+    return f"{v:.3f}"
+
+
+def _check_spec(spec: str) -> None:
+    if spec != "sig3":
+        format(0.0, spec)  # a bad format spec fails when recording, not when rendering
 
 
 def render_table(t: Mapping[str, Any]) -> str:

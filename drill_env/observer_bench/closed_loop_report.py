@@ -271,7 +271,7 @@ def write_figures(
     n = len(config["seeds"])
     fig, axes = plt_figure(
         len(ctrl), len(scen), figsize=(3.3 * len(scen) + 1.2, 0.32 * len(observers) * len(ctrl) + 1.6),
-        sharey=True,
+        sharey=True, sharex=True,  # one regret scale for every panel: bars compare across scenarios
     )  # fmt: skip
     y = np.arange(len(observers))[::-1]
     for i, c in enumerate(ctrl):

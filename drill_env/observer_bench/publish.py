@@ -37,7 +37,7 @@ def publish_open_loop(out_dir: str | Path, path: str | Path, command: str) -> Pa
         name = o["observer"] + (" (offline)" if o["offline"] == "True" else "")
         rows.append([f"`{name}`", *(rmse.get((o["observer"], s)) for s in scen),
                      float(o["rmse_ratio_geomean"]), _num(o["median_cost_us_per_step"])])  # fmt: skip
-    fmts: list[str | None] = [None, *([".3g"] * len(scen)), ".2f", ".1f"]
+    fmts: list[str | None] = [None, *(["sig3"] * len(scen)), ".2f", ".1f"]
     leaderboard = table(["observer", *scen, "overall ratio", "cost [µs/sample]"], rows, fmts)
     cells = table(
         ["scenario", "seed", "observer", "rop_rmse_m_per_h"],

@@ -13,6 +13,7 @@ import numpy as np
 from drill_env.estimation.observers import DESCRIPTIONS, make_observer
 from drill_env.observer_bench.runner import METRICS
 from drill_env.observer_bench.scenarios import SCENARIOS
+from drill_env.published import fmt_cell
 
 __all__ = ["aggregate", "overall", "summary_paragraph", "write_figures", "write_tables"]
 
@@ -273,7 +274,7 @@ def write_figures(out: Path, rows: Sequence[dict], agg: Sequence[dict], ov: Sequ
             ax.text(
                 j,
                 i,
-                _fmt(float(M[i, j]), 2),
+                fmt_cell(float(M[i, j]), "sig3"),
                 ha="center",
                 va="center",
                 fontsize=7,
@@ -281,7 +282,7 @@ def write_figures(out: Path, rows: Sequence[dict], agg: Sequence[dict], ov: Sequ
             )
     ax.set_xticks(range(len(scenarios)), scenarios, rotation=30, ha="right", fontsize=8)
     ax.set_yticks(range(len(observers)), observers, fontsize=8)
-    ax.set_title("ROP RMSE [m/h] (colour: log10)")
+    ax.set_title("ROP RMSE [m/h], three significant digits (colour: log10 of the RMSE)")
     fig.colorbar(im, ax=ax, label="log10 RMSE [m/h]")
     fig.tight_layout()
     fig.savefig(out / "rop_rmse_heatmap.png", dpi=110)
