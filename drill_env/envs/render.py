@@ -74,7 +74,9 @@ class _Layout:
         self.solid = {
             "bit_depth_true_m": ax[0].plot([], [], label="true bit depth", **kw)[0],
             "rop_true_m_per_h": ax[1].plot([], [], color="0.6", lw=0.8, label="true", **kw)[0],
-            "rop_est_m_per_h": ax[1].plot([], [], color="C3", label="Kalman estimate", **kw)[0],
+            "rop_est_m_per_h": ax[1].plot(
+                [], [], color="C3", label="estimate (the paper's KF, kf_paper, by default)", **kw
+            )[0],
             "wob_true_kn": ax[2].plot([], [], color="C2", label="WOB", **kw)[0],
             "surface_torque_true_knm": tq.plot([], [], color="C1", lw=0.8, label="surface torque", **kw)[0],
         }

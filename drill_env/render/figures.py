@@ -51,7 +51,7 @@ def demo_figure(
     leg = {"loc": "upper left", "bbox_to_anchor": (1.06, 1.0), "fontsize": 8, "borderaxespad": 0.0}
     ax = axes[0, 0]
     ax.plot(t, col["rop_true_m_per_h"], color="k", lw=1.0, label="true ROP (1 s mean)")
-    ax.plot(t, col["rop_est_m_per_h"], color="C1", lw=1.0, label="estimated ROP (paper's KF)")
+    ax.plot(t, col["rop_est_m_per_h"], color="C1", lw=1.0, label="estimated ROP (the paper's KF, kf_paper)")
     ax.set(ylabel="ROP [m/h]", title="rate of penetration")
     ax.legend(**leg)
 

@@ -228,13 +228,13 @@ def _figures(
     ax.legend(fontsize=8, loc="upper right")
     ax = axes[1, 0]
     ax.plot(t[sl], d["rop_true"][sl] * M_PER_H, "k", lw=1.2, label="true ROP (1 s mean of bit velocity)")
-    ax.plot(t[sl], rop_kf[sl] * M_PER_H, "C3", lw=1.0, label="Kalman filter")
-    ax.set(ylabel="ROP [m/h]", title="Kalman ROP through drilling, tripping (±900 m/h) and connection (Fig. 3)",
+    ax.plot(t[sl], rop_kf[sl] * M_PER_H, "C3", lw=1.0, label="the paper's KF (kf_paper)")
+    ax.set(ylabel="ROP [m/h]", title="The paper's KF (kf_paper) through drilling, tripping (±900 m/h) and connection (Fig. 3)",
            ylim=(-1200, 1200))  # fmt: skip
     ax.legend(fontsize=8, loc="upper right")
     ax = axes[2, 0]
     ax.plot(t[sl], d["rop_true"][sl] * M_PER_H, "k", lw=1.2, label="true")
-    ax.plot(t[sl], rop_kf[sl] * M_PER_H, "C3", lw=1.0, label="Kalman filter")
+    ax.plot(t[sl], rop_kf[sl] * M_PER_H, "C3", lw=1.0, label="the paper's KF (kf_paper)")
     ax.set(xlabel="time [s]", ylabel="ROP [m/h]", ylim=(-10, 80), title="Zoom on drilling ROP")
     ax.legend(fontsize=8)
     fig.tight_layout()
@@ -245,7 +245,7 @@ def _figures(
     ax = axes[0, 0]
     ax.plot(t[sl], 1e3 * d["y"][sl, 1], color="0.75", lw=0.5, label="measured y2 (eq. 22 + noise)")
     ax.plot(t[sl], 1e3 * d["dl_dyn_true"][sl], "k", lw=1.0, label="true ΔL_dyn")
-    ax.plot(t[sl], 1e3 * dl_kf[sl], "C3", lw=1.0, label="Kalman filter")
+    ax.plot(t[sl], 1e3 * dl_kf[sl], "C3", lw=1.0, label="the paper's KF (kf_paper)")
     ax.set(xlabel="time [s]", ylabel="ΔL_dyn [mm]", title="Dynamic elongation correction (Fig. 4)")
     ax.legend(fontsize=8)
     fig.tight_layout()
