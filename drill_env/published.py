@@ -206,6 +206,8 @@ def provenance(data: Mapping[str, Any]) -> str:
         where = (
             f" · {what} · {mach.get('cpu', '?')}, {mach.get('cores', '?')} cores · {data.get('date', '?')}"
         )
+        if data.get("notes"):
+            where += f" · {data['notes']}"
     return f"<sub>`{data['command']}`{where}</sub>"
 
 
