@@ -8,7 +8,10 @@ change results, and say so in the commit.
 Cases: observations, rewards and ``info`` of the three registered envs for two seeds × 300 steps (plus the downhole
 sub and the ``measured`` / ``true`` observation modes; the distributed string of ``RopControlDeviated-v0`` × 150),
 a stick-slip run of ``simulate_lumped``, the summaries of ``reproduce case1`` and ``case2``, one replay of the shared
-Volve log, and the observer benchmark's ``--quick`` table.
+Volve log, and the observer benchmark's ``--quick`` table. Pinned before issue 22 (a refactor of the step's tables,
+records and kernels): the estimation scenarios ``rig_1hz``, ``heave``, ``hookload_drift`` and ``telemetry``, the
+observers ``ukf`` and ``alpha_beta`` in the loop, ``reward_mode="cost_per_metre"`` over a short episode, and the
+native vector env (3 envs) on 1 and 2 numba threads.
 """
 
 from __future__ import annotations
@@ -56,7 +59,26 @@ ENV_CASES: dict[str, tuple[str, dict[str, Any]]] = {
     "sensed_connections": ("drill_env/RopControlConnections-v0", {**_CONN}),
     # recorded before the distributed loop shared the lumped loop's rig control and statistics (a refactor)
     "deviated": ("drill_env/RopControlDeviated-v0", {"n_steps": 150}),
+    # recorded before issue 22 (tables, records, kernel factories): the estimation scenarios (the general sensor
+    # path, heave compensation, drift + hysteresis, the telemetered downhole rows), observers of the registry in
+    # the loop (ObserverBank: measure_step / finish_step apart) and the cost-per-metre terminal reward
+    "rig_1hz": ("drill_env/RopControl-v0", {"scenario": "rig_1hz", "n_steps": 150}),
+    "heave": ("drill_env/RopControl-v0", {"scenario": "heave", "n_steps": 150}),
+    "hookload_drift": ("drill_env/RopControl-v0", {"scenario": "hookload_drift", "n_steps": 150}),
+    "telemetry": ("drill_env/RopControl-v0", {"scenario": "telemetry", "n_steps": 150}),
+    "ukf": ("drill_env/RopControl-v0", {"estimator": "ukf", "n_steps": 60}),
+    "alpha_beta": ("drill_env/RopControl-v0", {"estimator": "alpha_beta", "n_steps": 100}),
+    "cost_per_metre": ("drill_env/RopControl-v0", {"reward_mode": "cost_per_metre", "short": 150.0, "n_steps": 200}),
 }
+# the native vector env (3 envs, with autoreset) on 1 and 2 numba threads: the serial and parallel kernels (control
+# step fast / general sensing, post step, the distributed loop); recorded before issue 22
+VECTOR_CASES: dict[str, tuple[str, dict[str, Any]]] = {
+    "default": ("drill_env/RopControl-v0", {"n_steps": 120, "short": 60.0}),
+    "rig_1hz": ("drill_env/RopControl-v0", {"scenario": "rig_1hz", "n_steps": 80}),
+    "deviated": ("drill_env/RopControlDeviated-v0", {"n_steps": 40}),
+    "alpha_beta": ("drill_env/RopControl-v0", {"estimator": "alpha_beta", "n_steps": 40}),
+}
+VECTOR_ENVS = 3
 PATH_KEYS = ("summary/source",)  # file paths in the recordings (compared by file name)
 # timings and paths are not results
 VOLATILE = ("compute_s", "runtime_s", "read_s", "elapsed_s", "files", "cost_us_per_step", "_s_wall")
@@ -66,6 +88,11 @@ def _env_kwargs(extra: dict[str, Any]) -> dict[str, Any]:
     kw = dict(extra)
     for k in ("n_steps", "action_center", "action_spread"):
         kw.pop(k, None)
+    short = kw.pop("short", None)
+    if short is not None:  # a short episode (the default formation): truncation within the recorded steps
+        from drill_env.envs import Scenario
+
+        kw["scenario"] = Scenario(name="short", duration_s=float(short))
     if kw.pop("downhole", False):
         from drill_env.sensing import SensorConfig
 
@@ -100,6 +127,35 @@ def env_case(name: str, seed: int) -> dict[str, np.ndarray]:
                 out.setdefault(f"info/{k}", []).append(float(v))
         if term or trunc:
             break
+    env.close()
+    return {k: np.asarray(v, dtype=np.float64) for k, v in out.items()}
+
+
+def vector_case(name: str, threads: int) -> dict[str, np.ndarray]:
+    """``VECTOR_ENVS`` envs of the native vector env on ``threads`` numba threads, seeded random actions."""
+    from drill_env.envs import DrillingVectorEnv
+
+    env_id, extra = VECTOR_CASES[name]
+    kw = _env_kwargs(extra)
+    if env_id.endswith("Deviated-v0"):
+        kw.setdefault("scenario", "deviated")
+    env = DrillingVectorEnv(VECTOR_ENVS, num_threads=threads, **kw)
+    rng = np.random.default_rng(2000 + threads)
+    obs, info0 = env.reset(seed=7)
+    out: dict[str, list] = {"obs": [obs], "reward": [], "terminated": [], "truncated": []}
+    for k, v in info0.items():
+        if not k.startswith("_") and np.asarray(v).dtype.kind in "biuf":
+            out.setdefault(f"reset_info/{k}", []).append(np.asarray(v, dtype=np.float64))
+    for _ in range(int(extra["n_steps"])):
+        a = rng.uniform(-1.0, 1.0, size=(VECTOR_ENVS, 2)).astype(np.float32)
+        obs, r, term, trunc, info = env.step(a)
+        out["obs"].append(obs)
+        out["reward"].append(r)
+        out["terminated"].append(term.astype(np.float64))
+        out["truncated"].append(trunc.astype(np.float64))
+        for k, v in info.items():
+            if not k.startswith("_") and np.asarray(v).dtype.kind in "biuf":
+                out.setdefault(f"info/{k}", []).append(np.asarray(v, dtype=np.float64))
     env.close()
     return {k: np.asarray(v, dtype=np.float64) for k, v in out.items()}
 
@@ -187,6 +243,7 @@ def observer_bench_case() -> dict[str, Any]:
 
 CASES: dict[str, Any] = {
     **{f"env_{n}_seed{s}": (lambda n=n, s=s: env_case(n, s)) for n in ENV_CASES for s in (0, 1)},
+    **{f"vector_{n}_threads{t}": (lambda n=n, t=t: vector_case(n, t)) for n in VECTOR_CASES for t in (1, 2)},
     "lumped_stick_slip": lumped_case,
     "reproduce_case1": lambda: summary_case("case1"),
     "reproduce_case2": lambda: summary_case("case2"),
