@@ -41,6 +41,7 @@ sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
 from drill_env.envs import DrillingVectorEnv
 from drill_env.envs import step as _step
+from drill_env.envs.post_step import post_step_paper_kf
 from drill_env.estimation.rop_kf import rop_kf_run
 from drill_env.params import paper_table2
 from drill_env.physics.lumped import LumpedState, pack_params, set_steady_state, step_batch
@@ -128,23 +129,18 @@ def breakdown(venv: DrillingVectorEnv, acts: np.ndarray, n: int, repeats: int) -
         for _ in range(n):
             st, c, kf = sim.state, sim.settings, sim.estimator
             t0 = clk()
-            _step.pre_step(c, sim.env, sim.rig_state, sim.params, st.rec, sim.layers, wob, rpm)
+            _step.pre_step(c, sim.S, sim.layer_table, wob, rpm)
             t1 = clk()
-            sensors, counts = sim.bank.begin(sim.samples)  # the draws, in one compiled call
+            sensors, plan = sim.bank.begin(sim.samples)  # the draws, in one compiled call
             t2 = clk()
-            sim._control_step(
-                sim.loop_settings, sim.params, sim.rig, sim.rig_state, st.rec, st.surf, sim.env["eps_pa"],
-                sim.true_buf, sim.stats, sensors, sim.meas_buf, sim.env["time_s"], sim.env["heave_phase"],
-            )  # fmt: skip
+            sim._control_step(sim.loop_settings, sim.S, st.surf, sim.true_buf, sim.meas_buf, sensors, plan)
             t3 = clk()
-            sim.bank.end(sensors, counts)
+            sim.bank.end(sensors, plan)
             x, P = kf.x.copy(), kf.P.copy()
             t4 = clk()
-            _step.post_step_paper_kf(
-                c, sim.env, sim.rig_state, sim.params, st.rec, sim.stats, sim.meas_buf, kf.x, kf.P, kf.Q, kf.R,
-                sim.est, sim.y_buf, sim.last_meas, sim.layers, sim.obs_low, sim.obs_high, sim.obs_buf,
-                sim.reward_buf, sim.term_buf, sim.trunc_buf, sim.info_buf,
-            )  # fmt: skip
+            post_step_paper_kf(
+                c, sim.S, sim.meas_buf, kf.x, kf.P, sim.y_buf, sim.layer_table, sim.obs_buf, sim.out, 1
+            )
             t5 = clk()
             rop_kf_run(x, P, kf.dt_s, kf.Q, kf.R, sim.y_buf, np.empty((0, 0, 4)), False)  # KF alone, again
             t6 = clk()
@@ -163,12 +159,9 @@ def loop_call(venv: DrillingVectorEnv) -> Callable[[], None]:
     st = sim.state
 
     def run() -> None:
-        sensors, counts, plan = sim.bank.begin_deferred(sim.samples)
-        sim._control_step(
-            sim.loop_settings, sim.params, sim.rig, sim.rig_state, st.rec, st.surf, sim.env["eps_pa"],
-            sim.true_buf, sim.stats, sensors, sim.meas_buf, sim.env["time_s"], sim.env["heave_phase"], plan,
-        )  # fmt: skip
-        sim.bank.end(sensors, counts)
+        sensors, plan = sim.bank.begin_deferred(sim.samples)
+        sim._control_step(sim.loop_settings, sim.S, st.surf, sim.true_buf, sim.meas_buf, sensors, plan)
+        sim.bank.end(sensors, plan)
 
     return run
 

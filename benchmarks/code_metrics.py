@@ -37,7 +37,10 @@ LAYERS: dict[str, int] = {
     "atomicio": 0,
     "parallel": 0,
     "data": 0,
-    "published": 0,
+    "tables": 0,
+    "cliargs": 0,
+    "cache": 0,
+    "drill_env": 0,  # drill_env/__init__.py: registers the env ids (by name) and runs the cache guard only
     "params": 1,
     "render": 1,
     "physics": 2,
@@ -46,15 +49,14 @@ LAYERS: dict[str, int] = {
     "estimation": 4,
     "scenario": 5,
     "io": 6,
-    "cache": 6,
     "envs": 7,
     "replay": 7,
     "reproduce": 8,
     "observer_bench": 9,
     "demo": 9,
     "docgen": 9,
+    "published": 10,  # the docs' renderer: its generators come from docgen
     "cli": 10,
-    "drill_env": 10,  # drill_env/__init__.py (registers the envs)
 }
 
 # packages whose limits the test enforces (done), and those left for a later phase (other work in progress)
@@ -111,7 +113,9 @@ def _is_compiled(fn: ast.FunctionDef | ast.AsyncFunctionDef) -> bool:
 
 def _n_args(fn: ast.FunctionDef | ast.AsyncFunctionDef) -> int:
     a = fn.args
-    return len(a.posonlyargs) + len(a.args) + len(a.kwonlyargs) + (a.vararg is not None) + (a.kwarg is not None)
+    return (
+        len(a.posonlyargs) + len(a.args) + len(a.kwonlyargs) + (a.vararg is not None) + (a.kwarg is not None)
+    )
 
 
 def _unit(module: str) -> str:
@@ -136,7 +140,7 @@ def imports_of(path: Path, root: Path) -> list[tuple[str, int]]:
     tree = ast.parse(path.read_text(encoding="utf-8"))
     skip = _type_checking_lines(tree)
     rel = path.relative_to(root).with_suffix("")
-    pkg_parts = list(rel.parts[:-1]) if rel.name != "__init__" else list(rel.parts[:-1])
+    pkg_parts = list(rel.parts[:-1])  # the package of a module, and of a package's __init__
     out = []
     for node in ast.walk(tree):
         if getattr(node, "lineno", None) in skip:

@@ -8,6 +8,10 @@ Kalman ROP estimator of Sui & Aadnøy (2025, Appl. Sci. 15(9), 4650, doi:10.3390
 
 __version__ = "0.1.0"
 
+from drill_env import cache as _cache
+
+_cache.guard()  # a stale numba cache after an edit of a compiled callee is cleared before any kernel loads
+
 ENV_IDS = (
     "drill_env/RopControl-v0",
     "drill_env/RopControlRandom-v0",

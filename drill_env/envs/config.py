@@ -6,6 +6,8 @@ import math
 from dataclasses import dataclass, field, replace
 from typing import Any
 
+from drill_env.io import scenario_from_log as _from_log  # noqa: F401 (registers Scenario.from_log)
+from drill_env.io import scenario_toml as _from_toml  # noqa: F401 (registers Scenario.from_toml)
 from drill_env.params import DrillString, LumpedModel, paper_table2, reference_rgd_string
 from drill_env.params._validate import check_range, non_negative, positive
 from drill_env.params.geometry import physics_d5_string
@@ -16,6 +18,7 @@ from drill_env.physics.trajectory import Trajectory
 from drill_env.physics.wellbore_friction import Wellbore
 from drill_env.rig.heave import HeaveParams
 from drill_env.rig.params import RigParams
+from drill_env.scenario import Scenario
 from drill_env.sensing import HOOKLOAD, SensorConfig
 from drill_env.sensing.channels import rig_downhole_channels
 
@@ -94,61 +97,6 @@ class DrillingEconomics:
 
 
 REWARD_MODES = ("rop", "cost_per_metre")
-
-
-@dataclass(frozen=True)
-class Scenario:
-    """A named, reproducible drilling scenario.
-
-    Attributes:
-        name: identifier used in ``reset(options={"scenario": name})``.
-        formation: the layer sequence; ``None`` draws a random one per reset.
-        randomize: domain randomisation per reset (formation, bit–rock friction, initial bit wear, sensor noise).
-        connection_interval_s: time between connections / off-bottom phases (0: none).
-        connection_duration_s: pick-up + in-slips + slack-off time of one connection.
-        duration_s: episode length before truncation.
-    """
-
-    name: str = "default"
-    formation: Formation | None = field(default_factory=Formation.default_sequence)
-    randomize: bool = False
-    connection_interval_s: float = 0.0  # [s]
-    connection_duration_s: float = 90.0  # [s]
-    duration_s: float = 1800.0  # [s]
-    initial_wear_flat_m: float = 1.2e-3  # [m] Table 2's l
-    pump_rate_m3_per_s: float = (
-        0.0  # [m³/s] mud pump rate while drilling (0 during connections); it loads the
-    )
-    # distributed string through the hydraulic force of eq. 6 (the lumped model has no hydraulics)
-
-    def __post_init__(self) -> None:
-        o = type(self).__name__
-        non_negative(o, "connection_interval_s", self.connection_interval_s, "s")
-        check_range(o, "connection_duration_s", self.connection_duration_s, 30.0, 3600.0, unit="s")
-        check_range(o, "duration_s", self.duration_s, 1.0, 7 * 86400.0, unit="s")
-        check_range(o, "initial_wear_flat_m", self.initial_wear_flat_m, 0.0, 0.05, unit="m")
-        check_range(o, "pump_rate_m3_per_s", self.pump_rate_m3_per_s, 0.0, 0.2, unit="m³/s")
-        if self.formation is None and not self.randomize:
-            raise ValueError("Scenario.formation may be None only with randomize=True")
-        if 0 < self.connection_interval_s <= self.connection_duration_s:
-            raise ValueError("Scenario.connection_interval_s must exceed connection_duration_s (or be 0)")
-
-    @classmethod
-    def from_log(cls, log: object, mapping: object = None, **kwargs: object) -> Scenario:
-        """A scenario whose formation ε(depth) is calibrated on a real log (:func:`drill_env.io.scenario_from_log`:
-        Teale's MSE with the bit's friction handled as in the RGD law); ``kwargs`` go to the calibration."""
-        from drill_env.io.scenario_from_log import scenario_from_log
-
-        return scenario_from_log(log, mapping, **kwargs)[0]  # type: ignore[arg-type]
-
-    @classmethod
-    def from_toml(cls, path: object) -> Scenario:
-        """A scenario saved as TOML (``drill-env scenario from-log LOG --out FILE.toml``;
-        :mod:`drill_env.io.scenario_toml`)."""
-        from drill_env.io.scenario_toml import load_scenario_toml
-
-        sc: Scenario = load_scenario_toml(path)  # type: ignore[arg-type]
-        return sc
 
 
 SCENARIOS: dict[str, Scenario] = {

@@ -81,7 +81,7 @@ class DistributedString:
         state (``set_steady_state``'s dict)."""
         prow = self.model.params.copy()
         for f in ("wf", "tf", "body_torque_per_n"):
-            prow[f] = param_row[f]
+            prow["bit"][f] = param_row["bit"][f]
         self.params[i] = prow
         m = dataclasses.replace(self.model, params=prow)
         ss = set_steady_state(self.state, i, m, top_speed_m_per_s=v0, rotary_speed_rad_per_s=om0,
@@ -97,27 +97,21 @@ class DistributedString:
         self.pump_drilling[i] = pump
         return ss
 
-    def true_now(self, rig_state: np.ndarray, ids: np.ndarray, out: np.ndarray) -> None:
-        """True channels of strings ``ids`` now (rig loop order), into ``out`` (len(ids), N_TRUE)."""
+    def arrays(self) -> loop_distributed.DistArrays:
+        """The strings' :class:`~drill_env.rig.loop_distributed.DistArrays` (views of this object's arrays)."""
         st = self.state
-        loop_distributed.true_now_distributed(
-            self.params, st.u, st.v, st.phi, st.omega, st.rec, rig_state, ids, out
-        )
+        return loop_distributed.DistArrays(self.params, st.u, st.v, st.phi, st.omega, st.surf, st.rec)
+
+    def true_now(self, state: np.ndarray, ids: np.ndarray, out: np.ndarray) -> None:
+        """True channels of strings ``ids`` now (rig loop order), into ``out`` (len(ids), N_TRUE)."""
+        loop_distributed.true_now_distributed(self.arrays(), state, ids, out)
 
     def advance(
-        self, settings: Any, params: np.ndarray, rig: np.ndarray, rig_state: np.ndarray, states: np.ndarray,
-        env: np.ndarray, true_buf: np.ndarray, stats: np.ndarray, sensors: Any, meas: np.ndarray, parallel: bool,
+        self, loop: np.ndarray, state: np.ndarray, true_buf: np.ndarray, sensors: Any, meas: np.ndarray,
+        parallel: bool,
     ) -> None:  # fmt: skip
         """One control period of every string (pumps at the scenario rate while drilling, off at connections)."""
-        np.multiply(self.pump_drilling, env["phase"] == 0, out=self.pump)
-        st = self.state
-        kernel = (
-            loop_distributed.control_step_distributed_parallel
-            if parallel
-            else loop_distributed.control_step_distributed
-        )
-        dl = np.empty(st.n)
-        kernel(settings, params, self.params, self.grid, st.u, st.v, st.phi, st.omega, st.surf, st.rec, rig, rig_state,
-               states, env["eps_pa"], self.pump, true_buf, stats, sensors, meas, env["time_s"], env["heave_phase"],
-               self.elong_ref, dl)  # fmt: skip
-        env["dl_true_m"] = dl
+        np.multiply(self.pump_drilling, state["phase"] == 0, out=self.pump)
+        state["pump_m3_per_s"] = self.pump
+        kernel = loop_distributed.CONTROL_STEPS_DISTRIBUTED[bool(parallel)]
+        kernel(loop, state, self.arrays(), self.grid, true_buf, meas, sensors)

@@ -64,14 +64,26 @@ def _is_factory(value: Any) -> bool:
     return isinstance(value, type) or (callable(value) and not hasattr(value, "step"))
 
 
+@nb.njit(cache=True, inline="always")
+def _kf_row(e, x, P, i):
+    """Estimate row ``e`` of the compiled KF's env ``i``: (ROP, √P₀₀, Δz_bit, ΔL_dyn, √P₂₂)."""
+    e[0], e[1], e[2] = x[i, 0], math.sqrt(max(P[i, 0, 0], 0.0)), x[i, 1]
+    e[3], e[4] = x[i, 2], math.sqrt(max(P[i, 2, 2], 0.0))
+
+
 @nb.njit(cache=True)
 def kf_estimates(x, P, ids, est):
-    """Estimate rows of the compiled KF for envs ``ids``: (ROP, √P₀₀, Δz_bit, ΔL_dyn, √P₂₂)."""
+    """Estimate rows ``est`` (B, 5) of the compiled KF for envs ``ids``."""
     for j in range(ids.shape[0]):
         i = ids[j]
-        e = est[i]
-        e[0], e[1], e[2] = x[i, 0], math.sqrt(max(P[i, 0, 0], 0.0)), x[i, 1]
-        e[3], e[4] = x[i, 2], math.sqrt(max(P[i, 2, 2], 0.0))
+        _kf_row(est[i], x, P, i)
+
+
+@nb.njit(cache=True, inline="always")
+def kf_rows(x, P, state):
+    """The compiled KF's estimate rows into the env records' ``est`` (all envs of these views)."""
+    for i in range(state.shape[0]):
+        _kf_row(state[i].est, x, P, i)
 
 
 class PaperKF:

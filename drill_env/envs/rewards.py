@@ -1,27 +1,78 @@
-"""Reward terms, the stick-slip severity and the episode-end rules of one control step, compiled.
+"""Reward terms, the constraint channel, the stick-slip severity and the episode-end rules of one control step.
 
-    reward = reward_rop + reward_vibration + reward_torque + reward_bounce
+Declared once in :data:`REWARD_TABLE` and :data:`COST_TABLE`; the ``info`` keys ``reward_<term>`` and
+``cost_<term>`` are generated from them (:mod:`drill_env.envs.info`), the weights are the fields of
+:class:`~drill_env.envs.config.RewardWeights` (copied into the settings record by name), and the reward is the sum
+of the terms in table order:
 
-* ``reward_rop = rop · clip(ROP_obs, ±3600 m/h) / rop_scale`` while drilling (ROP_obs from the observation source);
+    reward = reward_rop + reward_vibration + reward_torque + reward_bounce + reward_cost_per_metre
+
+* ``reward_rop = rop · clip(ROP_obs, ±3600 m/h) / rop_scale`` while drilling (ROP_obs from the observation source;
+  0 with ``reward_mode="cost_per_metre"``);
 * ``reward_vibration = −vibration · SSI`` while drilling, SSI = (ω_max − ω_min)/(2 ω_mean) of the bit, capped;
 * ``reward_torque = −torque · (T̄ − T_lim)⁺ / T_lim``;
-* ``reward_bounce = −bounce · off-contact fraction`` while drilling.
+* ``reward_bounce = −bounce · off-contact fraction`` while drilling;
+* ``reward_cost_per_metre = −(C/m) / cost_scale`` at the episode's end with ``reward_mode="cost_per_metre"``.
 
 Termination: the bit is worn out (wear flat ≥ max) or the step-mean torque exceeds trip factor × limit; truncation
-at the scenario's duration. Changing the reward: the weights are :class:`~drill_env.envs.config.RewardWeights`;
-a new term is one line in :func:`reward_terms`, one field in :data:`drill_env.envs.info.INFO_FIELDS` and its name in
-:data:`REWARD_TERMS`.
+at the scenario's duration. A new term: a row in :data:`REWARD_TABLE` and its line in :func:`reward_terms` (this
+file), its weight in ``RewardWeights`` (:mod:`drill_env.envs.config`), and its test.
 """
 
 from __future__ import annotations
 
+from typing import NamedTuple
+
 import numba as nb
 
+from drill_env.tables import Field, names
 from drill_env.units import M_PER_H
 
-REWARD_TERMS = ("rop", "vibration", "torque", "bounce", "cost_per_metre")  # info["reward_<term>"]
-COST_TERMS = ("stick_slip", "torque", "off_bottom")  # info["cost_<term>"], summed in info["cost"]
+_STAGE = "finish_step: reward_terms"
+REWARD_TABLE: tuple[Field, ...] = (
+    Field("rop", "-", "estimated ROP / rop_scale while drilling (0 with reward_mode cost_per_metre)", _STAGE),
+    Field("vibration", "-", "−weight · stick-slip severity while drilling", _STAGE),
+    Field("torque", "-", "−weight · relative torque over the limit", _STAGE),
+    Field("bounce", "-", "−weight · off-contact fraction while drilling", _STAGE),
+    Field("cost_per_metre", "-", "−(C/m)/scale at episode end (reward_mode cost_per_metre), else 0", _STAGE),
+)
+COST_TABLE: tuple[Field, ...] = (
+    Field(
+        "stick_slip",
+        "-",
+        "1 if the stick-slip index exceeds CostLimits.stick_slip_index",
+        "finish_step: cost_terms",
+    ),
+    Field(
+        "torque",
+        "-",
+        "1 if the mean surface torque exceeds the rig's torque limit",
+        "finish_step: cost_terms",
+    ),
+    Field(
+        "off_bottom",
+        "-",
+        "1 if the bit is out of contact > CostLimits.off_bottom_fraction while drilling",
+        "finish_step: cost_terms",
+    ),
+)
+REWARD_TERMS = names(REWARD_TABLE)  # info["reward_<term>"]
+COST_TERMS = names(COST_TABLE)  # info["cost_<term>"], summed in info["cost"]
+REWARD_KEYS = tuple(f"reward_{t}" for t in REWARD_TERMS)
+COST_KEYS = tuple(f"cost_{t}" for t in COST_TERMS)
 MODE_ROP, MODE_COST_PER_METRE = 0, 1  # reward modes (REWARD_MODES order)
+
+
+class RewardInputs(NamedTuple):
+    """What the reward and cost terms of one step read (SI)."""
+
+    rop_obs: float  # [m/s] ROP of the observation source
+    ssi: float  # [-] stick-slip severity
+    tq_mean: float  # [N·m] step-mean surface torque
+    off_contact: float  # [-] fraction of the step without bit–rock contact
+    drilling: bool  # the rig is drilling (not in a connection)
+    cpm: float  # [USD/m] drilling cost per metre so far
+    done: bool  # the episode ends with this step
 
 
 @nb.njit(cache=True, inline="always")
@@ -32,38 +83,56 @@ def stick_slip_index(om_min, om_max, om_mean, cap):
 
 
 @nb.njit(cache=True, inline="always")
-def reward_terms(cfg, rop_obs_m_per_s, ssi, tq_mean_nm, off_contact_fraction, drilling):
-    """(reward_rop, reward_vibration, reward_torque, reward_bounce); ``cfg`` is the env's settings record."""
-    d = 1.0 if drilling else 0.0
+def reward_terms(cfg, x):
+    """The reward terms of :data:`REWARD_TABLE`, in its order, from :class:`RewardInputs` ``x``; ``cfg`` is the env's
+    settings record (weights ``cfg.rewards``)."""
+    w = cfg.rewards
+    d = 1.0 if x.drilling else 0.0
     lim = cfg.torque_limit_nm
-    r_rop = cfg.w_rop * min(max(rop_obs_m_per_s * M_PER_H, -3600.0), 3600.0) / cfg.rop_scale_m_per_h * d
-    r_vib = -cfg.w_vibration * ssi * d
-    r_tq = -cfg.w_torque * max(tq_mean_nm - lim, 0.0) / lim
-    r_b = -cfg.w_bounce * off_contact_fraction * d
-    return r_rop, r_vib, r_tq, r_b
+    r_rop = w.rop * min(max(x.rop_obs * M_PER_H, -3600.0), 3600.0) / w.rop_scale_m_per_h * d
+    r_vib = -w.vibration * x.ssi * d
+    r_tq = -w.torque * max(x.tq_mean - lim, 0.0) / lim
+    r_b = -w.bounce * x.off_contact * d
+    r_cpm = 0.0
+    if cfg.reward_mode == MODE_COST_PER_METRE:
+        r_rop = 0.0
+        if x.done:
+            r_cpm = -x.cpm / cfg.cost_scale_usd_per_m
+    return r_rop, r_vib, r_tq, r_b, r_cpm
 
 
 @nb.njit(cache=True, inline="always")
-def cost_terms(cfg, ssi, tq_mean_nm, off_contact_fraction, drilling):
-    """Indicators (cost_stick_slip, cost_torque, cost_off_bottom) of the constraint channel (CostLimits)."""
-    c_ss = 1.0 if ssi > cfg.cost_ssi_threshold else 0.0
-    c_tq = 1.0 if tq_mean_nm > cfg.torque_limit_nm else 0.0
-    c_ob = 1.0 if (drilling and off_contact_fraction > cfg.cost_off_bottom_fraction) else 0.0
+def cost_terms(cfg, x):
+    """Indicators of :data:`COST_TABLE` (the constraint channel, CostLimits ``cfg.costs``), in its order."""
+    c_ss = 1.0 if x.ssi > cfg.costs.stick_slip_index else 0.0
+    c_tq = 1.0 if x.tq_mean > cfg.torque_limit_nm else 0.0
+    c_ob = 1.0 if (x.drilling and x.off_contact > cfg.costs.off_bottom_fraction) else 0.0
     return c_ss, c_tq, c_ob
+
+
+@nb.njit(cache=True, inline="always")
+def total(terms):
+    """The sum of a tuple of terms, in order (the reward of its terms; ``info["cost"]`` of the cost terms)."""
+    t = terms[0]
+    for j in range(1, len(terms)):
+        t += terms[j]
+    return t
 
 
 @nb.njit(cache=True, inline="always")
 def cost_per_metre(cfg, time_s, metres, wear_used_m, bit_depth_m, worn):
     """Drilling cost per metre so far (DrillingEconomics): (C_rig (t + t_trip) + C_bit · wear fraction) / metres."""
     t_trip = 2.0 * bit_depth_m / cfg.trip_speed_m_per_s if worn else 0.0
-    cost = cfg.rig_rate_usd_per_s * (time_s + t_trip) + cfg.bit_cost_usd * wear_used_m / cfg.max_wear_flat_m
+    cost = (
+        cfg.rig_rate_usd_per_s * (time_s + t_trip) + cfg.bit_cost_usd * wear_used_m / cfg.wear.max_wear_flat_m
+    )
     return cost / max(metres, 0.01)
 
 
 @nb.njit(cache=True, inline="always")
 def episode_end(cfg, wear_flat_m, tq_mean_nm, time_s, duration_s):
     """(worn_out, torque_trip, terminated, truncated)."""
-    worn = wear_flat_m >= cfg.max_wear_flat_m
+    worn = wear_flat_m >= cfg.wear.max_wear_flat_m
     trip = tq_mean_nm > cfg.torque_trip_factor * cfg.torque_limit_nm
     terminated = worn or trip
     truncated = (time_s >= duration_s - 1e-9) and not terminated

@@ -25,7 +25,7 @@ import numpy as np
 from drill_env.physics.distributed_params import DistributedModel
 from drill_env.physics.distributed_state import node_hydraulic_loads
 from drill_env.physics.torque_drag import axial_friction_sign
-from drill_env.physics.wob_correction import WobCorrector, _wob_batch
+from drill_env.physics.wob_correction import WobCorrector, WobIteration, WobOut, _wob_batch
 from drill_env.sensing.stats import mean_or_hold
 
 
@@ -37,16 +37,14 @@ def step_mean_hookload(meas, ch, held, out):
 
 
 @nb.njit(cache=True)
-def _correct_batch(h, mu_axial, wob0, block, max_iter, ds, dz, k_hi, k_lat, w_sin, w, hyd, radius, out):
-    """eqs. 3–9 for each env's hook load ``h[i]`` with its own axial friction factor ``mu_axial[i]``."""
-    one_w = np.empty(1)
-    one_i = np.empty(1, dtype=np.int64)
-    one_r = np.empty(1)
-    one_c = np.empty(1, dtype=np.bool_)
+def _correct_batch(h, mu_axial, it_set, el, out):
+    """eqs. 3–9 for each env's hook load ``h[i]`` with its own axial friction factor ``mu_axial[i]`` (the rest of the
+    :class:`~drill_env.physics.wob_correction.WobIteration` from ``it_set``) into ``out`` (NaN: not converged)."""
+    one = WobOut(np.empty(1), np.empty(1, dtype=np.int64), np.empty(1), np.empty(1, dtype=np.bool_))
     for i in range(h.shape[0]):
-        _wob_batch(h[i : i + 1], wob0, 1.0, 1.0, max_iter, block, mu_axial[i], ds, dz, k_hi, k_lat, w_sin, w, hyd,
-                   radius, one_w, one_i, one_r, one_c)  # fmt: skip
-        out[i] = one_w[0] if one_c[0] else np.nan
+        s = WobIteration(it_set.wob0, it_set.alpha, it_set.tol, it_set.max_iter, it_set.block, mu_axial[i])
+        _wob_batch(h[i : i + 1], s, el, one)
+        out[i] = one.wob[0] if one.conv[0] else np.nan
 
 
 class WobIndicator:
@@ -101,8 +99,8 @@ class WobIndicator:
         mu_a = np.ascontiguousarray(self.axial_friction_factor(block_speed_m_per_s, rotary_speed_rad_per_s))
         out = np.empty(h.size)
         c = self.corrector
-        _correct_batch(h, mu_a, float(c.initial_wob_n), float(c.block_weight_n), int(c.max_iter), *self._arrays,
-                       out)  # fmt: skip
+        it_set = WobIteration(float(c.initial_wob_n), 1.0, 1.0, int(c.max_iter), float(c.block_weight_n), 0.0)
+        _correct_batch(h, mu_a, it_set, self._arrays, out)
         return out
 
     def __repr__(self) -> str:

@@ -27,20 +27,21 @@ wraps it. ROP is in m/s inside the filter; multiply by 3600 for m/h.
 from __future__ import annotations
 
 import math
+from typing import NamedTuple
 
 import numba
 import numpy as np
 
 from drill_env.estimation.kalman import (
     SteadyState,
-    _update_one,
     kf_predict_inplace,
     kf_run,
     kf_update_inplace,
     steady_state_gain,
     validate_model,
 )
-from drill_env.estimation.kalman import _scratch as _generic_scratch
+from drill_env.estimation.kf_kernels import _scratch as _generic_scratch
+from drill_env.estimation.kf_kernels import _update_one
 
 __all__ = [
     "PAPER_DT_S",
@@ -294,6 +295,141 @@ class RopKalmanFilter:
 # ---------------------------------------------------------------------------------------------------------------
 
 
+class X4(NamedTuple):
+    """The state x̂ (ROP, Δz_bit, ΔL_dyn, β_d) in registers."""
+
+    x0: float
+    x1: float
+    x2: float
+    x3: float
+
+
+class M4(NamedTuple):
+    """A 4 × 4 matrix (P or Q) in registers, row by row."""
+
+    p00: float
+    p01: float
+    p02: float
+    p03: float
+    p10: float
+    p11: float
+    p12: float
+    p13: float
+    p20: float
+    p21: float
+    p22: float
+    p23: float
+    p30: float
+    p31: float
+    p32: float
+    p33: float
+
+
+@numba.njit(cache=True, inline="always")
+def _load_m4(P):  # pragma: no cover - compiled
+    return M4(P[0, 0], P[0, 1], P[0, 2], P[0, 3], P[1, 0], P[1, 1], P[1, 2], P[1, 3], P[2, 0], P[2, 1], P[2, 2],
+              P[2, 3], P[3, 0], P[3, 1], P[3, 2], P[3, 3])  # fmt: skip
+
+
+@numba.njit(cache=True, inline="always")
+def _store(x, P, s, c):  # pragma: no cover - compiled
+    """Write the register state ``s`` (:class:`X4`) and covariance ``c`` (:class:`M4`) into the arrays."""
+    x[0], x[1], x[2], x[3] = s.x0, s.x1, s.x2, s.x3
+    P[0, 0], P[0, 1], P[0, 2], P[0, 3] = c.p00, c.p01, c.p02, c.p03
+    P[1, 0], P[1, 1], P[1, 2], P[1, 3] = c.p10, c.p11, c.p12, c.p13
+    P[2, 0], P[2, 1], P[2, 2], P[2, 3] = c.p20, c.p21, c.p22, c.p23
+    P[3, 0], P[3, 1], P[3, 2], P[3, 3] = c.p30, c.p31, c.p32, c.p33
+
+
+@numba.njit(cache=True, inline="always")
+def _predict(s, c, q, dt):  # pragma: no cover - compiled
+    """(41) x̂(t|t−1) = A x̂ and (43) P(t|t−1) = A P Aᵀ + Q: row 1 += dt row 0, row 2 −= dt row 3, then the same on
+    the columns, then + Q (in this order: the numbers of the array form, bit for bit)."""
+    x0, x1, x2, x3 = s.x0, s.x1 + dt * s.x0, s.x2 - dt * s.x3, s.x3
+    p00, p01, p02, p03, p10, p11, p12, p13, p20, p21, p22, p23, p30, p31, p32, p33 = c
+    p10 += dt * p00
+    p20 -= dt * p30
+    p11 += dt * p01
+    p21 -= dt * p31
+    p12 += dt * p02
+    p22 -= dt * p32
+    p13 += dt * p03
+    p23 -= dt * p33
+    p01 += dt * p00
+    p02 -= dt * p03
+    p11 += dt * p10
+    p12 -= dt * p13
+    p21 += dt * p20
+    p22 -= dt * p23
+    p31 += dt * p30
+    p32 -= dt * p33
+    return X4(x0, x1, x2, x3), M4(
+        p00 + q.p00, p01 + q.p01, p02 + q.p02, p03 + q.p03, p10 + q.p10, p11 + q.p11, p12 + q.p12, p13 + q.p13,
+        p20 + q.p20, p21 + q.p21, p22 + q.p22, p23 + q.p23, p30 + q.p30, p31 + q.p31, p32 + q.p32, p33 + q.p33,
+    )  # fmt: skip
+
+
+@numba.njit(cache=True, inline="always")
+def _correct4(s, c, r, y1, y2):  # pragma: no cover - compiled
+    """(44)–(47) with both entries of y finite, Joseph form: (ok, x̂(t|t), P(t|t)); ok False if S = C P Cᵀ + R is
+    not positive definite. ``r`` = (R₀₀, R₀₁, R₁₁)."""
+    r00, r01, r11 = r
+    p00, p01, p02, p03, _p10, p11, p12, p13, _p20, p21, p22, p23, _p30, p31, p32, p33 = c
+    # P Cᵀ (4×2) and S = C P Cᵀ + R (45)
+    h00, h01, h10, h11, h20, h21, h30, h31 = p01 - p02, p02, p11 - p12, p12, p21 - p22, p22, p31 - p32, p32
+    s00 = h10 - h20 + r00
+    s01 = h20 + r01
+    s11 = h21 + r11
+    det = s00 * s11 - s01 * s01
+    if not det > 0.0:
+        return False, s, c
+    inv = 1.0 / det
+    i00, i01, i11 = s11 * inv, -s01 * inv, s00 * inv
+    # (46) K = P Cᵀ S⁻¹
+    k00, k01 = h00 * i00 + h01 * i01, h00 * i01 + h01 * i11
+    k10, k11 = h10 * i00 + h11 * i01, h10 * i01 + h11 * i11
+    k20, k21 = h20 * i00 + h21 * i01, h20 * i01 + h21 * i11
+    k30, k31 = h30 * i00 + h31 * i01, h30 * i01 + h31 * i11
+    # (44), (47)
+    e1 = y1 - (s.x1 - s.x2)
+    e2 = y2 - s.x2
+    xn = X4(s.x0 + (k00 * e1 + k01 * e2), s.x1 + (k10 * e1 + k11 * e2), s.x2 + (k20 * e1 + k21 * e2),
+            s.x3 + (k30 * e1 + k31 * e2))  # fmt: skip
+    # Joseph form: M = (I − K C) P = P − K (P Cᵀ)ᵀ; P = M + (K R − M Cᵀ) Kᵀ (upper triangle, mirrored)
+    m00 = p00 - k00 * h00 - k01 * h01
+    m01 = p01 - k00 * h10 - k01 * h11
+    m02 = p02 - k00 * h20 - k01 * h21
+    m03 = p03 - k00 * h30 - k01 * h31
+    m11 = p11 - k10 * h10 - k11 * h11
+    m12 = p12 - k10 * h20 - k11 * h21
+    m13 = p13 - k10 * h30 - k11 * h31
+    m21 = p21 - k20 * h10 - k21 * h11
+    m22 = p22 - k20 * h20 - k21 * h21
+    m23 = p23 - k20 * h30 - k21 * h31
+    m31 = p31 - k30 * h10 - k31 * h11
+    m32 = p32 - k30 * h20 - k31 * h21
+    m33 = p33 - k30 * h30 - k31 * h31
+    w00 = k00 * r00 + k01 * r01 - (m01 - m02)
+    w01 = k00 * r01 + k01 * r11 - m02
+    w10 = k10 * r00 + k11 * r01 - (m11 - m12)
+    w11 = k10 * r01 + k11 * r11 - m12
+    w20 = k20 * r00 + k21 * r01 - (m21 - m22)
+    w21 = k20 * r01 + k21 * r11 - m22
+    w30 = k30 * r00 + k31 * r01 - (m31 - m32)
+    w31 = k30 * r01 + k31 * r11 - m32
+    q00 = m00 + w00 * k00 + w01 * k01
+    q01 = m01 + w00 * k10 + w01 * k11
+    q02 = m02 + w00 * k20 + w01 * k21
+    q03 = m03 + w00 * k30 + w01 * k31
+    q11 = m11 + w10 * k10 + w11 * k11
+    q12 = m12 + w10 * k20 + w11 * k21
+    q13 = m13 + w10 * k30 + w11 * k31
+    q22 = m22 + w20 * k20 + w21 * k21
+    q23 = m23 + w20 * k30 + w21 * k31
+    q33 = m33 + w30 * k30 + w31 * k31
+    return True, xn, M4(q00, q01, q02, q03, q01, q11, q12, q13, q02, q12, q22, q23, q03, q13, q23, q33)
+
+
 @numba.njit(cache=True)
 def rop_kf_run(x0, P0, dt, Q, R, y, out_x, store):  # pragma: no cover - compiled
     """Filter (B, T, 2) measurements in place from x0 (B, 4), P0 (B, 4, 4) (overwritten with the final state);
@@ -302,148 +438,39 @@ def rop_kf_run(x0, P0, dt, Q, R, y, out_x, store):  # pragma: no cover - compile
     H[0, 1], H[0, 2], H[1, 2] = 1.0, -1.0, 1.0
     scratch = _generic_scratch(4, 2)
     for b in range(y.shape[0]):
-        if not _rop_kf_one(x0[b], P0[b], dt, Q, R, y[b], out_x, b, store, H, scratch):
+        if not _rop_kf_one(x0[b], P0[b], (dt, Q, R, H), y[b], (out_x, b, store), scratch):
             raise ValueError("Kalman update: innovation covariance S = C P Cᵀ + R is not positive definite")
 
 
 @numba.njit(cache=True)
-def _rop_kf_one(x, P, dt, Q, R, yb, out_x, b, store, H, scratch):  # pragma: no cover - compiled
-    """Filter b of :func:`rop_kf_run` over its T samples ``yb`` (T, 2), with x (4,) and P (4, 4) held in scalars
-    (registers) between samples: the same operations in the same order as the array form it replaced, so the same
-    numbers bit for bit, about twice as fast. Returns False if S = C P Cᵀ + R is not positive definite."""
-    x0, x1, x2, x3 = x[0], x[1], x[2], x[3]
-    p00, p01, p02, p03, p10, p11, p12, p13, p20, p21, p22, p23, p30, p31, p32, p33 = (
-        P[0, 0], P[0, 1], P[0, 2], P[0, 3], P[1, 0], P[1, 1], P[1, 2], P[1, 3], P[2, 0], P[2, 1], P[2, 2], P[2, 3], P[3, 0], P[3, 1], P[3, 2], P[3, 3]
-    )  # fmt: skip
-    q00, q01, q02, q03, q10, q11, q12, q13, q20, q21, q22, q23, q30, q31, q32, q33 = (
-        Q[0, 0], Q[0, 1], Q[0, 2], Q[0, 3], Q[1, 0], Q[1, 1], Q[1, 2], Q[1, 3], Q[2, 0], Q[2, 1], Q[2, 2], Q[2, 3], Q[3, 0], Q[3, 1], Q[3, 2], Q[3, 3]
-    )  # fmt: skip
-    r00, r01, r11 = R[0, 0], R[0, 1], R[1, 1]
+def _rop_kf_one(x, P, model, yb, out, scratch):  # pragma: no cover - compiled
+    """Filter b of :func:`rop_kf_run` over its T samples ``yb`` (T, 2) with ``model`` = (Δt, Q, R, H), x (4,) and
+    P (4, 4) held in registers between samples (the same operations in the same order as the array form they
+    replaced: the same numbers bit for bit, about twice as fast); ``out`` = (out_x, b, store): x̂(t|t) into
+    ``out_x[b]`` when ``store``. Returns False if S = C P Cᵀ + R is not positive definite."""
+    dt, Q, R, H = model
+    out_x, b, store = out
+    s, c, q = X4(x[0], x[1], x[2], x[3]), _load_m4(P), _load_m4(Q)
+    r = (R[0, 0], R[0, 1], R[1, 1])
     for t in range(yb.shape[0]):
-        # (41) x̂(t|t−1) = A x̂
-        x1 += dt * x0
-        x2 -= dt * x3
-        # (43) P(t|t−1) = A P Aᵀ + Q: row 1 += dt row 0, row 2 −= dt row 3, then the same on the columns, then + Q
-        p10 += dt * p00
-        p20 -= dt * p30
-        p11 += dt * p01
-        p21 -= dt * p31
-        p12 += dt * p02
-        p22 -= dt * p32
-        p13 += dt * p03
-        p23 -= dt * p33
-        p01 += dt * p00
-        p02 -= dt * p03
-        p11 += dt * p10
-        p12 -= dt * p13
-        p21 += dt * p20
-        p22 -= dt * p23
-        p31 += dt * p30
-        p32 -= dt * p33
-        p00 += q00
-        p01 += q01
-        p02 += q02
-        p03 += q03
-        p10 += q10
-        p11 += q11
-        p12 += q12
-        p13 += q13
-        p20 += q20
-        p21 += q21
-        p22 += q22
-        p23 += q23
-        p30 += q30
-        p31 += q31
-        p32 += q32
-        p33 += q33
+        s, c = _predict(s, c, q, dt)
         y1, y2 = yb[t, 0], yb[t, 1]
         if math.isfinite(y1) and math.isfinite(y2):
-            # P Cᵀ (4×2) and S = C P Cᵀ + R (45)
-            h00 = p01 - p02
-            h01 = p02
-            h10 = p11 - p12
-            h11 = p12
-            h20 = p21 - p22
-            h21 = p22
-            h30 = p31 - p32
-            h31 = p32
-            s00 = h10 - h20 + r00
-            s01 = h20 + r01
-            s11 = h21 + r11
-            det = s00 * s11 - s01 * s01
-            if not det > 0.0:
+            ok, s, c = _correct4(s, c, r, y1, y2)
+            if not ok:
                 return False
-            inv = 1.0 / det
-            i00, i01, i11 = s11 * inv, -s01 * inv, s00 * inv
-            # (46) K = P Cᵀ S⁻¹
-            k00 = h00 * i00 + h01 * i01
-            k01 = h00 * i01 + h01 * i11
-            k10 = h10 * i00 + h11 * i01
-            k11 = h10 * i01 + h11 * i11
-            k20 = h20 * i00 + h21 * i01
-            k21 = h20 * i01 + h21 * i11
-            k30 = h30 * i00 + h31 * i01
-            k31 = h30 * i01 + h31 * i11
-            # (44), (47)
-            e1 = y1 - (x1 - x2)
-            e2 = y2 - x2
-            x0 += k00 * e1 + k01 * e2
-            x1 += k10 * e1 + k11 * e2
-            x2 += k20 * e1 + k21 * e2
-            x3 += k30 * e1 + k31 * e2
-            # Joseph form: M = (I − K C) P = P − K (P Cᵀ)ᵀ; P = M + (K R − M Cᵀ) Kᵀ (upper triangle, mirrored)
-            m00 = p00 - k00 * h00 - k01 * h01
-            m01 = p01 - k00 * h10 - k01 * h11
-            m02 = p02 - k00 * h20 - k01 * h21
-            m03 = p03 - k00 * h30 - k01 * h31
-            m11 = p11 - k10 * h10 - k11 * h11
-            m12 = p12 - k10 * h20 - k11 * h21
-            m13 = p13 - k10 * h30 - k11 * h31
-            m21 = p21 - k20 * h10 - k21 * h11
-            m22 = p22 - k20 * h20 - k21 * h21
-            m23 = p23 - k20 * h30 - k21 * h31
-            m31 = p31 - k30 * h10 - k31 * h11
-            m32 = p32 - k30 * h20 - k31 * h21
-            m33 = p33 - k30 * h30 - k31 * h31
-            w00 = k00 * r00 + k01 * r01 - (m01 - m02)
-            w01 = k00 * r01 + k01 * r11 - m02
-            w10 = k10 * r00 + k11 * r01 - (m11 - m12)
-            w11 = k10 * r01 + k11 * r11 - m12
-            w20 = k20 * r00 + k21 * r01 - (m21 - m22)
-            w21 = k20 * r01 + k21 * r11 - m22
-            w30 = k30 * r00 + k31 * r01 - (m31 - m32)
-            w31 = k30 * r01 + k31 * r11 - m32
-            p00 = m00 + w00 * k00 + w01 * k01
-            p01 = p10 = m01 + w00 * k10 + w01 * k11
-            p02 = p20 = m02 + w00 * k20 + w01 * k21
-            p03 = p30 = m03 + w00 * k30 + w01 * k31
-            p11 = m11 + w10 * k10 + w11 * k11
-            p12 = p21 = m12 + w10 * k20 + w11 * k21
-            p13 = p31 = m13 + w10 * k30 + w11 * k31
-            p22 = m22 + w20 * k20 + w21 * k21
-            p23 = p32 = m23 + w20 * k30 + w21 * k31
-            p33 = m33 + w30 * k30 + w31 * k31
         else:  # a missing entry: the generic masked update on the arrays
-            x[0], x[1], x[2], x[3] = x0, x1, x2, x3
-            (
-                P[0, 0], P[0, 1], P[0, 2], P[0, 3], P[1, 0], P[1, 1], P[1, 2], P[1, 3], P[2, 0], P[2, 1], P[2, 2], P[2, 3], P[3, 0], P[3, 1], P[3, 2], P[3, 3]
-            ) = (p00, p01, p02, p03, p10, p11, p12, p13, p20, p21, p22, p23, p30, p31, p32, p33)  # fmt: skip
+            _store(x, P, s, c)
             _generic_update(x, P, yb, t, H, R, scratch)
-            x0, x1, x2, x3 = x[0], x[1], x[2], x[3]
-            p00, p01, p02, p03, p10, p11, p12, p13, p20, p21, p22, p23, p30, p31, p32, p33 = (
-                P[0, 0], P[0, 1], P[0, 2], P[0, 3], P[1, 0], P[1, 1], P[1, 2], P[1, 3], P[2, 0], P[2, 1], P[2, 2], P[2, 3], P[3, 0], P[3, 1], P[3, 2], P[3, 3]
-            )  # fmt: skip
+            s, c = X4(x[0], x[1], x[2], x[3]), _load_m4(P)
         if store:
-            out_x[b, t, 0], out_x[b, t, 1], out_x[b, t, 2], out_x[b, t, 3] = x0, x1, x2, x3
-    x[0], x[1], x[2], x[3] = x0, x1, x2, x3
-    (
-        P[0, 0], P[0, 1], P[0, 2], P[0, 3], P[1, 0], P[1, 1], P[1, 2], P[1, 3], P[2, 0], P[2, 1], P[2, 2], P[2, 3], P[3, 0], P[3, 1], P[3, 2], P[3, 3]
-    ) = (p00, p01, p02, p03, p10, p11, p12, p13, p20, p21, p22, p23, p30, p31, p32, p33)  # fmt: skip
+            out_x[b, t, 0], out_x[b, t, 1], out_x[b, t, 2], out_x[b, t, 3] = s.x0, s.x1, s.x2, s.x3
+    _store(x, P, s, c)
     return True
 
 
 @numba.njit(cache=True)
 def _generic_update(x, P, yb, t, H, R, scratch):  # pragma: no cover - compiled
-    """The generic masked update of :mod:`drill_env.estimation.kalman` for one filter (missing entries)."""
-    _xt, _T, e, Hm, Rm, PHt, L, dinv, K, M, W = scratch
-    _update_one(x, P, yb, t, H, R, e, Hm, Rm, PHt, L, dinv, K, M, W, 4, 2)
+    """The generic masked update of :mod:`drill_env.estimation.kf_kernels` for one filter (missing entries), out
+    of line: inlined, it would slow the structured path."""
+    _update_one(x, P, yb, t, H, R, scratch, 4, 2)

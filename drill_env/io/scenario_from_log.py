@@ -66,6 +66,7 @@ from drill_env.params._validate import check_range, positive
 from drill_env.params.lumped import BitParams
 from drill_env.physics.bitrock import wear_flat_friction
 from drill_env.physics.formation import EPS_MAX_PA, EPS_MIN_PA, Formation, Layer
+from drill_env.scenario import register_loader
 from drill_env.units import M_PER_H
 
 __all__ = ["HOLDOUTS", "PASSES", "LogCalibration", "calibrate_formation", "scenario_from_log", "steady_rop"]
@@ -460,7 +461,7 @@ def calibrate_formation(
 def scenario_from_log(
     log: DrillingLog | str | Path, mapping: Any = None, *, name: str | None = None, **kwargs: Any
 ) -> tuple[Any, LogCalibration]:
-    """A :class:`drill_env.envs.config.Scenario` with the log's formation profile, and the calibration.
+    """A :class:`drill_env.scenario.Scenario` with the log's formation profile, and the calibration.
 
     The scenario's ``duration_s`` is the time the log spent drilling the interval (its usable on-bottom samples
     times the median sampling interval), within [60 s, 7 days].
@@ -471,8 +472,8 @@ def scenario_from_log(
         name: scenario name (default ``"log:<file stem>"``).
         **kwargs: :func:`calibrate_formation` options.
     """
-    from drill_env.envs.config import Scenario  # the environment is imported only here
     from drill_env.io.loader import load_log
+    from drill_env.scenario import Scenario
 
     lg = log if isinstance(log, DrillingLog) else load_log(log, mapping)
     cal = calibrate_formation(lg, **kwargs)
@@ -481,3 +482,10 @@ def scenario_from_log(
     duration = float(np.clip(cal.steady.size * dt, 60.0, 7 * 86400.0))
     positive("scenario_from_log", "duration_s", duration, "s")
     return Scenario(name=name or f"log:{stem}", formation=cal.formation, duration_s=duration), cal
+
+
+def _scenario_of_log(log: DrillingLog | str | Path, mapping: Any = None, **kwargs: Any) -> Any:
+    return scenario_from_log(log, mapping, **kwargs)[0]
+
+
+register_loader("log", _scenario_of_log)  # Scenario.from_log

@@ -35,6 +35,8 @@ from typing import Any
 
 import numpy as np
 
+from drill_env.scenario import register_loader
+
 __all__ = ["load_scenario_toml", "load_schedule_toml", "read_scenario_toml", "write_scenario_toml"]
 
 _FIRST_KEYS = ("name", "duration_s", "initial_wear_flat_m", "connection_interval_s", "connection_duration_s")
@@ -46,7 +48,7 @@ def _scenario_keys() -> tuple[str, ...]:
     """The Scenario fields a file holds (all but the formation, which is [[layers]]), the usual ones first."""
     from dataclasses import fields
 
-    from drill_env.envs.config import Scenario
+    from drill_env.scenario import Scenario
 
     names = [f.name for f in fields(Scenario) if f.name != "formation"]
     return tuple([k for k in _FIRST_KEYS if k in names] + [k for k in names if k not in _FIRST_KEYS])
@@ -122,9 +124,9 @@ def read_scenario_toml(path: str | Path) -> dict[str, Any]:
 
 
 def load_scenario_toml(path: str | Path) -> Any:
-    """The :class:`drill_env.envs.config.Scenario` of a file written by :func:`write_scenario_toml`."""
-    from drill_env.envs.config import Scenario
+    """The :class:`drill_env.scenario.Scenario` of a file written by :func:`write_scenario_toml`."""
     from drill_env.physics.formation import Formation, Layer
+    from drill_env.scenario import Scenario
 
     doc = read_scenario_toml(path)
     sc = doc.get("scenario", {})
@@ -179,3 +181,6 @@ def load_schedule_toml(path: str | Path) -> dict[str, np.ndarray]:
     if len({a.size for a in out.values()}) != 1 or out["depth_m"].size == 0:
         raise ValueError(f"scenario file {path}: the [schedule] lists must be non-empty and of one length")
     return out
+
+
+register_loader("toml", load_scenario_toml)  # Scenario.from_toml

@@ -12,6 +12,7 @@ from dataclasses import dataclass, field
 from typing import Any
 
 from drill_env.params._validate import check_range, non_negative, positive
+from drill_env.params.trajectory import Trajectory
 
 GRAVITY_M_PER_S2 = 9.80665  # [m/s²] standard gravity
 
@@ -108,7 +109,7 @@ class DrillString:
     Attributes:
         sections: the sections, bit first.
         mud_density_kg_per_m3: mud density ρ_m, inside and outside the string, in [500, 3000]. # [kg/m³]
-        trajectory: the well path (a :class:`drill_env.physics.trajectory.Trajectory`); ``None`` is a vertical hole
+        trajectory: the well path (a :class:`drill_env.params.trajectory.Trajectory`); ``None`` is a vertical hole
             down to the bit.
         bit_md_m: measured depth of the bit; ``None`` puts the top of the string at the surface (bit MD = length). # [m]
         block_weight_n: travelling-equipment weight included in the hook load, ≥ 0. # [N]
@@ -116,7 +117,7 @@ class DrillString:
 
     sections: tuple[PipeSection, ...] = field(default_factory=tuple)
     mud_density_kg_per_m3: float = 1200.0  # [kg/m³]
-    trajectory: Any = None  # Trajectory | None (typed loosely: params never import physics at module level)
+    trajectory: Any = None  # Trajectory | None
     bit_md_m: float | None = None  # [m]
     block_weight_n: float = 0.0  # [N]
 
@@ -134,8 +135,6 @@ class DrillString:
         non_negative("DrillString", "block_weight_n", self.block_weight_n, "N")
         length = sum(s.length_m for s in self.sections)
         if self.trajectory is not None:
-            from drill_env.physics.trajectory import Trajectory  # lazy: physics imports params
-
             if not isinstance(self.trajectory, Trajectory):
                 raise ValueError(
                     f"DrillString.trajectory must be a Trajectory or None, got {type(self.trajectory).__name__}"
@@ -158,7 +157,6 @@ class DrillString:
         """``trajectory``, or a vertical hole to the bit when it is ``None`` (a Trajectory)."""
         if self.trajectory is not None:
             return self.trajectory
-        from drill_env.physics.trajectory import Trajectory  # lazy: physics imports params
 
         return Trajectory.vertical(self.bit_depth_md_m)
 

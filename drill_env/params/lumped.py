@@ -13,10 +13,27 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass, field
 
+import numba as nb
+
 from drill_env.params._validate import check_range, non_negative, positive
 from drill_env.params.geometry import DrillString, reference_rgd_string
 
 MUD_DENSITY_DEFAULT_KG_PER_M3 = 1200.0  # [kg/m³] the paper's mud density (docs/physics.md §B.3)
+
+
+@nb.njit(cache=True, inline="always")
+def wear_flat_friction(
+    contact_strength_pa: float, radius_m: float, wear_flat_m: float, friction_mu: float, gamma: float
+) -> tuple[float, float, float]:
+    """Friction of the wear flats (paper eq. 19; docs/physics.md §A.2): W_f = σ a l, T_f = ½ μ γ a W_f.
+
+    Returns (W_f [N], T_f [N·m], ½ μ γ a [m]: torque per newton of contact force, also used for blade-body
+    contact beyond the cutter exposure). The one implementation: the parameter presets, the env's bit wear and
+    every kernel call it (re-exported by :mod:`drill_env.physics.bitrock`).
+    """
+    wf = contact_strength_pa * radius_m * wear_flat_m
+    torque_per_n = 0.5 * friction_mu * gamma * radius_m
+    return wf, torque_per_n * wf, torque_per_n
 
 
 @dataclass(frozen=True)
@@ -80,8 +97,6 @@ class BitParams:
         return self._friction()[2]
 
     def _friction(self) -> tuple[float, float, float]:
-        from drill_env.physics.bitrock import wear_flat_friction
-
         return wear_flat_friction(
             self.contact_strength_pa, self.radius_m, self.wear_flat_m, self.friction_mu, self.gamma
         )

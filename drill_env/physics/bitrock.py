@@ -15,6 +15,11 @@ blade writes nodes in (Φ_max, Φ_new] at the end of each step, interpolating X 
 S ← max(S, X). The node just behind the bit was overwritten by the current blade, so its previous-pass value is
 kept in ``last_old``; reading at the frontier interpolates ``last_old`` and the next cell.
 
+The bit's parameters are one :data:`BIT_DTYPE` record (:func:`pack_bit` of a :class:`~drill_env.params.BitParams`),
+nested as ``bit`` in the lumped string's PARAM_DTYPE and in the distributed string's DIST_PARAM_DTYPE and passed whole
+to :func:`interface_law` and :func:`steady_state`: a new bit–rock law is this module (and its test); a new bit
+parameter also a field of BitParams.
+
 Everything here is numba-compiled and written for one string; the batch kernels in :mod:`.lumped` loop over strings.
 """
 
@@ -25,6 +30,38 @@ from typing import Any
 
 import numba as nb
 import numpy as np
+
+from drill_env.params.lumped import BitParams, wear_flat_friction
+
+__all__ = ["BIT_DTYPE", "interface_law", "pack_bit", "steady_state", "wear_flat_friction"]
+
+BIT_DTYPE = np.dtype(
+    [
+        ("n_blades", "f8"),  # [-] n
+        ("zeta", "f8"),  # [-] ζ
+        ("radius", "f8"),  # [m] a, bit radius
+        (
+            "wf",
+            "f8",
+        ),  # [N] W_f = σ a l, wear-flat friction force (eq. 19; refreshed per step for wear and layer)
+        ("tf", "f8"),  # [N·m] T_f = ½ μ γ a W_f
+        ("exposure", "f8"),  # [m] h_e, cutter exposure (inf: no founder)
+        ("body_k", "f8"),  # [N/m] k_b, blade-body contact stiffness
+        ("body_torque_per_n", "f8"),  # [m] ½ μ γ a, torque per newton of contact force
+    ],
+    align=True,
+)
+
+
+def pack_bit(bit: BitParams) -> np.ndarray:
+    """The :data:`BIT_DTYPE` record (a 0-d structured array) of a :class:`~drill_env.params.BitParams`."""
+    r = np.zeros((), BIT_DTYPE)
+    r["n_blades"], r["zeta"], r["radius"] = bit.n_blades, bit.zeta, bit.radius_m
+    r["wf"], r["tf"] = bit.friction_force_n, bit.friction_torque_nm
+    r["exposure"] = bit.cutter_exposure_m  # inf: no founder
+    r["body_k"] = bit.body_contact_stiffness_n_per_m
+    r["body_torque_per_n"] = bit.body_torque_per_n_m
+    return r
 
 
 @nb.njit(cache=True, inline="always")
@@ -113,58 +150,73 @@ def init_surface_steady(
 
 
 @nb.njit(cache=True, inline="always")
-def interface_law(
-    d_n: float,
-    eps_pa: float,
-    n_blades: float,
-    zeta: float,
-    radius_m: float,
-    wf_n: float,
-    tf_nm: float,
-    exposure_m: float = math.inf,
-    body_k_n_per_m: float = 0.0,
-    body_torque_per_n_m: float = 0.0,
-) -> tuple[float, float, float, float]:
-    """Cutting and maximum friction components (W_c, T_c, W_f, T_f) for a per-blade depth of cut ``d_n``.
+def interface_law(d_n: float, eps_pa: float, bit: Any) -> tuple[float, float, float, float]:
+    """Cutting and maximum friction components (W_c, T_c, W_f, T_f) for a per-blade depth of cut ``d_n`` of the bit
+    ``bit`` (a :data:`BIT_DTYPE` record).
 
     Paper eqs. (17)–(19) with docs/physics.md §A.2 decisions: W_c = n ζ ε a d_n, T_c = ½ n ε a² d_n; W_f = σ a l and
     T_f = ½ μ γ a W_f act only with contact (d_n > 0); bit bounce (d_n ≤ 0) gives W = T = 0.
 
-    Beyond the cutter exposure h_e (``exposure_m``) the cut stays at h_e and the blade body carries
-    k_b (d_n − h_e) with torque ½ μ γ a per newton (``body_torque_per_n_m``); this contact is lumped into the
-    returned cutting components (it acts whenever d_n > h_e, like the cut itself). Defaults: no founder.
+    Beyond the cutter exposure h_e (``bit.exposure``) the cut stays at h_e and the blade body carries
+    k_b (d_n − h_e) with torque ½ μ γ a per newton (``bit.body_torque_per_n``); this contact is lumped into the
+    returned cutting components (it acts whenever d_n > h_e, like the cut itself).
     """
     if d_n <= 0.0:
         return 0.0, 0.0, 0.0, 0.0
+    exposure_m = bit.exposure
     d_cut = d_n if d_n < exposure_m else exposure_m
-    wc = n_blades * zeta * eps_pa * radius_m * d_cut
-    tc = 0.5 * n_blades * eps_pa * radius_m * radius_m * d_cut
+    wc = bit.n_blades * bit.zeta * eps_pa * bit.radius * d_cut
+    tc = 0.5 * bit.n_blades * eps_pa * bit.radius * bit.radius * d_cut
     if d_n > exposure_m:
-        w_body = body_k_n_per_m * (d_n - exposure_m)
+        w_body = bit.body_k * (d_n - exposure_m)
         wc += w_body
-        tc += body_torque_per_n_m * w_body
-    return wc, tc, wf_n, tf_nm
+        tc += bit.body_torque_per_n * w_body
+    return wc, tc, bit.wf, bit.tf
 
 
-@nb.njit(cache=True, inline="always")
-def wear_flat_friction(
-    contact_strength_pa: float, radius_m: float, wear_flat_m: float, friction_mu: float, gamma: float
-) -> tuple[float, float, float]:
-    """Friction of the wear flats (paper eq. 19; docs/physics.md §A.2): W_f = σ a l, T_f = ½ μ γ a W_f.
-
-    Returns (W_f [N], T_f [N·m], ½ μ γ a [m]: torque per newton of contact force, also used for blade-body
-    contact beyond the cutter exposure). The one implementation: the parameter presets, the env's bit wear and
-    every kernel call it.
-    """
-    wf = contact_strength_pa * radius_m * wear_flat_m
-    torque_per_n = 0.5 * friction_mu * gamma * radius_m
-    return wf, torque_per_n * wf, torque_per_n
+@nb.njit(cache=True)
+def _interface_law_py(d_n: float, eps_pa: float, bit: Any) -> tuple[float, float, float, float]:
+    """:func:`interface_law` callable from Python (it is inlined into the kernels)."""
+    return interface_law(d_n, eps_pa, bit)
 
 
 def steady_state(
     top_speed_m_per_s: float,
     rotary_speed_rad_per_s: float,
     rock_energy_pa: float,
+    bit: Any = None,
+    **keywords: Any,
+) -> dict[str, float]:
+    """Steady state with V0 and Ω0 imposed (docs/physics.md §A.4 (i)): t_n0, d_n0, d0, W0, T0 of the bit ``bit`` (a
+    :data:`BIT_DTYPE` record or a :class:`~drill_env.params.BitParams`).
+
+    With a finite cutter exposure the cutting part follows :func:`interface_law` (blade-body contact beyond h_e).
+    The keyword form of before issue 22 (``n_blades=, zeta=, radius_m=, wf_n=, tf_nm=`` and optionally
+    ``exposure_m=, body_k_n_per_m=, body_torque_per_n_m=``) still works, deprecated.
+    """
+    if rotary_speed_rad_per_s <= 0.0:
+        raise ValueError(
+            f"rotary_speed_rad_per_s must be > 0 for a steady state, got {rotary_speed_rad_per_s}"
+        )
+    if bit is None:
+        bit = _bit_from_keywords(**keywords)
+    elif keywords:
+        raise ValueError(f"steady_state: give the bit or the keywords, not both (got {sorted(keywords)})")
+    elif isinstance(bit, BitParams):
+        bit = pack_bit(bit)
+    rec = np.array(bit, dtype=BIT_DTYPE).reshape(1)
+    n_blades = float(rec["n_blades"][0])
+    t_n0 = 2.0 * math.pi / (n_blades * rotary_speed_rad_per_s)
+    d_n0 = top_speed_m_per_s * t_n0
+    d0 = n_blades * d_n0
+    cutting = d_n0 > 0.0
+    wc, tc, wf, tf = _interface_law_py(d_n0, float(rock_energy_pa), rec[0])
+    w0 = (wc + wf) if cutting else 0.0
+    t0 = (tc + tf) if cutting else 0.0
+    return {"t_n0_s": t_n0, "d_n0_m": d_n0, "d0_m": d0, "wob_n": w0, "tob_nm": t0}
+
+
+def _bit_from_keywords(
     *,
     n_blades: int,
     zeta: float,
@@ -174,45 +226,19 @@ def steady_state(
     exposure_m: float = math.inf,
     body_k_n_per_m: float = 0.0,
     body_torque_per_n_m: float = 0.0,
-) -> dict[str, float]:
-    """Steady state with V0 and Ω0 imposed (docs/physics.md §A.4 (i)): t_n0, d_n0, d0, W0, T0.
-
-    With a finite cutter exposure the cutting part follows :func:`interface_law` (blade-body contact beyond h_e).
-    """
-    if rotary_speed_rad_per_s <= 0.0:
-        raise ValueError(
-            f"rotary_speed_rad_per_s must be > 0 for a steady state, got {rotary_speed_rad_per_s}"
-        )
-    t_n0 = 2.0 * math.pi / (n_blades * rotary_speed_rad_per_s)
-    d_n0 = top_speed_m_per_s * t_n0
-    d0 = n_blades * d_n0
-    cutting = d_n0 > 0.0
-    wc, tc, wf, tf = interface_law(
-        d_n0, rock_energy_pa, float(n_blades), zeta, radius_m, wf_n, tf_nm, exposure_m, body_k_n_per_m,
-        body_torque_per_n_m,
-    )  # fmt: skip
-    w0 = (wc + wf) if cutting else 0.0
-    t0 = (tc + tf) if cutting else 0.0
-    return {"t_n0_s": t_n0, "d_n0_m": d_n0, "d0_m": d0, "wob_n": w0, "tob_nm": t0}
+) -> np.ndarray:
+    """A :data:`BIT_DTYPE` record from the keywords of the pre-issue-22 :func:`steady_state`."""
+    r = np.zeros((), BIT_DTYPE)
+    r["n_blades"], r["zeta"], r["radius"], r["wf"], r["tf"] = n_blades, zeta, radius_m, wf_n, tf_nm
+    r["exposure"], r["body_k"], r["body_torque_per_n"] = exposure_m, body_k_n_per_m, body_torque_per_n_m
+    return r
 
 
 def steady_state_of_row(
     params_row: Any, top_speed_m_per_s: float, rotary_speed_rad_per_s: float, rock_energy_pa: float
 ) -> dict[str, float]:
-    """:func:`steady_state` with the bit law's parameters read from a packed parameter record (the lumped
-    ``PARAM_DTYPE`` row or the distributed string's): fields n_blades, zeta, radius, wf, tf, exposure, body_k and
-    body_torque_per_n, named as in both records."""
-    p = params_row
+    """:func:`steady_state` of the bit of a packed parameter record (the lumped ``PARAM_DTYPE`` row or the
+    distributed string's: both nest the bit as field ``bit``)."""
     return steady_state(
-        float(top_speed_m_per_s),
-        float(rotary_speed_rad_per_s),
-        float(rock_energy_pa),
-        n_blades=int(p["n_blades"]),
-        zeta=float(p["zeta"]),
-        radius_m=float(p["radius"]),
-        wf_n=float(p["wf"]),
-        tf_nm=float(p["tf"]),
-        exposure_m=float(p["exposure"]),
-        body_k_n_per_m=float(p["body_k"]),
-        body_torque_per_n_m=float(p["body_torque_per_n"]),
+        float(top_speed_m_per_s), float(rotary_speed_rad_per_s), float(rock_energy_pa), params_row["bit"]
     )

@@ -39,7 +39,13 @@ from drill_env.physics.bitrock import interface_law, surface_below, write_surfac
 from drill_env.physics.distributed_params import NF_DYNAMIC
 from drill_env.physics.distributed_state import DistGrid, DistributedState
 from drill_env.physics.hydraulics import annular_flow_c, hydraulic_load_c
-from drill_env.physics.wellbore_friction import contact_friction_c, normal_force_c
+from drill_env.physics.wellbore_friction import (
+    NodeInertia,
+    NodeMotion,
+    WallContact,
+    contact_friction_c,
+    normal_force_c,
+)
 
 REC_FIELDS = ("x", "v", "phi", "omega", "wob", "tob", "hookload", "surface_torque", "elongation", "u_top",
               "theta_top")  # fmt: skip
@@ -100,11 +106,11 @@ def node_hydraulic_loads_c(p, g: DistGrid, i: int, q: float, out: np.ndarray) ->
 
 
 @nb.njit(cache=True, inline="always")
-def _bit_contact(p, eps, f_drive, t_drive, x, v, phi, om, surf, last_old, phi_max, dt_m, dt_i, inv_h):
-    """Bit node: the lumped model's Karnopp logic (lumped.substep_c) with the drive force/torque of the string."""
-    d_n = x - surface_below(surf, last_old, phi, phi_max, inv_h)
-    wc, tc, wf, tf = interface_law(d_n, eps, p.n_blades, p.zeta, p.radius, p.wf, p.tf, p.exposure, p.body_k,
-                                   p.body_torque_per_n)  # fmt: skip
+def _bit_contact(p, eps, d_n, f_drive, t_drive, now, dt_m, dt_i):
+    """Bit node: the lumped model's Karnopp logic (lumped.substep) with the drive force/torque of the string, at the
+    per-blade depth of cut ``d_n``, from the bit's :class:`~.wellbore_friction.NodeMotion` ``now``."""
+    v, om = now.v, now.om
+    wc, tc, wf, tf = interface_law(d_n, eps, p.bit)
     contact = d_n > 0.0
     if contact:
         om_free = om + dt_i * (t_drive - tc - tf)
@@ -144,41 +150,61 @@ def _bit_contact(p, eps, f_drive, t_drive, x, v, phi, om, surf, last_old, phi_ma
     return v_new, om_new, wob, tob
 
 
+class StringNodes(NamedTuple):
+    """One string's node rows (length ≥ N + 1: u, v, φ, ω) and its rock-surface memory ``surf``, advanced in place."""
+
+    u: np.ndarray  # [m]
+    v: np.ndarray  # [m/s]
+    phi: np.ndarray  # [rad]
+    om: np.ndarray  # [rad/s]
+    surf: np.ndarray  # [m]
+
+
+class SubstepWork(NamedTuple):
+    """Per-call arrays of :func:`substep_c`: node hydraulic loads (:func:`node_hydraulic_loads_c`), scratch of length
+    ≥ N (element tension, torque, half-element contact force) and the :class:`NodeConsts` for this dt."""
+
+    hl: np.ndarray  # [N]
+    ten: np.ndarray
+    tor: np.ndarray
+    nrm: np.ndarray
+    nc: NodeConsts
+
+
+class SubstepIn(NamedTuple):
+    """The inputs of one substep: ε, the top boundary (block velocity, top-drive speed) and the memory frontier."""
+
+    eps: float  # [Pa]
+    v_top: float  # [m/s]
+    om_top: float  # [rad/s]
+    last_old: float  # [m]
+    phi_max: float  # [rad]
+
+
+class Spacing(NamedTuple):
+    """Substep and the rock-surface memory's node spacing and its inverse. # [s], [rad], [1/rad]"""
+
+    dt: float
+    h: float
+    inv_h: float
+
+
+@nb.njit(cache=True, inline="always")
+def _node_inertia(nc, k):
+    return NodeInertia(nc.dt_m[k], nc.dt_i[k], nc.m_dt[k], nc.j_dtr[k])
+
+
 @nb.njit(cache=True)
-def substep_c(
-    p,
-    g: DistGrid,
-    i: int,
-    u,
-    v,
-    phi,
-    om,
-    surf,
-    hl,
-    ten,
-    tor,
-    nrm,
-    nc,
-    last_old: float,
-    phi_max: float,
-    eps: float,
-    v_top: float,
-    om_top: float,
-    dt: float,
-    h: float,
-    inv_h: float,
-) -> SubstepOut:
-    """Advance string ``i`` by one substep: node rows ``u, v, phi, om`` (length N + 1) and ``surf`` in place.
+def substep_c(p, g: DistGrid, i: int, nodes, work, x, sp) -> SubstepOut:
+    """Advance string ``i`` by one substep: the :class:`StringNodes` ``nodes`` in place.
 
     Args:
         p: the string's DIST_PARAM_DTYPE record. g: the batch's :class:`DistGrid`; i: the string's row.
-        hl: node hydraulic loads for the current pump rate (:func:`node_hydraulic_loads_c`). # [N]
-        ten, tor, nrm: scratch of length ≥ N (element tension, torque, half-element contact force).
-        nc: the string's :class:`NodeConsts` for this dt (:func:`node_consts_c`).
-        last_old, phi_max: rock-surface memory scalars. eps: ε. # [Pa]
-        v_top, om_top: block velocity and top-drive speed (top boundary). # [m/s], [rad/s]
-        dt: substep; h, inv_h: memory node spacing and its inverse. # [s], [rad], [1/rad]
+        work: :class:`SubstepWork`; x: :class:`SubstepIn`; sp: :class:`Spacing`.
     """
+    u, v, phi, om, surf = nodes
+    hl, ten, tor, nrm, nc = work
+    v_top, om_top, dt = x.v_top, x.om_top, sp.dt
     n = p.n_el
     v[0] = v_top
     om[0] = om_top
@@ -200,8 +226,8 @@ def substep_c(
         wt = om[k] + nc.dt_i[k] * t
         c = g.n_static[i, k] + nrm[k - 1] + nrm[k]
         if c > 0.0:
-            vt, wt, _, _ = contact_friction_c(v[k], om[k], vt, wt, g.mu[i, k] * c, sr, g.r[i, k], nc.dt_m[k],
-                                              nc.dt_i[k], nc.m_dt[k], nc.j_dtr[k], vs)  # fmt: skip
+            vt, wt, _, _ = contact_friction_c(NodeMotion(v[k], om[k]), NodeMotion(vt, wt), g.mu[i, k] * c,
+                                              WallContact(sr, vs, g.r[i, k]), _node_inertia(nc, k))  # fmt: skip
         v[k] = vt
         om[k] = wt
     # bit node: wellbore friction of its share (operator split), then the bit–rock law with Karnopp stick
@@ -209,25 +235,38 @@ def substep_c(
     t = tor[n - 1] - g.ctm[i, n] * om[n]
     c = g.n_static[i, n] + nrm[n - 1]
     if c > 0.0:
-        _, _, fa, tq = contact_friction_c(v[n], om[n], v[n] + nc.dt_m[n] * f, om[n] + nc.dt_i[n] * t,
-                                          g.mu[i, n] * c, sr, g.r[i, n], nc.dt_m[n], nc.dt_i[n], nc.m_dt[n],
-                                          nc.j_dtr[n], vs)  # fmt: skip
+        trial = NodeMotion(v[n] + nc.dt_m[n] * f, om[n] + nc.dt_i[n] * t)
+        _, _, fa, tq = contact_friction_c(NodeMotion(v[n], om[n]), trial, g.mu[i, n] * c,
+                                          WallContact(sr, vs, g.r[i, n]), _node_inertia(nc, n))  # fmt: skip
         f += fa
         t += tq
     x_old, ph_old = u[n], phi[n]
-    v_new, om_new, wob, tob = _bit_contact(p, eps, f, t, x_old, v[n], ph_old, om[n], surf, last_old, phi_max,
-                                           nc.dt_m[n], nc.dt_i[n], inv_h)  # fmt: skip
+    d_n = x_old - surface_below(surf, x.last_old, ph_old, x.phi_max, sp.inv_h)  # paper eq. 20 (rock memory)
+    v_new, om_new, wob, tob = _bit_contact(
+        p, x.eps, d_n, f, t, NodeMotion(v[n], om[n]), nc.dt_m[n], nc.dt_i[n]
+    )
     v[n] = v_new
     om[n] = om_new
     for k in range(n + 1):
         u[k] += dt * v[k]
         phi[k] += dt * om[k]
-    last_old, phi_max = write_surface(surf, last_old, phi_max, ph_old, x_old, phi[n], u[n], h, inv_h)
-    # the rig's view at the end of the substep: the top element's strain, plus the top node's own loads
+    last_old, phi_max = write_surface(
+        surf, x.last_old, x.phi_max, ph_old, x_old, phi[n], u[n], sp.h, sp.inv_h
+    )
+    hook, torque = _top_loads(p, g, i, nodes, hl, v_top, om_top)
+    return SubstepOut(u[n], v[n], phi[n], om[n], wob, tob, hook, torque, u[n] - u[0], u[0], phi[0], last_old,
+                      phi_max)  # fmt: skip
+
+
+@nb.njit(cache=True, inline="always")
+def _top_loads(p, g, i, nodes, hl, v_top, om_top):
+    """(hook load [N], surface torque [N·m]) at the end of a substep: the rig's view, the top element's strain plus
+    the top node's own loads (docs/physics.md §D.3)."""
+    u, v, phi, om = nodes.u, nodes.v, nodes.phi, nodes.om
     ten0 = g.ka[i, 0] * (u[1] - u[0]) + g.ca[i, 0] * (v[1] - v_top)
     tor0 = g.kt[i, 0] * (phi[0] - phi[1]) + g.ct[i, 0] * (om_top - om[1])
     c0 = g.n_static[i, 0]
-    if dyn:
+    if p.normal_mode == NF_DYNAMIC:
         c0 += 0.5 * g.ds[i, 0] * normal_force_c(ten0, g.k_lat[i, 0], g.k_hi[i, 0], g.w_sin[i, 0])
     fa0 = 0.0
     tq0 = 0.0
@@ -240,100 +279,99 @@ def substep_c(
             tq0 = -cap * r0 * r0 * om_top / sp
     hook = ten0 + g.grav[i, 0] + hl[0] + fa0 - g.cam[i, 0] * v_top + p.block_weight
     torque = tor0 - tq0 + g.ctm[i, 0] * om_top
-    return SubstepOut(u[n], v[n], phi[n], om[n], wob, tob, hook, torque, u[n] - u[0], u[0], phi[0], last_old,
-                      phi_max)  # fmt: skip
+    return hook, torque
+
+
+@nb.njit(cache=True, inline="always")
+def work_c(p, g: DistGrid, i: int, n_cells: int, q: float, dt: float):
+    """(:class:`SubstepWork`, :class:`Spacing`) of string ``i`` at pump rate ``q`` and substep ``dt`` for a memory of
+    ``n_cells`` nodes: what :func:`substep_c` needs besides the state, built once per kernel call."""
+    n = p.n_el
+    hl = np.empty(n + 1)
+    node_hydraulic_loads_c(p, g, i, q, hl)
+    work = SubstepWork(hl, np.empty(n), np.empty(n), np.empty(n), node_consts_c(g, i, n + 1, dt))
+    inv_h = p.bit.n_blades * n_cells / (2.0 * math.pi)
+    return work, Spacing(dt, 1.0 / inv_h, inv_h)
+
+
+class RunInputs(NamedTuple):
+    """Constant inputs of :func:`advance_string_c`: ε [Pa], block velocity [m/s], top-drive speed [rad/s], pump rate
+    [m³/s], substep [s], substeps, and every how many substeps to record (0: none)."""
+
+    eps: float
+    v_top: float
+    om_top: float
+    q: float
+    dt: float
+    n_steps: int
+    record_every: int
+
+
+@nb.njit(cache=True, inline="always")
+def _record(rk, out):
+    """One row of :data:`REC_FIELDS` from a :class:`SubstepOut`."""
+    rk[0], rk[1], rk[2], rk[3], rk[4], rk[5] = out.x, out.v, out.phi, out.omega, out.wob, out.tob
+    rk[6], rk[7], rk[8] = out.hookload, out.surface_torque, out.elongation
+    rk[9], rk[10] = out.u_top, out.theta_top
 
 
 @nb.njit(cache=True)
-def advance_string_c(
-    p,
-    g: DistGrid,
-    i: int,
-    u,
-    v,
-    phi,
-    om,
-    surf,
-    srec,
-    eps: float,
-    v_top: float,
-    om_top: float,
-    q: float,
-    dt: float,
-    n_steps: int,
-    record_every: int,
-    rec,
-) -> SubstepOut:
-    """Advance string ``i`` by ``n_steps`` substeps with constant inputs: the call an env kernel makes per string.
+def advance_string_c(p, g: DistGrid, i: int, nodes, srec, x, rec) -> SubstepOut:
+    """Advance string ``i`` by ``x.n_steps`` substeps with constant inputs: the call an env kernel makes per string.
 
     Args:
         p: DIST_PARAM_DTYPE record of the string; g: the batch :class:`DistGrid`; i: the string's row in it.
-        u, v, phi, om: the string's node rows (length ≥ N + 1), advanced in place. surf: its rock-surface memory.
+        nodes: the string's :class:`StringNodes`, advanced in place.
         srec: its DIST_STATE_DTYPE record (memory frontier in, last outputs out).
-        eps, v_top, om_top, q: ε [Pa], block velocity [m/s], top-drive speed [rad/s], pump rate [m³/s].
-        dt, n_steps: substep [s] and count; record_every, rec: every k-th substep's outputs into rec (K, 11).
+        x: :class:`RunInputs`; rec: every ``x.record_every``-th substep's outputs (K, 11).
 
     Returns:
         the last substep's :class:`SubstepOut`.
     """
+    u, phi = nodes.u, nodes.phi
     n = p.n_el
-    ten = np.empty(n)
-    tor = np.empty(n)
-    nrm = np.empty(n)
-    hl = np.empty(n + 1)
-    node_hydraulic_loads_c(p, g, i, q, hl)
-    nc = node_consts_c(g, i, n + 1, dt)
-    inv_h = p.n_blades * surf.shape[0] / (2.0 * math.pi)
-    h = 1.0 / inv_h
+    work, sp = work_c(p, g, i, nodes.surf.shape[0], x.q, x.dt)
     lo, pm = srec.last_old, srec.phi_max
-    out = SubstepOut(u[n], v[n], phi[n], om[n], srec.wob, srec.tob, srec.hookload, srec.surface_torque,
+    out = SubstepOut(u[n], nodes.v[n], phi[n], nodes.om[n], srec.wob, srec.tob, srec.hookload, srec.surface_torque,
                      srec.elongation, u[0], phi[0], lo, pm)  # fmt: skip
     n_rec = rec.shape[0]
     k = 0
     cnt = 0
-    for _ in range(n_steps):
-        out = substep_c(
-            p, g, i, u, v, phi, om, surf, hl, ten, tor, nrm, nc, lo, pm, eps, v_top, om_top, dt, h, inv_h
-        )
+    for _ in range(x.n_steps):
+        out = substep_c(p, g, i, nodes, work, SubstepIn(x.eps, x.v_top, x.om_top, lo, pm), sp)
         lo, pm = out.last_old, out.phi_max
-        if record_every > 0:
+        if x.record_every > 0:
             cnt += 1
-            if cnt == record_every:
+            if cnt == x.record_every:
                 cnt = 0
                 if k < n_rec:
-                    rk = rec[k]
-                    rk[0], rk[1], rk[2], rk[3], rk[4], rk[5] = (
-                        out.x,
-                        out.v,
-                        out.phi,
-                        out.omega,
-                        out.wob,
-                        out.tob,
-                    )
-                    rk[6], rk[7], rk[8] = out.hookload, out.surface_torque, out.elongation
-                    rk[9], rk[10] = out.u_top, out.theta_top
+                    _record(rec[k], out)
                     k += 1
     srec.last_old, srec.phi_max, srec.wob, srec.tob = lo, pm, out.wob, out.tob
     srec.hookload, srec.surface_torque, srec.elongation = out.hookload, out.surface_torque, out.elongation
     return out
 
 
-@nb.njit(cache=True)
-def _run_batch(params, g, u, v, phi, om, surf, srec, eps, v_top, om_top, q, dt, n_steps, record_every, rec):
-    """Advance B strings (serial)."""
-    for i in range(u.shape[0]):
-        advance_string_c(params[i], g, i, u[i], v[i], phi[i], om[i], surf[i], srec[i], eps[i], v_top[i], om_top[i],
-                         q[i], dt, n_steps, record_every, rec[i])  # fmt: skip
+def _make_run_batch(parallel: bool):
+    @nb.njit(cache=True, parallel=parallel)
+    def run_batch(params, g, state, inputs, x, rec):
+        """Advance B strings (``state``: u, v, phi, omega, surf, rec of a DistributedState; ``inputs``: (B, 4) ε,
+        V_top, Ω_top, q per string; ``x``: the shared :class:`RunInputs`), one thread per string when parallel
+        (strings are independent; results equal the serial kernel's)."""
+        if parallel:  # read here so that the variants' cache keys differ (numba keys a closure by its cells)
+            pass
+        du, dv, dphi, dom, dsurf, drec = state
+        for i in nb.prange(du.shape[0]):
+            xi = RunInputs(
+                inputs[i, 0], inputs[i, 1], inputs[i, 2], inputs[i, 3], x.dt, x.n_steps, x.record_every
+            )
+            nodes = StringNodes(du[i], dv[i], dphi[i], dom[i], dsurf[i])
+            advance_string_c(params[i], g, i, nodes, drec[i], xi, rec[i])
+
+    return run_batch
 
 
-@nb.njit(cache=True, parallel=True)
-def _run_batch_parallel(
-    params, g, u, v, phi, om, surf, srec, eps, v_top, om_top, q, dt, n_steps, record_every, rec
-):
-    """Advance B strings, one thread per string (strings are independent; results equal the serial kernel's)."""
-    for i in nb.prange(u.shape[0]):
-        advance_string_c(params[i], g, i, u[i], v[i], phi[i], om[i], surf[i], srec[i], eps[i], v_top[i], om_top[i],
-                         q[i], dt, n_steps, record_every, rec[i])  # fmt: skip
+RUN_BATCH = {par: _make_run_batch(par) for par in (False, True)}
 
 
 def step_batch_distributed(
@@ -379,8 +417,10 @@ def step_batch_distributed(
     def arr(a: np.ndarray) -> np.ndarray:
         return np.ascontiguousarray(np.broadcast_to(a, (b,)), dtype=np.float64)
 
-    kernel = _run_batch_parallel if parallel else _run_batch
-    kernel(params, grid, state.u, state.v, state.phi, state.omega, state.surf, state.rec, arr(rock_energy_pa),
-               arr(top_speed_m_per_s), arr(rotary_speed_rad_per_s), arr(q), float(dt_s), int(n_steps),
-               int(record_every), rec)  # fmt: skip
+    inputs = np.stack(
+        [arr(rock_energy_pa), arr(top_speed_m_per_s), arr(rotary_speed_rad_per_s), arr(q)], axis=1
+    )
+    x = RunInputs(0.0, 0.0, 0.0, 0.0, float(dt_s), int(n_steps), int(record_every))
+    st = (state.u, state.v, state.phi, state.omega, state.surf, state.rec)
+    RUN_BATCH[bool(parallel)](params, grid, st, inputs, x, rec)
     return rec

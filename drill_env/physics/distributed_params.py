@@ -36,6 +36,7 @@ from numpy.typing import NDArray
 
 from drill_env.params import BitParams, DrillString
 from drill_env.params._validate import check_range, positive
+from drill_env.physics.bitrock import BIT_DTYPE, pack_bit
 from drill_env.physics.hydraulics import MudRheology
 from drill_env.physics.trajectory import Trajectory
 from drill_env.physics.wellbore_friction import Wellbore
@@ -53,14 +54,7 @@ DIST_PARAM_DTYPE = np.dtype(
         ("n_el", "i8"),  # [-] elements N (nodes 0..N, node 0 at the top)
         ("n_hyd", "i8"),  # [-] hydraulic segments
         ("normal_mode", "i8"),  # NF_DYNAMIC or NF_STATIC
-        ("n_blades", "f8"),  # [-] n
-        ("zeta", "f8"),  # [-] ζ
-        ("radius", "f8"),  # [m] a, bit radius
-        ("wf", "f8"),  # [N] W_f = σ a l (eq. 19)
-        ("tf", "f8"),  # [N·m] T_f = ½ μ γ a W_f
-        ("exposure", "f8"),  # [m] h_e (inf: no founder)
-        ("body_k", "f8"),  # [N/m] k_b
-        ("body_torque_per_n", "f8"),  # [m] ½ μ γ a
+        ("bit", BIT_DTYPE),  # the bit: the lumped string's record (drill_env.physics.bitrock)
         ("static_ratio", "f8"),  # [-] μ_s/μ along the string
         ("v_stribeck", "f8"),  # [m/s] Stribeck velocity (0: plain Coulomb)
         ("rho_mud", "f8"),  # [kg/m³]
@@ -374,10 +368,7 @@ def build_distributed(
     p = np.zeros((), DIST_PARAM_DTYPE)
     p["n_el"], p["n_hyd"] = n_el, len(h_len)
     p["normal_mode"] = NF_DYNAMIC if cfg.normal_force == "dynamic" else NF_STATIC
-    p["n_blades"], p["zeta"], p["radius"] = bit.n_blades, bit.zeta, bit.radius_m
-    p["wf"], p["tf"] = bit.friction_force_n, bit.friction_torque_nm
-    p["exposure"], p["body_k"] = bit.cutter_exposure_m, bit.body_contact_stiffness_n_per_m
-    p["body_torque_per_n"] = 0.5 * bit.friction_mu * bit.gamma * bit.radius_m
+    p["bit"] = pack_bit(bit)
     p["static_ratio"], p["rho_mud"] = wb.static_friction_ratio, rho_m
     p["v_stribeck"] = wb.stribeck_velocity_m_per_s
     p["rheo_model"], p["pv"], p["yp"] = rh.code, rh.plastic_viscosity_pa_s, rh.yield_point_pa

@@ -236,7 +236,7 @@ def set_steady_state(
     state.v[i, : n + 1] = v0
     state.omega[i, : n + 1] = w0
     n_cells = state.surf.shape[1]
-    h = 2.0 * math.pi / float(p["n_blades"]) / n_cells
+    h = 2.0 * math.pi / float(p["bit"]["n_blades"]) / n_cells
     r = state.rec[i : i + 1]
     if rock_energy_pa is not None:
         lo, pm = init_surface_steady(state.surf[i], x0_m, 0.0, v0 / w0 if w0 > 0.0 else 0.0, h)

@@ -17,16 +17,17 @@ EPS_MAX_PA = 400e6  # [Pa]
 
 
 @nb.njit(cache=True, inline="always")
-def layer_value(tops_m: np.ndarray, values: np.ndarray, depth_m: float) -> float:
-    """Value of the layer containing ``depth_m``: the last layer whose top is ≤ depth (the first layer above its
-    top). ``tops_m`` ascending, padded with +inf after the last layer. The one layer lookup of the compiled env."""
+def layer_of(layers, depth_m: float):
+    """The layer containing ``depth_m`` in one env's row of layer records (fields ``top_m`` ascending, padded with
+    +inf after the last layer): the last layer whose top is ≤ depth (the first layer above its top). The one layer
+    lookup of the compiled env."""
     k = 0
-    for j in range(1, tops_m.shape[0]):
-        if depth_m >= tops_m[j]:
+    for j in range(1, layers.shape[0]):
+        if depth_m >= layers[j].top_m:
             k = j
         else:
             break
-    return values[k]
+    return layers[k]
 
 
 @dataclass(frozen=True)

@@ -104,7 +104,7 @@ class SubstepConsts(NamedTuple):
 @nb.njit(cache=True, inline="always")
 def substep_consts(p, n_cells, dt):
     """:class:`SubstepConsts` of the parameter record ``p`` for a memory of ``n_cells`` nodes and substep ``dt``."""
-    inv_h = p.n_blades * n_cells / (2.0 * math.pi)
+    inv_h = p.bit.n_blades * n_cells / (2.0 * math.pi)
     return SubstepConsts(dt / p.m, dt / p.inertia, 1.0 / inv_h, inv_h)
 
 
@@ -120,9 +120,7 @@ def substep(p, c, eps, v_top, om_top, wob_applied, s, surf, dt):
     x, v, phi, om = s.x, s.v, s.phi, s.omega
     # depth of cut per blade, d_n = X − S(Φ) (paper eq. 20, rock-surface memory)
     d_n = x - surface_below(surf, s.last_old, phi, s.phi_max, c.inv_h)
-    wc, tc, wf, tf = interface_law(
-        d_n, eps, p.n_blades, p.zeta, p.radius, p.wf, p.tf, p.exposure, p.body_k, p.body_torque_per_n
-    )
+    wc, tc, wf, tf = interface_law(d_n, eps, p.bit)
     contact = d_n > 0.0
     # torsional balance (paper eq. 15) with Karnopp stick
     t_drive = p.kt * (s.theta_top - phi) + p.ct * (om_top - om)
@@ -199,15 +197,17 @@ def _record(r, s):
 
 
 @nb.njit(cache=True)
-def _run_batch(params, eps, v_top, om_top, wob_applied, states, surf, dt, n_steps, record_every, rec):
-    """Advance B independent strings by ``n_steps`` substeps; after every ``record_every``-th substep write a
-    sample into ``rec`` (B, n_steps // record_every) of REC_DTYPE (``record_every`` 0: none)."""
+def _run_batch(params, inputs, states, surf, steps, rec):
+    """Advance B independent strings by ``n_steps`` substeps with ``inputs`` (B, 4) = (ε [Pa], V_top [m/s], Ω_top
+    [rad/s], W_0 [N]) per string and ``steps`` = (dt [s], n_steps, record_every); after every
+    ``record_every``-th substep write a sample into ``rec`` (B, n_steps // record_every) of REC_DTYPE (0: none)."""
+    dt, n_steps, record_every = steps
     n_rec = rec.shape[1]
     for i in range(states.shape[0]):
         p = params[i]
         srf = surf[i]
         c = substep_consts(p, srf.shape[0], dt)
-        e, vt, ot, wa = eps[i], v_top[i], om_top[i], wob_applied[i]
+        e, vt, ot, wa = inputs[i, 0], inputs[i, 1], inputs[i, 2], inputs[i, 3]
         s = load_state(states[i])
         done = 0
         if record_every > 0:
@@ -262,10 +262,11 @@ def step_batch(
     n_rec = n_steps // record_every if record_every > 0 else 0
     rec = np.empty((b, n_rec), REC_DTYPE)
     wa = np.zeros(b) if wob_applied_n is None else _f64(wob_applied_n)
-    _run_batch(
-        params, _f64(rock_energy_pa), _f64(top_speed_m_per_s), _f64(rotary_speed_rad_per_s), wa, state.rec,
-        state.surf, float(dt_s), int(n_steps), int(record_every), rec,
+    inputs = np.empty((b, 4))
+    inputs[:, 0], inputs[:, 1], inputs[:, 2], inputs[:, 3] = (
+        _f64(rock_energy_pa), _f64(top_speed_m_per_s), _f64(rotary_speed_rad_per_s), wa
     )  # fmt: skip
+    _run_batch(params, inputs, state.rec, state.surf, (float(dt_s), int(n_steps), int(record_every)), rec)
     return rec
 
 
@@ -363,11 +364,11 @@ def simulate_lumped(
     rec = np.empty((1, n_rec + 1), REC_DTYPE)  # sample 0 is the initial state, then every k-th substep
     for f in REC_FIELDS:
         rec[0, 0][f] = state.rec[0][f]
+    v_top = top_speed_m_per_s if model.axial_mode == "spring" else 0.0
+    inputs = np.array([[float(rock_energy_pa), v_top, float(rotary_speed_rad_per_s), ss["wob_n"]]])
     _run_batch(
-        row[None], np.array([float(rock_energy_pa)]),
-        np.array([top_speed_m_per_s if model.axial_mode == "spring" else 0.0]), np.array([float(rotary_speed_rad_per_s)]),
-        np.array([ss["wob_n"]]), state.rec, state.surf, float(dt_s), n_steps, record_every, rec[:, 1:],
-    )  # fmt: skip
+        row[None], inputs, state.rec, state.surf, (float(dt_s), int(n_steps), int(record_every)), rec[:, 1:]
+    )
     r = rec[0]
     return LumpedResult(
         t=np.arange(n_rec + 1) * dt_s * record_every,

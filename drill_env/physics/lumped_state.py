@@ -8,8 +8,9 @@
   and returns (kept in registers inside the hot loop; loaded from and stored to the record array around it).
 * :func:`set_steady_state` — docs/physics.md §A.4 (i).
 
-Adding a bit–rock or string parameter: one field in :data:`PARAM_DTYPE`, one line in :func:`pack_params`, and its
-use in the kernel (``p.<name>``).
+Adding a string parameter: one field in :data:`PARAM_DTYPE`, one line in :func:`pack_params`, and its use in the
+kernel (``p.<name>``); the bit's parameters are the nested :data:`~drill_env.physics.bitrock.BIT_DTYPE` record
+``p.bit`` (shared with the distributed string).
 """
 
 from __future__ import annotations
@@ -22,7 +23,7 @@ import numba as nb
 import numpy as np
 
 from drill_env.params import LumpedModel
-from drill_env.physics.bitrock import init_surface_steady, steady_state_of_row
+from drill_env.physics.bitrock import BIT_DTYPE, init_surface_steady, pack_bit, steady_state_of_row
 
 N_CELLS_DEFAULT = 256  # nodes of the rock-surface memory per blade sector
 
@@ -37,15 +38,8 @@ PARAM_DTYPE = np.dtype(
         ("ca", "f8"),  # [N·s/m] C_a, axial damping
         ("ct", "f8"),  # [N·m·s/rad] C_t, torsional damping
         ("ws", "f8"),  # [N] W_s, submerged weight carried by the spring
-        ("n_blades", "f8"),  # [-] n
-        ("zeta", "f8"),  # [-] ζ
-        ("radius", "f8"),  # [m] a, bit radius
-        ("wf", "f8"),  # [N] W_f = σ a l, wear-flat friction force (eq. 19)
-        ("tf", "f8"),  # [N·m] T_f = ½ μ γ a W_f
         ("axial_mode", "i8"),  # AXIAL_SPRING (eq. 14) or AXIAL_WOB (RGD form M Ẍ = W_0 − W)
-        ("exposure", "f8"),  # [m] h_e, cutter exposure (inf: no founder)
-        ("body_k", "f8"),  # [N/m] k_b, blade-body contact stiffness
-        ("body_torque_per_n", "f8"),  # [m] ½ μ γ a, torque per newton of contact force
+        ("bit", BIT_DTYPE),  # the bit (drill_env.physics.bitrock: shared with the distributed string)
     ],
     align=True,
 )
@@ -105,12 +99,8 @@ def pack_params(model: LumpedModel) -> np.ndarray:
     row["ka"], row["kt"] = s.axial_stiffness_n_per_m, s.torsional_stiffness_nm_per_rad
     row["ca"], row["ct"] = s.axial_damping_n_s_per_m, s.torsional_damping_nm_s_per_rad
     row["ws"] = s.submerged_weight_n
-    row["n_blades"], row["zeta"], row["radius"] = b.n_blades, b.zeta, b.radius_m
-    row["wf"], row["tf"] = b.friction_force_n, b.friction_torque_nm
     row["axial_mode"] = AXIAL_SPRING if model.axial_mode == "spring" else AXIAL_WOB
-    row["exposure"] = b.cutter_exposure_m  # inf: no founder
-    row["body_k"] = b.body_contact_stiffness_n_per_m
-    row["body_torque_per_n"] = b.body_torque_per_n_m
+    row["bit"] = pack_bit(b)
     return row
 
 
@@ -198,7 +188,7 @@ def set_steady_state(
     Relative damping: X − U_top = (W_s − W0)/K_a, Φ − Θ_top = −T0/K_t (the hook load then reads W_s − W0).
     ``params_row`` is a :data:`PARAM_DTYPE` record (:func:`pack_params`, or one row of a batch).
     """
-    p = {k: float(params_row[k]) for k in PARAM_DTYPE.names}  # type: ignore[union-attr]
+    p = {k: float(params_row[k]) for k in ("ka", "kt", "ws")}
     ss = steady_state_of_row(params_row, top_speed_m_per_s, rotary_speed_rad_per_s, rock_energy_pa)
     w0, t0 = ss["wob_n"], ss["tob_nm"]
     r = state.rec[i]
@@ -209,7 +199,7 @@ def set_steady_state(
     r["u_top"] = x0_m - (p["ws"] - w0) / p["ka"]
     r["theta_top"] = t0 / p["kt"]
     n_cells = state.surf.shape[1]
-    h = 2.0 * math.pi / p["n_blades"] / n_cells
+    h = 2.0 * math.pi / float(params_row["bit"]["n_blades"]) / n_cells
     axial_per_rad = top_speed_m_per_s / rotary_speed_rad_per_s
     r["last_old"], r["phi_max"] = init_surface_steady(state.surf[i], x0_m, 0.0, axial_per_rad, h)
     r["wob"], r["tob"] = w0, t0

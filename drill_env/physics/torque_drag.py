@@ -37,6 +37,7 @@ from __future__ import annotations
 import math
 from collections.abc import Callable
 from dataclasses import dataclass, field
+from typing import NamedTuple
 
 import numpy as np
 from numba import njit
@@ -51,9 +52,27 @@ MUD_DENSITY_RANGE_KG_PER_M3 = (500.0, 3000.0)  # [kg/m³] accepted mud densities
 FRICTION_FACTOR_RANGE = (0.0, 1.0)  # [-] accepted friction factors
 
 _F = NDArray[np.float64]
-KernelArrays = tuple[
-    _F, _F, _F, _F, _F, _F, _F, _F
-]  # bit-first (ds, dtvd, θ', sin θ φ', w_b sin θ, w_b, hyd, r)
+
+
+class KernelArrays(NamedTuple):
+    """Element arrays of the torque & drag march, bit first (contiguous)."""
+
+    ds: _F  # [m] element length
+    dz: _F  # [m] its TVD increment
+    k_hi: _F  # [1/rad·m] θ'
+    k_lat: _F  # [1/m] sin θ φ'
+    w_sin: _F  # [N/m] w_b sin θ
+    w: _F  # [N/m] buoyed weight per length w_b
+    hyd: _F  # [N/m] hydraulic load per length
+    radius: _F  # [m] contact radius
+
+
+class MarchWork(NamedTuple):
+    """What :func:`_march` writes: node tensions and torques (length n + 1) and element-mean normal forces (n)."""
+
+    tension: _F
+    torque: _F
+    normal: _F
 
 
 @njit(cache=True)
@@ -65,27 +84,11 @@ def _normal_force(f: float, k_lat: float, k_hi: float, w_sin: float) -> float:
 
 
 @njit(cache=True)
-def _march(
-    ds: NDArray[np.float64],
-    dz: NDArray[np.float64],
-    k_hi: NDArray[np.float64],
-    k_lat: NDArray[np.float64],
-    w_sin: NDArray[np.float64],
-    w: NDArray[np.float64],
-    hyd: NDArray[np.float64],
-    radius: NDArray[np.float64],
-    f_bit: float,
-    m_bit: float,
-    mu_axial: float,
-    mu_torque: float,
-    tension: NDArray[np.float64],
-    torque: NDArray[np.float64],
-    normal: NDArray[np.float64],
-) -> tuple[float, float]:
-    """Integrate tension and torque from the bit (index 0) up; element arrays are bit-first.
-
-    Writes node tensions/torques (length n + 1) and element-mean normal forces (length n); returns the top values.
-    """
+def _march(el, f_bit: float, m_bit: float, mu_axial: float, mu_torque: float, work) -> tuple[float, float]:
+    """Integrate tension and torque from the bit (index 0) up over the :class:`KernelArrays` ``el``; writes the
+    :class:`MarchWork` ``work`` and returns the top values."""
+    ds, dz, k_hi, k_lat, w_sin, w, hyd, radius = el
+    tension, torque, normal = work
     f = f_bit
     m = m_bit
     tension[0] = f
@@ -294,7 +297,7 @@ class TorqueDragModel:
         def bit_first(a: NDArray[np.float64]) -> NDArray[np.float64]:
             return np.ascontiguousarray(a[::-1], dtype=np.float64)
 
-        kernel: KernelArrays = (
+        kernel = KernelArrays(
             bit_first(el.ds_m),
             bit_first(el.dtvd_m),
             bit_first(el.k_high_side_per_m),
@@ -353,15 +356,9 @@ class TorqueDragModel:
         torque = np.empty(n + 1)
         normal = np.empty(n)
         f_top, m_top = _march(
-            *self._kernel,
-            -float(wob_n),
-            float(tob_nm),
-            f_sign * mu,
-            mu if rotating else 0.0,
-            tension,
-            torque,
-            normal,
-        )
+            self._kernel, -float(wob_n), float(tob_nm), f_sign * mu, mu if rotating else 0.0,
+            MarchWork(tension, torque, normal),
+        )  # fmt: skip
         ro = (tension[::-1].copy(), torque[::-1].copy(), normal[::-1].copy())
         for a in ro:
             a.setflags(write=False)

@@ -33,6 +33,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
+from typing import NamedTuple
 
 import numba as nb
 import numpy as np
@@ -99,36 +100,49 @@ def normal_force_c(tension: float, k_lat: float, k_hi: float, w_sin: float) -> f
     return _normal_force(tension, k_lat, k_hi, w_sin)
 
 
+class NodeMotion(NamedTuple):
+    """A node's axial and angular velocity. # [m/s], [rad/s]"""
+
+    v: float
+    om: float
+
+
+class NodeInertia(NamedTuple):
+    """dt/m and dt/J of a node and their inverses m/dt and J/(dt r_o) (precomputed, so the hot loop has no division
+    but one). # [s/kg], [s/(kg·m²)], [kg/s], [kg·m/s]"""
+
+    dt_m: float
+    dt_i: float
+    m_dt: float
+    j_dtr: float
+
+
+class WallContact(NamedTuple):
+    """The contact's friction law: μ_s/μ, the Stribeck velocity v_S (0: none) and the contact radius r_o."""
+
+    static_ratio: float  # [-]
+    v_stribeck: float  # [m/s]
+    radius: float  # [m]
+
+
 @nb.njit(cache=True, inline="always")
-def contact_friction_c(
-    v: float,
-    om: float,
-    v_try: float,
-    om_try: float,
-    cap: float,
-    static_ratio: float,
-    radius: float,
-    dt_m: float,
-    dt_i: float,
-    m_dt: float,
-    j_dtr: float,
-    v_stribeck: float = 0.0,
-) -> tuple[float, float, float, float]:
+def contact_friction_c(now, trial, cap, wall, node):
     """Apply combined axial–torsional Coulomb friction with stick to one node (module docstring).
 
     Args:
-        v, om: velocities at the start of the step (to tell a node at rest). # [m/s], [rad/s]
-        v_try, om_try: trial velocities from all other forces. # [m/s], [rad/s]
+        now: :class:`NodeMotion` at the start of the step (to tell a node at rest).
+        trial: :class:`NodeMotion` of the trial velocities from all other forces.
         cap: kinetic friction capacity μ N of the node (N = ∫ n ds over its share of the string). # [N]
-        static_ratio: μ_s/μ. radius: contact radius r_o. # [-], [m]
-        dt_m, dt_i: dt/m and dt/J of the node; m_dt, j_dtr: their inverses m/dt and J/(dt r_o) (precomputed, so
-            the hot loop has no division but one). # [s/kg], [s/(kg·m²)], [kg/s], [kg·m/s]
-        v_stribeck: Stribeck velocity v_S (0: none): sliding friction μ + (μ_s − μ) exp(−|V|/v_S). # [m/s]
+        wall: :class:`WallContact` (sliding friction μ + (μ_s − μ) exp(−|V|/v_S) with a Stribeck velocity).
+        node: :class:`NodeInertia`.
 
     Returns:
         (v_new, om_new, f_axial, torque): new velocities and the friction force and torque applied (both as
         loads on the node, f_axial positive downward, torque positive in the drilling direction).
     """
+    v, om, v_try, om_try = now.v, now.om, trial.v, trial.om
+    static_ratio, v_stribeck, radius = wall.static_ratio, wall.v_stribeck, wall.radius
+    dt_m, dt_i, m_dt, j_dtr = node.dt_m, node.dt_i, node.m_dt, node.j_dtr
     if cap <= 0.0:
         return v_try, om_try, 0.0, 0.0
     at_rest = v == 0.0 and om == 0.0
@@ -175,5 +189,11 @@ def node_friction(
     v_stribeck: float = 0.0,
 ) -> tuple[float, float, float, float]:
     """:func:`contact_friction_c` from plain node properties (mass, inertia, dt) — for tests and Python callers."""
-    return contact_friction_c(v, om, v_try, om_try, mu * contact_n, static_ratio, radius, dt / mass, dt / inertia,
-                              mass / dt, inertia / (dt * radius), v_stribeck)  # fmt: skip
+    node = NodeInertia(dt / mass, dt / inertia, mass / dt, inertia / (dt * radius))
+    return _contact_friction_py(NodeMotion(v, om), NodeMotion(v_try, om_try), mu * contact_n,
+                                WallContact(static_ratio, v_stribeck, radius), node)  # fmt: skip
+
+
+@nb.njit(cache=True)
+def _contact_friction_py(now, trial, cap, wall, node):
+    return contact_friction_c(now, trial, cap, wall, node)

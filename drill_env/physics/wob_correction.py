@@ -34,6 +34,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
+from typing import NamedTuple
 
 import numpy as np
 from numba import njit
@@ -41,7 +42,13 @@ from numpy.typing import ArrayLike, NDArray
 
 from drill_env.params._validate import check_range, non_negative, positive
 from drill_env.params.geometry import DrillString, paper_table1_string
-from drill_env.physics.torque_drag import TorqueDragModel, _march, axial_friction_sign, check_friction_factor
+from drill_env.physics.torque_drag import (
+    MarchWork,
+    TorqueDragModel,
+    _march,
+    axial_friction_sign,
+    check_friction_factor,
+)
 from drill_env.physics.trajectory import Trajectory
 
 
@@ -61,61 +68,59 @@ class WobCorrectionError(RuntimeError):
         self.last_wob_n = last_wob_n
 
 
+class WobIteration(NamedTuple):
+    """Settings of the fixed-point iteration of eq. 8: the first WOB, the step, the tolerance ε of eq. 9, the most
+    updates, the block weight and the signed axial friction factor of torque & drag."""
+
+    wob0: float  # [N]
+    alpha: float  # [-]
+    tol: float  # [N]
+    max_iter: int
+    block: float  # [N]
+    mu_axial: float  # [-]
+
+
+class WobOut(NamedTuple):
+    """Per hook load: the corrected WOB [N], the updates made, the last residual [N], converged."""
+
+    wob: NDArray[np.float64]
+    iters: NDArray[np.int64]
+    res: NDArray[np.float64]
+    conv: NDArray[np.bool_]
+
+
 @njit(cache=True)
-def _wob_batch(
-    measured: NDArray[np.float64],
-    wob0: float,
-    alpha: float,
-    tol: float,
-    max_iter: int,
-    block: float,
-    mu_axial: float,
-    ds: NDArray[np.float64],
-    dz: NDArray[np.float64],
-    k_hi: NDArray[np.float64],
-    k_lat: NDArray[np.float64],
-    w_sin: NDArray[np.float64],
-    w: NDArray[np.float64],
-    hyd: NDArray[np.float64],
-    radius: NDArray[np.float64],
-    out_wob: NDArray[np.float64],
-    out_iter: NDArray[np.int64],
-    out_res: NDArray[np.float64],
-    out_conv: NDArray[np.bool_],
-) -> None:
-    """Fixed-point iteration of eqs. 6–9 for every measured hook load (NaN input → not converged, NaN out)."""
-    n = ds.size
-    tension = np.empty(n + 1)
-    torque = np.empty(n + 1)
-    normal = np.empty(n)
+def _wob_batch(measured: NDArray[np.float64], it_set, el, out) -> None:
+    """Fixed-point iteration of eqs. 6–9 for every measured hook load (NaN input → not converged, NaN out), with
+    :class:`WobIteration` ``it_set`` on the torque & drag element arrays ``el`` into the :class:`WobOut` ``out``."""
+    n = el.ds.size
+    work = MarchWork(np.empty(n + 1), np.empty(n + 1), np.empty(n))
     for i in range(measured.size):
         h = measured[i]
-        out_conv[i] = False
-        out_iter[i] = 0
+        out.conv[i] = False
+        out.iters[i] = 0
         if not np.isfinite(h):
-            out_wob[i] = np.nan
-            out_res[i] = np.nan
+            out.wob[i] = np.nan
+            out.res[i] = np.nan
             continue
-        wob = wob0
+        wob = it_set.wob0
         it = 0
         res = np.nan
         while True:
-            f_top, _ = _march(
-                ds, dz, k_hi, k_lat, w_sin, w, hyd, radius, -wob, 0.0, mu_axial, 0.0, tension, torque, normal
-            )
-            res = f_top + block - h  # eq. 8: ΔF_h = F_h,calc − F_h
+            f_top, _ = _march(el, -wob, 0.0, it_set.mu_axial, 0.0, work)
+            res = f_top + it_set.block - h  # eq. 8: ΔF_h = F_h,calc − F_h
             if not np.isfinite(res):
                 break
-            if abs(res) <= tol:  # eq. 9
-                out_conv[i] = True
+            if abs(res) <= it_set.tol:  # eq. 9
+                out.conv[i] = True
                 break
-            if it >= max_iter:
+            if it >= it_set.max_iter:
                 break
-            wob = wob + alpha * res  # eq. 8 with the physical sign (module docstring)
+            wob = wob + it_set.alpha * res  # eq. 8 with the physical sign (module docstring)
             it += 1
-        out_wob[i] = wob
-        out_iter[i] = it
-        out_res[i] = res
+        out.wob[i] = wob
+        out.iters[i] = it
+        out.res[i] = res
 
 
 @dataclass(frozen=True)
@@ -289,20 +294,16 @@ class WobCorrector:
         iters = np.empty(n, dtype=np.int64)
         res = np.empty(n)
         conv = np.empty(n, dtype=np.bool_)
-        _wob_batch(
-            np.ascontiguousarray(h, dtype=np.float64),
+        it_set = WobIteration(
             float(self.initial_wob_n),
             float(self.step_size),
             float(self.tolerance_n),
             int(self.max_iter),
             float(self.block_weight_n),
             f_sign * float(self.friction_factor),
-            *self.model.kernel_arrays,
-            wob,
-            iters,
-            res,
-            conv,
         )
+        _wob_batch(np.ascontiguousarray(h, dtype=np.float64), it_set, self.model.kernel_arrays,
+                   WobOut(wob, iters, res, conv))  # fmt: skip
         return wob, iters, res, conv
 
     def _f_tension(self, hook_calc: NDArray[np.float64], wob: NDArray[np.float64]) -> NDArray[np.float64]:

@@ -75,17 +75,7 @@ def run(out_dir: str | Path, *, progress: bool = True, string: str = "lumped") -
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
     model = paper_table2()
-    b = model.bit
-    ss = steady_state(
-        V0_M_PER_S,
-        OMEGA0_RAD_PER_S,
-        ROCK_ENERGY_PA,
-        n_blades=b.n_blades,
-        zeta=b.zeta,
-        radius_m=b.radius_m,
-        wf_n=b.friction_force_n,
-        tf_nm=b.friction_torque_nm,
-    )
+    ss = steady_state(V0_M_PER_S, OMEGA0_RAD_PER_S, ROCK_ENERGY_PA, model.bit)
     wob_ref = ss["wob_n"]
     static = static_elongation(wob_n=wob_ref)
     compliance = string_compliance_m_per_n(paper_table1_string())

@@ -15,26 +15,38 @@ dropouts, hold, delay) and, with sensed feedback, hands the readings to the rig:
 top-drive loop's speed are the last valid readings (held through a dropout), so sensor faults reach the control
 loop as on a rig. With ``ad_sensed``/``td_sensed`` False (``rig_feedback="true"``, for ablations) the controllers
 act on the true values. At the end it writes the per-step statistics (:data:`STATS_DTYPE`) used by rewards and
-``info``. Rig parameters are :data:`~drill_env.rig.params.RIG_DTYPE` records, the rig's state and commands
-:data:`RIG_STATE_DTYPE` records.
+``info``.
+
+Each string is one record of :func:`env_state_dtype` (the gymnax-style per-env state): its parameters ``params``
+(PARAM_DTYPE), the rig's ``rig`` (:data:`~drill_env.rig.params.RIG_DTYPE`) and ``rig_state``
+(:data:`RIG_STATE_DTYPE`: state and commands), the string's ``string`` (STATE_DTYPE), the step statistics
+``stats`` and the loop's inputs (ε at the bit, time, heave phase, pump rate); the caller adds its own fields. The
+loop's constants are one :data:`LOOP_DTYPE` record. Kernel variants (fast-path sensing or not, serial or over
+numba's threads) come from one factory, :func:`_make_control_step`.
 """
 
 from __future__ import annotations
 
-from typing import NamedTuple
+from typing import Any, NamedTuple
 
 import numba as nb
 import numpy as np
 
 from drill_env.physics.lumped import substep, substep_consts
-from drill_env.physics.lumped_state import hookload_n, load_state, store_state, string_torque_nm
+from drill_env.physics.lumped_state import (
+    PARAM_DTYPE,
+    STATE_DTYPE,
+    hookload_n,
+    load_state,
+    store_state,
+    string_torque_nm,
+)
 from drill_env.rig.heave import vessel_heave_m
+from drill_env.rig.params import RIG_DTYPE
 from drill_env.sensing._kernel import run_plan, sense_sample, sense_sample_fast
+from drill_env.sensing.channels import CH, N_TRUE
 
-# true-channel columns written at each sensor instant (the first 7 follow drill_env.sensing's channel order: the
-# sensor bank processes channels generically along this axis)
-T_BLOCK, T_HOOKLOAD, T_TORQUE, T_TD_SPEED, T_WOB, T_TOB, T_BIT_SPEED, T_BIT_POS = range(8)
-N_TRUE = 8
+__all__ = ["CH", "LOOP_DTYPE", "N_TRUE", "RIG_STATE_DTYPE", "STATS_DTYPE", "control_step", "control_step_for"]
 
 RIG_STATE_DTYPE = np.dtype(
     [
@@ -77,6 +89,50 @@ STATS_DTYPE = np.dtype(
     ],
     align=True,
 )
+
+LOOP_DTYPE = np.dtype(
+    [
+        ("dt", "f8"),  # [s] physics substep
+        ("substeps", "i8"),  # per sensor sample
+        ("n_samples", "i8"),  # sensor samples per control period
+        ("om_rate_limit", "f8"),  # [rad/s²] top-drive setpoint ramp
+        ("ad_sensed", "?"),  # the autodriller acts on the sensed hook load (else on the true one)
+        ("td_sensed", "?"),  # the top-drive loop acts on the sensed speed (else on the drive's own)
+        ("heave_amplitude_m", "f8"),  # [m] vessel heave the block-position sensor sees (0: a fixed rig)
+        ("heave_omega", "f8"),  # [rad/s]
+        ("sample_dt", "f8"),  # [s] sensor period
+    ],
+    align=True,
+)
+
+# the loop's inputs and outputs per string beside the records (set before each step / written by the loop)
+LOOP_FIELDS = [
+    ("eps_pa", "f8"),  # [Pa] ε of the layer at the bit (input)
+    ("time_s", "f8"),  # [s] since reset, at the start of the step (input)
+    ("heave_phase", "f8"),  # [rad] φ₀ of the vessel heave (input)
+    ("pump_m3_per_s", "f8"),  # [m³/s] pump rate this step (input; the distributed string's hydraulics)
+    ("elong_ref_m", "f8"),  # [m] integrated strain at the reference state (distributed string, set at reset)
+    ("dl_true_m", "f8"),  # [m] true dynamic elongation of the distributed string at the step end (written)
+]
+
+
+def env_state_dtype(extra: list[tuple[Any, ...]]) -> np.dtype:
+    """The per-string record of the loop (module docstring) with the caller's own fields ``extra`` added."""
+    nested = [("params", PARAM_DTYPE), ("rig", RIG_DTYPE), ("rig_state", RIG_STATE_DTYPE), ("string", STATE_DTYPE),
+              ("stats", STATS_DTYPE)]  # fmt: skip
+    return np.dtype(nested + LOOP_FIELDS + list(extra), align=True)
+
+
+def loop_settings(
+    dt: float, substeps: int, n_samples: int, om_rate_limit: float, ad_sensed: bool, td_sensed: bool,
+    heave_amplitude_m: float, heave_omega: float, sample_dt: float,
+) -> np.ndarray:  # fmt: skip
+    """The :data:`LOOP_DTYPE` record (a length-1 array: a record scalar costs ~2 µs per call to pass to numba)."""
+    o = np.zeros(1, LOOP_DTYPE)
+    o["dt"], o["substeps"], o["n_samples"], o["om_rate_limit"] = dt, substeps, n_samples, om_rate_limit
+    o["ad_sensed"], o["td_sensed"] = ad_sensed, td_sensed
+    o["heave_amplitude_m"], o["heave_omega"], o["sample_dt"] = heave_amplitude_m, heave_omega, sample_dt
+    return o
 
 
 @nb.njit(cache=True, inline="always")
@@ -133,40 +189,65 @@ def autodriller(r, w_surf, wob_set, v_override, ad_int, dt):
 # compiled loops are the same as if written out (results bit for bit; speed measured in benchmarks/).
 
 
+class RigLocals(NamedTuple):
+    """The rig's state of record ``g`` as locals inside the substep loop (:func:`load_rig` / :func:`store_rig`)."""
+
+    om_top: float  # [rad/s] Ω_top
+    td_int: float  # [N·m] speed-loop integrator
+    v_top: float  # [m/s] block velocity
+    ad_int: float  # [m/s] autodriller integrator
+    hl_f: float  # [N] filtered hook load
+    om_cmd: float  # [rad/s] ramped speed command
+    hl_fb: float  # [N] last valid hook-load reading
+    om_fb: float  # [rad/s] last valid top-drive speed reading
+
+
 @nb.njit(cache=True, inline="always")
 def load_rig(g):
-    """The rig's state of record ``g`` as locals: (Ω_top, td integral, V_block, ad integral, HL_f, Ω_cmd, last
-    hook-load reading, last top-drive speed reading)."""
-    return (
+    """The rig's state of record ``g`` as :class:`RigLocals`."""
+    return RigLocals(
         g.om_top, g.td_integral, g.v_top, g.ad_integral, g.hookload_filtered, g.om_cmd, g.hookload_sensed_n,
         g.om_top_sensed,
     )  # fmt: skip
 
 
 @nb.njit(cache=True, inline="always")
-def store_rig(g, om_top, td_int, v_top, ad_int, hl_f, om_cmd, hl_fb, om_fb):
-    """Write the locals of :func:`load_rig` back into record ``g``."""
-    g.hookload_sensed_n, g.om_top_sensed = hl_fb, om_fb
+def store_rig(g, q):
+    """Write the :class:`RigLocals` ``q`` back into record ``g``."""
+    g.hookload_sensed_n, g.om_top_sensed = q.hl_fb, q.om_fb
     g.om_top, g.td_integral, g.v_top, g.ad_integral, g.hookload_filtered, g.om_cmd = (
-        om_top, td_int, v_top, ad_int, hl_f, om_cmd
+        q.om_top, q.td_int, q.v_top, q.ad_int, q.hl_f, q.om_cmd
     )  # fmt: skip
 
 
 @nb.njit(cache=True, inline="always")
-def rig_substep(o, r, g, om_cmd, om_top, td_int, v_top, ad_int, hl_f, t_string, hl, hl_fb, om_fb, alpha, dt):
+def rig_substep(o, r, g, q, t_string, hl, alpha, dt):
     """Steps 1–2 of the module docstring for one substep: the top drive against the string torque ``t_string`` at
-    the top, on its own speed or the last reading ``om_fb``; the autodriller on the filtered hook load, the true
-    ``hl`` or the last reading ``hl_fb`` (``o.td_sensed``, ``o.ad_sensed``), with filter gain ``alpha``.
+    the top, on its own speed or the last reading ``q.om_fb``; the autodriller on the filtered hook load, the true
+    ``hl`` or the last reading ``q.hl_fb`` (``o.td_sensed``, ``o.ad_sensed``), with filter gain ``alpha``.
 
-    Returns (Ω_cmd, Ω_top, td integral, saturated, V_block, ad integral, HL_f, WOB_surface)."""
-    om_meas = om_fb if o.td_sensed else om_top
+    Returns (the new :class:`RigLocals`, saturated, WOB_surface)."""
+    om_meas = q.om_fb if o.td_sensed else q.om_top
     om_cmd, om_top, td_int, sat = top_drive(
-        r, om_cmd, g.om_setpoint, om_top, om_meas, td_int, t_string, o.om_rate_limit, dt
+        r, q.om_cmd, g.om_setpoint, q.om_top, om_meas, q.td_int, t_string, o.om_rate_limit, dt
     )
-    hl_f += alpha * ((hl_fb if o.ad_sensed else hl) - hl_f)
+    hl_f = q.hl_f + alpha * ((q.hl_fb if o.ad_sensed else hl) - q.hl_f)
     w_surf = g.hookload_ref_n - hl_f
-    v_top, ad_int = autodriller(r, w_surf, g.wob_setpoint_n, g.v_override, ad_int, dt)
-    return om_cmd, om_top, td_int, sat, v_top, ad_int, hl_f, w_surf
+    v_top, ad_int = autodriller(r, w_surf, g.wob_setpoint_n, g.v_override, q.ad_int, dt)
+    return RigLocals(om_top, td_int, v_top, ad_int, hl_f, om_cmd, q.hl_fb, q.om_fb), sat, w_surf
+
+
+@nb.njit(cache=True, inline="always")
+def rig_readings(meas_row, q):
+    """The rig's :class:`RigLocals` ``q`` with the last valid hook-load and top-drive speed readings after sensed
+    row ``meas_row`` (NaN: a dropout, the rig holds the last one)."""
+    hl_fb, om_fb = q.hl_fb, q.om_fb
+    hl_read, om_read = meas_row[CH.hookload_n], meas_row[CH.topdrive_speed_rad_per_s]
+    if hl_read == hl_read:
+        hl_fb = hl_read
+    if om_read == om_read:
+        om_fb = om_read
+    return RigLocals(q.om_top, q.td_int, q.v_top, q.ad_int, q.hl_f, q.om_cmd, hl_fb, om_fb)
 
 
 class StepSums(NamedTuple):
@@ -195,25 +276,37 @@ def sums_start():
     return StepSums(1e300, -1e300, 0.0, 0, 0, 0, 0.0, -1e300, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0)
 
 
+class Substep(NamedTuple):
+    """What one substep adds to the :class:`StepSums`."""
+
+    om_bit: float  # [rad/s] bit speed
+    wob: float  # [N] true WOB
+    tob: float  # [N·m] true TOB
+    t_string: float  # [N·m] string torque at the top
+    hl: float  # [N] true hook load
+    w_surf: float  # [N] surface WOB the autodriller sees
+    v_top: float  # [m/s] block velocity
+    sat: bool  # the top-drive motor saturated
+
+
 @nb.njit(cache=True, inline="always")
-def sums_add(a, om_bit, wob, tob, t_string, hl, w_surf, v_top, sat, radius, dt):
-    """:class:`StepSums` ``a`` with one more substep (bit speed, true WOB/TOB, torque at the top, true hook load,
-    surface WOB, block velocity, motor saturation; bit radius for the wear-flat work)."""
+def sums_add(a, x, radius, dt):
+    """:class:`StepSums` ``a`` with one more :class:`Substep` ``x`` (bit radius and Δt for the wear-flat work)."""
     return StepSums(
-        min(a.om_min, om_bit),
-        max(a.om_max, om_bit),
-        a.om_sum + om_bit,
-        a.n_stick + (om_bit <= 0.0),
-        a.n_no_contact + (wob <= 0.0),
-        a.n_sat + sat,
-        a.tq_sum + t_string,
-        max(a.tq_max, t_string),
-        a.wob_sum + wob,
-        a.tob_sum + tob,
-        a.hl_sum + hl,
-        a.wear_work + wob * abs(om_bit) * radius * dt,  # wear-flat work ∝ W · a · |Φ̇| · dt
-        a.v_top_sum + v_top,
-        a.wob_surf_sum + w_surf,
+        min(a.om_min, x.om_bit),
+        max(a.om_max, x.om_bit),
+        a.om_sum + x.om_bit,
+        a.n_stick + (x.om_bit <= 0.0),
+        a.n_no_contact + (x.wob <= 0.0),
+        a.n_sat + x.sat,
+        a.tq_sum + x.t_string,
+        max(a.tq_max, x.t_string),
+        a.wob_sum + x.wob,
+        a.tob_sum + x.tob,
+        a.hl_sum + x.hl,
+        a.wear_work + x.wob * abs(x.om_bit) * radius * dt,  # wear-flat work ∝ W · a · |Φ̇| · dt
+        a.v_top_sum + x.v_top,
+        a.wob_surf_sum + x.w_surf,
     )
 
 
@@ -234,230 +327,120 @@ def add_heave(o, row, phase, t_s):
     """The block-position sensor moves with the vessel, the string does not (drill_env.rig.heave): add the heave
     at time ``t_s`` to the true row ``row`` (nothing on a fixed rig)."""
     if o.heave_amplitude_m > 0.0:
-        row[T_BLOCK] += vessel_heave_m(o.heave_amplitude_m, o.heave_omega, phase, t_s)
+        row[CH.block_position_m] += vessel_heave_m(o.heave_amplitude_m, o.heave_omega, phase, t_s)
 
 
 @nb.njit(cache=True, inline="always")
-def rig_readings(meas_row, hl_fb, om_fb):
-    """The rig's last valid hook-load and top-drive speed readings after sensed row ``meas_row`` (NaN: a dropout,
-    the rig holds the last one)."""
-    hl_read, om_read = meas_row[T_HOOKLOAD], meas_row[T_TD_SPEED]
-    if hl_read == hl_read:
-        hl_fb = hl_read
-    if om_read == om_read:
-        om_fb = om_read
-    return hl_fb, om_fb
+def write_true(o, block, hookload, torque, td_speed, wob, tob, bit_speed, bit_pos):
+    """Write one row of true channels (:data:`~drill_env.sensing.channels.CHANNEL_TABLE`) into ``o`` (N_TRUE,):
+    what both string models report at a sensor instant."""
+    o[CH.block_position_m] = block
+    o[CH.hookload_n] = hookload
+    o[CH.surface_torque_nm] = torque
+    o[CH.topdrive_speed_rad_per_s] = td_speed
+    o[CH.wob_dh_n] = wob
+    o[CH.tob_dh_nm] = tob
+    o[CH.bit_speed_dh_rad_per_s] = bit_speed
+    o[CH.bit_position_m] = bit_pos
 
 
 @nb.njit(cache=True, inline="always")
 def sample_true(o, p, s, om_top, v_top):
-    """Write the true channels of string state ``s`` into ``o`` (N_TRUE,), in the sensors' channel order."""
-    o[T_BLOCK] = s.u_top
-    o[T_HOOKLOAD] = hookload_n(p.ka, p.ca, s.x, s.u_top, s.v, v_top)
-    o[T_TORQUE] = string_torque_nm(p.kt, p.ct, s.theta_top, s.phi, om_top, s.omega)
-    o[T_TD_SPEED] = om_top
-    o[T_WOB] = s.wob
-    o[T_TOB] = s.tob
-    o[T_BIT_SPEED] = s.omega
-    o[T_BIT_POS] = s.x
+    """Write the true channels of lumped string state ``s`` into ``o`` (N_TRUE,)."""
+    write_true(
+        o, s.u_top, hookload_n(p.ka, p.ca, s.x, s.u_top, s.v, v_top),
+        string_torque_nm(p.kt, p.ct, s.theta_top, s.phi, om_top, s.omega), om_top, s.wob, s.tob, s.omega, s.x,
+    )  # fmt: skip
 
 
 @nb.njit(cache=True)
-def true_now(params, states, rig_state, ids, out):
-    """True channels of strings ``ids`` right now (after a reset), into ``out`` (len(ids), N_TRUE)."""
+def true_now(state, ids, out):
+    """True channels of the lumped strings ``ids`` right now (after a reset), into ``out`` (len(ids), N_TRUE)."""
     for j in range(ids.shape[0]):
-        i = ids[j]
-        g = rig_state[i]
-        sample_true(out[j], params[i], load_state(states[i]), g.om_top, g.v_top)
-
-
-class LoopSettings(NamedTuple):
-    """Constants of one :func:`control_step` call."""
-
-    dt: float  # [s] physics substep
-    substeps: int  # per sensor sample
-    n_samples: int  # sensor samples per control period
-    om_rate_limit: float  # [rad/s²] top-drive setpoint ramp
-    ad_sensed: bool  # the autodriller acts on the sensed hook load (else on the true one)
-    td_sensed: bool  # the top-drive loop acts on the sensed speed (else on the drive's own)
-    heave_amplitude_m: float  # [m] vessel heave the block-position sensor sees (0: a fixed rig)
-    heave_omega: float  # [rad/s]
-    sample_dt: float  # [s] sensor period
+        es = state[ids[j]]
+        g = es.rig_state
+        sample_true(out[j], es.params, load_state(es.string), g.om_top, g.v_top)
 
 
 @nb.njit(cache=True)
-def advance_rig(
-    i,
-    o,
-    params,
-    rig,
-    rig_state,
-    states,
-    surf,
-    eps,
-    true_out,
-    stats,
-    sensors,
-    fast,
-    meas_out,
-    time_s,
-    heave_phase,
-    plan=None,
-):
-    """Advance string ``i`` by one control period in place (module docstring); arguments as :func:`control_step`."""
+def advance_rig(i, o, state, surf, true_out, meas_out, sensors, plan, fast):
+    """Advance string ``i`` by one control period in place (module docstring); arguments as :func:`control_step`,
+    ``fast`` a compile-time constant (only one of the two sensing functions is compiled in)."""
     nb.literally(fast)
+    chp, chs, sen, draws, lmask, buf = sensors
+    # this string's sensor draws, when left to the loop (SensorBank.begin_deferred)
+    run_plan(plan, i, sensors)
     dt, substeps, n_samples = o.dt, o.substeps, o.n_samples
-    fpar, ipar, z, u, cz, cu, lmask, lg, kk, scale, d0, d1, offset, reg, gap, buf, play = sensors
-    if plan is not None:  # this string's sensor draws, left to the loop (SensorBank.begin_deferred)
-        run_plan(plan, i, z, u, kk, ipar, cz, cu, lmask)
     inv_n = 1.0 / (substeps * n_samples)
-    p = params[i]
-    r = rig[i]
-    g = rig_state[i]
+    es = state[i]
+    p, r, g = es.params, es.rig, es.rig_state
     srf = surf[i]
     c = substep_consts(p, srf.shape[0], dt)
-    s = load_state(states[i])
-    om_top, td_int, v_top, ad_int, hl_f, om_cmd, hl_fb, om_fb = load_rig(g)
-    e = eps[i]
+    s = load_state(es.string)
+    q = load_rig(g)
+    e = es.eps_pa
     alpha = dt / r.ad_filter_s if r.ad_filter_s > dt else 1.0
     x_start = s.x
     a = sums_start()
     for k in range(n_samples):
         for _ in range(substeps):
             # 1.–2. top drive and autodriller (rig_substep) on the string's torque and hook load at the top
-            t_string = string_torque_nm(p.kt, p.ct, s.theta_top, s.phi, om_top, s.omega)
-            hl = hookload_n(p.ka, p.ca, s.x, s.u_top, s.v, v_top)
-            om_cmd, om_top, td_int, sat, v_top, ad_int, hl_f, w_surf = rig_substep(
-                o, r, g, om_cmd, om_top, td_int, v_top, ad_int, hl_f, t_string, hl, hl_fb, om_fb, alpha, dt
-            )
+            t_string = string_torque_nm(p.kt, p.ct, s.theta_top, s.phi, q.om_top, s.omega)
+            hl = hookload_n(p.ka, p.ca, s.x, s.u_top, s.v, q.v_top)
+            q, sat, w_surf = rig_substep(o, r, g, q, t_string, hl, alpha, dt)
             # 3. physics
-            s = substep(p, c, e, v_top, om_top, 0.0, s, srf, dt)
-            a = sums_add(a, s.omega, s.wob, s.tob, t_string, hl, w_surf, v_top, sat, p.radius, dt)
-        sample_true(true_out[i, k], p, s, om_top, v_top)
-        add_heave(o, true_out[i, k], heave_phase[i], time_s[i] + (k + 1) * o.sample_dt)
+            s = substep(p, c, e, q.v_top, q.om_top, 0.0, s, srf, dt)
+            a = sums_add(
+                a, Substep(s.omega, s.wob, s.tob, t_string, hl, w_surf, q.v_top, sat), p.bit.radius, dt
+            )
+        sample_true(true_out[i, k], p, s, q.om_top, q.v_top)
+        add_heave(o, true_out[i, k], es.heave_phase, es.time_s + (k + 1) * o.sample_dt)
         if fast:  # a compile-time constant (literally): only one of the two calls is compiled in
-            sense_sample_fast(
-                fpar, ipar, z, u, cz, cu, lmask, lg, kk, scale, d0, d1, offset, reg, gap, buf, play, i, k, true_out,
-                meas_out,
-            )  # fmt: skip
+            sense_sample_fast(chp, chs, sen, draws, lmask, buf, i, k, true_out, meas_out)
         else:
-            sense_sample(
-                fpar, ipar, z, u, cz, cu, lmask, lg, kk, scale, d0, d1, offset, reg, gap, buf, play, i, k, true_out,
-                meas_out,
-            )  # fmt: skip
-        hl_fb, om_fb = rig_readings(meas_out[i, k], hl_fb, om_fb)
-    store_state(states[i], s)
-    store_rig(g, om_top, td_int, v_top, ad_int, hl_f, om_cmd, hl_fb, om_fb)
-    store_stats(stats[i], a, x_start, s.x, inv_n)
+            sense_sample(chp, chs, sen, draws, lmask, buf, i, k, true_out, meas_out)
+        q = rig_readings(meas_out[i, k], q)
+    store_state(es.string, s)
+    store_rig(g, q)
+    store_stats(es.stats, a, x_start, s.x, inv_n)
 
 
 # The per-sample sensing function is chosen when compiling (advance_rig's ``fast`` is a literal): calling the
 # general sense_sample where every channel takes its fast path slows the loop (its out-of-line branch alone costs
 # a third of the vector env's throughput), and passing the function from Python costs ~20 µs of dispatch a call.
-# So four wrappers: serial / parallel × fast-path sensing (SensorBank.all_fast) / general; control_step_for picks.
+# So four kernels from one factory: serial / parallel × fast-path sensing (SensorBank.all_fast) / general.
 
 
-@nb.njit(cache=True)
-def control_step(
-    o,
-    params,
-    rig,
-    rig_state,
-    states,
-    surf,
-    eps,
-    true_out,
-    stats,
-    sensors,
-    meas_out,
-    time_s,
-    heave_phase,
-    plan=None,
-):
-    """Advance B strings by one control period in place, one after the other (module docstring).
+def _make_control_step(fast: bool, parallel: bool):
+    """The control-step kernel for a sensor suite (``fast``: every channel on the fast path) over numba's threads
+    (``parallel``) or one after the other: strings are independent, so the results are the same."""
 
-    Args:
-        o: :class:`LoopSettings`; params: PARAM_DTYPE records (B,); rig: RIG_DTYPE records (B,); rig_state:
-        RIG_STATE_DTYPE records (B,); states: STATE_DTYPE records (B,); surf: rock-surface memories (B, n_cells);
-        eps: ε per string [Pa]; true_out: (B, n_samples, N_TRUE) written; stats: STATS_DTYPE records (B,) written;
-        sensors: the bank's SensorArrays of this step (SensorBank.begin); meas_out: (B, n_samples, C) the readings,
-        NaN where missing (written); time_s, heave_phase: per string, the time at the start of the step [s] and
-        the heave's φ₀ [rad]; plan: the bank's :class:`~drill_env.sensing._kernel.DrawPlan`
-        (SensorBank.begin_deferred: each string draws its sensor noise at the start of its body) or None (drawn
-        by SensorBank.begin).
-    """
-    for i in range(states.shape[0]):
-        advance_rig(i, o, params, rig, rig_state, states, surf, eps, true_out, stats, sensors, False, meas_out, time_s, heave_phase, plan)  # fmt: skip
+    @nb.njit(cache=True, parallel=parallel)
+    def control_step(o, state, surf, true_out, meas_out, sensors, plan):
+        """Advance B strings by one control period in place (module docstring).
+
+        Args:
+            o: the :data:`LOOP_DTYPE` record; state: the per-string records (:func:`env_state_dtype`, B); surf:
+            rock-surface memories (B, n_cells); true_out: (B, n_samples, N_TRUE) written; meas_out: (B, n_samples,
+            C) the readings, NaN where missing (written); sensors: the bank's
+            :class:`~drill_env.sensing._kernel.SensorArrays` of this step; plan: its
+            :class:`~drill_env.sensing._kernel.StepDraws` (deferred: each string draws its sensor noise at the
+            start of its body).
+        """
+        if parallel:  # read here so that the variants' cache keys differ (numba keys a closure by its cells)
+            pass
+        for i in nb.prange(state.shape[0]):
+            advance_rig(i, o[0], state, surf, true_out, meas_out, sensors, plan, fast)
+
+    return control_step
 
 
-@nb.njit(cache=True)
-def control_step_fast(
-    o,
-    params,
-    rig,
-    rig_state,
-    states,
-    surf,
-    eps,
-    true_out,
-    stats,
-    sensors,
-    meas_out,
-    time_s,
-    heave_phase,
-    plan=None,
-):
-    """:func:`control_step` for a sensor suite whose every channel takes the fast path."""
-    for i in range(states.shape[0]):
-        advance_rig(i, o, params, rig, rig_state, states, surf, eps, true_out, stats, sensors, True, meas_out, time_s, heave_phase, plan)  # fmt: skip
-
-
-@nb.njit(cache=True, parallel=True)
-def control_step_parallel(
-    o,
-    params,
-    rig,
-    rig_state,
-    states,
-    surf,
-    eps,
-    true_out,
-    stats,
-    sensors,
-    meas_out,
-    time_s,
-    heave_phase,
-    plan=None,
-):
-    """:func:`control_step` with the strings spread over numba's threads (same results: strings are independent)."""
-    for i in nb.prange(states.shape[0]):
-        advance_rig(i, o, params, rig, rig_state, states, surf, eps, true_out, stats, sensors, False, meas_out, time_s, heave_phase, plan)  # fmt: skip
-
-
-@nb.njit(cache=True, parallel=True)
-def control_step_fast_parallel(
-    o,
-    params,
-    rig,
-    rig_state,
-    states,
-    surf,
-    eps,
-    true_out,
-    stats,
-    sensors,
-    meas_out,
-    time_s,
-    heave_phase,
-    plan=None,
-):
-    """:func:`control_step_parallel` for a sensor suite whose every channel takes the fast path."""
-    for i in nb.prange(states.shape[0]):
-        advance_rig(i, o, params, rig, rig_state, states, surf, eps, true_out, stats, sensors, True, meas_out, time_s, heave_phase, plan)  # fmt: skip
+CONTROL_STEPS = {
+    (fast, par): _make_control_step(fast, par) for fast in (False, True) for par in (False, True)
+}
+control_step = CONTROL_STEPS[False, False]
 
 
 def control_step_for(all_fast: bool, parallel: bool):
     """The control-step kernel for a sensor suite (``SensorBank.all_fast``) and a thread choice."""
-    if all_fast:
-        return control_step_fast_parallel if parallel else control_step_fast
-    return control_step_parallel if parallel else control_step
+    return CONTROL_STEPS[bool(all_fast), bool(parallel)]

@@ -25,22 +25,15 @@ reference state, docs/physics.md §D.3) into ``dl_true``.
 
 from __future__ import annotations
 
-import math
+from typing import NamedTuple
 
 import numba as nb
 import numpy as np
 
-from drill_env.physics.distributed import node_consts_c, node_hydraulic_loads_c, substep_c
+from drill_env.physics.distributed import StringNodes, SubstepIn, substep_c, work_c
 from drill_env.rig.loop import (
     N_TRUE,
-    T_BIT_POS,
-    T_BIT_SPEED,
-    T_BLOCK,
-    T_HOOKLOAD,
-    T_TD_SPEED,
-    T_TOB,
-    T_TORQUE,
-    T_WOB,
+    Substep,
     add_heave,
     load_rig,
     rig_readings,
@@ -49,63 +42,60 @@ from drill_env.rig.loop import (
     store_stats,
     sums_add,
     sums_start,
+    write_true,
 )
 from drill_env.sensing._kernel import sense_sample
 
-__all__ = ["N_TRUE", "control_step_distributed", "true_now_distributed"]
+__all__ = ["N_TRUE", "DistArrays", "control_step_distributed", "true_now_distributed"]
 
 
-@nb.njit(cache=True, inline="always")
-def _write_true(o, u, v, phi, om, n, wob, tob, hook, torque, om_top):
-    o[T_BLOCK] = u[0]
-    o[T_HOOKLOAD] = hook
-    o[T_TORQUE] = torque
-    o[T_TD_SPEED] = om_top
-    o[T_WOB] = wob
-    o[T_TOB] = tob
-    o[T_BIT_SPEED] = om[n]
-    o[T_BIT_POS] = u[n]
+class DistArrays(NamedTuple):
+    """The distributed strings of a batch: their DIST_PARAM_DTYPE records, node states (B, N + 1), rock-surface
+    memories and DIST_STATE_DTYPE records (their :class:`~drill_env.physics.distributed_state.DistGrid` goes beside:
+    numba's threads take no tuple inside a tuple)."""
+
+    params: np.ndarray
+    u: np.ndarray
+    v: np.ndarray
+    phi: np.ndarray
+    om: np.ndarray
+    surf: np.ndarray
+    rec: np.ndarray
 
 
 @nb.njit(cache=True)
-def true_now_distributed(dparams, du, dv, dphi, dom, drec, rig_state, ids, out):
+def true_now_distributed(dist, state, ids, out):
     """True channels of strings ``ids`` right now (after a reset), into ``out`` (len(ids), N_TRUE)."""
     for j in range(ids.shape[0]):
         i = ids[j]
-        r = drec[i]
-        n = dparams[i].n_el
-        _write_true(out[j], du[i], dv[i], dphi[i], dom[i], n, r.wob, r.tob, r.hookload, r.surface_torque,
-                    rig_state[i].om_top)  # fmt: skip
+        r = dist.rec[i]
+        n = dist.params[i].n_el
+        u, om = dist.u[i], dist.om[i]
+        write_true(
+            out[j], u[0], r.hookload, r.surface_torque, state[i].rig_state.om_top, r.wob, r.tob, om[n], u[n]
+        )
 
 
 @nb.njit(cache=True)
-def _advance(
-    i, o, params, dparams, grid, du, dv, dphi, dom, dsurf, drec, rig, rig_state, states, eps, pump, true_out,
-    stats, sensors, meas_out, time_s, heave_phase, elong_ref, dl_true,
-):  # fmt: skip
+def _advance(i, o, state, dist, grid, true_out, meas_out, sensors):
+    """Advance distributed string ``i`` by one control period in place (module docstring)."""
+    chp, chs, sen, draws, lmask, buf = sensors
     dt, substeps, n_samples = o.dt, o.substeps, o.n_samples
-    fpar, ipar, z, u_, cz, cu, lmask, lg, kk, scale, d0, d1, offset, reg, gap, buf, play = sensors
     inv_n = 1.0 / (substeps * n_samples)
-    p = params[i]
-    dp = dparams[i]
-    dp.wf, dp.tf, dp.body_torque_per_n = p.wf, p.tf, p.body_torque_per_n  # the same bit as the lumped model
-    r = rig[i]
-    g = rig_state[i]
-    rec = drec[i]
-    u, v, phi, om, surf = du[i], dv[i], dphi[i], dom[i], dsurf[i]
+    es = state[i]
+    p, r, g = es.params, es.rig, es.rig_state
+    dp = dist.params[i]
+    db, lb = dp.bit, p.bit  # the same bit as the lumped model (its friction refreshed by pre_step)
+    db.wf, db.tf, db.body_torque_per_n = lb.wf, lb.tf, lb.body_torque_per_n
+    rec = dist.rec[i]
+    nodes = StringNodes(dist.u[i], dist.v[i], dist.phi[i], dist.om[i], dist.surf[i])
+    u, om = nodes.u, nodes.om
     n = dp.n_el
-    ten = np.empty(n)
-    tor = np.empty(n)
-    nrm = np.empty(n)
-    hl_nodes = np.empty(n + 1)
-    node_hydraulic_loads_c(dp, grid, i, pump[i], hl_nodes)
-    nc = node_consts_c(grid, i, n + 1, dt)
-    inv_h = dp.n_blades * surf.shape[0] / (2.0 * math.pi)
-    h = 1.0 / inv_h
+    work, sp = work_c(dp, grid, i, nodes.surf.shape[0], es.pump_m3_per_s, dt)
     lo, pm = rec.last_old, rec.phi_max
     wob, tob, hook, torque = rec.wob, rec.tob, rec.hookload, rec.surface_torque
-    om_top, td_int, v_top, ad_int, hl_f, om_cmd, hl_fb, om_fb = load_rig(g)
-    e = eps[i]
+    q = load_rig(g)
+    e = es.eps_pa
     alpha = dt / r.ad_filter_s if r.ad_filter_s > dt else 1.0
     x_start = u[n]
     a = sums_start()
@@ -114,54 +104,48 @@ def _advance(
             # 1.–2. top drive and autodriller (rig_substep) on the torque and hook load at the top, after the
             # torsional and the axial wave have travelled
             t_string, hl = torque, hook
-            om_cmd, om_top, td_int, sat, v_top, ad_int, hl_f, w_surf = rig_substep(
-                o, r, g, om_cmd, om_top, td_int, v_top, ad_int, hl_f, t_string, hl, hl_fb, om_fb, alpha, dt
-            )
+            q, sat, w_surf = rig_substep(o, r, g, q, t_string, hl, alpha, dt)
             # 3. physics: the distributed string with the bit–rock law at the bit
-            out = substep_c(dp, grid, i, u, v, phi, om, surf, hl_nodes, ten, tor, nrm, nc, lo, pm, e, v_top,
-                            om_top, dt, h, inv_h)  # fmt: skip
+            out = substep_c(dp, grid, i, nodes, work, SubstepIn(e, q.v_top, q.om_top, lo, pm), sp)
             lo, pm = out.last_old, out.phi_max
             wob, tob, hook, torque = out.wob, out.tob, out.hookload, out.surface_torque
-            a = sums_add(a, out.omega, wob, tob, t_string, hl, w_surf, v_top, sat, dp.radius, dt)
-        _write_true(true_out[i, k], u, v, phi, om, n, wob, tob, hook, torque, om_top)
-        add_heave(o, true_out[i, k], heave_phase[i], time_s[i] + (k + 1) * o.sample_dt)
-        sense_sample(fpar, ipar, z, u_, cz, cu, lmask, lg, kk, scale, d0, d1, offset, reg, gap, buf, play, i, k,
-                     true_out, meas_out)  # fmt: skip
-        hl_fb, om_fb = rig_readings(meas_out[i, k], hl_fb, om_fb)
+            a = sums_add(
+                a, Substep(out.omega, wob, tob, t_string, hl, w_surf, q.v_top, sat), dp.bit.radius, dt
+            )
+        write_true(true_out[i, k], u[0], hook, torque, q.om_top, wob, tob, om[n], u[n])
+        add_heave(o, true_out[i, k], es.heave_phase, es.time_s + (k + 1) * o.sample_dt)
+        sense_sample(chp, chs, sen, draws, lmask, buf, i, k, true_out, meas_out)
+        q = rig_readings(meas_out[i, k], q)
+    phi = nodes.phi
     rec.last_old, rec.phi_max, rec.wob, rec.tob = lo, pm, wob, tob
     rec.hookload, rec.surface_torque, rec.elongation = hook, torque, u[n] - u[0]
-    s = states[i]  # the lumped mirror the estimator, rewards and info read
-    s.x, s.v, s.phi, s.omega, s.u_top, s.theta_top = u[n], v[n], phi[n], om[n], u[0], phi[0]
+    s = es.string  # the lumped mirror the estimator, rewards and info read
+    s.x, s.v, s.phi, s.omega, s.u_top, s.theta_top = u[n], nodes.v[n], phi[n], om[n], u[0], phi[0]
     s.last_old, s.phi_max, s.wob, s.tob = lo, pm, wob, tob
-    dl_true[i] = (u[n] - u[0]) - elong_ref[i]
-    store_rig(g, om_top, td_int, v_top, ad_int, hl_f, om_cmd, hl_fb, om_fb)
-    store_stats(stats[i], a, x_start, u[n], inv_n)
+    es.dl_true_m = (u[n] - u[0]) - es.elong_ref_m
+    store_rig(g, q)
+    store_stats(es.stats, a, x_start, u[n], inv_n)
 
 
-@nb.njit(cache=True)
-def control_step_distributed(
-    o, params, dparams, grid, du, dv, dphi, dom, dsurf, drec, rig, rig_state, states, eps, pump, true_out, stats,
-    sensors, meas_out, time_s, heave_phase, elong_ref, dl_true,
-):  # fmt: skip
-    """Advance B distributed strings by one control period in place (module docstring).
+def _make_control_step_distributed(parallel: bool):
+    @nb.njit(cache=True, parallel=parallel)
+    def control_step_distributed(o, state, dist, grid, true_out, meas_out, sensors):
+        """Advance B distributed strings by one control period in place (module docstring), serially or over
+        numba's threads (``parallel``: the same results, strings are independent).
 
-    Args (beside :func:`drill_env.rig.loop.control_step`'s): dparams: DIST_PARAM_DTYPE records (B,); grid: the
-    batch's :class:`~drill_env.physics.distributed_state.DistGrid`; du, dv, dphi, dom: node states (B, N + 1);
-    dsurf: rock-surface memories; drec: DIST_STATE_DTYPE records; states: the lumped STATE_DTYPE mirror (written);
-    pump: pump rate per string this step [m³/s]; elong_ref: integrated strain at the reference state [m];
-    dl_true: the true dynamic elongation at the step end [m] (written).
-    """
-    for i in range(du.shape[0]):
-        _advance(i, o, params, dparams, grid, du, dv, dphi, dom, dsurf, drec, rig, rig_state, states, eps, pump,
-                 true_out, stats, sensors, meas_out, time_s, heave_phase, elong_ref, dl_true)  # fmt: skip
+        Args (beside :func:`drill_env.rig.loop.control_step`'s): dist: the strings' :class:`DistArrays`, grid:
+        their :class:`~drill_env.physics.distributed_state.DistGrid`; the
+        per-string records' ``string`` (the lumped STATE_DTYPE mirror) and ``dl_true_m`` are written, their
+        ``pump_m3_per_s`` (this step's pump rate) and ``elong_ref_m`` (integrated strain at the reference state)
+        read.
+        """
+        if parallel:  # read here so that the variants' cache keys differ (numba keys a closure by its cells)
+            pass
+        for i in nb.prange(state.shape[0]):
+            _advance(i, o[0], state, dist, grid, true_out, meas_out, sensors)
+
+    return control_step_distributed
 
 
-@nb.njit(cache=True, parallel=True)
-def control_step_distributed_parallel(
-    o, params, dparams, grid, du, dv, dphi, dom, dsurf, drec, rig, rig_state, states, eps, pump, true_out, stats,
-    sensors, meas_out, time_s, heave_phase, elong_ref, dl_true,
-):  # fmt: skip
-    """:func:`control_step_distributed` with the strings over numba's threads (same results)."""
-    for i in nb.prange(du.shape[0]):
-        _advance(i, o, params, dparams, grid, du, dv, dphi, dom, dsurf, drec, rig, rig_state, states, eps, pump,
-                 true_out, stats, sensors, meas_out, time_s, heave_phase, elong_ref, dl_true)  # fmt: skip
+CONTROL_STEPS_DISTRIBUTED = {par: _make_control_step_distributed(par) for par in (False, True)}
+control_step_distributed = CONTROL_STEPS_DISTRIBUTED[False]

@@ -34,13 +34,61 @@ from numba.core.extending import intrinsic
 from numba.np.random.distributions import random_standard_normal
 from numba.np.random.generator_core import next_double
 
-# columns of the float parameter table fpar[C, N_FPAR]
-(F_NOISE, F_BIAS, F_DRIFT, F_QUANTUM, F_P_DROP, F_P_HOLD, F_P_START, F_LOG_CONT, F_LOWER, F_UPPER,
- F_HYST) = range(11)  # fmt: skip
-N_FPAR = 11
-# columns of the int parameter table ipar[C, N_IPAR]
-I_DELAY, I_PERIOD, I_KNOT, I_HOLD_BETWEEN, I_HAS_NOISE, I_HAS_DRIFT, I_HAS_EVENT, I_SURFACE, I_FAST = range(9)
-N_IPAR = 9
+# One record per channel (C,): the kernel's parameters of a reading, packed by suite.pack_channel_tables
+CHANNEL_PARAM_DTYPE = np.dtype(
+    [
+        ("noise", "f8"),  # [unit] σ of the white noise (before the env's noise scale)
+        ("bias", "f8"),  # [unit] constant offset
+        ("drift", "f8"),  # [unit] σ of the drift random walk per knot
+        ("quantum", "f8"),  # [unit] 0: none
+        ("p_drop", "f8"),  # [-] dropout probability per reading
+        ("p_hold", "f8"),  # [-] hold (stale reading) probability per reading
+        ("p_start", "f8"),  # [-] probability that a burst gap starts at a reading
+        ("log_cont", "f8"),  # [-] log(1 − q): per-sample end probability q of a gap
+        ("lower", "f8"),  # [unit] clip
+        ("upper", "f8"),
+        ("hyst", "f8"),  # [unit] backlash band width
+        ("delay", "i8"),  # [samples] transport delay
+        ("period", "i8"),  # [samples] reading period
+        ("knot", "i8"),  # [samples] drift knot spacing (a multiple of the period)
+        ("hold_between", "?"),  # a slow channel repeats its last reading between readings (else NaN)
+        ("has_noise", "?"),
+        ("has_drift", "?"),
+        ("has_event", "?"),  # a uniform is drawn per reading (gap start, dropout, hold)
+        ("surface", "?"),  # a surface channel (the logger gap applies)
+        ("general", "?"),  # needs the whole error model (else the fast path: noise, bias, quantum, clip)
+    ],
+    align=True,
+)
+# One record per env and channel (B, C): the channel's state and its cursors into this step's draws
+CHANNEL_STATE_DTYPE = np.dtype(
+    [
+        ("drift_prev", "f8"),  # [unit] drift at the last knot
+        ("drift_next", "f8"),  # [unit] and at the next one
+        ("offset", "f8"),  # [unit] calibration offset drawn at reset
+        ("reg", "f8"),  # [unit] last reported value
+        ("gap", "i8"),  # [samples] burst gap remaining
+        ("play", "f8"),  # [unit] position of the backlash element
+        ("cz", "i8"),  # cursor into this step's normals (advanced)
+        ("cu", "i8"),  # cursor into this step's uniforms (advanced)
+        ("cz_end", "i8"),  # where the cursors must end (checked after the step)
+        ("cu_end", "i8"),
+    ],
+    align=True,
+)
+# One record per env (B,): its sample counter, noise scale, logger gap and this step's draw counts
+SENSOR_STATE_DTYPE = np.dtype(
+    [
+        ("k", "i8"),  # base samples since reset at the start of the step
+        ("scale", "f8"),  # [-] noise scale (config × the env's factor)
+        ("lg_gap", "i8"),  # [samples] logger gap remaining
+        ("nz", "i8"),  # normals this step
+        ("nu", "i8"),  # uniforms this step
+        ("ready", "?"),  # reset at least once
+    ],
+    align=True,
+)
+DRAW_NORMAL, DRAW_UNIFORM = 0, 1  # rows of the draws array (B, 2, N)
 
 # columns of the per-env generator pointer table (SensorBank.rng_pointers): the bit generator's state address and
 # its next_uint64 / next_uint32 / next_double function pointers
@@ -83,377 +131,288 @@ def _bit_generator(typingctx, state, next_u64, next_u32, next_dbl):  # pragma: n
 
 
 @njit(cache=True)
-def draw_env(ptrs, b, nz, nu, z, u):
-    """Env b's draws of a step from its own generator (pointer row ``ptrs[b]``): ``nz[b]`` standard normals into
-    ``z[b]``, then ``nu[b]`` uniforms on [0, 1) into ``u[b]`` — NumPy's numbers (``rng.standard_normal`` then
-    ``rng.random``), bit for bit."""
+def draw_env(ptrs, b, sen, draws):
+    """Env b's draws of a step from its own generator (pointer row ``ptrs[b]``): ``sen[b].nz`` standard normals into
+    ``draws[b, DRAW_NORMAL]``, then ``sen[b].nu`` uniforms on [0, 1) into ``draws[b, DRAW_UNIFORM]`` — NumPy's
+    numbers (``rng.standard_normal`` then ``rng.random``), bit for bit."""
     bg = _bit_generator(ptrs[b, R_STATE], ptrs[b, R_NEXT_U64], ptrs[b, R_NEXT_U32], ptrs[b, R_NEXT_DOUBLE])  # type: ignore[call-arg,var-annotated]
-    for j in range(nz[b]):
-        z[b, j] = random_standard_normal(bg)
-    for j in range(nu[b]):
-        u[b, j] = next_double(bg)
+    for j in range(sen[b].nz):
+        draws[b, DRAW_NORMAL, j] = random_standard_normal(bg)
+    for j in range(sen[b].nu):
+        draws[b, DRAW_UNIFORM, j] = next_double(bg)
 
 
 @njit(cache=True)
-def draw_all(ptrs, nz, nu, z, u):
+def draw_all(ptrs, sen, draws):
     """:func:`draw_env` for every env, in env order (generators shared between envs draw in that order)."""
-    for b in range(nz.shape[0]):
-        draw_env(ptrs, b, nz, nu, z, u)
+    for b in range(sen.shape[0]):
+        draw_env(ptrs, b, sen, draws)
 
 
 @njit(cache=True)
-def count_draws(
-    k: np.ndarray, n_s: int, ipar: np.ndarray, logger: bool, nz: np.ndarray, nu: np.ndarray
-) -> None:
-    """Numbers of normals ``nz[b]`` and uniforms ``nu[b]`` env b consumes in the next ``n_s`` samples."""
-    n_env = k.shape[0]
-    n_c = ipar.shape[0]
-    for b in range(n_env):
-        k0 = k[b]
+def count_draws(sen: np.ndarray, n_s: int, chp: np.ndarray, logger: bool) -> None:
+    """Numbers of normals ``sen[b].nz`` and uniforms ``sen[b].nu`` env b consumes in the next ``n_s`` samples."""
+    for b in range(sen.shape[0]):
+        e = sen[b]
+        k0 = e.k
         k1 = k0 + n_s
         a = 0
-        e = n_s if logger else 0
-        for c in range(n_c):
-            per = ipar[c, I_PERIOD]
-            n_read = k1 // per - k0 // per
-            if ipar[c, I_HAS_NOISE] != 0:
+        n_u = n_s if logger else 0
+        for c in range(chp.shape[0]):
+            p = chp[c]
+            n_read = k1 // p.period - k0 // p.period
+            if p.has_noise:
                 a += n_read
-            if ipar[c, I_HAS_DRIFT] != 0:
-                kn = ipar[c, I_KNOT]
-                a += k1 // kn - k0 // kn
-            if ipar[c, I_HAS_EVENT] != 0:
-                e += n_read
-        nz[b] = a
-        nu[b] = e
+            if p.has_drift:
+                a += k1 // p.knot - k0 // p.knot
+            if p.has_event:
+                n_u += n_read
+        e.nz = a
+        e.nu = n_u
 
 
 # ------------------------------------------------------------------------------------------------------------
 # Sample by sample: one base sample of every channel at a time, so that the rig can act on a reading as soon as
 # it is taken (the compiled control loop calls :func:`sense_sample` at each sensor instant). Draws of a step are
 # laid out as the module docstring says: the logger-gap uniforms first, then channel by channel; per-channel
-# cursors ``cz``/``cu`` (B, C) point into ``z``/``u``. (Before the rig sensed in the loop, a channel-by-channel
-# kernel did the same; the golden env outputs pin that the two agree bit for bit.)
+# cursors ``cz``/``cu`` of CHANNEL_STATE_DTYPE point into the draws. (Before the rig sensed in the loop, a
+# channel-by-channel kernel did the same; the golden env outputs pin that the two agree bit for bit.)
 # ------------------------------------------------------------------------------------------------------------
 
 
 class SensorArrays(NamedTuple):
     """Everything :func:`sense_sample` reads and writes for one control step (arrays of the bank)."""
 
-    fpar: np.ndarray  # (C, N_FPAR)
-    ipar: np.ndarray  # (C, N_IPAR)
-    z: np.ndarray  # (B, NZ) standard normals of this step
-    u: np.ndarray  # (B, NU) uniforms of this step
-    cz: np.ndarray  # (B, C) cursor into z per channel (advanced)
-    cu: np.ndarray  # (B, C) cursor into u per channel (advanced)
+    chp: np.ndarray  # (C,) CHANNEL_PARAM_DTYPE
+    chs: np.ndarray  # (B, C) CHANNEL_STATE_DTYPE (advanced)
+    sen: np.ndarray  # (B,) SENSOR_STATE_DTYPE
+    draws: np.ndarray  # (B, 2, N) this step's standard normals (row DRAW_NORMAL) and uniforms (DRAW_UNIFORM)
     lmask: np.ndarray  # (B, S) logger gap per sample of this step
-    logger_gaps: bool  # the logger-gap model is on
-    k: np.ndarray  # (B,) base samples since reset at the start of the step
-    scale: np.ndarray  # (B,)
-    drift_prev: np.ndarray  # (B, C)
-    drift_next: np.ndarray  # (B, C)
-    offset: np.ndarray  # (B, C)
-    reg: np.ndarray  # (B, C) last reported value
-    gap: np.ndarray  # (B, C)
-    buf: np.ndarray  # (B, C, D)
-    play: np.ndarray  # (B, C) position of the backlash element (hysteresis)
+    buf: np.ndarray  # (B, C, D) delay lines
+
+
+class StepDraws(NamedTuple):
+    """How one step draws (:meth:`SensorBank.begin`): ``n_s`` samples, the logger-gap model, and whether each env
+    draws at the start of its body in the rig loop (``deferred``) or the draws were made before it."""
+
+    ptrs: np.ndarray  # (B, N_RPTR) uint64 generator pointers
+    n_s: int  # samples of the step
+    lg_p_start: float  # logger-gap start probability per sample
+    lg_log_cont: float
+    deferred: bool
+
+
+DrawPlan = StepDraws  # the name before issue 22
 
 
 @njit(cache=True)
-def begin_env(b, k, n_s, ipar, lg_p_start, lg_log_cont, u, lg_gap, cz, cu, cz_end, cu_end, lmask):
-    """:func:`begin_step` for env ``b`` alone (after its draws: the logger gaps consume its first uniforms)."""
-    n_c = ipar.shape[0]
-    k0 = k[b]
+def begin_env(b, plan, sa):
+    """Cursors of env ``b``'s channels into its draws of the next ``plan.n_s`` samples (start ``cz``/``cu``, end
+    ``cz_end``/``cu_end``) and its logger-gap mask (which consumes its first ``n_s`` uniforms), after its draws."""
+    chp, chs, sen, draws, lmask = sa.chp, sa.chs, sa.sen, sa.draws, sa.lmask
+    n_s = plan.n_s
+    e = sen[b]
+    k0 = e.k
     k1 = k0 + n_s
     iz = 0
     iu = 0
-    if lg_p_start > 0.0:
-        r = lg_gap[b]
+    if plan.lg_p_start > 0.0:
+        r = e.lg_gap
         for s in range(n_s):
-            w = u[b, s]
+            w = draws[b, DRAW_UNIFORM, s]
             if r > 0:
                 lmask[b, s] = True
                 r -= 1
-            elif w < lg_p_start:
+            elif w < plan.lg_p_start:
                 lmask[b, s] = True
-                r = _gap_length(w / lg_p_start, lg_log_cont) - 1
+                r = _gap_length(w / plan.lg_p_start, plan.lg_log_cont) - 1
             else:
                 lmask[b, s] = False
-        lg_gap[b] = r
+        e.lg_gap = r
         iu = n_s
     else:
         for s in range(n_s):
             lmask[b, s] = False
-    for c in range(n_c):
-        cz[b, c] = iz
-        cu[b, c] = iu
-        per = ipar[c, I_PERIOD]
-        n_read = k1 // per - k0 // per
-        if ipar[c, I_HAS_NOISE] != 0:
+    for c in range(chp.shape[0]):
+        p, st = chp[c], chs[b, c]
+        st.cz = iz
+        st.cu = iu
+        n_read = k1 // p.period - k0 // p.period
+        if p.has_noise:
             iz += n_read
-        if ipar[c, I_HAS_DRIFT] != 0:
-            kn = ipar[c, I_KNOT]
-            iz += k1 // kn - k0 // kn
-        if ipar[c, I_HAS_EVENT] != 0:
+        if p.has_drift:
+            iz += k1 // p.knot - k0 // p.knot
+        if p.has_event:
             iu += n_read
-        cz_end[b, c] = iz
-        cu_end[b, c] = iu
+        st.cz_end = iz
+        st.cu_end = iu
 
 
 @njit(cache=True)
-def begin_step(k, n_s, ipar, lg_p_start, lg_log_cont, u, lg_gap, cz, cu, cz_end, cu_end, lmask):
-    """Cursors of every channel's draws for the next ``n_s`` samples (start ``cz``/``cu``; end ``cz_end``/``cu_end``
-    to check them after the step) and the logger-gap mask (which consumes the first ``n_s`` uniforms of each
-    env)."""
-    for b in range(k.shape[0]):
-        begin_env(b, k, n_s, ipar, lg_p_start, lg_log_cont, u, lg_gap, cz, cu, cz_end, cu_end, lmask)
-
-
-class DrawPlan(NamedTuple):
-    """The draws of one step left to the rig loop (:meth:`SensorBank.begin` with ``defer_draws``): per env b,
-    :func:`draw_env` then :func:`begin_env` at the start of its body. ``deferred`` False: already done (envs share a
-    generator, so the draws must be made in env order before the loop)."""
-
-    ptrs: np.ndarray  # (B, N_RPTR) uint64 generator pointers
-    nz: np.ndarray  # (B,) normals per env
-    nu: np.ndarray  # (B,) uniforms per env
-    n_s: int  # samples of the step
-    lg_p_start: float  # logger-gap start probability per sample
-    lg_log_cont: float
-    lg_gap: np.ndarray  # (B,) logger-gap samples remaining (advanced)
-    cz_end: np.ndarray  # (B, C) written
-    cu_end: np.ndarray  # (B, C) written
-    deferred: bool
+def begin_step(plan, sa):
+    """:func:`begin_env` for every env."""
+    for b in range(sa.sen.shape[0]):
+        begin_env(b, plan, sa)
 
 
 @njit(cache=True, inline="always")
-def run_plan(plan, b, z, u, k, ipar, cz, cu, lmask):
-    """Env b's part of a :class:`DrawPlan` (nothing if the plan was not deferred)."""
+def run_plan(plan, b, sa):
+    """Env b's draws and cursors of a deferred :class:`StepDraws` (nothing if the draws were made before)."""
     if plan.deferred:
-        draw_env(plan.ptrs, b, plan.nz, plan.nu, z, u)
-        begin_env(
-            b, k, plan.n_s, ipar, plan.lg_p_start, plan.lg_log_cont, u, plan.lg_gap, cz, cu, plan.cz_end,
-            plan.cu_end, lmask,
-        )  # fmt: skip
+        draw_env(plan.ptrs, b, sa.sen, sa.draws)
+        begin_env(b, plan, sa)
 
 
 @njit(cache=True)
-def cursors_at_end(cz, cz_end, cu, cu_end):
+def cursors_at_end(chs):
     """True when every channel consumed exactly its counted draws (the check after a step)."""
-    for b in range(cz.shape[0]):
-        for c in range(cz.shape[1]):
-            if cz[b, c] != cz_end[b, c] or cu[b, c] != cu_end[b, c]:
+    for b in range(chs.shape[0]):
+        for c in range(chs.shape[1]):
+            st = chs[b, c]
+            if st.cz != st.cz_end or st.cu != st.cu_end:
                 return False
     return True
 
 
-@njit(cache=True, inline="always")
-def sense_sample(
-    fpar,
-    ipar,
-    z,
-    u,
-    cz,
-    cu,
-    lmask,
-    logger_gaps,
-    k,
-    scale,
-    drift_prev,
-    drift_next,
-    offset,
-    reg,
-    gap,
-    buf,
-    play,
-    b,
-    s,
-    true,
-    out,
-):
-    """Sense base sample ``s`` of this step of env ``b``: ``true[b, s, :C]`` → ``out[b, s, :C]``, NaN if missing.
+def _make_sense_sample(general: bool):
+    """:func:`sense_sample` (``general``: channels that need the whole error model go through
+    :func:`_sense_channel`) or its fast twin (every channel on the fast path). The fast path is written once, here;
+    the twin exists because the mere presence of the out-of-line branch slows the loop about threefold."""
 
-    Channels read every sample with white noise, bias, quantisation and clip only (the paper's preset) take the
-    inlined fast path; the others go through :func:`_sense_channel` (kept out of line: inlining it slows the
-    fast path about tenfold). The arrays are the fields of :class:`SensorArrays`, passed one by one (``*sa``): taken
-    from a tuple inside the loop each access would cost a reference count.
-    """
-    sc = scale[b]
-    for c in range(ipar.shape[0]):
-        if ipar[c, I_FAST] == 0 or (ipar[c, I_SURFACE] != 0 and logger_gaps):
-            x, d0, d1, rg, gr, pl, iz, iu = _sense_channel(
-                z, u, buf, fpar, ipar, b, c, k[b] + 1 + s, lmask[b, s], sc, offset[b, c],
-                drift_prev[b, c], drift_next[b, c], reg[b, c], gap[b, c], play[b, c], cz[b, c], cu[b, c],
-                true[b, s, c],
-            )  # fmt: skip
+    @njit(cache=True, inline="always")
+    def sense_sample(chp, chs, sen, draws, lmask, buf, b, s, true, out):
+        """Sense base sample ``s`` of this step of env ``b``: ``true[b, s, :C]`` → ``out[b, s, :C]``, NaN if missing.
+
+        Channels read every sample with white noise, bias, quantisation and clip only (the paper's preset) take the
+        inlined fast path; the others (``chp[c].general``) go through :func:`_sense_channel` (kept out of line:
+        inlining it slows the fast path about tenfold). The arrays are the fields of :class:`SensorArrays`.
+        """
+        sc = sen[b].scale
+        for c in range(chp.shape[0]):
+            p, st = chp[c], chs[b, c]
+            if general:  # a closure constant: the fast twin compiles without this branch
+                if p.general:
+                    g = sen[b].k + 1 + s
+                    out[b, s, c] = _sense_channel(p, st, draws, buf, b, c, g, lmask[b, s], sc, true[b, s, c])
+                    continue
+            x = true[b, s, c] + (p.bias + st.offset)
+            if p.has_noise:
+                x += (p.noise * sc) * draws[b, DRAW_NORMAL, st.cz]
+                st.cz += 1
+            q = p.quantum
+            if q > 0.0:
+                x = math.floor(x * (1.0 / q) + 0.5) * q
+            if x < p.lower:
+                x = p.lower
+            elif x > p.upper:
+                x = p.upper
             out[b, s, c] = x
-            drift_prev[b, c], drift_next[b, c], reg[b, c], gap[b, c] = d0, d1, rg, gr
-            play[b, c], cz[b, c], cu[b, c] = pl, iz, iu
-            continue
-        x = true[b, s, c] + (fpar[c, F_BIAS] + offset[b, c])
-        if ipar[c, I_HAS_NOISE] != 0:
-            x += (fpar[c, F_NOISE] * sc) * z[b, cz[b, c]]
-            cz[b, c] += 1
-        q = fpar[c, F_QUANTUM]
-        if q > 0.0:
-            x = math.floor(x * (1.0 / q) + 0.5) * q
-        lo, hi = fpar[c, F_LOWER], fpar[c, F_UPPER]
-        if x < lo:
-            x = lo
-        elif x > hi:
-            x = hi
-        out[b, s, c] = x
-        reg[b, c] = x
+            st.reg = x
+
+    return sense_sample
+
+
+sense_sample = _make_sense_sample(True)
+sense_sample_fast = _make_sense_sample(False)
 
 
 @njit(cache=True, inline="always")
-def sense_sample_fast(
-    fpar,
-    ipar,
-    z,
-    u,
-    cz,
-    cu,
-    lmask,
-    logger_gaps,
-    k,
-    scale,
-    drift_prev,
-    drift_next,
-    offset,
-    reg,
-    gap,
-    buf,
-    play,
-    b,
-    s,
-    true,
-    out,
-):
-    """:func:`sense_sample` for a suite whose every channel takes the fast path (``SensorBank.all_fast``): the
-    same numbers without the out-of-line branch, whose mere presence slows the loop about threefold. The fast path
-    is written out here and in :func:`sense_sample` on purpose: factored into an inlined helper taking the arrays,
-    numba's reference counting of its arguments makes every sample five times dearer (measured)."""
-    sc = scale[b]
-    for c in range(ipar.shape[0]):
-        x = true[b, s, c] + (fpar[c, F_BIAS] + offset[b, c])
-        if ipar[c, I_HAS_NOISE] != 0:
-            x += (fpar[c, F_NOISE] * sc) * z[b, cz[b, c]]
-            cz[b, c] += 1
-        q = fpar[c, F_QUANTUM]
-        if q > 0.0:
-            x = math.floor(x * (1.0 / q) + 0.5) * q
-        lo, hi = fpar[c, F_LOWER], fpar[c, F_UPPER]
-        if x < lo:
-            x = lo
-        elif x > hi:
-            x = hi
-        out[b, s, c] = x
-        reg[b, c] = x
-
-
-@njit(cache=True)
-def _sense_channel(
-    z, u, buf, fpar, ipar, b, c, g, logger_gap, sc, offset, d0, d1, rg, gr, pl, iz, iu, true_value
-):
-    """One sample of one channel with the whole error model (delay, hysteresis, slow reading period, drift, gaps,
-    dropouts, hold), as a function of the channel's state; returns (reading, NaN if missing, and the new state
-    d0, d1, rg, gr, pl, iz, iu). Kept out of line (inlined, it slows the fast path of :func:`sense_sample` several times);
-    array rows are indexed here, not passed as views (a view per call costs as much again)."""
-    sig = fpar[c, F_NOISE] * sc
-    bias = fpar[c, F_BIAS] + offset
-    q = fpar[c, F_QUANTUM]
-    inv_q = 1.0 / q if q > 0.0 else 0.0
-    dly = ipar[c, I_DELAY]
-    per = ipar[c, I_PERIOD]
-    hyst = fpar[c, F_HYST]
+def _delayed_and_played(p, st, buf, b, c, g, true_value):
+    """The true value after the transport delay (the delay line ``buf[b, c]``) and the backlash element."""
+    dly = p.delay
     if dly > 0:
         slot = g % dly
         tv = buf[b, c, slot]
         buf[b, c, slot] = true_value
     else:
         tv = true_value
-    if hyst > 0.0:  # backlash: the element moves only when the value leaves the band around it
-        pl = min(max(pl, tv - 0.5 * hyst), tv + 0.5 * hyst)
-        tv = pl
-    n_knot = ipar[c, I_KNOT]
-    knot_phase = g % n_knot
-    missing = False
-    if gr > 0:
-        missing = True
-        gr -= 1
-    if ipar[c, I_SURFACE] != 0 and logger_gap:
-        missing = True
-    if g % per != 0:  # between readings of a slow channel
-        x = np.nan if (missing or ipar[c, I_HOLD_BETWEEN] == 0) else rg
-        return x, d0, d1, rg, gr, pl, iz, iu
-    x = tv + bias
-    if ipar[c, I_HAS_NOISE] != 0:
-        x += sig * z[b, iz]
-        iz += 1
-    if ipar[c, I_HAS_DRIFT] != 0:
-        if knot_phase == 0:  # a knot (always a reading: n_knot is a multiple of per)
-            d0 = d1
-            d1 = d1 + fpar[c, F_DRIFT] * sc * z[b, iz]
-            iz += 1
-            x += d0
-        else:
-            x += d0 + (d1 - d0) * (knot_phase * (1.0 / n_knot))
-    if q > 0.0:
-        x = math.floor(x * inv_q + 0.5) * q
-    lo, hi = fpar[c, F_LOWER], fpar[c, F_UPPER]
-    if x < lo:
-        x = lo
-    elif x > hi:
-        x = hi
+    if p.hyst > 0.0:  # backlash: the element moves only when the value leaves the band around it
+        st.play = min(max(st.play, tv - 0.5 * p.hyst), tv + 0.5 * p.hyst)
+        tv = st.play
+    return tv
+
+
+@njit(cache=True, inline="always")
+def _reading_event(p, st, draws, b, missing):
+    """A reading's event from one uniform (when the channel has events): (missing, stale); may start a gap."""
     stale = False
-    if ipar[c, I_HAS_EVENT] != 0:
-        w = u[b, iu]
-        iu += 1
+    if p.has_event:
+        w = draws[b, DRAW_UNIFORM, st.cu]
+        st.cu += 1
         if not missing:
-            p_start = fpar[c, F_P_START]
+            p_start = p.p_start
             if w < p_start:
                 missing = True
-                gr = _gap_length(w / p_start, fpar[c, F_LOG_CONT]) - 1
+                st.gap = _gap_length(w / p_start, p.log_cont) - 1
             else:
                 v = (w - p_start) * (1.0 / (1.0 - p_start) if p_start < 1.0 else 0.0)
-                if v < fpar[c, F_P_DROP]:
+                if v < p.p_drop:
                     missing = True
-                elif v < fpar[c, F_P_DROP] + fpar[c, F_P_HOLD]:
+                elif v < p.p_drop + p.p_hold:
                     stale = True
-    if missing:
-        return np.nan, d0, d1, rg, gr, pl, iz, iu
-    if stale:
-        return rg, d0, d1, rg, gr, pl, iz, iu
-    return x, d0, d1, x, gr, pl, iz, iu
+    return missing, stale
 
 
 @njit(cache=True)
-def sense_samples(sa, true, out, sense):
-    """All samples of all envs of one step, sample by sample, with ``sense`` = :func:`sense_sample` or
-    :func:`sense_sample_fast` (``SensorBank.sense_fn``)."""
-    fpar, ipar, z, u, cz, cu, lmask, lg, k, scale, d0, d1, offset, reg, gap, buf, play = sa
-    for b in range(true.shape[0]):
-        for s in range(true.shape[1]):
-            sense(
-                fpar,
-                ipar,
-                z,
-                u,
-                cz,
-                cu,
-                lmask,
-                lg,
-                k,
-                scale,
-                d0,
-                d1,
-                offset,
-                reg,
-                gap,
-                buf,
-                play,
-                b,
-                s,
-                true,
-                out,
-            )
+def _sense_channel(p, st, draws, buf, b, c, g, logger_gap, sc, true_value):
+    """One sample of one channel with the whole error model (delay, hysteresis, slow reading period, drift, gaps,
+    dropouts, hold): its parameters ``p`` (CHANNEL_PARAM_DTYPE) and state ``st`` (CHANNEL_STATE_DTYPE, advanced);
+    returns the reading, NaN if missing. Kept out of line (inlined, it slows the fast path of :func:`sense_sample`
+    several times); array rows are indexed here, not passed as views (a view per call costs as much again)."""
+    tv = _delayed_and_played(p, st, buf, b, c, g, true_value)
+    knot_phase = g % p.knot
+    missing = False
+    if st.gap > 0:
+        missing = True
+        st.gap -= 1
+    if p.surface and logger_gap:
+        missing = True
+    if g % p.period != 0:  # between readings of a slow channel
+        return np.nan if (missing or not p.hold_between) else st.reg
+    x = tv + (p.bias + st.offset)
+    if p.has_noise:
+        x += (p.noise * sc) * draws[b, DRAW_NORMAL, st.cz]
+        st.cz += 1
+    if p.has_drift:
+        if knot_phase == 0:  # a knot (always a reading: n_knot is a multiple of per)
+            st.drift_prev = st.drift_next
+            st.drift_next = st.drift_next + p.drift * sc * draws[b, DRAW_NORMAL, st.cz]
+            st.cz += 1
+            x += st.drift_prev
+        else:
+            d0 = st.drift_prev
+            x += d0 + (st.drift_next - d0) * (knot_phase * (1.0 / p.knot))
+    q = p.quantum
+    if q > 0.0:
+        x = math.floor(x * (1.0 / q) + 0.5) * q
+    if x < p.lower:
+        x = p.lower
+    elif x > p.upper:
+        x = p.upper
+    missing, stale = _reading_event(p, st, draws, b, missing)
+    if missing:
+        return np.nan
+    if stale:
+        return st.reg
+    st.reg = x
+    return x
+
+
+def _make_sense_samples(general: bool):
+    """:func:`sense_samples` over :func:`sense_sample` (``general``) or its fast twin."""
+
+    @njit(cache=True)
+    def sense_samples(sa, true, out):
+        """All samples of all envs of one step, sample by sample."""
+        chp, chs, sen, draws, lmask, buf = sa
+        for b in range(true.shape[0]):
+            for s in range(true.shape[1]):
+                if general:
+                    sense_sample(chp, chs, sen, draws, lmask, buf, b, s, true, out)
+                else:
+                    sense_sample_fast(chp, chs, sen, draws, lmask, buf, b, s, true, out)
+
+    return sense_samples
+
+
+SENSE_SAMPLES = {general: _make_sense_samples(general) for general in (False, True)}

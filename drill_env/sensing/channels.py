@@ -66,6 +66,7 @@ from dataclasses import dataclass
 from typing import Any
 
 from drill_env.params._validate import check_range, non_negative
+from drill_env.tables import Field, index, names
 
 BLOCK_POSITION = "block_position_m"
 HOOKLOAD = "hookload_n"
@@ -75,8 +76,42 @@ WOB_DOWNHOLE = "wob_dh_n"
 TOB_DOWNHOLE = "tob_dh_nm"
 BIT_SPEED_DOWNHOLE = "bit_speed_dh_rad_per_s"
 
-SURFACE_CHANNEL_NAMES = (BLOCK_POSITION, HOOKLOAD, SURFACE_TORQUE, TOPDRIVE_SPEED)
-DOWNHOLE_CHANNEL_NAMES = (WOB_DOWNHOLE, TOB_DOWNHOLE, BIT_SPEED_DOWNHOLE)
+BIT_POSITION = "bit_position_m"
+
+_SENSED = "rig loop: true_sample (a sensed copy by SensorBank)"
+_NAN = "NaN when missing (dropout, gap, between readings of a slow channel); the true value never is"
+# The channels of the env's true-value rows (B, S, N_TRUE), declared once: the sensed ones in the sensors' order
+# (surface, then the downhole sub), then the truth that is not sensed. Index constants: CH.<name>.
+SURFACE_TABLE: tuple[Field, ...] = (
+    Field(
+        BLOCK_POSITION, "m", "block position U_top, downward (moves with a floater's heave)", _SENSED, _NAN
+    ),
+    Field(
+        HOOKLOAD, "N", "hook load K_a (X − U_top) + C_a (Ẋ − V_top) (the string's top element)", _SENSED, _NAN
+    ),
+    Field(SURFACE_TORQUE, "N·m", "torque the string applies at the top drive", _SENSED, _NAN),
+    Field(TOPDRIVE_SPEED, "rad/s", "top-drive speed Ω_top", _SENSED, _NAN),
+)
+DOWNHOLE_TABLE: tuple[Field, ...] = (
+    Field(WOB_DOWNHOLE, "N", "downhole sub: weight on bit W", _SENSED, _NAN),
+    Field(TOB_DOWNHOLE, "N·m", "downhole sub: torque on bit T", _SENSED, _NAN),
+    Field(BIT_SPEED_DOWNHOLE, "rad/s", "downhole sub: bit speed Φ̇", _SENSED, _NAN),
+)
+TRUTH_TABLE: tuple[Field, ...] = (
+    Field(
+        BIT_POSITION,
+        "m",
+        "bit position X (not sensed: the truth beside the readings)",
+        "rig loop: true_sample",
+    ),
+)
+CHANNEL_TABLE: tuple[Field, ...] = SURFACE_TABLE + DOWNHOLE_TABLE + TRUTH_TABLE
+# column of each channel in the true rows and (the sensed ones) in the readings
+CH = index(CHANNEL_TABLE, "Channels")
+N_TRUE = len(CHANNEL_TABLE)
+
+SURFACE_CHANNEL_NAMES = names(SURFACE_TABLE)
+DOWNHOLE_CHANNEL_NAMES = names(DOWNHOLE_TABLE)
 
 BETWEEN_UPDATES = ("nan", "hold")
 
@@ -187,15 +222,7 @@ class ChannelSpec:
         )
 
 
-_UNITS = {
-    BLOCK_POSITION: "m",
-    HOOKLOAD: "N",
-    SURFACE_TORQUE: "N·m",
-    TOPDRIVE_SPEED: "rad/s",
-    WOB_DOWNHOLE: "N",
-    TOB_DOWNHOLE: "N·m",
-    BIT_SPEED_DOWNHOLE: "rad/s",
-}
+_UNITS = {r.name: r.unit for r in SURFACE_TABLE + DOWNHOLE_TABLE}
 
 
 def channel_unit(name: str) -> str:

@@ -18,52 +18,33 @@ plain NumPy arrays; the bank pickles and deep-copies and the copy continues iden
 from __future__ import annotations
 
 import ctypes
-import math
 from collections.abc import Sequence
 from typing import Any
 
 import numpy as np
 
 from drill_env.sensing._kernel import (
-    F_BIAS,
-    F_DRIFT,
-    F_HYST,
-    F_LOG_CONT,
-    F_LOWER,
-    F_NOISE,
-    F_P_DROP,
-    F_P_HOLD,
-    F_P_START,
-    F_QUANTUM,
-    F_UPPER,
-    I_DELAY,
-    I_FAST,
-    I_HAS_DRIFT,
-    I_HAS_EVENT,
-    I_HAS_NOISE,
-    I_HOLD_BETWEEN,
-    I_KNOT,
-    I_PERIOD,
-    I_SURFACE,
-    N_FPAR,
-    N_IPAR,
+    CHANNEL_STATE_DTYPE,
     N_RPTR,
     R_NEXT_DOUBLE,
     R_NEXT_U32,
     R_NEXT_U64,
     R_STATE,
-    DrawPlan,
+    SENSE_SAMPLES,
+    SENSOR_STATE_DTYPE,
     SensorArrays,
+    StepDraws,
     begin_step,
     count_draws,
     cursors_at_end,
     draw_all,
     sense_sample,
     sense_sample_fast,
-    sense_samples,
 )
 from drill_env.sensing.config import SensorConfig
+from drill_env.sensing.pack import log_continue, pack_channel_params, start_prob
 
+# state_dict keys and where each lives: (record array, field) or a plain array attribute
 _STATE_KEYS = (
     "k",
     "scale",
@@ -77,58 +58,19 @@ _STATE_KEYS = (
     "ready",
     "hysteresis_play",
 )
-
-
-def _start_prob(prob_per_s: float, duration_s: float) -> float:
-    """Probability that an event with probability ``prob_per_s`` per second occurs within ``duration_s``."""
-    if prob_per_s <= 0.0:
-        return 0.0
-    if prob_per_s >= 1.0:
-        return 1.0
-    return -math.expm1(duration_s * math.log1p(-prob_per_s))
-
-
-def _log_continue(mean_s: float, dt_s: float) -> float:
-    """log(1 − q), q = Δt/mean: per-sample end probability of a geometric gap of mean length ``mean_s``."""
-    if mean_s <= dt_s:
-        return 0.0  # one-sample gaps
-    return math.log1p(-dt_s / mean_s)
-
-
-def pack_channel_tables(config: SensorConfig) -> tuple[np.ndarray, np.ndarray]:
-    """Float and int parameter tables (C, ·) of the kernel, per reading of each channel (see ``_kernel.py``)."""
-    dt = config.sample_period_s
-    chans = config.channels
-    fpar = np.zeros((len(chans), N_FPAR))
-    ipar = np.zeros((len(chans), N_IPAR), dtype=np.int64)
-    for c, spec in enumerate(chans):
-        per = config.period_samples(spec)
-        n_knot = config.knot_samples(spec)
-        fpar[c, F_NOISE] = spec.noise_std
-        fpar[c, F_BIAS] = spec.bias
-        fpar[c, F_DRIFT] = spec.drift_std_per_sqrt_s * math.sqrt(n_knot * dt)  # per knot
-        fpar[c, F_QUANTUM] = spec.quantum
-        fpar[c, F_P_DROP] = spec.dropout_prob
-        fpar[c, F_P_HOLD] = spec.hold_prob
-        fpar[c, F_P_START] = _start_prob(spec.burst_prob_per_s, per * dt)
-        fpar[c, F_LOG_CONT] = _log_continue(spec.burst_mean_s, dt)
-        fpar[c, F_LOWER] = spec.lower
-        fpar[c, F_UPPER] = spec.upper
-        fpar[c, F_HYST] = spec.hysteresis
-        ipar[c, I_DELAY] = config.delay_samples(spec)
-        ipar[c, I_PERIOD] = per
-        ipar[c, I_KNOT] = n_knot
-        ipar[c, I_HOLD_BETWEEN] = spec.between_updates == "hold"
-        ipar[c, I_HAS_NOISE] = spec.noise_std > 0.0
-        ipar[c, I_HAS_DRIFT] = spec.drift_std_per_sqrt_s > 0.0
-        ipar[c, I_HAS_EVENT] = fpar[c, F_P_START] > 0.0 or spec.dropout_prob > 0.0 or spec.hold_prob > 0.0
-        ipar[c, I_SURFACE] = c < config.n_surface
-        # white noise, bias, quantisation and clip only: the kernel's fast path (logger gaps checked there)
-        ipar[c, I_FAST] = (
-            per == 1 and ipar[c, I_DELAY] == 0 and spec.hysteresis == 0.0 and not ipar[c, I_HAS_DRIFT]
-            and not ipar[c, I_HAS_EVENT]
-        )  # fmt: skip
-    return fpar, ipar
+_STATE_FIELDS = {
+    "k": ("_sen", "k"),
+    "scale": ("_sen", "scale"),
+    "drift_prev": ("_chs", "drift_prev"),
+    "drift_next": ("_chs", "drift_next"),
+    "offset": ("_chs", "offset"),
+    "register": ("_chs", "reg"),
+    "gap_remaining": ("_chs", "gap"),
+    "logger_gap_remaining": ("_sen", "lg_gap"),
+    "delay_buffer": ("_buf", None),
+    "ready": ("_sen", "ready"),
+    "hysteresis_play": ("_chs", "play"),
+}
 
 
 class SensorBank:
@@ -146,37 +88,36 @@ class SensorBank:
             raise ValueError(f"SensorBank.n_envs must be an integer in [1, inf), got {n_envs!r}")
         self.config = config
         self.n_envs = int(n_envs)
-        self._fpar, self._ipar = pack_channel_tables(config)
+        self._chp = pack_channel_params(config)
         n_c = config.n_channels
         dt = config.sample_period_s
-        self._lg_p = _start_prob(config.logger_gap_prob_per_s, dt)
-        self._lg_log_cont = _log_continue(config.logger_gap_mean_s, dt)
+        self._lg_p = start_prob(config.logger_gap_prob_per_s, dt)
+        self._lg_log_cont = log_continue(config.logger_gap_mean_s, dt)
         self._has_logger = self._lg_p > 0.0
         self._bias_std = np.array([c.bias_std for c in config.channels])
         self._bias_idx = np.flatnonzero(self._bias_std > 0.0)
-        self._drift_idx = np.flatnonzero(self._ipar[:, I_HAS_DRIFT])
-        d_max = int(self._ipar[:, I_DELAY].max(initial=0))
+        self._drift_idx = np.flatnonzero(self._chp["has_drift"])
+        d_max = int(self._chp["delay"].max(initial=0))
         b = self.n_envs
-        self._k = np.zeros(b, dtype=np.int64)
-        self._scale = np.full(b, float(config.noise_scale))
-        self._drift_prev = np.zeros((b, n_c))
-        self._drift_next = np.zeros((b, n_c))
-        self._offset = np.zeros((b, n_c))
-        self._reg = np.zeros((b, n_c))
-        self._gap = np.zeros((b, n_c), dtype=np.int64)
-        self._lg_gap = np.zeros(b, dtype=np.int64)
+        self._sen = np.zeros(b, SENSOR_STATE_DTYPE)  # per env: sample counter, noise scale, logger gap, draws
+        self._sen["scale"] = float(config.noise_scale)
+        # per env and channel: drift, offset, last value, gap, backlash, draw cursors
+        self._chs = np.zeros((b, n_c), CHANNEL_STATE_DTYPE)
         self._buf = np.zeros((b, n_c, d_max))
-        self._play = np.zeros((b, n_c))
-        self._ready = np.zeros(b, dtype=bool)
         self._pending = 0  # samples of an open begin()
         self._all_ready = False  # every env reset once (then always: reset keeps them ready)
-        self._cursors: tuple[np.ndarray, ...] | None = None
-        self._all_fast = bool(np.all(self._ipar[:, I_FAST] != 0)) and not self._has_logger
+        self._lmask: np.ndarray | None = None
+        self._all_fast = not bool(np.any(self._chp["general"]))
         self._rngs: list[np.random.Generator | None] = [None] * b
-        # the generators' pointers (rng_pointers), rebuilt when generators change; the draw buffers, reused
+        # the generators' pointers (rng_pointers), rebuilt when generators change; the draw buffer, reused
         self._ptrs: np.ndarray | None = None
         self._ptrs_unique = False
-        self._draw_bufs: tuple[np.ndarray, ...] | None = None
+        self._draws: np.ndarray | None = None
+
+    @property
+    def _drift_prev(self) -> np.ndarray:
+        """Drift at the last knot per env and channel (B, C), a view."""
+        return self._chs["drift_prev"]
 
     # ---------------------------------------------------------------- info
 
@@ -189,7 +130,7 @@ class SensorBank:
     @property
     def sense_fn(self) -> Any:
         """The compiled per-sample sensing function for this suite (:func:`~drill_env.sensing._kernel.sense_sample`
-        or its fast-path-only twin); compiled loops take it as an argument."""
+        or its fast-path twin)."""
         return sense_sample_fast if self._all_fast else sense_sample
 
     @property
@@ -274,33 +215,34 @@ class SensorBank:
             factor = np.broadcast_to(factor, (n,))
             if not np.all(np.isfinite(factor)) or np.any(factor < 0.0):
                 raise ValueError(f"SensorBank.reset: noise_scale must be in [0, inf), got {noise_scale!r}")
-        fp = self._fpar
+        chp = self._chp
         self._ptrs = None
         for j, b in enumerate(ids):
             rng = rngs[j]
             self._rngs[b] = rng
             scale = self.config.noise_scale * float(factor[j])
-            self._scale[b] = scale
-            self._offset[b] = 0.0
+            sen, chs = self._sen[b], self._chs[b]
+            sen["scale"] = scale
+            chs["offset"] = 0.0
             if self._bias_idx.size:
                 zb = rng.standard_normal(self._bias_idx.size)
-                self._offset[b, self._bias_idx] = self._bias_std[self._bias_idx] * scale * zb
-            self._k[b] = 0
-            self._drift_prev[b] = 0.0
-            self._drift_next[b] = 0.0
+                chs["offset"][self._bias_idx] = self._bias_std[self._bias_idx] * scale * zb
+            sen["k"] = 0
+            chs["drift_prev"] = 0.0
+            chs["drift_next"] = 0.0
             if self._drift_idx.size:
                 zd = rng.standard_normal(self._drift_idx.size)
-                self._drift_next[b, self._drift_idx] = fp[self._drift_idx, F_DRIFT] * scale * zd
-            self._gap[b] = 0
-            self._lg_gap[b] = 0
+                chs["drift_next"][self._drift_idx] = chp["drift"][self._drift_idx] * scale * zd
+            chs["gap"] = 0
+            sen["lg_gap"] = 0
             self._buf[b] = init[j][:, None]
-            self._play[b] = init[j]
-            x = init[j] + fp[:, F_BIAS] + self._offset[b]
-            q = fp[:, F_QUANTUM]
+            chs["play"] = init[j]
+            x = init[j] + chp["bias"] + chs["offset"]
+            q = chp["quantum"]
             inv_q = np.divide(1.0, q, out=np.zeros_like(q), where=q > 0.0)
             x = np.where(q > 0.0, np.floor(x * inv_q + 0.5) * q, x)  # as in the kernel
-            self._reg[b] = np.clip(x, fp[:, F_LOWER], fp[:, F_UPPER])
-            self._ready[b] = True
+            chs["reg"] = np.clip(x, chp["lower"], chp["upper"])
+            sen["ready"] = True
 
     # ---------------------------------------------------------------- sense
 
@@ -311,10 +253,7 @@ class SensorBank:
             RuntimeError: an env was never reset.
             ValueError: ``true`` has the wrong shape or holds NaN/inf (a true value is never missing).
         """
-        if not self._ready.all():
-            raise RuntimeError(
-                f"SensorBank.sense: reset the envs first (not reset: {np.flatnonzero(~self._ready).tolist()})"
-            )
+        self._check_ready()
         t = np.ascontiguousarray(true, dtype=np.float64)
         b, c = self.n_envs, self.n_channels
         if t.ndim != 3 or t.shape[0] != b or t.shape[2] != c or t.shape[1] < 1:
@@ -329,21 +268,20 @@ class SensorBank:
             )
         sa, counts = self.begin(t.shape[1])
         out = np.empty_like(t)
-        sense_samples(sa, t, out, self.sense_fn)
+        SENSE_SAMPLES[not self._all_fast](sa, t, out)
         self.end(sa, counts)
         return out
 
-    def begin(self, n_samples: int) -> tuple[SensorArrays, tuple[np.ndarray, ...]]:
+    def begin(self, n_samples: int) -> tuple[SensorArrays, StepDraws]:
         """Draw the random numbers of the next ``n_samples`` samples of every env and return the arrays the
-        compiled :func:`~drill_env.sensing._kernel.sense_sample` works on (and the draw counts for :meth:`end`).
+        compiled :func:`~drill_env.sensing._kernel.sense_sample` works on (and the step's draw plan for :meth:`end`).
 
         For a loop that senses sample by sample (the rig acting on its readings inside the compiled control
         step); :meth:`sense` is ``begin`` + every sample + ``end``.
         """
-        sa, counts, _ = self._begin(n_samples, defer=False)
-        return sa, counts
+        return self._begin(n_samples, defer=False)
 
-    def begin_deferred(self, n_samples: int) -> tuple[SensorArrays, tuple[np.ndarray, ...], DrawPlan]:
+    def begin_deferred(self, n_samples: int) -> tuple[SensorArrays, StepDraws]:
         """:meth:`begin` leaving the draws to the compiled loop: the loop runs
         :func:`~drill_env.sensing._kernel.run_plan` for env b before sensing env b (so the draws run inside a
         parallel per-env section). Same numbers as :meth:`begin`. When envs share a generator the draws are made
@@ -368,55 +306,39 @@ class SensorBank:
             self._ptrs = ptrs
         return self._ptrs
 
-    def _begin(self, n_samples: int, defer: bool) -> tuple[SensorArrays, tuple[np.ndarray, ...], DrawPlan]:
+    def _check_ready(self) -> None:
         if not self._all_ready:
-            if not self._ready.all():
+            ready = self._sen["ready"]
+            if not ready.all():
                 raise RuntimeError(
-                    f"SensorBank.sense: reset the envs first (not reset: {np.flatnonzero(~self._ready).tolist()})"
+                    f"SensorBank.sense: reset the envs first (not reset: {np.flatnonzero(~ready).tolist()})"
                 )
             self._all_ready = True
-        b, c, s = self.n_envs, self.n_channels, int(n_samples)
+
+    def _begin(self, n_samples: int, defer: bool) -> tuple[SensorArrays, StepDraws]:
+        self._check_ready()
+        b, s = self.n_envs, int(n_samples)
         ptrs = self.rng_pointers()
-        bufs = self._draw_bufs
-        if bufs is None:
-            bufs = self._draw_bufs = (
-                np.empty(b, dtype=np.int64), np.empty(b, dtype=np.int64), np.empty((b, 1)), np.empty((b, 1)),
-            )  # fmt: skip
-        nz, nu, z, u = bufs
-        count_draws(self._k, s, self._ipar, self._has_logger, nz, nu)
-        mz, mu = max(int(nz.max()), 1), max(int(nu.max()), 1)
-        if z.shape[1] < mz or u.shape[1] < mu:  # grown once (the counts vary by one sample at most)
-            z, u = np.empty((b, max(mz, z.shape[1]))), np.empty((b, max(mu, u.shape[1])))
-            self._draw_bufs = (nz, nu, z, u)
-        if (
-            self._cursors is None or self._cursors[4].shape[1] != s
-        ):  # reused step after step (all overwritten)
-            self._cursors = (
-                *(np.empty((b, c), dtype=np.int64) for _ in range(4)),
-                np.empty((b, s), dtype=np.bool_),
-            )
-        cz, cu, cz_end, cu_end, lmask = self._cursors
+        count_draws(self._sen, s, self._chp, self._has_logger)
+        m = max(int(self._sen["nz"].max()), int(self._sen["nu"].max()), 1)
+        # the draw buffer is grown once (the counts vary by one sample at most)
+        if self._draws is None or self._draws.shape[2] < m:
+            self._draws = np.empty((b, 2, max(m, 0 if self._draws is None else self._draws.shape[2])))
+        if self._lmask is None or self._lmask.shape[1] != s:  # reused step after step (all overwritten)
+            self._lmask = np.empty((b, s), dtype=np.bool_)
         deferred = defer and self._ptrs_unique
+        plan = StepDraws(ptrs, s, self._lg_p, self._lg_log_cont, deferred)
+        sa = SensorArrays(self._chp, self._chs, self._sen, self._draws, self._lmask, self._buf)
         if not deferred:
-            draw_all(ptrs, nz, nu, z, u)
-            begin_step(
-                self._k, s, self._ipar, self._lg_p, self._lg_log_cont, u, self._lg_gap, cz, cu, cz_end, cu_end,
-                lmask,
-            )  # fmt: skip
-        plan = DrawPlan(
-            ptrs, nz, nu, s, self._lg_p, self._lg_log_cont, self._lg_gap, cz_end, cu_end, deferred
-        )
-        sa = SensorArrays(
-            self._fpar, self._ipar, z, u, cz, cu, lmask, bool(self._has_logger), self._k, self._scale,
-            self._drift_prev, self._drift_next, self._offset, self._reg, self._gap, self._buf, self._play,
-        )  # fmt: skip
+            draw_all(ptrs, self._sen, self._draws)
+            begin_step(plan, sa)
         self._pending = s
-        return sa, (cz_end, cu_end), plan
+        return sa, plan
 
     def __getstate__(self) -> dict[str, Any]:
         d = self.__dict__.copy()
         d["_ptrs"] = None  # addresses of this process's generators: a copy rebuilds them for its own
-        d["_draw_bufs"] = None
+        d["_draws"] = None
         return d
 
     def __setstate__(self, state: dict[str, Any]) -> None:
@@ -424,17 +346,17 @@ class SensorBank:
 
     def last_reported(self, env_ids: np.ndarray) -> np.ndarray:
         """The last value each channel reported (the reset value before any sample), (n, C)."""
-        return self._reg[np.asarray(env_ids)].copy()
+        return self._chs["reg"][np.asarray(env_ids)].copy()
 
     def calibration_error(self, env_ids: np.ndarray) -> np.ndarray:
         """Constant error of each channel: configured bias plus the calibration offset drawn at reset, (n, C)."""
-        return self._fpar[:, F_BIAS][None, :] + self._offset[np.asarray(env_ids)]
+        return self._chp["bias"][None, :] + self._chs["offset"][np.asarray(env_ids)]
 
-    def end(self, sa: SensorArrays, counts: tuple[np.ndarray, ...]) -> None:
+    def end(self, sa: SensorArrays, plan: StepDraws) -> None:
         """Close a :meth:`begin`: check every draw was consumed and advance the sample counters."""
-        if not cursors_at_end(sa.cz, counts[0], sa.cu, counts[1]):  # pragma: no cover
+        if not cursors_at_end(sa.chs):  # pragma: no cover
             raise RuntimeError("SensorBank: random draws consumed differ from those counted (bug)")
-        self._k += self._pending
+        self._sen["k"] += self._pending
         self._pending = 0
 
     def sense_one(self, true_sc: np.ndarray) -> np.ndarray:
@@ -445,13 +367,14 @@ class SensorBank:
 
     # ---------------------------------------------------------------- state
 
+    def _state_array(self, key: str) -> np.ndarray:
+        where, name = _STATE_FIELDS[key]
+        arr = getattr(self, where)
+        return arr if name is None else arr[name]
+
     def state_dict(self, include_rng: bool = True) -> dict[str, Any]:
         """Copy of the state as a dict of arrays (and the generators' states when ``include_rng``)."""
-        arrays = (
-            self._k, self._scale, self._drift_prev, self._drift_next, self._offset, self._reg, self._gap,
-            self._lg_gap, self._buf, self._ready, self._play,
-        )  # fmt: skip
-        d: dict[str, Any] = {key: a.copy() for key, a in zip(_STATE_KEYS, arrays)}
+        d: dict[str, Any] = {key: self._state_array(key).copy() for key in _STATE_KEYS}
         if include_rng:
             d["rng_states"] = [None if r is None else r.bit_generator.state for r in self._rngs]
         return d
@@ -491,17 +414,8 @@ class SensorBank:
                 f"SensorBank.load_state_dict: envs {orphans} are ready but have no generator state"
             )
         # all checked: now write (so a rejected state leaves the bank as it was)
-        self._k[:] = state["k"]
-        self._scale[:] = state["scale"]
-        self._drift_prev[:] = state["drift_prev"]
-        self._drift_next[:] = state["drift_next"]
-        self._offset[:] = state["offset"]
-        self._reg[:] = state["register"]
-        self._gap[:] = state["gap_remaining"]
-        self._lg_gap[:] = state["logger_gap_remaining"]
-        self._buf[:] = state["delay_buffer"]
-        self._play[:] = state["hysteresis_play"]
-        self._ready[:] = ready
+        for key in _STATE_KEYS:
+            self._state_array(key)[...] = np.asarray(state[key])
         self._all_ready = False
         self._ptrs = None
         if rs is not None:

@@ -78,7 +78,7 @@ def test_compiled_draws_are_numpys_own_numbers(bit_generator: str) -> None:
     """The loop draws each env's noise in compiled code from its numpy generator: the same numbers, bit for bit,
     and the generator is left where numpy's own calls leave it."""
     from drill_env.sensing import SensorBank, SensorConfig
-    from drill_env.sensing._kernel import draw_env
+    from drill_env.sensing._kernel import SENSOR_STATE_DTYPE, draw_env
 
     bank = SensorBank(SensorConfig(), 2)
     mine = [np.random.Generator(getattr(np.random, bit_generator)(s)) for s in (7, 8)]
@@ -87,9 +87,12 @@ def test_compiled_draws_are_numpys_own_numbers(bit_generator: str) -> None:
     for r in ref:  # reset's own draws (calibration offsets, drift knots) on the reference generators
         r.bit_generator.state = mine[ref.index(r)].bit_generator.state
     nz, nu = np.array([100_000, 3]), np.array([5, 20_000])
-    z, u = np.full((2, 100_000), np.nan), np.full((2, 20_000), np.nan)
+    sen = np.zeros(2, SENSOR_STATE_DTYPE)
+    sen["nz"], sen["nu"] = nz, nu
+    draws = np.full((2, 2, 100_000), np.nan)  # rows: normals, uniforms
+    z, u = draws[:, 0], draws[:, 1]
     for b in range(2):
-        draw_env(bank.rng_pointers(), b, nz, nu, z, u)
+        draw_env(bank.rng_pointers(), b, sen, draws)
         np.testing.assert_array_equal(z[b, : nz[b]], ref[b].standard_normal(nz[b]))
         np.testing.assert_array_equal(u[b, : nu[b]], ref[b].random(nu[b]))
         assert mine[b].random() == ref[b].random()  # the generators advanced alike
@@ -123,14 +126,15 @@ def test_envs_sharing_a_generator_draw_in_env_order() -> None:
     bank.reset([shared] * 3, np.zeros(bank.n_channels))
     ref = np.random.default_rng()
     ref.bit_generator.state = shared.bit_generator.state
-    sa, _, plan = bank.begin_deferred(10)
+    sa, plan = bank.begin_deferred(10)
     assert not plan.deferred
     for b in range(3):
-        np.testing.assert_array_equal(sa.z[b, : plan.nz[b]], ref.standard_normal(plan.nz[b]))
+        nz = sa.sen[b]["nz"]
+        np.testing.assert_array_equal(sa.draws[b, 0, :nz], ref.standard_normal(nz))
     assert shared.bit_generator.state == ref.bit_generator.state
     own = SensorBank(SensorConfig(), 3)
     own.reset([np.random.default_rng(s) for s in range(3)], np.zeros(own.n_channels))
-    assert own.begin_deferred(10)[2].deferred  # distinct generators: the loop draws
+    assert own.begin_deferred(10)[1].deferred  # distinct generators: the loop draws
 
 
 @pytest.mark.parametrize("threads", [1, 2])

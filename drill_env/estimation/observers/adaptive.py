@@ -27,8 +27,11 @@ __all__ = ["AdaptiveKF"]
 
 
 @numba.njit(cache=True)
-def _adaptive_step(x, P, Q, R, Q0, F, H, a, q_floor, adapt_q, adapt_r, y, ok):  # pragma: no cover - compiled
-    """One adaptive-KF step in place (:class:`AdaptiveKF`); returns (NIS, dof), (NaN, 0) if no sample."""
+def _adaptive_step(x, P, QR, Q0, F, H, k, y, ok):  # pragma: no cover - compiled
+    """One adaptive-KF step in place (:class:`AdaptiveKF`) with the current ``QR`` = (Q, R) (re-estimated in place)
+    and ``k`` = (a, q_floor, adapt Q, adapt R) (flags as 1/0); returns (NIS, dof), (NaN, 0) if no sample."""
+    Q, R = QR
+    a, q_floor, adapt_q, adapt_r = k[0], k[1], k[2] != 0.0, k[3] != 0.0
     n = x.shape[0]
     xp = F @ x
     Pp = F @ P @ F.T + Q + q_floor * Q0
@@ -117,7 +120,5 @@ class AdaptiveKF(FusedModelObserver):
         self.R = self.R0.copy()
 
     def advance(self, y: np.ndarray, ok: np.ndarray) -> tuple[float, int]:
-        return _adaptive_step(
-            self._x, self._P, self.Q, self.R, self.Q0, self.F, self.H, self.a, self.q_floor,
-            "q" in self.adapt, "r" in self.adapt, y, ok,
-        )  # fmt: skip
+        k = np.array([self.a, self.q_floor, "q" in self.adapt, "r" in self.adapt], dtype=np.float64)
+        return _adaptive_step(self._x, self._P, (self.Q, self.R), self.Q0, self.F, self.H, k, y, ok)

@@ -52,15 +52,17 @@ def _sqrt_psd(A: np.ndarray) -> np.ndarray:
 
 
 @numba.njit(cache=True)
-def _pf_step(
-    X, logw, normals, uniforms, dt, l_c, decay, jump_prob, jump_std, y, ok, H, K, L, Sinv, x_out, P_out
-):  # pragma: no cover - compiled
+def _pf_step(X, logw, draws, k, y, ok, H, gains, out):  # pragma: no cover - compiled
     """One step for all particles in place; returns the ESS (N when there was no measurement).
 
-    normals (N, 5): columns 0–3 for the proposal noise, 4 for the jump size; uniforms (N,) for the jump
-    events. K (4, m), L (4, 4) with Σ = L Lᵀ, Sinv (m, m) for the rows ``ok`` of y (m = ok.sum(); m = 0:
-    prediction).
+    ``draws`` = (normals (N, 5): columns 0–3 for the proposal noise, 4 for the jump size; uniforms (N,) for the
+    jump events); ``k`` = (Δt, L_c, decay, jump probability, jump σ); ``gains`` = (K (4, m), L (4, 4) with
+    Σ = L Lᵀ, Sinv (m, m)) for the rows ``ok`` of y (m = ok.sum(); m = 0: prediction); ``out`` = (x̂, P) written.
     """
+    normals, uniforms = draws
+    dt, l_c, decay, jump_prob, jump_std = k[0], k[1], k[2], k[3], k[4]
+    K, L, Sinv = gains
+    x_out, P_out = out
     n = X.shape[0]
     _propagate(X, dt, l_c, decay)
     m = 0
@@ -255,10 +257,10 @@ class ParticleFilter(FusedModelObserver):
         K, L, Sinv = self._gains[(bool(ok[0]), bool(ok[1]))]
         normals = self.rng.standard_normal((n, 5))
         uniforms = self.rng.random(n + 1)
+        k = np.array([self.dt_s, self.f._l_c, self.f._decay, self.jump_prob, self.jump_std])
         self.ess = _pf_step(
-            self._X, self._logw, normals, uniforms, self.dt_s, self.f._l_c, self.f._decay, self.jump_prob,
-            self.jump_std, y, ok, self.H, K, L, Sinv, self._x, self._P,
-        )  # fmt: skip
+            self._X, self._logw, (normals, uniforms), k, y, ok, self.H, (K, L, Sinv), (self._x, self._P)
+        )
         if self.ess < self.resample_frac * n:
             _systematic(self._X, self._logw, float(uniforms[n]))
             if self.kernel_h > 0.0:

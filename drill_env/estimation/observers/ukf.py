@@ -80,8 +80,11 @@ def _sigmas(x, P, c, L, X):  # pragma: no cover - compiled
 
 
 @numba.njit(cache=True)
-def _ukf_step(x, P, Q, R, H, Wm, Wc, c, dt, l_c, decay, y, ok):  # pragma: no cover - compiled
-    """One UKF step in place (module docstring); returns (NIS, dof), (NaN, 0) without a sample."""
+def _ukf_step(x, P, Q, R, H, W, k, y, ok):  # pragma: no cover - compiled
+    """One UKF step in place (module docstring): weights ``W`` = (Wm, Wc) rows, constants ``k`` = (c = n + λ, Δt,
+    L_c, decay) of the process model; returns (NIS, dof), (NaN, 0) without a sample."""
+    Wm, Wc = W[0], W[1]
+    c, dt, l_c, decay = k[0], k[1], k[2], k[3]
     n = x.shape[0]
     ns = 2 * n + 1
     L = np.empty((n, n))
@@ -199,18 +202,18 @@ class UnscentedKF(FusedModelObserver):
         if n + lam <= 0.0:
             raise ValueError(f"{o}.alpha, kappa give n + λ = {n + lam:g} <= 0")
         self._c = n + lam
-        self.Wm = np.full(2 * n + 1, 0.5 / self._c)
-        self.Wc = self.Wm.copy()
+        self._W = np.full((2, 2 * n + 1), 0.5 / self._c)  # Wm and Wc are its rows (views)
+        self.Wm, self.Wc = self._W[0], self._W[1]
         self.Wm[0] = lam / self._c
         self.Wc[0] = lam / self._c + 1.0 - a * a + b
         if (
             shared.get("P0") is None and model == "nonlinear"
         ):  # keep the prior's sigma points inside the knee of the saturation
             self._P0[2, 2] = (KNEE * self.f.dl_limit_m / 3.0) ** 2
+        self._k: np.ndarray | None = None
         self.reset()
 
     def advance(self, y: np.ndarray, ok: np.ndarray) -> tuple[float, int]:
-        return _ukf_step(
-            self._x, self._P, self.Q, self.R, self.H, self.Wm, self.Wc, self._c, self.dt_s, self.f._l_c,
-            self.f._decay, y, ok,
-        )  # fmt: skip
+        if self._k is None:  # the kernel's constants (c, Δt, L_c, decay), fixed at construction
+            self._k = np.array([self._c, self.dt_s, self.f._l_c, self.f._decay])
+        return _ukf_step(self._x, self._P, self.Q, self.R, self.H, self._W, self._k, y, ok)
