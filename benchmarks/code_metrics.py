@@ -9,7 +9,7 @@ Counts: the largest argument count of a numba-compiled function (``@njit``/``@nb
 the longest function (``def`` line to its last line) and those above :data:`MAX_FUNCTION_LINES`; modules above
 :data:`MAX_MODULE_LINES`; imports that run upward against :data:`LAYERS` and import cycles between drill_env's
 packages (every import, also those inside functions; ``if TYPE_CHECKING:`` blocks excluded: no runtime
-dependency); duplicate pairs outside ``tests/`` (the ``duplicates`` command, when it is installed).
+dependency; ``if __name__ == "__main__":`` blocks excluded: a script's entry point); duplicate pairs outside ``tests/`` (the ``duplicates`` command, when it is installed).
 
 ``tests/test_code_metrics.py`` enforces the limits for :data:`COVERED` and keeps :data:`NOT_YET_COVERED` listed.
 """
@@ -55,7 +55,7 @@ LAYERS: dict[str, int] = {
     "observer_bench": 9,
     "demo": 9,
     "docgen": 9,
-    "published": 10,  # the docs' renderer: its generators come from docgen
+    "published": 0,  # results JSON -> Markdown; the generators of docgen register into it
     "cli": 10,
 }
 
@@ -72,6 +72,7 @@ COVERED = (
     "drill_env/demo.py",
     "drill_env/scenario.py",
     "drill_env/cache.py",
+    "drill_env/tables.py",
     "drill_env/docgen.py",
     "drill_env/units.py",
 )
@@ -125,9 +126,12 @@ def _unit(module: str) -> str:
 
 
 def _type_checking_lines(tree: ast.Module) -> set[int]:
+    """Lines of ``if TYPE_CHECKING:`` blocks (no runtime dependency) and of ``if __name__ == "__main__":`` blocks
+    (a script's entry point: the program, which nothing imports, not the library)."""
     lines: set[int] = set()
     for node in ast.walk(tree):
-        if isinstance(node, ast.If) and "TYPE_CHECKING" in ast.unparse(node.test):
+        test = ast.unparse(node.test) if isinstance(node, ast.If) else ""
+        if "TYPE_CHECKING" in test or "__name__ == '__main__'" in test:
             for sub in node.body:
                 for n in ast.walk(sub):
                     if hasattr(n, "lineno"):

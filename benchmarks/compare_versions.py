@@ -167,7 +167,9 @@ def main() -> None:
         "--new", type=Path, default=Path(__file__).resolve().parents[1], help="the new tree (this one)"
     )
     ap.add_argument("--rounds", type=int, default=5)
-    ap.add_argument("--extended", action="store_true", help="also the measurements of the module docstring's list")
+    ap.add_argument(
+        "--extended", action="store_true", help="also the measurements of the module docstring's list"
+    )
     a = ap.parse_args()
     trees = {"baseline": a.baseline.resolve(), "new": a.new.resolve()}
     caches = {k: Path(f"/tmp/drill_env_bench_cache_{k}") for k in trees}

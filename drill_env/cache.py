@@ -28,7 +28,16 @@ import sys
 from collections.abc import Sequence
 from pathlib import Path
 
-__all__ = ["cache_dirs", "cache_files", "clear", "compiled_sources", "guard", "main", "source_digest"]
+__all__ = [
+    "add_cli",
+    "cache_dirs",
+    "cache_files",
+    "clear",
+    "compiled_sources",
+    "guard",
+    "main",
+    "source_digest",
+]
 
 PACKAGE_ROOT = Path(__file__).resolve().parent
 STAMP_NAME = "numba_sources.sha256"
@@ -122,21 +131,20 @@ def guard(root: Path = PACKAGE_ROOT) -> bool:
         return False
 
 
-def main(argv: Sequence[str] | None = None) -> int:
-    """``python -m drill_env.cache {clear,info}``."""
-    ap = argparse.ArgumentParser(
-        prog="drill-env cache", description="drill_env's numba cache (module docstring)"
-    )
+def _add_arguments(ap: argparse.ArgumentParser) -> None:
     ap.add_argument(
         "action", choices=("clear", "info"), help="clear: delete the cache files; info: where they are"
     )
     ap.add_argument(
         "--root", type=Path, default=PACKAGE_ROOT, help="the package folder (default: this install)"
     )
-    args = ap.parse_args(argv)
-    root = args.root.resolve()
+
+
+def _run(args: argparse.Namespace) -> int:
+    root = Path(args.root).resolve()
     if not root.is_dir():
-        ap.error(f"--root {args.root}: not a folder")
+        print(f"drill-env cache: error: --root {args.root}: not a folder", file=sys.stderr)
+        return 2
     if args.action == "clear":
         n = clear(root)
         print(f"deleted {n} numba cache file(s) of {root}")
@@ -148,6 +156,22 @@ def main(argv: Sequence[str] | None = None) -> int:
     for d in cache_dirs(root):
         print(f"  {d}")
     return 0
+
+
+def add_cli(sub: argparse._SubParsersAction) -> None:
+    """``drill-env cache {clear,info}``."""
+    p = sub.add_parser(
+        "cache", help="clear or list drill_env's numba cache (stale kernels after editing a compiled callee)"
+    )
+    _add_arguments(p)
+    p.set_defaults(func=_run)
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    """``python -m drill_env.cache {clear,info}``."""
+    ap = argparse.ArgumentParser(prog="python -m drill_env.cache", description="drill_env's numba cache")
+    _add_arguments(ap)
+    return _run(ap.parse_args(argv))
 
 
 if __name__ == "__main__":

@@ -9,43 +9,9 @@ import time
 from collections.abc import Callable, Sequence
 from pathlib import Path
 
-from drill_env.cliargs import missing_extra_message, seed
+from drill_env.cliargs import make_output_dir, missing_extra_message, seed
 
 COMMANDS: dict[str, Callable[[argparse.Namespace], int]] = {}
-
-
-class OutputDirError(ValueError):
-    """The output folder cannot be created (one line: which folder and why)."""
-
-
-def make_output_dir(out: str | Path, option: str = "--out") -> Path:
-    """Create the output folder ``out`` (and its parents), or raise :class:`OutputDirError` saying why in one line.
-
-    Every command that writes files calls this before any work, so a bad ``--out`` costs nothing and prints
-    ``drill-env <cmd>: error: --out x: cannot create the output folder: <reason>`` instead of a traceback.
-    """
-    p = Path(out).expanduser()
-    try:
-        p.mkdir(parents=True, exist_ok=True)
-    except FileExistsError:
-        raise OutputDirError(
-            f"{option} {out}: cannot create the output folder: a file of that name exists"
-        ) from None
-    except NotADirectoryError:
-        parent = next((q for q in p.parents if q.exists() and not q.is_dir()), p.parent)
-        raise OutputDirError(f"{option} {out}: cannot create the output folder: {parent} is a file") from None
-    except PermissionError:
-        raise OutputDirError(f"{option} {out}: cannot create the output folder: permission denied") from None
-    except OSError as exc:
-        why = exc.strerror or str(exc)
-        if exc.errno == 2:  # ENOENT on a path that cannot hold folders, e.g. /proc/x
-            why = f"{p.parent} does not accept new folders ({why})"
-        raise OutputDirError(f"{option} {out}: cannot create the output folder: {why}") from None
-    if not p.is_dir():
-        raise OutputDirError(
-            f"{option} {out}: cannot create the output folder: it exists and is not a folder"
-        )
-    return p
 
 
 def _command(
@@ -161,6 +127,7 @@ _COMMAND_MODULES = (
     "drill_env.observer_bench.closed_loop_cli",
     "drill_env.envs.cli",
     "drill_env.envs.scenario_cli",
+    "drill_env.cache",
     "training.cli",
     "training.dataset",
 )

@@ -11,6 +11,7 @@ and :func:`missing_extra_message` is the one line shown when an optional extra i
 from __future__ import annotations
 
 import argparse
+from pathlib import Path
 
 SEED_MAX = (
     2**32 - 1
@@ -97,3 +98,37 @@ def missing_extra_message(module: str) -> str | None:
     if extra is None:
         return None
     return f"needs {top}, part of the `{extra}` extra: {install_hint(extra)}"
+
+
+class OutputDirError(ValueError):
+    """The output folder cannot be created (one line: which folder and why)."""
+
+
+def make_output_dir(out: str | Path, option: str = "--out") -> Path:
+    """Create the output folder ``out`` (and its parents), or raise :class:`OutputDirError` saying why in one line.
+
+    Every command that writes files calls this before any work, so a bad ``--out`` costs nothing and prints
+    ``drill-env <cmd>: error: --out x: cannot create the output folder: <reason>`` instead of a traceback.
+    """
+    p = Path(out).expanduser()
+    try:
+        p.mkdir(parents=True, exist_ok=True)
+    except FileExistsError:
+        raise OutputDirError(
+            f"{option} {out}: cannot create the output folder: a file of that name exists"
+        ) from None
+    except NotADirectoryError:
+        parent = next((q for q in p.parents if q.exists() and not q.is_dir()), p.parent)
+        raise OutputDirError(f"{option} {out}: cannot create the output folder: {parent} is a file") from None
+    except PermissionError:
+        raise OutputDirError(f"{option} {out}: cannot create the output folder: permission denied") from None
+    except OSError as exc:
+        why = exc.strerror or str(exc)
+        if exc.errno == 2:  # ENOENT on a path that cannot hold folders, e.g. /proc/x
+            why = f"{p.parent} does not accept new folders ({why})"
+        raise OutputDirError(f"{option} {out}: cannot create the output folder: {why}") from None
+    if not p.is_dir():
+        raise OutputDirError(
+            f"{option} {out}: cannot create the output folder: it exists and is not a folder"
+        )
+    return p

@@ -36,20 +36,10 @@ def _controller(name: str, env: DrillingEnv) -> Any:
     return make_baseline(name, config=env.config)
 
 
-def run_demo(
-    out: Path,
-    *,
-    seed: int = 0,
-    progress: bool = True,
-    controller: str = "rop_seeker",
-    scenario: str = "default",
-) -> dict[str, Any]:
-    """Run the demo episode and write its figure, log and summary into ``out`` (see the module docstring)."""
-    out = Path(out)
-    out.mkdir(parents=True, exist_ok=True)
-    t0 = time.perf_counter()
-    env = DrillingEnv(scenario=scenario)
-    agent = _controller(controller, env)
+def _episode(
+    env: DrillingEnv, agent: Any, seed: int, progress: bool
+) -> tuple[list[list[float]], list[str], str, float]:
+    """Run one episode: (rows of action, observation, reward and info; the info keys; how it ended; start depth)."""
     obs, info = env.reset(seed=seed)
     depth0 = info["bit_depth_true_m"]
     n_steps = round(env.sim.duration[0] / env.dt)
@@ -84,8 +74,26 @@ def run_demo(
             break
     if bar is not None:
         bar.close()
-    elapsed = time.perf_counter() - t0
     assert info_keys is not None
+    return rows, info_keys, end, depth0
+
+
+def run_demo(
+    out: Path,
+    *,
+    seed: int = 0,
+    progress: bool = True,
+    controller: str = "rop_seeker",
+    scenario: str = "default",
+) -> dict[str, Any]:
+    """Run the demo episode and write its figure, log and summary into ``out`` (see the module docstring)."""
+    out = Path(out)
+    out.mkdir(parents=True, exist_ok=True)
+    t0 = time.perf_counter()
+    env = DrillingEnv(scenario=scenario)
+    agent = _controller(controller, env)
+    rows, info_keys, end, depth0 = _episode(env, agent, seed, progress)
+    elapsed = time.perf_counter() - t0
     header = ["action_wob", "action_rpm", *[f"obs_{f[0]}" for f in OBS_FIELDS], "reward", *info_keys]
     with (out / "demo_log.csv").open("w", newline="") as fh:
         w = csv.writer(fh)

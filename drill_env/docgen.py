@@ -60,23 +60,45 @@ def scenarios() -> str:
 
 @generator("observation")
 def observation() -> str:
-    """Observation rows: index, name, unit, bounds (the downhole rows only with a downhole sub)."""
-    from drill_env.envs.observation import OBS_FIELDS, OBS_FIELDS_DOWNHOLE
+    """Observation rows (drill_env.envs.observation.OBS_TABLE): index, name, unit, meaning, bounds, the stage that
+    writes the row (the downhole rows only with a downhole sub); every row: NaN/inf → 0, clipped to its bounds."""
+    from drill_env.envs.observation import OBS_TABLE, OBS_TABLE_DOWNHOLE
 
     rows = []
-    for i, (name, unit, low, high) in enumerate(OBS_FIELDS + OBS_FIELDS_DOWNHOLE):
-        note = " (downhole sub only)" if i >= len(OBS_FIELDS) else ""
-        rows.append([str(i), f"`{name}`{note}", unit, f"{low:g}", f"{high:g}"])
-    return _md_table(["row", "name", "unit", "low", "high"], rows)
+    for i, f in enumerate(OBS_TABLE + OBS_TABLE_DOWNHOLE):
+        note = " (downhole sub only)" if i >= len(OBS_TABLE) else ""
+        rows.append([str(i), f"`{f.name}`{note}", f.unit, f.meaning, f"{f.low:g}", f"{f.high:g}", f.stage])
+    return _md_table(["row", "name", "unit", "meaning", "low", "high", "written by"], rows)
 
 
 @generator("info_fields")
 def info_fields() -> str:
-    """Every ``info`` key with its type, unit and meaning."""
-    from drill_env.envs.info import INFO_FIELDS
+    """Every ``info`` key (drill_env.envs.info.INFO_TABLE) with its type, unit, meaning, the stage that writes it
+    and its NaN policy."""
+    from drill_env.envs.info import INFO_TABLE
 
-    rows = [[f"`{k}`", t, u, m] for k, t, u, m in INFO_FIELDS]
-    return _md_table(["key", "type", "unit", "meaning"], rows)
+    rows = [[f"`{f.name}`", f.dtype, f.unit, f.meaning, f.stage, f.nan] for f in INFO_TABLE]
+    return _md_table(["key", "type", "unit", "meaning", "written by", "NaN"], rows)
+
+
+@generator("channels")
+def channels() -> str:
+    """The sensor channels of the env's true rows (drill_env.sensing.channels.CHANNEL_TABLE)."""
+    from drill_env.sensing.channels import CHANNEL_TABLE, DOWNHOLE_CHANNEL_NAMES, SURFACE_CHANNEL_NAMES
+
+    def kind(name: str) -> str:
+        return (
+            "surface"
+            if name in SURFACE_CHANNEL_NAMES
+            else "downhole"
+            if name in DOWNHOLE_CHANNEL_NAMES
+            else "truth"
+        )
+
+    rows = [
+        [str(i), f"`{f.name}`", kind(f.name), f.unit, f.meaning, f.nan] for i, f in enumerate(CHANNEL_TABLE)
+    ]
+    return _md_table(["column", "channel", "kind", "unit", "meaning", "NaN"], rows)
 
 
 @generator("table1_static")

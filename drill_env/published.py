@@ -230,10 +230,6 @@ def generator(name: str) -> Callable[[Callable[[], str]], Callable[[], str]]:
     return deco
 
 
-def _load_generators() -> None:
-    import drill_env.docgen  # noqa: F401  (registers the generators; imports the envs)
-
-
 def render_text(text: str, results_dir: str | os.PathLike[str] | None = None) -> str:
     """``text`` with every results, value and generated marker filled in."""
     cache: dict[str, dict[str, Any]] = {}
@@ -256,10 +252,11 @@ def render_text(text: str, results_dir: str | os.PathLike[str] | None = None) ->
                 )
             body = render_table(data["tables"][parts[1]]) + "\n\n" + provenance(data)
         else:
-            if not GENERATORS:
-                _load_generators()
-            if arg not in GENERATORS:
-                raise KeyError(f"no generator {arg!r} (known: {sorted(GENERATORS)})")
+            if arg not in GENERATORS:  # drill_env.docgen registers them (imported by this module's __main__)
+                raise KeyError(
+                    f"no generator {arg!r} (known: {sorted(GENERATORS)}; import drill_env.docgen to register "
+                    "them, as python -m drill_env.published does)"
+                )
             body = GENERATORS[arg]().rstrip("\n")
         return f"<!-- {kind}: {arg} -->\n{body}\n<!-- /{kind} -->"
 
@@ -319,6 +316,7 @@ def main(argv: Sequence[str] | None = None) -> int:
 
 
 if __name__ == "__main__":  # run the imported module's main, where drill_env.docgen registers its generators
+    import drill_env.docgen  # noqa: F401  (the generators of the docs' tables: the program, not the library)
     from drill_env.published import main as _main
 
     raise SystemExit(_main())

@@ -4,8 +4,7 @@ generated from them — index constants, numpy record dtypes, Markdown for the d
 The tables themselves live beside the code that writes them: sensor channels in
 :data:`drill_env.sensing.channels.CHANNEL_TABLE`, reward and cost terms in :data:`drill_env.envs.rewards.REWARD_TABLE`
 and :data:`~drill_env.envs.rewards.COST_TABLE`, observation rows in :data:`drill_env.envs.observation.OBS_TABLE`,
-``info`` fields in :data:`drill_env.envs.info.INFO_TABLE`, the measurement of one sensor sample in
-:data:`drill_env.estimation.measurement.SAMPLE_TABLE`.
+``info`` fields in :data:`drill_env.envs.info.INFO_TABLE`.
 
 Compiled code reads rows by name through :func:`index`: a named tuple of column numbers, which numba folds into
 constants (``row[CH.hookload_n]`` costs what ``row[1]`` does), or through a record of :func:`record_dtype`

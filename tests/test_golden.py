@@ -68,7 +68,10 @@ ENV_CASES: dict[str, tuple[str, dict[str, Any]]] = {
     "telemetry": ("drill_env/RopControl-v0", {"scenario": "telemetry", "n_steps": 150}),
     "ukf": ("drill_env/RopControl-v0", {"estimator": "ukf", "n_steps": 60}),
     "alpha_beta": ("drill_env/RopControl-v0", {"estimator": "alpha_beta", "n_steps": 100}),
-    "cost_per_metre": ("drill_env/RopControl-v0", {"reward_mode": "cost_per_metre", "short": 150.0, "n_steps": 200}),
+    "cost_per_metre": (
+        "drill_env/RopControl-v0",
+        {"reward_mode": "cost_per_metre", "short": 150.0, "n_steps": 200},
+    ),
 }
 # the native vector env (3 envs, with autoreset) on 1 and 2 numba threads: the serial and parallel kernels (control
 # step fast / general sensing, post step, the distributed loop); recorded before issue 22

@@ -9,6 +9,7 @@ from pathlib import Path
 
 import pytest
 
+import drill_env.docgen  # noqa: F401  (registers the generated tables, as python -m drill_env.published does)
 from drill_env import published
 from drill_env.published import METHODS, markdown_files, record, render_text, table
 

@@ -173,7 +173,10 @@ class BatchDrillingSim:
 
     @staticmethod
     def _check_channels(names: tuple[str, ...]) -> None:
-        if names[:4] != SURFACE_CHANNEL_NAMES or (len(names) > 4 and names[4:] != DOWNHOLE_CHANNEL_NAMES):
+        n_s = len(SURFACE_CHANNEL_NAMES)
+        if names[:n_s] != SURFACE_CHANNEL_NAMES or (
+            len(names) > n_s and names[n_s:] != DOWNHOLE_CHANNEL_NAMES
+        ):
             raise ValueError(
                 f"DrillingEnvConfig.sensors must report the channels {SURFACE_CHANNEL_NAMES} (then optionally "
                 f"{DOWNHOLE_CHANNEL_NAMES}) in this order, got {names}"

@@ -10,7 +10,7 @@ from drill_env.cliargs import positive_int, seed
 
 
 def _run_map(args: argparse.Namespace) -> int:
-    from drill_env.cli import make_output_dir
+    from drill_env.cliargs import make_output_dir
     from drill_env.envs.ratemap import compute_map, write_map
 
     out = make_output_dir(args.out)

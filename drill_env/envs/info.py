@@ -161,8 +161,8 @@ class Truth(NamedTuple):
 class Outcome(NamedTuple):
     """Reward and cost terms (table order), the cost per metre and the end flags of the step."""
 
-    rewards: tuple[float, float, float, float, float]
-    costs: tuple[float, float, float]
+    rewards: tuple[float, ...]  # REWARD_TABLE order
+    costs: tuple[float, ...]  # COST_TABLE order
     cpm: float  # [USD/m]
     worn: bool
     trip: bool

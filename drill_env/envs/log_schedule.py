@@ -112,6 +112,90 @@ def _corr(a: np.ndarray, b: np.ndarray) -> float:
     return float(np.corrcoef(a, b)[0, 1])
 
 
+def _schedule_arrays(schedule: dict[str, Any]) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    """(depth, WOB, RPM, log ROP) of a schedule, checked: one length, depths increasing, every value finite."""
+    z = np.asarray(schedule["depth_m"], dtype=np.float64)
+    wob = np.asarray(schedule["wob_n"], dtype=np.float64)
+    rpm = np.asarray(schedule["rpm"], dtype=np.float64)
+    rop_log = np.asarray(schedule["rop_m_per_h"], dtype=np.float64)
+    if z.size == 0 or not (z.size == wob.size == rpm.size == rop_log.size):
+        raise ValueError(
+            "replay_schedule: schedule depth_m, wob_n, rpm, rop_m_per_h must be non-empty, one length"
+        )
+    if np.any(np.diff(z) <= 0) or not np.all(np.isfinite(np.r_[z, wob, rpm, rop_log])):
+        raise ValueError(
+            "replay_schedule: schedule depth_m must be strictly increasing and every value finite"
+        )
+    return z, wob, rpm, rop_log
+
+
+def _replay_config(
+    base: Any, scenario: Any, sched: tuple[np.ndarray, ...], end: float, control_period_s: float
+) -> Any:
+    """The env config of a replay: no wear, no torque trip, setpoint ranges that hold the log's, time enough for
+    the interval at a third of the log's slowest layer ROP (within the scenario's 7-day cap)."""
+    _, wob, rpm, rop_log = sched
+    rig = base.rig
+    rig = replace(
+        rig,
+        wear=replace(rig.wear, wear_coeff_m_per_n_m=0.0),
+        torque_trip_factor=10.0,  # the log's string was not stalled: do not end the replay at 1.5 x the limit
+        wob_range_n=(
+            0.0,  # a stalled bit is picked up off bottom: WOB setpoint 0
+            max(rig.wob_range_n[1], float(wob.max()) * 1.05),
+        ),
+        rpm_range=(min(rig.rpm_range[0], float(rpm.min())), max(rig.rpm_range[1], float(rpm.max()) * 1.05)),
+    )
+    t_need = float(np.clip(3.0 * end / max(float(np.min(rop_log)), 0.5) * 3600.0, 600.0, 7 * 86400.0))
+    sc = replace(scenario, duration_s=t_need, connection_interval_s=0.0)
+    return base.with_(
+        scenario=sc,
+        rig=rig,
+        control_period_s=control_period_s,
+        initial_wob_n=float(np.clip(wob[0], *rig.wob_range_n)),
+        initial_rpm=float(np.clip(rpm[0], *rig.rpm_range)),
+    )
+
+
+def _drive(env: Any, cfg: Any, sched: tuple[np.ndarray, ...], end: float, times: tuple[float, float, float],
+           seed: int) -> tuple[np.ndarray, list[str]]:  # fmt: skip
+    """Step the env with the schedule's setpoints by depth to ``end``; ``times`` = (control period, stall,
+    recovery) [s]. Returns the rows (depth, time, ROP, WOB setpoint, RPM setpoint, ε) and the notes."""
+    from drill_env.envs.spaces import setpoints_to_action
+
+    z, wob, rpm, _ = sched
+    period, stall_s, recover_wob_s = times
+    _, info = env.reset(seed=seed)
+    x0 = float(info["bit_depth_true_m"])
+    rows: list[tuple[float, ...]] = []
+    notes: list[str] = []
+    depth = 0.0
+    stalled_s, recover_s, n_stalls = 0.0, 0.0, 0
+    while depth < end:
+        j = max(int(np.searchsorted(z, depth, side="right")) - 1, 0)
+        w_set = 0.0 if recover_s > 0.0 else wob[j]  # a stalled bit: the driller picks up off bottom
+        _, _, term, trunc, info = env.step(setpoints_to_action(w_set, rpm[j], cfg))
+        depth = float(info["bit_depth_true_m"]) - x0
+        recover_s = max(recover_s - period, 0.0)
+        stalled_s = stalled_s + period if info["bit_speed_max_rpm"] < 1.0 else 0.0
+        if stalled_s >= stall_s and recover_s == 0.0:
+            n_stalls, recover_s, stalled_s = n_stalls + 1, recover_wob_s, 0.0
+        rows.append((depth, float(info["time_s"]), float(info["rop_true_m_per_h"]), float(info["wob_setpoint_kn"]),
+                     float(info["rpm_setpoint"]), float(info["rock_energy_mpa"])))  # fmt: skip
+        if term or trunc:
+            why = (
+                "bit worn out" if info.get("worn_out") else ("torque stall" if term else "episode time limit")
+            )
+            notes.append(f"stopped at {depth:.1f} m of {end:.1f} m: {why}")
+            break
+    if n_stalls:
+        notes.append(
+            f"{n_stalls} stalls (bit stuck for {stall_s:g} s): picked up off bottom (WOB setpoint 0) for "
+            f"{recover_wob_s:g} s each, then the schedule again"
+        )
+    return np.array(rows, dtype=np.float64).reshape(-1, 6), notes
+
+
 def replay_schedule(
     scenario: Any,
     schedule: dict[str, Any],
@@ -126,7 +210,7 @@ def replay_schedule(
     """Drive the env with the log's WOB/RPM by depth over ``scenario`` (module docstring).
 
     Args:
-        scenario: a :class:`~drill_env.envs.config.Scenario` with a formation (e.g. ``Scenario.from_log``).
+        scenario: a :class:`~drill_env.scenario.Scenario` with a formation (e.g. ``Scenario.from_log``).
         schedule: ``depth_m`` (layer tops below the section start, ascending), ``wob_n``, ``rpm``, ``rop_m_per_h``.
         control_period_s: env step, in [0.01, 60] s (a whole multiple of the sensor period). # [s]
         max_depth_m: stop after this many metres (default: the schedule's last layer + one layer). # [m]
@@ -138,7 +222,6 @@ def replay_schedule(
     """
     from drill_env.envs.config import DrillingEnvConfig
     from drill_env.envs.drilling import DrillingEnv
-    from drill_env.envs.spaces import setpoints_to_action
     from drill_env.io.scenario_from_log import steady_rop
     from drill_env.params._validate import positive
     from drill_env.physics.bitrock import wear_flat_friction
@@ -147,87 +230,19 @@ def replay_schedule(
     positive("replay_schedule", "recover_wob_s", recover_wob_s, "s")
     if scenario.formation is None:
         raise ValueError("replay_schedule: the scenario needs a formation (not a randomised one)")
-    z = np.asarray(schedule["depth_m"], dtype=np.float64)
-    wob = np.asarray(schedule["wob_n"], dtype=np.float64)
-    rpm = np.asarray(schedule["rpm"], dtype=np.float64)
-    rop_log = np.asarray(schedule["rop_m_per_h"], dtype=np.float64)
-    if z.size == 0 or not (z.size == wob.size == rpm.size == rop_log.size):
-        raise ValueError(
-            "replay_schedule: schedule depth_m, wob_n, rpm, rop_m_per_h must be non-empty, one length"
-        )
-    if np.any(np.diff(z) <= 0) or not np.all(np.isfinite(np.r_[z, wob, rpm, rop_log])):
-        raise ValueError(
-            "replay_schedule: schedule depth_m must be strictly increasing and every value finite"
-        )
+    sched = z, wob, rpm, rop_log = _schedule_arrays(schedule)
     dz = float(np.median(np.diff(z))) if z.size > 1 else 1.0
     end = float(max_depth_m) if max_depth_m is not None else float(z[-1] + dz)
     if not end > 0:
         raise ValueError(f"replay_schedule: max_depth_m must be > 0 m, got {max_depth_m!r}")
-    base = config if config is not None else DrillingEnvConfig()
-    rig = base.rig
-    rig = replace(
-        rig,
-        wear=replace(rig.wear, wear_coeff_m_per_n_m=0.0),
-        torque_trip_factor=10.0,  # the log's string was not stalled: do not end the replay at 1.5 x the limit
-        wob_range_n=(
-            0.0,  # a stalled bit is picked up off bottom: WOB setpoint 0
-            max(rig.wob_range_n[1], float(wob.max()) * 1.05),
-        ),
-        rpm_range=(min(rig.rpm_range[0], float(rpm.min())), max(rig.rpm_range[1], float(rpm.max()) * 1.05)),
-    )
-    # enough time for the interval at a third of the log's slowest layer ROP, within the scenario's 7-day cap
-    t_need = float(np.clip(3.0 * end / max(float(np.min(rop_log)), 0.5) * 3600.0, 600.0, 7 * 86400.0))
-    sc = replace(scenario, duration_s=t_need, connection_interval_s=0.0)
-    cfg = base.with_(
-        scenario=sc,
-        rig=rig,
-        control_period_s=control_period_s,
-        initial_wob_n=float(np.clip(wob[0], *rig.wob_range_n)),
-        initial_rpm=float(np.clip(rpm[0], *rig.rpm_range)),
+    cfg = _replay_config(
+        config if config is not None else DrillingEnvConfig(), scenario, sched, end, control_period_s
     )
     env = DrillingEnv(cfg)
     t0 = time.process_time()
-    _, info = env.reset(seed=seed)
-    x0 = float(info["bit_depth_true_m"])
-    rows: list[tuple[float, ...]] = []
-    notes: list[str] = []
-    depth = 0.0
-    stalled_s, recover_s, n_stalls = 0.0, 0.0, 0
-    while depth < end:
-        j = max(int(np.searchsorted(z, depth, side="right")) - 1, 0)
-        # a stalled bit: the driller picks up off bottom
-        w_set = 0.0 if recover_s > 0.0 else wob[j]
-        a = setpoints_to_action(w_set, rpm[j], cfg)
-        _, _, term, trunc, info = env.step(a)
-        depth = float(info["bit_depth_true_m"]) - x0
-        recover_s = max(recover_s - control_period_s, 0.0)
-        stalled_s = stalled_s + control_period_s if info["bit_speed_max_rpm"] < 1.0 else 0.0
-        if stalled_s >= stall_s and recover_s == 0.0:
-            n_stalls, recover_s, stalled_s = n_stalls + 1, recover_wob_s, 0.0
-        rows.append(
-            (
-                depth,
-                float(info["time_s"]),
-                float(info["rop_true_m_per_h"]),
-                float(info["wob_setpoint_kn"]),
-                float(info["rpm_setpoint"]),
-                float(info["rock_energy_mpa"]),
-            )
-        )
-        if term or trunc:
-            why = (
-                "bit worn out" if info.get("worn_out") else ("torque stall" if term else "episode time limit")
-            )
-            notes.append(f"stopped at {depth:.1f} m of {end:.1f} m: {why}")
-            break
+    arr, notes = _drive(env, cfg, sched, end, (control_period_s, stall_s, recover_wob_s), seed)
     cpu = time.process_time() - t0
-    if n_stalls:
-        notes.append(
-            f"{n_stalls} stalls (bit stuck for {stall_s:g} s): picked up off bottom (WOB setpoint 0) for "
-            f"{recover_wob_s:g} s each, then the schedule again"
-        )
     env.close()
-    arr = np.array(rows, dtype=np.float64).reshape(-1, 6)
     d = arr[:, 0]
     k = np.searchsorted(z, d, side="right") - 1
     keep, model = [], []
@@ -247,22 +262,11 @@ def replay_schedule(
     log_k = rop_log[ki]
     within = float(np.mean(np.abs(model_a / log_k - 1.0) < 0.1)) if ki.size else math.nan
     return ScheduleReplay(
-        depth_m=d,
-        time_s=arr[:, 1],
-        rop_m_per_h=arr[:, 2],
-        wob_setpoint_kn=arr[:, 3],
-        rpm_setpoint=arr[:, 4],
-        rock_energy_mpa=arr[:, 5],
-        layer_depth_m=z[ki],
-        rop_log_m_per_h=log_k,
-        rop_model_m_per_h=model_a,
-        rop_steady_m_per_h=steady,
-        corr=_corr(model_a, log_k),
-        within_10pct=within,
-        corr_steady=_corr(steady, log_k),
-        cpu_s=cpu,
-        notes=tuple(notes),
-    )
+        depth_m=d, time_s=arr[:, 1], rop_m_per_h=arr[:, 2], wob_setpoint_kn=arr[:, 3], rpm_setpoint=arr[:, 4],
+        rock_energy_mpa=arr[:, 5], layer_depth_m=z[ki], rop_log_m_per_h=log_k, rop_model_m_per_h=model_a,
+        rop_steady_m_per_h=steady, corr=_corr(model_a, log_k), within_10pct=within,
+        corr_steady=_corr(steady, log_k), cpu_s=cpu, notes=tuple(notes),
+    )  # fmt: skip
 
 
 def plot_schedule_replay(

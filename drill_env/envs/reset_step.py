@@ -13,6 +13,7 @@ from drill_env.envs.observation import (
     SurfaceView,
     write_observation,
 )
+from drill_env.envs.rewards import NO_COST, NO_REWARD
 from drill_env.envs.state import STRING_LUMPED
 from drill_env.envs.step import downhole_means, true_dynamic_elongation
 from drill_env.physics.formation import layer_of
@@ -74,5 +75,5 @@ def reset_outputs(settings, state, layers, ids, true_buf, obs, out):
             es.wob_corrected_n = p.ws - hl
         truth = Truth(s.v, depth, true_dynamic_elongation(cfg, es, s), 0.0, layer_of(layers[i], depth).eps_pa)
         view = RigView(es.md_prev_m, es.md_raw_prev_m, 0.0, 0.0, hl, dh)
-        nothing = Outcome((0.0, 0.0, 0.0, 0.0, 0.0), (0.0, 0.0, 0.0), 0.0, False, False)
+        nothing = Outcome(NO_REWARD, NO_COST, 0.0, False, False)
         write_info(out[j].info, cfg, es, view, truth, nothing)

@@ -60,6 +60,8 @@ REWARD_TERMS = names(REWARD_TABLE)  # info["reward_<term>"]
 COST_TERMS = names(COST_TABLE)  # info["cost_<term>"], summed in info["cost"]
 REWARD_KEYS = tuple(f"reward_{t}" for t in REWARD_TERMS)
 COST_KEYS = tuple(f"cost_{t}" for t in COST_TERMS)
+NO_REWARD = (0.0,) * len(REWARD_TABLE)  # the terms of a step that has none (the reset's info)
+NO_COST = (0.0,) * len(COST_TABLE)
 MODE_ROP, MODE_COST_PER_METRE = 0, 1  # reward modes (REWARD_MODES order)
 
 

@@ -75,7 +75,7 @@ def _from_log(args: argparse.Namespace) -> int:
 
 
 def _replay(args: argparse.Namespace) -> int:
-    from drill_env.cli import make_output_dir
+    from drill_env.cliargs import make_output_dir
     from drill_env.envs.log_schedule import plot_schedule_replay, replay_schedule
     from drill_env.io.scenario_toml import load_scenario_toml, load_schedule_toml, read_scenario_toml
 

@@ -17,7 +17,7 @@ def _names(text: str | None) -> list[str] | None:
 
 
 def _run(args: argparse.Namespace) -> int:
-    from drill_env.cli import make_output_dir
+    from drill_env.cliargs import make_output_dir
     from drill_env.observer_bench.bench import benchmark_observers
 
     if args.real is not None:  # the leaderboard on real drilling logs

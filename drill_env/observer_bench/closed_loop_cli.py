@@ -18,7 +18,7 @@ def _names(text: str | None) -> list[str] | None:
 
 
 def _run(args: argparse.Namespace) -> int:
-    from drill_env.cli import make_output_dir
+    from drill_env.cliargs import make_output_dir
     from drill_env.observer_bench.closed_loop import benchmark_closed_loop
 
     out = make_output_dir(args.out)

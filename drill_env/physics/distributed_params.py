@@ -30,6 +30,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass, field
+from typing import Any
 
 import numpy as np
 from numpy.typing import NDArray
@@ -225,20 +226,11 @@ def _first_frequency(k: _F, m: _F) -> float:
     return float(math.sqrt(max(float(w2[0]), 0.0)))
 
 
-def build_distributed(
-    string: DrillString,
-    bit: BitParams | None = None,
-    *,
-    wellbore: Wellbore | None = None,
-    rheology: MudRheology | None = None,
-    config: DistributedConfig | None = None,
-) -> DistributedModel:
-    """Discretise ``string`` (sections, mud density, trajectory, bit MD, block weight) for the distributed kernels.
-
-    Raises:
-        ValueError: naming the parameter, for inconsistent inputs (e.g. a hole not larger than the pipe).
-    """
-    o = "build_distributed"
+def _check_inputs(
+    o: str, string: DrillString, bit: BitParams | None, wellbore: Wellbore | None, rheology: MudRheology | None,
+    config: DistributedConfig | None,
+) -> tuple[BitParams, Wellbore, MudRheology, DistributedConfig]:  # fmt: skip
+    """The inputs with their defaults, checked by type."""
     if not isinstance(string, DrillString):
         raise ValueError(f"{o}.string must be a DrillString, got {type(string).__name__}")
     bit = BitParams() if bit is None else bit
@@ -249,10 +241,12 @@ def build_distributed(
                            ("config", cfg, DistributedConfig)):  # fmt: skip
         if not isinstance(val, cls):
             raise ValueError(f"{o}.{name} must be a {cls.__name__}, got {type(val).__name__}")
-    traj = string.well_trajectory()
-    rho_m = float(string.mud_density_kg_per_m3)
-    bit_md = string.bit_depth_md_m
-    top_md = bit_md - string.length_m
+    return bit, wb, rh, cfg
+
+
+def _chain(o: str, string: DrillString, cfg: DistributedConfig) -> tuple[list, list, _F]:
+    """(sections of the element chain top first, the rigid BHA's sections, element edge MDs)."""
+    top_md = string.bit_depth_md_m - string.length_m
     rigid = cfg.bha == "rigid"
     secs_top = list(reversed(string.sections))  # top first
     chain = [s for s in secs_top if not (rigid and s.kind == "collar")]
@@ -262,32 +256,24 @@ def build_distributed(
     if not chain:
         raise ValueError(f"{o}: the string needs at least one compliant (pipe or hwdp) section")
     counts = _elements_per_section([s.length_m for s in chain], cfg)
-
     sec_of_el, edges = [], [top_md]
     for s, c in zip(chain, counts, strict=True):
         sec_of_el += [s] * c
         edges += list(edges[-1] + s.length_m * np.arange(1, c + 1) / c)
     md_e = np.array(edges)
     md_e[-1] = top_md + sum(s.length_m for s in chain)
-    a, b = md_e[:-1], md_e[1:]
-    ds = b - a
+    return sec_of_el, bha, md_e
 
-    def prop(sections: list, fn) -> _F:
-        return np.array([fn(s) for s in sections], dtype=float)
 
-    dtvd, inc, k_hi, k_lat = _curvature(traj, a, b)
-    ea = prop(sec_of_el, lambda s: s.youngs_modulus_pa * s.steel_area_m2)
-    gj = prop(sec_of_el, lambda s: s.shear_modulus_pa * s.polar_moment_m4)
-    rho_a = prop(sec_of_el, lambda s: s.density_kg_per_m3 * s.steel_area_m2)
-    rho_j = prop(sec_of_el, lambda s: s.density_kg_per_m3 * s.polar_moment_m4)
-    w_b = prop(sec_of_el, lambda s: s.buoyed_weight_per_m(rho_m))
-    od = prop(sec_of_el, lambda s: s.od_m)
+def _prop(sections: list, fn: Any) -> _F:
+    return np.array([fn(s) for s in sections], dtype=float)
+
+
+def _lump(me: _F, je: _F, we: _F, od: _F, ds: _F) -> dict[str, _F]:
+    """Node mass, inertia, weight (Rayleigh lumping of the top element, halves elsewhere) and the length-weighted
+    contact radius (OD/2) of each node's share of the string."""
     n_el = ds.size
-    ka, kt = ea / ds, gj / ds
-    me, je, we = rho_a * ds, rho_j * ds, w_b * dtvd
-    m = np.zeros(n_el + 1)
-    jn = np.zeros(n_el + 1)
-    grav = np.zeros(n_el + 1)
+    m, jn, grav = np.zeros(n_el + 1), np.zeros(n_el + 1), np.zeros(n_el + 1)
     frac_lo = np.full(n_el, 0.5)
     frac_lo[0] = 1.0 / 3.0  # Rayleigh lumping of the element below the rig
     m[:-1] += (1.0 - frac_lo) * me
@@ -302,91 +288,150 @@ def build_distributed(
     lw = np.zeros(n_el + 1)
     lw[:-1] += ds
     lw[1:] += ds
-    r = r / lw  # length-weighted contact radius (OD/2) of the node's share of the string
-    md_nodes = md_e.copy()
-    n_static = np.zeros(n_el + 1)
+    return {"m": m, "j": jn, "grav": grav, "r": r / lw, "n_static": np.zeros(n_el + 1)}
 
-    # hydraulic segments: every chain element, plus the rigid collars (all of their load on the bit node)
-    h_len, h_do, h_top, h_bot = list(ds), list(od), list(range(n_el)), list(range(1, n_el + 1))
-    h_mid = list(0.5 * (a + b))
-    if bha:
-        md0 = md_e[-1]
-        for s in bha:
-            h_len.append(s.length_m)
-            h_do.append(s.od_m)
-            h_top.append(n_el)
-            h_bot.append(n_el)
-            h_mid.append(md0 + 0.5 * s.length_m)
-            md0 += s.length_m
-            m[-1] += s.mass_kg
-            jn[-1] += s.density_kg_per_m3 * s.polar_moment_m4 * s.length_m
-        r[-1] = 0.5 * max(s.od_m for s in bha)
-        # weight, contact and curvature of the rigid BHA on a fine grid (quasi-static, reference WOB)
-        el = traj.elements(md_e[-1], bit_md, 5.0)
-        sec_idx = np.searchsorted(np.cumsum([s.length_m for s in bha]), el.md_mid_m - md_e[-1], side="left")
-        sec_idx = np.clip(sec_idx, 0, len(bha) - 1)
-        wbh = np.array([bha[k].buoyed_weight_per_m(rho_m) for k in sec_idx])
-        grav[-1] += float(np.sum(wbh * el.dtvd_m))
-        f = -cfg.reference_wob_n
-        contact = 0.0
-        for jj in range(el.n_elements - 1, -1, -1):  # from the bit up
-            n_el_f = math.hypot(f * el.k_lateral_per_m[jj], f * el.k_high_side_per_m[jj]
-                                - wbh[jj] * math.sin(el.inclination_mid_rad[jj]))  # fmt: skip
-            contact += n_el_f * el.ds_m[jj]
-            f += wbh[jj] * el.dtvd_m[jj]
-        n_static[-1] += contact
-    h_dhole = wb.hole_diameter_at(np.array(h_mid))
-    if np.any(h_dhole <= np.array(h_do)):
-        k = int(np.argmax(h_dhole <= np.array(h_do)))
-        raise ValueError(
-            f"{o}: hole diameter {h_dhole[k]:g} m at MD {h_mid[k]:g} m must exceed the pipe OD {h_do[k]:g} m "
-            "(Wellbore.casing_id_m / open_hole_diameter_m)"
-        )
 
-    if cfg.normal_force == "static":
-        f = (
-            -cfg.reference_wob_n + grav[-1]
-        )  # tension of the last element when rotating with the reference WOB
-        w_sin_el = w_b * np.sin(inc)
-        for e in range(n_el - 1, -1, -1):
-            ne = math.hypot(f * k_lat[e], f * k_hi[e] - w_sin_el[e]) * ds[e]
-            n_static[e] += 0.5 * ne
-            n_static[e + 1] += 0.5 * ne
-            f += grav[e] if e > 0 else 0.0
+def _rigid_bha(bha: list, node: dict[str, _F], hyd: dict[str, list], traj: Trajectory, md0: float,
+               bit_md: float, rho_m: float, reference_wob_n: float) -> None:  # fmt: skip
+    """Lump the rigid collars into the bit node (mass, inertia, radius, hydraulic segments) with their weight and
+    quasi-static contact on a fine grid at the reference WOB."""
+    n_el = node["m"].size - 1
+    md_top = md0
+    for s in bha:
+        hyd["h_len"].append(s.length_m)
+        hyd["h_do"].append(s.od_m)
+        hyd["h_top"].append(n_el)
+        hyd["h_bot"].append(n_el)
+        hyd["h_mid"].append(md0 + 0.5 * s.length_m)
+        md0 += s.length_m
+        node["m"][-1] += s.mass_kg
+        node["j"][-1] += s.density_kg_per_m3 * s.polar_moment_m4 * s.length_m
+    node["r"][-1] = 0.5 * max(s.od_m for s in bha)
+    el = traj.elements(md_top, bit_md, 5.0)
+    sec_idx = np.searchsorted(np.cumsum([s.length_m for s in bha]), el.md_mid_m - md_top, side="left")
+    sec_idx = np.clip(sec_idx, 0, len(bha) - 1)
+    wbh = np.array([bha[k].buoyed_weight_per_m(rho_m) for k in sec_idx])
+    node["grav"][-1] += float(np.sum(wbh * el.dtvd_m))
+    f = -reference_wob_n
+    contact = 0.0
+    for jj in range(el.n_elements - 1, -1, -1):  # from the bit up
+        n_el_f = math.hypot(f * el.k_lateral_per_m[jj], f * el.k_high_side_per_m[jj]
+                            - wbh[jj] * math.sin(el.inclination_mid_rad[jj]))  # fmt: skip
+        contact += n_el_f * el.ds_m[jj]
+        f += wbh[jj] * el.dtvd_m[jj]
+    node["n_static"][-1] += contact
 
+
+def _static_contact(node: dict[str, _F], element: dict[str, _F], reference_wob_n: float) -> None:
+    """The quasi-static contact of each element at the reference WOB, half to each of its nodes."""
+    n_static, grav = node["n_static"], node["grav"]
+    ds, k_lat, k_hi, w_sin_el = element["ds"], element["k_lat"], element["k_hi"], element["w_sin"]
+    f = -reference_wob_n + grav[-1]  # tension of the last element when rotating with the reference WOB
+    for e in range(ds.size - 1, -1, -1):
+        ne = math.hypot(f * k_lat[e], f * k_hi[e] - w_sin_el[e]) * ds[e]
+        n_static[e] += 0.5 * ne
+        n_static[e + 1] += 0.5 * ne
+        f += grav[e] if e > 0 else 0.0
+
+
+def _damping(cfg: DistributedConfig, element: dict[str, _F], node: dict[str, _F]) -> tuple[float, float]:
+    """Element (ca, ct) or node (cam, ctm) damping for the damping ratios at the first frequencies; returns them."""
+    ka, kt, m, jn = element["ka"], element["kt"], node["m"], node["j"]
+    n_el = ka.size
     w1a = _first_frequency(ka, m)
     w1t = _first_frequency(kt, jn)
     za, zt = cfg.axial_damping_ratio, cfg.torsional_damping_ratio
     if cfg.damping == "mud":
-        cam = 2.0 * za * w1a * m  # ζ at ω₁ for mass-proportional damping (the node's lumped mass)
-        ctm = 2.0 * zt * w1t * jn
-        ca, ct = np.zeros(n_el), np.zeros(n_el)
+        node["cam"] = 2.0 * za * w1a * m  # ζ at ω₁ for mass-proportional damping (the node's lumped mass)
+        node["ctm"] = 2.0 * zt * w1t * jn
+        element["ca"], element["ct"] = np.zeros(n_el), np.zeros(n_el)
     else:
-        cam, ctm = np.zeros(n_el + 1), np.zeros(n_el + 1)
-        ca, ct = 2.0 * za / w1a * ka, 2.0 * zt / w1t * kt
+        node["cam"], node["ctm"] = np.zeros(n_el + 1), np.zeros(n_el + 1)
+        element["ca"], element["ct"] = 2.0 * za / w1a * ka, 2.0 * zt / w1t * kt
+    return w1a, w1t
 
+
+def _pack(string: DrillString, bit: BitParams, wb: Wellbore, rh: MudRheology, cfg: DistributedConfig,
+          counts: tuple[int, int]) -> np.ndarray:  # fmt: skip
+    """The :data:`DIST_PARAM_DTYPE` record; ``counts`` = (elements, hydraulic segments)."""
     p = np.zeros((), DIST_PARAM_DTYPE)
-    p["n_el"], p["n_hyd"] = n_el, len(h_len)
+    p["n_el"], p["n_hyd"] = counts
     p["normal_mode"] = NF_DYNAMIC if cfg.normal_force == "dynamic" else NF_STATIC
     p["bit"] = pack_bit(bit)
-    p["static_ratio"], p["rho_mud"] = wb.static_friction_ratio, rho_m
+    p["static_ratio"], p["rho_mud"] = wb.static_friction_ratio, float(string.mud_density_kg_per_m3)
     p["v_stribeck"] = wb.stribeck_velocity_m_per_s
     p["rheo_model"], p["pv"], p["yp"] = rh.code, rh.plastic_viscosity_pa_s, rh.yield_point_pa
     p["flow_index"], p["consistency"] = rh.flow_index, rh.consistency_pa_sn
     p["block_weight"] = string.block_weight_n
+    return p
 
-    mu = wb.friction_at(md_nodes)
-    element = {"ka": ka, "kt": kt, "ca": ca, "ct": ct, "ds": ds, "k_hi": k_hi, "k_lat": k_lat,
-               "w_sin": w_b * np.sin(inc)}  # fmt: skip
-    node = {"m": m, "j": jn, "cam": cam, "ctm": ctm, "grav": grav, "r": r, "mu": mu, "n_static": n_static}
-    hyd = {"h_len": np.array(h_len), "h_do": np.array(h_do), "h_dhole": np.asarray(h_dhole, dtype=float),
-           "h_top": np.array(h_top, dtype=np.int64), "h_bot": np.array(h_bot, dtype=np.int64)}  # fmt: skip
-    for d in (element, node, hyd):
+
+def build_distributed(
+    string: DrillString,
+    bit: BitParams | None = None,
+    *,
+    wellbore: Wellbore | None = None,
+    rheology: MudRheology | None = None,
+    config: DistributedConfig | None = None,
+) -> DistributedModel:
+    """Discretise ``string`` (sections, mud density, trajectory, bit MD, block weight) for the distributed kernels.
+
+    Raises:
+        ValueError: naming the parameter, for inconsistent inputs (e.g. a hole not larger than the pipe).
+    """
+    o = "build_distributed"
+    bit, wb, rh, cfg = _check_inputs(o, string, bit, wellbore, rheology, config)
+    traj = string.well_trajectory()
+    rho_m = float(string.mud_density_kg_per_m3)
+    sec_of_el, bha, md_e = _chain(o, string, cfg)
+    a, b = md_e[:-1], md_e[1:]
+    ds = b - a
+    dtvd, inc, k_hi, k_lat = _curvature(traj, a, b)
+    ea = _prop(sec_of_el, lambda s: s.youngs_modulus_pa * s.steel_area_m2)
+    gj = _prop(sec_of_el, lambda s: s.shear_modulus_pa * s.polar_moment_m4)
+    rho_a = _prop(sec_of_el, lambda s: s.density_kg_per_m3 * s.steel_area_m2)
+    rho_j = _prop(sec_of_el, lambda s: s.density_kg_per_m3 * s.polar_moment_m4)
+    w_b = _prop(sec_of_el, lambda s: s.buoyed_weight_per_m(rho_m))
+    od = _prop(sec_of_el, lambda s: s.od_m)
+    n_el = ds.size
+    element = {
+        "ka": ea / ds,
+        "kt": gj / ds,
+        "ds": ds,
+        "k_hi": k_hi,
+        "k_lat": k_lat,
+        "w_sin": w_b * np.sin(inc),
+    }
+    node = _lump(rho_a * ds, rho_j * ds, w_b * dtvd, od, ds)
+    # hydraulic segments: every chain element, plus the rigid collars (all of their load on the bit node)
+    hyd: dict[str, list] = {"h_len": list(ds), "h_do": list(od), "h_top": list(range(n_el)),
+                            "h_bot": list(range(1, n_el + 1)), "h_mid": list(0.5 * (a + b))}  # fmt: skip
+    if bha:
+        _rigid_bha(bha, node, hyd, traj, float(md_e[-1]), string.bit_depth_md_m, rho_m, cfg.reference_wob_n)
+    h_dhole = wb.hole_diameter_at(np.array(hyd["h_mid"]))
+    h_do = np.array(hyd["h_do"])
+    if np.any(h_dhole <= h_do):
+        k = int(np.argmax(h_dhole <= h_do))
+        raise ValueError(
+            f"{o}: hole diameter {h_dhole[k]:g} m at MD {hyd['h_mid'][k]:g} m must exceed the pipe OD {h_do[k]:g} m "
+            "(Wellbore.casing_id_m / open_hole_diameter_m)"
+        )
+    if cfg.normal_force == "static":
+        _static_contact(node, element, cfg.reference_wob_n)
+    w1a, w1t = _damping(cfg, element, node)
+    md_nodes = md_e.copy()
+    node["mu"] = wb.friction_at(md_nodes)
+    element = {k: element[k] for k in ELEMENT_FIELDS}
+    node = {k: node[k] for k in NODE_FIELDS}
+    hyd_arr = {"h_len": np.array(hyd["h_len"]), "h_do": h_do, "h_dhole": np.asarray(h_dhole, dtype=float),
+               "h_top": np.array(hyd["h_top"], dtype=np.int64), "h_bot": np.array(hyd["h_bot"], dtype=np.int64)}  # fmt: skip
+    for d in (element, node, hyd_arr):
         for v in d.values():
             v.setflags(write=False)
     positive(o, "first axial frequency", w1a, "rad/s")
     return DistributedModel(
-        string=string, bit=bit, wellbore=wb, rheology=rh, config=cfg, params=p, element=element, node=node,
-        hyd=hyd, md_nodes_m=md_nodes, omega1_axial=w1a, omega1_torsional=w1t,
-        wave_speed_axial=np.sqrt(ea / rho_a), wave_speed_torsional=np.sqrt(gj / rho_j),
+        string=string, bit=bit, wellbore=wb, rheology=rh, config=cfg,
+        params=_pack(string, bit, wb, rh, cfg, (n_el, len(hyd["h_len"]))), element=element, node=node, hyd=hyd_arr,
+        md_nodes_m=md_nodes, omega1_axial=w1a, omega1_torsional=w1t, wave_speed_axial=np.sqrt(ea / rho_a),
+        wave_speed_torsional=np.sqrt(gj / rho_j),
     )  # fmt: skip

@@ -148,6 +148,55 @@ def node_hydraulic_loads(model: DistributedModel, pump_rate_m3_per_s: float) -> 
     return out
 
 
+def _half_contact(model: DistributedModel, e: int, t: float) -> float:
+    """Half of element ``e``'s contact force at tension ``t`` (0 with static normal forces). # [N]"""
+    el = model.element
+    if int(model.params["normal_mode"]) != NF_DYNAMIC:
+        return 0.0
+    return 0.5 * normal_force_c(t, el["k_lat"][e], el["k_hi"][e], el["w_sin"][e]) * el["ds"][e]
+
+
+def _node_friction(
+    model: DistributedModel, k: int, contact: float, speeds: tuple[float, float]
+) -> tuple[float, float]:
+    """Along-string friction (f_a, τ_f) of node ``k`` with ``contact`` [N] at the speeds (V0, Ω0)."""
+    v0, w0 = speeds
+    nd = model.node
+    r = nd["r"][k]
+    speed = math.hypot(v0, r * w0)
+    if speed <= 0.0 or contact <= 0.0:
+        return 0.0, 0.0
+    cap = nd["mu"][k] * contact
+    return -cap * v0 / speed, cap * r * r * w0 / speed
+
+
+def _march_steady(
+    model: DistributedModel, speeds: tuple[float, float], bit_loads: tuple[float, float], hl: np.ndarray,
+    n_iter: int,
+) -> tuple[np.ndarray, np.ndarray, np.ndarray]:  # fmt: skip
+    """Element tensions and torques from the bit up at the speeds (V0, Ω0) with (WOB, TOB) at the bit, through
+    the kernel's node balance (fixed point per node for the dynamic normal force); and the half-element contacts."""
+    nd = model.node
+    v0, w0 = speeds
+    n = model.n_elements
+    ten, tor, half_n = np.zeros(n), np.zeros(n), np.zeros(n)
+    t_below, m_below = -bit_loads[0], bit_loads[1]  # virtual element under the bit
+    for k in range(n, 0, -1):  # node k, element k−1 above it
+        below = half_n[k] if k < n else 0.0
+        t_above = t_below
+        for _ in range(n_iter):
+            contact = nd["n_static"][k] + below + _half_contact(model, k - 1, t_above)
+            fa, tq = _node_friction(model, k, contact, speeds)
+            t_above = t_below + nd["grav"][k] + hl[k] + fa - nd["cam"][k] * v0
+        half_n[k - 1] = _half_contact(model, k - 1, t_above)
+        contact = nd["n_static"][k] + below + half_n[k - 1]
+        fa, tq = _node_friction(model, k, contact, speeds)
+        ten[k - 1] = t_above
+        tor[k - 1] = m_below + tq + nd["ctm"][k] * w0
+        t_below, m_below = ten[k - 1], tor[k - 1]
+    return ten, tor, half_n
+
+
 def set_steady_state(
     state: DistributedState,
     i: int,
@@ -183,40 +232,7 @@ def set_steady_state(
     else:
         wob, tob = 0.0, 0.0
     hl = node_hydraulic_loads(model, pump_rate_m3_per_s)
-    dyn = int(p["normal_mode"]) == NF_DYNAMIC
-    ten = np.zeros(n)
-    tor = np.zeros(n)
-    half_n = np.zeros(n)  # half-element contact forces
-
-    def half_contact(e: int, t: float) -> float:
-        return (
-            0.5 * normal_force_c(t, el["k_lat"][e], el["k_hi"][e], el["w_sin"][e]) * el["ds"][e]
-            if dyn
-            else 0.0
-        )
-
-    def node_friction(k: int, contact: float) -> tuple[float, float]:
-        r = nd["r"][k]
-        speed = math.hypot(v0, r * w0)
-        if speed <= 0.0 or contact <= 0.0:
-            return 0.0, 0.0
-        cap = nd["mu"][k] * contact
-        return -cap * v0 / speed, cap * r * r * w0 / speed
-
-    t_below, m_below = -wob, tob  # virtual element under the bit
-    for k in range(n, 0, -1):  # node k, element k−1 above it
-        below = half_n[k] if k < n else 0.0
-        t_above = t_below
-        for _ in range(n_iter):
-            contact = nd["n_static"][k] + below + half_contact(k - 1, t_above)
-            fa, tq = node_friction(k, contact)
-            t_above = t_below + nd["grav"][k] + hl[k] + fa - nd["cam"][k] * v0
-        half_n[k - 1] = half_contact(k - 1, t_above)
-        contact = nd["n_static"][k] + below + half_n[k - 1]
-        fa, tq = node_friction(k, contact)
-        ten[k - 1] = t_above
-        tor[k - 1] = m_below + tq + nd["ctm"][k] * w0
-        t_below, m_below = ten[k - 1], tor[k - 1]
+    ten, tor, half_n = _march_steady(model, (v0, w0), (wob, tob), hl, n_iter)
     u = np.zeros(n + 1)
     ph = np.zeros(n + 1)
     u[n] = x0_m
@@ -224,7 +240,7 @@ def set_steady_state(
         u[e] = u[e + 1] - ten[e] / el["ka"][e]
         ph[e] = ph[e + 1] + tor[e] / el["kt"][e]
     c0 = nd["n_static"][0] + half_n[0]
-    fa0, tq0 = node_friction(0, c0)
+    fa0, tq0 = _node_friction(model, 0, c0, (v0, w0))
     hook = ten[0] + nd["grav"][0] + hl[0] + fa0 - nd["cam"][0] * v0 + float(p["block_weight"])
     torque = tor[0] + tq0 + nd["ctm"][0] * w0
     state.u[i] = 0.0

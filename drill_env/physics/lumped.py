@@ -301,6 +301,19 @@ class LumpedResult:
         return float(np.mean(self.omega <= 0.0))
 
 
+def _check_simulate(
+    duration_s: float, top_speed: float, rotary_speed: float, rock_energy: float, kick: float
+) -> None:
+    for name, val, lo in (("duration_s", duration_s, 0.0), ("rotary_speed_rad_per_s", rotary_speed, 0.0),
+                          ("rock_energy_pa", rock_energy, 0.0)):  # fmt: skip
+        if not (math.isfinite(val) and val > lo):
+            raise ValueError(f"{name} must be finite and > {lo:g}, got {val!r}")
+    if not (math.isfinite(top_speed) and top_speed >= 0.0):
+        raise ValueError(f"top_speed_m_per_s must be finite and >= 0 m/s, got {top_speed!r}")
+    if not math.isfinite(kick) or abs(kick) > 1.0:
+        raise ValueError(f"axial_kick_m must be finite and in [-1, 1] m, got {kick!r}")
+
+
 def simulate_lumped(
     *,
     duration_s: float,
@@ -332,17 +345,7 @@ def simulate_lumped(
     model = paper_table2() if params is None else params
     if not isinstance(model, LumpedModel):
         raise ValueError(f"params must be a LumpedModel or None, got {type(model).__name__}")
-    for name, val, lo in (
-        ("duration_s", duration_s, 0.0),
-        ("rotary_speed_rad_per_s", rotary_speed_rad_per_s, 0.0),
-        ("rock_energy_pa", rock_energy_pa, 0.0),
-    ):
-        if not (math.isfinite(val) and val > lo):
-            raise ValueError(f"{name} must be finite and > {lo:g}, got {val!r}")
-    if not (math.isfinite(top_speed_m_per_s) and top_speed_m_per_s >= 0.0):
-        raise ValueError(f"top_speed_m_per_s must be finite and >= 0 m/s, got {top_speed_m_per_s!r}")
-    if not math.isfinite(axial_kick_m) or abs(axial_kick_m) > 1.0:
-        raise ValueError(f"axial_kick_m must be finite and in [-1, 1] m, got {axial_kick_m!r}")
+    _check_simulate(duration_s, top_speed_m_per_s, rotary_speed_rad_per_s, rock_energy_pa, axial_kick_m)
     if not (isinstance(n_cells, int) and 8 <= n_cells <= 1 << 16):
         raise ValueError(f"n_cells must be an integer in [8, 65536], got {n_cells!r}")
     if not (isinstance(record_every, int) and record_every >= 1):
@@ -352,14 +355,9 @@ def simulate_lumped(
     state = LumpedState.zeros(1, n_cells)
     row = pack_params(model)
     ss = set_steady_state(
-        state,
-        0,
-        row,
-        top_speed_m_per_s=top_speed_m_per_s,
-        rotary_speed_rad_per_s=rotary_speed_rad_per_s,
-        rock_energy_pa=rock_energy_pa,
-        axial_kick_m=axial_kick_m,
-    )
+        state, 0, row, top_speed_m_per_s=top_speed_m_per_s, rotary_speed_rad_per_s=rotary_speed_rad_per_s,
+        rock_energy_pa=rock_energy_pa, axial_kick_m=axial_kick_m,
+    )  # fmt: skip
     n_rec = n_steps // record_every
     rec = np.empty((1, n_rec + 1), REC_DTYPE)  # sample 0 is the initial state, then every k-th substep
     for f in REC_FIELDS:

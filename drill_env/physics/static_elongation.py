@@ -156,6 +156,68 @@ class StaticElongationResult:
         return {k: float(v) for k, v in d.items()}
 
 
+def _defaults(
+    o: str, string: DrillString | None, trajectory: Trajectory | None, thermal: ThermalProfile | None,
+    bit_md_m: float | None,
+) -> tuple[DrillString, Trajectory, ThermalProfile]:  # fmt: skip
+    """The string (Table 1), trajectory (vertical to the bit) and thermal profile (uniform 200 K) by default."""
+    string = paper_table1_string() if string is None else string
+    if not isinstance(string, DrillString):
+        raise ValueError(f"{o}.string must be a DrillString, got {type(string).__name__}")
+    if trajectory is None:
+        trajectory = Trajectory.vertical(string.length_m if bit_md_m is None else float(bit_md_m))
+    thermal = ThermalProfile() if thermal is None else thermal
+    if not isinstance(thermal, ThermalProfile):
+        raise ValueError(f"{o}.thermal must be a ThermalProfile or None, got {type(thermal).__name__}")
+    return string, trajectory, thermal
+
+
+def _check_pressure_changes(o: str, dp: tuple[float, float, float, float]) -> None:
+    """Δp_i, Δp_o in ±300 MPa and Δρ_i, Δρ_o in ±2500 kg/m³."""
+    for name, val in (("delta_p_inner_pa", dp[0]), ("delta_p_outer_pa", dp[1])):
+        check_range(o, name, val, -3e8, 3e8, unit="Pa")
+    for name, val in (("delta_rho_inner_kg_per_m3", dp[2]), ("delta_rho_outer_kg_per_m3", dp[3])):
+        check_range(o, name, val, -2500.0, 2500.0, unit="kg/m³")
+
+
+def _integral_over_ea(model: TorqueDragModel, f_nodes: NDArray[np.float64]) -> float:
+    """∫ F/(E A) ds of node forces ``f_nodes`` over the elements (trapezoidal). # [m]"""
+    ea = model.youngs_modulus_pa * model.steel_area_m2
+    return float(np.sum(0.5 * (f_nodes[:-1] + f_nodes[1:]) * model.elements.ds_m / ea))
+
+
+def _thermal(model: TorqueDragModel, thermal: ThermalProfile) -> float:
+    """Thermal elongation ∫ β ΔT ds of the temperature profile (eq. 13). # [m]"""
+    el = model.elements
+    dt_edges = thermal.delta_t_at(el.tvd_edges_m, float(el.tvd_edges_m[-1]))
+    return float(np.sum(model.thermal_expansion_per_k * 0.5 * (dt_edges[:-1] + dt_edges[1:]) * el.ds_m))
+
+
+def _tvd_mid(model: TorqueDragModel) -> NDArray[np.float64]:
+    el = model.elements
+    return 0.5 * (el.tvd_edges_m[:-1] + el.tvd_edges_m[1:])
+
+
+def _ballooning(model: TorqueDragModel, dp: tuple[float, float, float, float]) -> float:
+    """Lubinski ballooning (eq. 12) of the pressure changes ``dp`` = (Δp_i, Δp_o, Δρ_i, Δρ_o). # [m]"""
+    tvd_mid = _tvd_mid(model)
+    dp_i = float(dp[0]) + float(dp[2]) * GRAVITY_M_PER_S2 * tvd_mid
+    dp_o = float(dp[1]) + float(dp[3]) * GRAVITY_M_PER_S2 * tvd_mid
+    nu_e = model.poisson_ratio / model.youngs_modulus_pa
+    a_i, a_o, a_s = model.inner_area_m2, model.outer_area_m2, model.steel_area_m2
+    return float(-2.0 * np.sum(nu_e * (dp_i * a_i - dp_o * a_o) / a_s * model.elements.ds_m))
+
+
+def _hydrostatic(model: TorqueDragModel, rho_inner: float, rho_outer: float) -> float:
+    """Hydrostatic compression of the steel under the bore and annulus mud columns. # [m]"""
+    tvd_mid = _tvd_mid(model)
+    p_i = rho_inner * GRAVITY_M_PER_S2 * tvd_mid
+    p_o = rho_outer * GRAVITY_M_PER_S2 * tvd_mid
+    a_i, a_o, a_s = model.inner_area_m2, model.outer_area_m2, model.steel_area_m2
+    coef = (1.0 - 2.0 * model.poisson_ratio) / model.youngs_modulus_pa
+    return float(np.sum(coef * (p_i * a_i - p_o * a_o) / a_s * model.elements.ds_m))
+
+
 def static_elongation(
     string: DrillString | None = None,
     *,
@@ -210,69 +272,28 @@ def static_elongation(
         ValueError: naming the parameter, for out-of-range inputs.
     """
     o = "static_elongation"
-    string = paper_table1_string() if string is None else string
-    if not isinstance(string, DrillString):
-        raise ValueError(f"{o}.string must be a DrillString, got {type(string).__name__}")
-    if trajectory is None:
-        trajectory = Trajectory.vertical(string.length_m if bit_md_m is None else float(bit_md_m))
-    thermal = ThermalProfile() if thermal is None else thermal
-    if not isinstance(thermal, ThermalProfile):
-        raise ValueError(f"{o}.thermal must be a ThermalProfile or None, got {type(thermal).__name__}")
+    string, trajectory, thermal = _defaults(o, string, trajectory, thermal, bit_md_m)
     check_friction_factor(o, friction_factor)
     check_range(o, "wob_n", wob_n, -1e8, 1e8, unit="N")
-    for name, val in (("delta_p_inner_pa", delta_p_inner_pa), ("delta_p_outer_pa", delta_p_outer_pa)):
-        check_range(o, name, val, -3e8, 3e8, unit="Pa")
-    for name, val in (
-        ("delta_rho_inner_kg_per_m3", delta_rho_inner_kg_per_m3),
-        ("delta_rho_outer_kg_per_m3", delta_rho_outer_kg_per_m3),
-    ):
-        check_range(o, name, val, -2500.0, 2500.0, unit="kg/m³")
+    dp = (delta_p_inner_pa, delta_p_outer_pa, delta_rho_inner_kg_per_m3, delta_rho_outer_kg_per_m3)
+    _check_pressure_changes(o, dp)
 
     model = TorqueDragModel(
-        trajectory,
-        string,
-        mud_density_kg_per_m3=mud_density_kg_per_m3,
-        inner_mud_density_kg_per_m3=inner_mud_density_kg_per_m3,
-        bit_md_m=bit_md_m,
-        max_element_length_m=max_element_length_m,
-        pressure_gradient_pa_per_m=pressure_gradient_pa_per_m,
+        trajectory, string, mud_density_kg_per_m3=mud_density_kg_per_m3,
+        inner_mud_density_kg_per_m3=inner_mud_density_kg_per_m3, bit_md_m=bit_md_m,
+        max_element_length_m=max_element_length_m, pressure_gradient_pa_per_m=pressure_gradient_pa_per_m,
         shear_stress_pa=shear_stress_pa,
-    )
-    el = model.elements
-    ea = model.youngs_modulus_pa * model.steel_area_m2
-    ds = el.ds_m
-
-    def integral_over_ea(f_nodes: NDArray[np.float64]) -> float:
-        return float(np.sum(0.5 * (f_nodes[:-1] + f_nodes[1:]) * ds / ea))
-
+    )  # fmt: skip
     res_op = model.run(operation, wob_n=wob_n, friction_factor=friction_factor, sliding=sliding)
     res_0 = model.run("drilling", wob_n=wob_n, friction_factor=0.0)
-    d_tension = integral_over_ea(res_0.tension_n)
-    d_drag = integral_over_ea(res_op.tension_n - res_0.tension_n)
-
-    tvd_mid = 0.5 * (el.tvd_edges_m[:-1] + el.tvd_edges_m[1:])
-    dp_i = float(delta_p_inner_pa) + float(delta_rho_inner_kg_per_m3) * GRAVITY_M_PER_S2 * tvd_mid
-    dp_o = float(delta_p_outer_pa) + float(delta_rho_outer_kg_per_m3) * GRAVITY_M_PER_S2 * tvd_mid
-    nu_e = model.poisson_ratio / model.youngs_modulus_pa
-    a_i, a_o, a_s = model.inner_area_m2, model.outer_area_m2, model.steel_area_m2
-    d_balloon = float(-2.0 * np.sum(nu_e * (dp_i * a_i - dp_o * a_o) / a_s * ds))
-
+    d_tension = _integral_over_ea(model, res_0.tension_n)
+    d_drag = _integral_over_ea(model, res_op.tension_n - res_0.tension_n)
+    d_balloon = _ballooning(model, dp)
     d_hydro = 0.0
     if hydrostatic_compression:
         rho_i = mud_density_kg_per_m3 if inner_mud_density_kg_per_m3 is None else inner_mud_density_kg_per_m3
-        p_i = float(rho_i) * GRAVITY_M_PER_S2 * tvd_mid
-        p_o = float(mud_density_kg_per_m3) * GRAVITY_M_PER_S2 * tvd_mid
-        coef = (1.0 - 2.0 * model.poisson_ratio) / model.youngs_modulus_pa
-        d_hydro = float(np.sum(coef * (p_i * a_i - p_o * a_o) / a_s * ds))
+        d_hydro = _hydrostatic(model, float(rho_i), float(mud_density_kg_per_m3))
+    d_thermal = _thermal(model, thermal)
 
-    dt_edges = thermal.delta_t_at(el.tvd_edges_m, float(el.tvd_edges_m[-1]))
-    d_thermal = float(np.sum(model.thermal_expansion_per_k * 0.5 * (dt_edges[:-1] + dt_edges[1:]) * ds))
-
-    return StaticElongationResult(
-        tension=d_tension,
-        drag=d_drag,
-        ballooning=d_balloon,
-        thermal=d_thermal,
-        hydrostatic=d_hydro,
-        torque_drag=res_op,
-    )
+    return StaticElongationResult(tension=d_tension, drag=d_drag, ballooning=d_balloon, thermal=d_thermal,
+                                  hydrostatic=d_hydro, torque_drag=res_op)  # fmt: skip

@@ -34,7 +34,7 @@ from numba.core.extending import intrinsic
 from numba.np.random.distributions import random_standard_normal
 from numba.np.random.generator_core import next_double
 
-# One record per channel (C,): the kernel's parameters of a reading, packed by suite.pack_channel_tables
+# One record per channel (C,): the kernel's parameters of a reading, packed by pack.pack_channel_params
 CHANNEL_PARAM_DTYPE = np.dtype(
     [
         ("noise", "f8"),  # [unit] σ of the white noise (before the env's noise scale)

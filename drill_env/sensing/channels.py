@@ -78,8 +78,8 @@ BIT_SPEED_DOWNHOLE = "bit_speed_dh_rad_per_s"
 
 BIT_POSITION = "bit_position_m"
 
-_SENSED = "rig loop: true_sample (a sensed copy by SensorBank)"
-_NAN = "NaN when missing (dropout, gap, between readings of a slow channel); the true value never is"
+_SENSED = "rig loop: write_true (its reading: sense_sample)"
+_NAN = "reading NaN when missing (dropout, gap, between readings); true value never"
 # The channels of the env's true-value rows (B, S, N_TRUE), declared once: the sensed ones in the sensors' order
 # (surface, then the downhole sub), then the truth that is not sensed. Index constants: CH.<name>.
 SURFACE_TABLE: tuple[Field, ...] = (
@@ -102,7 +102,7 @@ TRUTH_TABLE: tuple[Field, ...] = (
         BIT_POSITION,
         "m",
         "bit position X (not sensed: the truth beside the readings)",
-        "rig loop: true_sample",
+        "rig loop: write_true",
     ),
 )
 CHANNEL_TABLE: tuple[Field, ...] = SURFACE_TABLE + DOWNHOLE_TABLE + TRUTH_TABLE

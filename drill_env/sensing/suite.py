@@ -176,26 +176,38 @@ class SensorBank:
         Draws, per env: one standard normal per channel with ``bias_std > 0`` (calibration offset), then one per
         channel with drift (its first knot value), each in channel order.
         """
-        if env_ids is None:
-            ids = np.arange(self.n_envs)
-        else:
-            raw = np.asarray(env_ids)
-            if raw.size and raw.dtype.kind not in "iu":  # a boolean mask or floats would be silently cast
-                raise ValueError(
-                    f"SensorBank.reset: env_ids must be distinct integers in [0, {self.n_envs}), "
-                    f"got dtype {raw.dtype}"
-                )
-            ids = raw.astype(np.int64).reshape(-1)
-        if ids.size == 0 or np.any(ids < 0) or np.any(ids >= self.n_envs) or np.unique(ids).size != ids.size:
-            raise ValueError(
-                f"SensorBank.reset: env_ids must be distinct integers in [0, {self.n_envs}), got {ids}"
-            )
+        ids = self._reset_ids(env_ids)
         n = ids.size
         rngs = list(rngs)
         if len(rngs) != n or not all(isinstance(r, np.random.Generator) for r in rngs):
             raise ValueError(
                 f"SensorBank.reset: rngs must be {n} numpy.random.Generator objects, got {len(rngs)}"
             )
+        init, factor = self._reset_inputs(initial_true, noise_scale, n)
+        self._ptrs = None
+        for j, b in enumerate(ids):
+            self._rngs[b] = rngs[j]
+            self._reset_env(int(b), rngs[j], init[j], self.config.noise_scale * float(factor[j]))
+
+    def _reset_ids(self, env_ids: Sequence[int] | np.ndarray | None) -> np.ndarray:
+        if env_ids is None:
+            return np.arange(self.n_envs)
+        raw = np.asarray(env_ids)
+        if raw.size and raw.dtype.kind not in "iu":  # a boolean mask or floats would be silently cast
+            raise ValueError(
+                f"SensorBank.reset: env_ids must be distinct integers in [0, {self.n_envs}), got dtype {raw.dtype}"
+            )
+        ids = raw.astype(np.int64).reshape(-1)
+        if ids.size == 0 or np.any(ids < 0) or np.any(ids >= self.n_envs) or np.unique(ids).size != ids.size:
+            raise ValueError(
+                f"SensorBank.reset: env_ids must be distinct integers in [0, {self.n_envs}), got {ids}"
+            )
+        return ids
+
+    def _reset_inputs(
+        self, initial_true: np.ndarray, noise_scale: float | Sequence[float] | np.ndarray | None, n: int
+    ) -> tuple[np.ndarray, np.ndarray]:
+        """(initial true values (n, C), noise factors (n,)), checked."""
         c = self.n_channels
         init = np.asarray(initial_true, dtype=np.float64)
         if init.shape == (c,):
@@ -205,44 +217,43 @@ class SensorBank:
                 f"SensorBank.reset: initial_true must be finite with shape ({n}, {c}) or ({c},), got {init.shape}"
             )
         if noise_scale is None:
-            factor = np.ones(n)
-        else:
-            factor = np.asarray(noise_scale, dtype=np.float64)
-            if factor.shape not in ((), (n,)):
-                raise ValueError(
-                    f"SensorBank.reset: noise_scale must be a scalar or have shape ({n},), got {factor.shape}"
-                )
-            factor = np.broadcast_to(factor, (n,))
-            if not np.all(np.isfinite(factor)) or np.any(factor < 0.0):
-                raise ValueError(f"SensorBank.reset: noise_scale must be in [0, inf), got {noise_scale!r}")
+            return init, np.ones(n)
+        factor = np.asarray(noise_scale, dtype=np.float64)
+        if factor.shape not in ((), (n,)):
+            raise ValueError(
+                f"SensorBank.reset: noise_scale must be a scalar or have shape ({n},), got {factor.shape}"
+            )
+        factor = np.broadcast_to(factor, (n,))
+        if not np.all(np.isfinite(factor)) or np.any(factor < 0.0):
+            raise ValueError(f"SensorBank.reset: noise_scale must be in [0, inf), got {noise_scale!r}")
+        return init, factor
+
+    def _reset_env(self, b: int, rng: np.random.Generator, init: np.ndarray, scale: float) -> None:
+        """Env ``b``'s state at reset: calibration offsets and first drift knots drawn from ``rng``, delay lines
+        and backlash at the true values ``init`` (C,), the first "last reported value" through quantum and clip."""
         chp = self._chp
-        self._ptrs = None
-        for j, b in enumerate(ids):
-            rng = rngs[j]
-            self._rngs[b] = rng
-            scale = self.config.noise_scale * float(factor[j])
-            sen, chs = self._sen[b], self._chs[b]
-            sen["scale"] = scale
-            chs["offset"] = 0.0
-            if self._bias_idx.size:
-                zb = rng.standard_normal(self._bias_idx.size)
-                chs["offset"][self._bias_idx] = self._bias_std[self._bias_idx] * scale * zb
-            sen["k"] = 0
-            chs["drift_prev"] = 0.0
-            chs["drift_next"] = 0.0
-            if self._drift_idx.size:
-                zd = rng.standard_normal(self._drift_idx.size)
-                chs["drift_next"][self._drift_idx] = chp["drift"][self._drift_idx] * scale * zd
-            chs["gap"] = 0
-            sen["lg_gap"] = 0
-            self._buf[b] = init[j][:, None]
-            chs["play"] = init[j]
-            x = init[j] + chp["bias"] + chs["offset"]
-            q = chp["quantum"]
-            inv_q = np.divide(1.0, q, out=np.zeros_like(q), where=q > 0.0)
-            x = np.where(q > 0.0, np.floor(x * inv_q + 0.5) * q, x)  # as in the kernel
-            chs["reg"] = np.clip(x, chp["lower"], chp["upper"])
-            sen["ready"] = True
+        sen, chs = self._sen[b], self._chs[b]
+        sen["scale"] = scale
+        chs["offset"] = 0.0
+        if self._bias_idx.size:
+            zb = rng.standard_normal(self._bias_idx.size)
+            chs["offset"][self._bias_idx] = self._bias_std[self._bias_idx] * scale * zb
+        sen["k"] = 0
+        chs["drift_prev"] = 0.0
+        chs["drift_next"] = 0.0
+        if self._drift_idx.size:
+            zd = rng.standard_normal(self._drift_idx.size)
+            chs["drift_next"][self._drift_idx] = chp["drift"][self._drift_idx] * scale * zd
+        chs["gap"] = 0
+        sen["lg_gap"] = 0
+        self._buf[b] = init[:, None]
+        chs["play"] = init
+        x = init + chp["bias"] + chs["offset"]
+        q = chp["quantum"]
+        inv_q = np.divide(1.0, q, out=np.zeros_like(q), where=q > 0.0)
+        x = np.where(q > 0.0, np.floor(x * inv_q + 0.5) * q, x)  # as in the kernel
+        chs["reg"] = np.clip(x, chp["lower"], chp["upper"])
+        sen["ready"] = True
 
     # ---------------------------------------------------------------- sense
 

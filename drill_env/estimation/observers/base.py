@@ -176,7 +176,9 @@ class Observer:
     A subclass writes ``predict()`` and ``update(y, ok)`` (module docstring), its parameters and ``_x0`` /
     ``_P0``. Class attributes: ``name`` (the registry name of the default configuration), ``description`` (one
     line for the leaderboard), ``variants`` (descriptions of the registry's other configurations of the class,
-    by registry name), ``offline``, ``state_fields``.
+    by registry name), ``fixed`` (the keyword arguments each registry name fixes), ``offline``, ``state_fields``.
+    The registry (:mod:`drill_env.estimation.observers.registry`) finds every class of this package that sets
+    ``name``: a new observer is its module and its test.
 
     Args:
         dt_s: sample period Δt [s], in (0, 60].
@@ -186,6 +188,7 @@ class Observer:
     name: str = "observer"
     description: ClassVar[str] = ""
     variants: ClassVar[Mapping[str, str]] = {}
+    fixed: ClassVar[Mapping[str, Mapping[str, Any]]] = {}  # registry name -> keyword arguments that name fixes
     offline: ClassVar[bool] = False
     state_fields: tuple[str, ...] = ("rop_m_per_s", "dz_bit_m")
 

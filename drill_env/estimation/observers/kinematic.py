@@ -64,6 +64,10 @@ class RawDifferentiator(_Kinematic):
     variants: ClassVar[Mapping[str, str]] = {
         "raw_diff_md": "sample-to-sample derivative of measured depth y1 (static correction only)"
     }
+    fixed: ClassVar[Mapping[str, Mapping[str, Any]]] = {
+        "raw_diff_md": {"corrected": False},
+        "raw_diff_corrected": {"corrected": True},
+    }
 
     def __init__(self, dt_s: float, **kinematic: Any) -> None:
         super().__init__(dt_s, **kinematic)

@@ -52,6 +52,9 @@ class RopKF(ModelObserver):
     name = "kf_paper"
     description = "paper's 4-state KF, paper Q/R"
     variants: ClassVar[Mapping[str, str]] = {"kf_tuned": "paper's 4-state KF, Q/R tuned on training seeds"}
+    fixed: ClassVar[Mapping[str, Mapping[str, Any]]] = {
+        "kf_tuned": {"q": tuned.TUNED_Q_DIAG, "r": tuned.TUNED_R_DIAG}
+    }
     default_q = None  # the paper's Q and R
     default_r = None
 
