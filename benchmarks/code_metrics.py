@@ -68,6 +68,7 @@ COVERED = (
     "drill_env/physics",
     "drill_env/params",
     "drill_env/reproduce",
+    "drill_env/render",
     "drill_env/cli.py",
     "drill_env/demo.py",
     "drill_env/scenario.py",

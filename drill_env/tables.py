@@ -1,5 +1,5 @@
 """Declared once: the rows of a table (name, unit, meaning, the stage that writes it, NaN policy) and what is
-generated from them — index constants, numpy record dtypes, Markdown for the docs.
+generated from them — index constants and numpy record dtypes (the docs' tables: drill_env.docgen).
 
 The tables themselves live beside the code that writes them: sensor channels in
 :data:`drill_env.sensing.channels.CHANNEL_TABLE`, reward and cost terms in :data:`drill_env.envs.rewards.REWARD_TABLE`
@@ -83,14 +83,3 @@ def fill_from(record: Any, obj: Any) -> None:
     """Write every field of ``record`` (a numpy record) from the attribute of ``obj`` with the same name."""
     for name in record.dtype.names:
         record[name] = getattr(obj, name)
-
-
-def markdown(table: Iterable[Any], columns: Sequence[str] = ("name", "unit", "meaning")) -> str:
-    """The rows as a Markdown table with the given columns (``name`` shown as code)."""
-    head = "| " + " | ".join("key" if c == "name" else c for c in columns) + " |"
-    rule = "|" + "---|" * len(columns)
-    rows = []
-    for r in table:
-        cells = [f"`{getattr(r, c)}`" if c == "name" else str(getattr(r, c)) for c in columns]
-        rows.append("| " + " | ".join(cells) + " |")
-    return "\n".join([head, rule, *rows])

@@ -19,7 +19,7 @@ from numba import literal_unroll
 
 from drill_env.envs.rewards import COST_KEYS, COST_TABLE, REWARD_KEYS, REWARD_TABLE, total
 from drill_env.physics.depth import corrected_md_c
-from drill_env.tables import Field, markdown, names, record_dtype
+from drill_env.tables import Field, names, record_dtype
 from drill_env.units import KN, KNM, M_PER_H, MM_PER_M, MPA, RPM
 
 _R, _C = "finish_step: reward_terms", "finish_step: cost_terms"
@@ -131,11 +131,6 @@ def info_keys(has_downhole: bool) -> tuple[str, ...]:
     return INFO_KEYS if has_downhole else INFO_KEYS[: -len(DOWNHOLE_INFO_KEYS)]
 
 
-def info_table_markdown() -> str:
-    """The keys as a Markdown table (for docs): key, unit, meaning, the stage that writes it, NaN policy."""
-    return markdown(INFO_TABLE, ("name", "unit", "meaning", "stage", "nan"))
-
-
 class RigView(NamedTuple):
     """What the rig saw over the step (SI): measured depths, raw ROPs, the step-mean hook load, the downhole sub's
     step means (kN, kN·m, rpm; NaN without one)."""
@@ -241,6 +236,5 @@ __all__ = [
     "INFO_TABLE",
     "PHASE_NAMES",
     "info_keys",
-    "info_table_markdown",
     "write_info",
 ]

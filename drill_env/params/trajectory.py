@@ -68,6 +68,21 @@ def _slerp(
     return out / np.linalg.norm(out, axis=-1, keepdims=True)
 
 
+def curvature_components(
+    tm: NDArray[np.float64], kvec: NDArray[np.float64]
+) -> tuple[NDArray[np.float64], NDArray[np.float64], NDArray[np.float64], NDArray[np.float64]]:
+    """(θ, φ, θ', sin θ φ') of elements from their midpoint tangents ``tm`` (E, 3) and curvature vectors ``kvec``
+    (E, 3): the curvature's components along the high-side h = ∂t/∂θ and the lateral l = ∂t/∂φ / sin θ (for
+    θ = 0 they still span the normal plane)."""
+    inc = np.arccos(np.clip(tm[:, 2], -1.0, 1.0))
+    horiz = np.hypot(tm[:, 0], tm[:, 1])
+    azi = np.where(horiz > 1e-12, np.arctan2(tm[:, 1], tm[:, 0]), 0.0)
+    ci, si, ca, sa = np.cos(inc), np.sin(inc), np.cos(azi), np.sin(azi)
+    h = np.stack([ci * ca, ci * sa, -si], axis=-1)
+    lat = np.stack([-sa, ca, np.zeros_like(sa)], axis=-1)
+    return inc, azi, np.einsum("ij,ij->i", kvec, h), np.einsum("ij,ij->i", kvec, lat)
+
+
 @dataclass(frozen=True, eq=False)
 class TrajectoryElements:
     """Elements of a trajectory between two MDs, listed from the top down (md increasing).
@@ -336,15 +351,7 @@ class Trajectory:
             small, 1.0 + beta_e**2 / 24.0, (0.5 * beta_e) / np.sin(np.where(small, 1.0, 0.5 * beta_e))
         )
         kvec = (tb - ta) / ds[:, None] * scale[:, None]
-        inc = np.arccos(np.clip(tm[:, 2], -1.0, 1.0))
-        horiz = np.hypot(tm[:, 0], tm[:, 1])
-        azi = np.where(horiz > 1e-12, np.arctan2(tm[:, 1], tm[:, 0]), 0.0)
-        # high-side h = ∂t/∂θ and lateral l = ∂t/∂φ / sin θ; for θ = 0 they still span the normal plane
-        ci, si, ca, sa = np.cos(inc), np.sin(inc), np.cos(azi), np.sin(azi)
-        h = np.stack([ci * ca, ci * sa, -si], axis=-1)
-        lat = np.stack([-sa, ca, np.zeros_like(sa)], axis=-1)
-        k_hi = np.einsum("ij,ij->i", kvec, h)
-        k_lat = np.einsum("ij,ij->i", kvec, lat)
+        inc, azi, k_hi, k_lat = curvature_components(tm, kvec)
         tvd_edges = self.position_at(md_e)[:, 2]
         return TrajectoryElements(
             md_edges_m=_readonly(md_e),

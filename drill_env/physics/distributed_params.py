@@ -37,9 +37,9 @@ from numpy.typing import NDArray
 
 from drill_env.params import BitParams, DrillString
 from drill_env.params._validate import check_range, positive
+from drill_env.params.trajectory import Trajectory, curvature_components
 from drill_env.physics.bitrock import BIT_DTYPE, pack_bit
 from drill_env.physics.hydraulics import MudRheology
-from drill_env.physics.trajectory import Trajectory
 from drill_env.physics.wellbore_friction import Wellbore
 
 N_CELLS_DEFAULT = 256  # nodes of the rock-surface memory per blade sector (as the lumped model)
@@ -203,14 +203,8 @@ def _curvature(traj: Trajectory, md_a: _F, md_b: _F) -> tuple[_F, _F, _F, _F]:
     tm = traj.tangent_at(mid)
     ds = md_b - md_a
     dtvd = np.asarray(traj.tvd_at(md_b)) - np.asarray(traj.tvd_at(md_a))
-    kvec = (tb - ta) / ds[:, None]
-    inc = np.arccos(np.clip(tm[:, 2], -1.0, 1.0))
-    horiz = np.hypot(tm[:, 0], tm[:, 1])
-    azi = np.where(horiz > 1e-12, np.arctan2(tm[:, 1], tm[:, 0]), 0.0)
-    ci, si, ca, sa = np.cos(inc), np.sin(inc), np.cos(azi), np.sin(azi)
-    h = np.stack([ci * ca, ci * sa, -si], axis=-1)
-    lat = np.stack([-sa, ca, np.zeros_like(sa)], axis=-1)
-    return dtvd, inc, np.einsum("ij,ij->i", kvec, h), np.einsum("ij,ij->i", kvec, lat)
+    inc, _, k_hi, k_lat = curvature_components(tm, (tb - ta) / ds[:, None])
+    return dtvd, inc, k_hi, k_lat
 
 
 def _first_frequency(k: _F, m: _F) -> float:

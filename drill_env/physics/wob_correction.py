@@ -415,24 +415,8 @@ def correct_wob(
         max_element_length_m: T&D element length. # [m]
         off_bottom_tolerance_n: negative-WOB margin before ``off_bottom`` is flagged. # [N]
     """
-    corrector = WobCorrector.build(
-        string,
-        trajectory=trajectory,
-        mud_density_kg_per_m3=mud_density_kg_per_m3,
-        inner_mud_density_kg_per_m3=inner_mud_density_kg_per_m3,
-        bit_md_m=bit_md_m,
-        pressure_gradient_pa_per_m=pressure_gradient_pa_per_m,
-        shear_stress_pa=shear_stress_pa,
-        max_element_length_m=max_element_length_m,
-        friction_factor=friction_factor,
-        sliding=sliding,
-        block_weight_n=block_weight_n,
-        initial_wob_n=initial_wob_n,
-        step_size=step_size,
-        tolerance_n=tolerance_n,
-        max_iter=max_iter,
-        off_bottom_tolerance_n=off_bottom_tolerance_n,
-    )
+    settings = {k: v for k, v in locals().items() if k not in ("measured_hookload_n", "string", "strict")}
+    corrector = WobCorrector.build(string, **settings)  # the keywords are WobCorrector.build's
     return corrector.correct(measured_hookload_n, strict=strict)
 
 
@@ -457,22 +441,6 @@ def correct_wob_series(
     off_bottom_tolerance_n: float = 0.0,
 ) -> WobSeriesResult:
     """Vectorised :func:`correct_wob` over hook-load samples (real-log replay): arrays plus a converged mask."""
-    corrector = WobCorrector.build(
-        string,
-        trajectory=trajectory,
-        mud_density_kg_per_m3=mud_density_kg_per_m3,
-        inner_mud_density_kg_per_m3=inner_mud_density_kg_per_m3,
-        bit_md_m=bit_md_m,
-        pressure_gradient_pa_per_m=pressure_gradient_pa_per_m,
-        shear_stress_pa=shear_stress_pa,
-        max_element_length_m=max_element_length_m,
-        friction_factor=friction_factor,
-        sliding=sliding,
-        block_weight_n=block_weight_n,
-        initial_wob_n=initial_wob_n,
-        step_size=step_size,
-        tolerance_n=tolerance_n,
-        max_iter=max_iter,
-        off_bottom_tolerance_n=off_bottom_tolerance_n,
-    )
+    settings = {k: v for k, v in locals().items() if k not in ("measured_hookload_n", "string")}
+    corrector = WobCorrector.build(string, **settings)  # the keywords are WobCorrector.build's
     return corrector.correct_series(measured_hookload_n)

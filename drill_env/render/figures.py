@@ -29,6 +29,24 @@ def plt_close(fig: Any) -> None:
     pyplot().close(fig)
 
 
+def _rop_and_depth_panels(ax: Any, ax_depth: Any, t: Any, col: dict[str, Any], leg: dict[str, Any]) -> None:
+    """The demo's first two panels: true vs estimated ROP; the depth error before and after the correction."""
+    import numpy as np
+
+    ax.plot(t, col["rop_true_m_per_h"], color="k", lw=1.0, label="true ROP (1 s mean)")
+    ax.plot(t, col["rop_est_m_per_h"], color="C1", lw=1.0, label="estimated ROP (the paper's KF, kf_paper)")
+    ax.set(ylabel="ROP [m/h]", title="rate of penetration")
+    ax.legend(**leg)
+    ax = ax_depth
+    ax.axhline(0.0, color="0.6", lw=0.6)
+    ax.plot(t, np.asarray(col["md_error_uncorrected_m"]), color="C3", lw=1.0,
+            label="measured MD − true bit depth\n(uncorrected)")  # fmt: skip
+    ax.plot(t, np.asarray(col["md_error_corrected_m"]), color="C0", lw=0.6,
+            label="corrected MD − true bit depth\n(eq. 24: static + dynamic elongation)")  # fmt: skip
+    ax.set(ylabel="depth error [m]", title="depth error: the elongation correction brings it to centimetres")
+    ax.legend(**leg)
+
+
 def demo_figure(
     col: dict[str, Any],
     path: Any,
@@ -49,27 +67,7 @@ def demo_figure(
     t = np.asarray(col["time_s"]) / 60.0
     fig, axes = plt_figure(5, 1, figsize=(15, 13), sharex=True)
     leg = {"loc": "upper left", "bbox_to_anchor": (1.06, 1.0), "fontsize": 8, "borderaxespad": 0.0}
-    ax = axes[0, 0]
-    ax.plot(t, col["rop_true_m_per_h"], color="k", lw=1.0, label="true ROP (1 s mean)")
-    ax.plot(t, col["rop_est_m_per_h"], color="C1", lw=1.0, label="estimated ROP (the paper's KF, kf_paper)")
-    ax.set(ylabel="ROP [m/h]", title="rate of penetration")
-    ax.legend(**leg)
-
-    ax = axes[1, 0]
-    err_u = np.asarray(col["md_error_uncorrected_m"])
-    err_c = np.asarray(col["md_error_corrected_m"])
-    ax.axhline(0.0, color="0.6", lw=0.6)
-    ax.plot(t, err_u, color="C3", lw=1.0, label="measured MD − true bit depth\n(uncorrected)")
-    ax.plot(
-        t,
-        err_c,
-        color="C0",
-        lw=0.6,
-        label="corrected MD − true bit depth\n(eq. 24: static + dynamic elongation)",
-    )
-    ax.set(ylabel="depth error [m]", title="depth error: the elongation correction brings it to centimetres")
-    ax.legend(**leg)
-
+    _rop_and_depth_panels(axes[0, 0], axes[1, 0], t, col, leg)
     ax = axes[2, 0]
     (a,) = ax.plot(t, col["wob_setpoint_kn"], color="C2", lw=1.2, ls="--", label="WOB setpoint")
     (b,) = ax.plot(t, col["wob_true_kn"], color="C2", lw=0.7, alpha=0.8, label="WOB at the bit")

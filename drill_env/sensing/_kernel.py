@@ -149,6 +149,15 @@ def draw_all(ptrs, sen, draws):
         draw_env(ptrs, b, sen, draws)
 
 
+@njit(cache=True, inline="always")
+def _channel_draws(p, k0, k1):
+    """(normals, uniforms) one channel consumes over base samples (k0, k1]: a noise normal per reading, a drift
+    normal per knot, a uniform per reading when it has events."""
+    n_read = k1 // p.period - k0 // p.period
+    nz = (n_read if p.has_noise else 0) + (k1 // p.knot - k0 // p.knot if p.has_drift else 0)
+    return nz, (n_read if p.has_event else 0)
+
+
 @njit(cache=True)
 def count_draws(sen: np.ndarray, n_s: int, chp: np.ndarray, logger: bool) -> None:
     """Numbers of normals ``sen[b].nz`` and uniforms ``sen[b].nu`` env b consumes in the next ``n_s`` samples."""
@@ -159,14 +168,9 @@ def count_draws(sen: np.ndarray, n_s: int, chp: np.ndarray, logger: bool) -> Non
         a = 0
         n_u = n_s if logger else 0
         for c in range(chp.shape[0]):
-            p = chp[c]
-            n_read = k1 // p.period - k0 // p.period
-            if p.has_noise:
-                a += n_read
-            if p.has_drift:
-                a += k1 // p.knot - k0 // p.knot
-            if p.has_event:
-                n_u += n_read
+            dz, du = _channel_draws(chp[c], k0, k1)
+            a += dz
+            n_u += du
         e.nz = a
         e.nu = n_u
 
@@ -237,13 +241,9 @@ def begin_env(b, plan, sa):
         p, st = chp[c], chs[b, c]
         st.cz = iz
         st.cu = iu
-        n_read = k1 // p.period - k0 // p.period
-        if p.has_noise:
-            iz += n_read
-        if p.has_drift:
-            iz += k1 // p.knot - k0 // p.knot
-        if p.has_event:
-            iu += n_read
+        dz, du = _channel_draws(p, k0, k1)
+        iz += dz
+        iu += du
         st.cz_end = iz
         st.cu_end = iu
 

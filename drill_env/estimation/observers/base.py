@@ -188,7 +188,9 @@ class Observer:
     name: str = "observer"
     description: ClassVar[str] = ""
     variants: ClassVar[Mapping[str, str]] = {}
-    fixed: ClassVar[Mapping[str, Mapping[str, Any]]] = {}  # registry name -> keyword arguments that name fixes
+    fixed: ClassVar[
+        Mapping[str, Mapping[str, Any]]
+    ] = {}  # registry name -> keyword arguments that name fixes
     offline: ClassVar[bool] = False
     state_fields: tuple[str, ...] = ("rop_m_per_s", "dz_bit_m")
 
