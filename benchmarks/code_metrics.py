@@ -9,7 +9,8 @@ Counts: the largest argument count of a numba-compiled function (``@njit``/``@nb
 the longest function (``def`` line to its last line) and those above :data:`MAX_FUNCTION_LINES`; modules above
 :data:`MAX_MODULE_LINES`; imports that run upward against :data:`LAYERS` and import cycles between drill_env's
 packages (every import, also those inside functions; ``if TYPE_CHECKING:`` blocks excluded: no runtime
-dependency; ``if __name__ == "__main__":`` blocks excluded: a script's entry point); duplicate pairs outside ``tests/`` (the ``duplicates`` command, when it is installed).
+dependency; ``if __name__ == "__main__":`` blocks excluded: a script's entry point); duplicate pairs of the package code, drill_env, agents and training (the ``duplicates`` command, when it is
+installed; pairs with a side in ``tests/`` or elsewhere are not counted).
 
 ``tests/test_code_metrics.py`` enforces the limits for :data:`COVERED` and keeps :data:`NOT_YET_COVERED` listed.
 """
@@ -214,8 +215,10 @@ def _files(root: Path, prefixes: tuple[str, ...]) -> list[Path]:
     return files
 
 
-def duplicate_pairs(root: Path, seconds: int = 120) -> int | None:
-    """Pairs of the ``duplicates`` command with no side under tests/ (None when the command is not installed)."""
+def duplicate_pairs(root: Path, seconds: int = 120, prefixes: tuple[str, ...] = ("drill_env/", "agents/",
+                    "training/")) -> int | None:  # fmt: skip
+    """Pairs of the ``duplicates`` command with both sides in the package code (``prefixes``: not tests/, not a
+    built docs site), None when the command is not installed."""
     exe = shutil.which("duplicates")
     if exe is None:
         return None
@@ -225,8 +228,8 @@ def duplicate_pairs(root: Path, seconds: int = 120) -> int | None:
         text=True,
         check=False,
     )
-    rows = [ln for ln in res.stdout.splitlines() if ln.startswith("D")]
-    return sum(1 for ln in rows if "tests/" not in ln.split("(")[0])
+    rows = [ln.split()[1:4:2] for ln in res.stdout.splitlines() if ln.startswith("D")]
+    return sum(1 for a, b in rows if a.startswith(prefixes) and b.startswith(prefixes))
 
 
 def measure(root: Path, prefixes: tuple[str, ...] = SCANNED, duplicates: bool = True) -> Metrics:
@@ -296,7 +299,9 @@ def _print(m: Metrics, title: str) -> None:
     for comp in m.cycles:
         print(f"    cycle: {' <-> '.join(comp)}")
     d = m.duplicate_pairs_outside_tests
-    print(f"duplicate pairs outside tests: {'n/a (duplicates not installed)' if d is None else d}")
+    print(
+        f"duplicate pairs in drill_env, agents, training: {'n/a (duplicates not installed)' if d is None else d}"
+    )
 
 
 def main(argv: list[str] | None = None) -> int:

@@ -30,6 +30,7 @@ compiled: what an env kernel calls), :func:`step_batch_distributed` (batch kerne
 from __future__ import annotations
 
 import math
+from collections import namedtuple
 from typing import NamedTuple
 
 import numba as nb
@@ -69,28 +70,21 @@ class SubstepOut(NamedTuple):
     phi_max: float  # [rad] rock-surface memory frontier
 
 
-class NodeConsts(NamedTuple):
-    """Per-node constants of one string for a given dt (arrays of length N + 1), hoisted out of the substeps."""
-
-    dt_m: np.ndarray  # [s/kg] dt / m
-    dt_i: np.ndarray  # [s/(kg·m²)] dt / J
-    m_dt: np.ndarray  # [kg/s] m / dt
-    j_dtr: np.ndarray  # [kg·m/s] J / (dt r)
+# rows of one string's work array (8, N + 1) of a kernel call: the node hydraulic loads for the pump rate, scratch
+# of the substep (element tension, transmitted torque, half-element contact force; N used), and the per-node
+# constants for the substep dt, hoisted out of the substeps (dt/m, dt/J, m/dt, J/(dt r))
+WK = namedtuple("WorkRows", ("hl", "ten", "tor", "nrm", "dt_m", "dt_i", "m_dt", "j_dtr"))(*range(8))
 
 
 @nb.njit(cache=True)
-def node_consts_c(g: DistGrid, i: int, n_nodes: int, dt: float) -> NodeConsts:
-    """:class:`NodeConsts` of string ``i`` (nodes 0..n_nodes − 1)."""
-    dt_m = np.empty(n_nodes)
-    dt_i = np.empty(n_nodes)
-    m_dt = np.empty(n_nodes)
-    j_dtr = np.empty(n_nodes)
-    for k in range(n_nodes):
-        dt_m[k] = dt / g.m[i, k]
-        dt_i[k] = dt / g.j[i, k]
-        m_dt[k] = g.m[i, k] / dt
-        j_dtr[k] = g.j[i, k] / (dt * g.r[i, k])
-    return NodeConsts(dt_m, dt_i, m_dt, j_dtr)
+def node_consts_c(g: DistGrid, i: int, dt: float, w: np.ndarray) -> None:
+    """The per-node constants of string ``i`` for substep ``dt`` into the rows ``dt_m``, ``dt_i``, ``m_dt``,
+    ``j_dtr`` of its work array ``w`` (nodes 0..w.shape[1] − 1)."""
+    for k in range(w.shape[1]):
+        w[WK.dt_m, k] = dt / g.m[i, k]
+        w[WK.dt_i, k] = dt / g.j[i, k]
+        w[WK.m_dt, k] = g.m[i, k] / dt
+        w[WK.j_dtr, k] = g.j[i, k] / (dt * g.r[i, k])
 
 
 @nb.njit(cache=True)
@@ -160,109 +154,93 @@ class StringNodes(NamedTuple):
     surf: np.ndarray  # [m]
 
 
-class SubstepWork(NamedTuple):
-    """Per-call arrays of :func:`substep_c`: node hydraulic loads (:func:`node_hydraulic_loads_c`), scratch of length
-    ≥ N (element tension, torque, half-element contact force) and the :class:`NodeConsts` for this dt."""
-
-    hl: np.ndarray  # [N]
-    ten: np.ndarray
-    tor: np.ndarray
-    nrm: np.ndarray
-    nc: NodeConsts
-
-
 class SubstepIn(NamedTuple):
-    """The inputs of one substep: ε, the top boundary (block velocity, top-drive speed) and the memory frontier."""
+    """The inputs of one substep: ε, the top boundary (block velocity, top-drive speed), the memory frontier, the
+    substep and the rock-surface memory's node spacing and its inverse."""
 
     eps: float  # [Pa]
     v_top: float  # [m/s]
     om_top: float  # [rad/s]
     last_old: float  # [m]
     phi_max: float  # [rad]
-
-
-class Spacing(NamedTuple):
-    """Substep and the rock-surface memory's node spacing and its inverse. # [s], [rad], [1/rad]"""
-
-    dt: float
-    h: float
-    inv_h: float
+    dt: float  # [s]
+    h: float  # [rad]
+    inv_h: float  # [1/rad]
 
 
 @nb.njit(cache=True, inline="always")
-def _node_inertia(nc, k):
-    return NodeInertia(nc.dt_m[k], nc.dt_i[k], nc.m_dt[k], nc.j_dtr[k])
+def _node_inertia(w, k):
+    return NodeInertia(w[WK.dt_m, k], w[WK.dt_i, k], w[WK.m_dt, k], w[WK.j_dtr, k])
 
 
 @nb.njit(cache=True)
-def substep_c(p, g: DistGrid, i: int, nodes, work, x, sp) -> SubstepOut:
-    """Advance string ``i`` by one substep: the :class:`StringNodes` ``nodes`` in place.
+def substep_c(p, g: DistGrid, i: int, u, v, phi, om, surf, w, x) -> SubstepOut:
+    """Advance string ``i`` by one substep: its node rows ``u, v, phi, om`` (length N + 1) and memory ``surf`` in
+    place (the arrays are passed one by one: unpacked from a tuple at each substep they would cost a reference
+    count each).
 
     Args:
         p: the string's DIST_PARAM_DTYPE record. g: the batch's :class:`DistGrid`; i: the string's row.
-        work: :class:`SubstepWork`; x: :class:`SubstepIn`; sp: :class:`Spacing`.
+        w: the string's work array (8, N + 1), rows :data:`WK` (:func:`work_c`); x: :class:`SubstepIn`.
     """
-    u, v, phi, om, surf = nodes
-    hl, ten, tor, nrm, nc = work
-    v_top, om_top, dt = x.v_top, x.om_top, sp.dt
+    v_top, om_top, dt = x.v_top, x.om_top, x.dt
     n = p.n_el
     v[0] = v_top
     om[0] = om_top
     dyn = p.normal_mode == NF_DYNAMIC
     for e in range(n):
-        ten[e] = g.ka[i, e] * (u[e + 1] - u[e]) + g.ca[i, e] * (v[e + 1] - v[e])
-        tor[e] = g.kt[i, e] * (phi[e] - phi[e + 1]) + g.ct[i, e] * (om[e] - om[e + 1])
+        w[WK.ten, e] = g.ka[i, e] * (u[e + 1] - u[e]) + g.ca[i, e] * (v[e + 1] - v[e])
+        w[WK.tor, e] = g.kt[i, e] * (phi[e] - phi[e + 1]) + g.ct[i, e] * (om[e] - om[e + 1])
         if dyn:
-            nrm[e] = 0.5 * g.ds[i, e] * normal_force_c(ten[e], g.k_lat[i, e], g.k_hi[i, e], g.w_sin[i, e])
+            w[WK.nrm, e] = (
+                0.5 * g.ds[i, e] * normal_force_c(w[WK.ten, e], g.k_lat[i, e], g.k_hi[i, e], g.w_sin[i, e])
+            )
         else:
-            nrm[e] = 0.0
+            w[WK.nrm, e] = 0.0
     sr = p.static_ratio
     vs = p.v_stribeck
     # interior nodes
     for k in range(1, n):
-        f = ten[k] - ten[k - 1] + g.grav[i, k] + hl[k] - g.cam[i, k] * v[k]
-        t = tor[k - 1] - tor[k] - g.ctm[i, k] * om[k]
-        vt = v[k] + nc.dt_m[k] * f
-        wt = om[k] + nc.dt_i[k] * t
-        c = g.n_static[i, k] + nrm[k - 1] + nrm[k]
+        f = w[WK.ten, k] - w[WK.ten, k - 1] + g.grav[i, k] + w[WK.hl, k] - g.cam[i, k] * v[k]
+        t = w[WK.tor, k - 1] - w[WK.tor, k] - g.ctm[i, k] * om[k]
+        vt = v[k] + w[WK.dt_m, k] * f
+        wt = om[k] + w[WK.dt_i, k] * t
+        c = g.n_static[i, k] + w[WK.nrm, k - 1] + w[WK.nrm, k]
         if c > 0.0:
             vt, wt, _, _ = contact_friction_c(NodeMotion(v[k], om[k]), NodeMotion(vt, wt), g.mu[i, k] * c,
-                                              WallContact(sr, vs, g.r[i, k]), _node_inertia(nc, k))  # fmt: skip
+                                              WallContact(sr, vs, g.r[i, k]), _node_inertia(w, k))  # fmt: skip
         v[k] = vt
         om[k] = wt
     # bit node: wellbore friction of its share (operator split), then the bit–rock law with Karnopp stick
-    f = -ten[n - 1] + g.grav[i, n] + hl[n] - g.cam[i, n] * v[n]
-    t = tor[n - 1] - g.ctm[i, n] * om[n]
-    c = g.n_static[i, n] + nrm[n - 1]
+    f = -w[WK.ten, n - 1] + g.grav[i, n] + w[WK.hl, n] - g.cam[i, n] * v[n]
+    t = w[WK.tor, n - 1] - g.ctm[i, n] * om[n]
+    c = g.n_static[i, n] + w[WK.nrm, n - 1]
     if c > 0.0:
-        trial = NodeMotion(v[n] + nc.dt_m[n] * f, om[n] + nc.dt_i[n] * t)
+        trial = NodeMotion(v[n] + w[WK.dt_m, n] * f, om[n] + w[WK.dt_i, n] * t)
         _, _, fa, tq = contact_friction_c(NodeMotion(v[n], om[n]), trial, g.mu[i, n] * c,
-                                          WallContact(sr, vs, g.r[i, n]), _node_inertia(nc, n))  # fmt: skip
+                                          WallContact(sr, vs, g.r[i, n]), _node_inertia(w, n))  # fmt: skip
         f += fa
         t += tq
     x_old, ph_old = u[n], phi[n]
-    d_n = x_old - surface_below(surf, x.last_old, ph_old, x.phi_max, sp.inv_h)  # paper eq. 20 (rock memory)
+    d_n = x_old - surface_below(surf, x.last_old, ph_old, x.phi_max, x.inv_h)  # paper eq. 20 (rock memory)
     v_new, om_new, wob, tob = _bit_contact(
-        p, x.eps, d_n, f, t, NodeMotion(v[n], om[n]), nc.dt_m[n], nc.dt_i[n]
+        p, x.eps, d_n, f, t, NodeMotion(v[n], om[n]), w[WK.dt_m, n], w[WK.dt_i, n]
     )
     v[n] = v_new
     om[n] = om_new
     for k in range(n + 1):
         u[k] += dt * v[k]
         phi[k] += dt * om[k]
-    last_old, phi_max = write_surface(
-        surf, x.last_old, x.phi_max, ph_old, x_old, phi[n], u[n], sp.h, sp.inv_h
-    )
-    hook, torque = _top_loads(p, g, i, nodes, hl, v_top, om_top)
+    last_old, phi_max = write_surface(surf, x.last_old, x.phi_max, ph_old, x_old, phi[n], u[n], x.h, x.inv_h)
+    hook, torque = _top_loads(p, g, i, u, v, phi, om, w[WK.hl, 0], v_top, om_top)
     return SubstepOut(u[n], v[n], phi[n], om[n], wob, tob, hook, torque, u[n] - u[0], u[0], phi[0], last_old,
                       phi_max)  # fmt: skip
 
 
 @nb.njit(cache=True, inline="always")
-def _top_loads(p, g, i, nodes, hl, v_top, om_top):
+def _top_loads(p, g, i, u, v, phi, om, hl0, v_top, om_top):
     """(hook load [N], surface torque [N·m]) at the end of a substep: the rig's view, the top element's strain plus
-    the top node's own loads (docs/physics.md §D.3)."""
-    u, v, phi, om = nodes.u, nodes.v, nodes.phi, nodes.om
+    the top node's own loads (docs/physics.md §D.3); ``hl0`` the top node's hydraulic load."""
     ten0 = g.ka[i, 0] * (u[1] - u[0]) + g.ca[i, 0] * (v[1] - v_top)
     tor0 = g.kt[i, 0] * (phi[0] - phi[1]) + g.ct[i, 0] * (om_top - om[1])
     c0 = g.n_static[i, 0]
@@ -277,21 +255,21 @@ def _top_loads(p, g, i, nodes, hl, v_top, om_top):
             cap = g.mu[i, 0] * c0
             fa0 = -cap * v_top / sp
             tq0 = -cap * r0 * r0 * om_top / sp
-    hook = ten0 + g.grav[i, 0] + hl[0] + fa0 - g.cam[i, 0] * v_top + p.block_weight
+    hook = ten0 + g.grav[i, 0] + hl0 + fa0 - g.cam[i, 0] * v_top + p.block_weight
     torque = tor0 - tq0 + g.ctm[i, 0] * om_top
     return hook, torque
 
 
 @nb.njit(cache=True, inline="always")
 def work_c(p, g: DistGrid, i: int, n_cells: int, q: float, dt: float):
-    """(:class:`SubstepWork`, :class:`Spacing`) of string ``i`` at pump rate ``q`` and substep ``dt`` for a memory of
+    """(work array (8, N + 1), (h, 1/h)) of string ``i`` at pump rate ``q`` and substep ``dt`` for a memory of
     ``n_cells`` nodes: what :func:`substep_c` needs besides the state, built once per kernel call."""
     n = p.n_el
-    hl = np.empty(n + 1)
-    node_hydraulic_loads_c(p, g, i, q, hl)
-    work = SubstepWork(hl, np.empty(n), np.empty(n), np.empty(n), node_consts_c(g, i, n + 1, dt))
+    w = np.empty((8, n + 1))
+    node_hydraulic_loads_c(p, g, i, q, w[WK.hl])
+    node_consts_c(g, i, dt, w)
     inv_h = p.bit.n_blades * n_cells / (2.0 * math.pi)
-    return work, Spacing(dt, 1.0 / inv_h, inv_h)
+    return w, (1.0 / inv_h, inv_h)
 
 
 class RunInputs(NamedTuple):
@@ -328,17 +306,19 @@ def advance_string_c(p, g: DistGrid, i: int, nodes, srec, x, rec) -> SubstepOut:
     Returns:
         the last substep's :class:`SubstepOut`.
     """
-    u, phi = nodes.u, nodes.phi
+    u, v, phi, om, surf = nodes  # once per call: arrays, passed on one by one
     n = p.n_el
-    work, sp = work_c(p, g, i, nodes.surf.shape[0], x.q, x.dt)
+    w, (h, inv_h) = work_c(p, g, i, surf.shape[0], x.q, x.dt)
     lo, pm = srec.last_old, srec.phi_max
-    out = SubstepOut(u[n], nodes.v[n], phi[n], nodes.om[n], srec.wob, srec.tob, srec.hookload, srec.surface_torque,
+    out = SubstepOut(u[n], v[n], phi[n], om[n], srec.wob, srec.tob, srec.hookload, srec.surface_torque,
                      srec.elongation, u[0], phi[0], lo, pm)  # fmt: skip
     n_rec = rec.shape[0]
     k = 0
     cnt = 0
     for _ in range(x.n_steps):
-        out = substep_c(p, g, i, nodes, work, SubstepIn(x.eps, x.v_top, x.om_top, lo, pm), sp)
+        out = substep_c(
+            p, g, i, u, v, phi, om, surf, w, SubstepIn(x.eps, x.v_top, x.om_top, lo, pm, x.dt, h, inv_h)
+        )
         lo, pm = out.last_old, out.phi_max
         if x.record_every > 0:
             cnt += 1

@@ -30,7 +30,7 @@ from typing import NamedTuple
 import numba as nb
 import numpy as np
 
-from drill_env.physics.distributed import StringNodes, SubstepIn, substep_c, work_c
+from drill_env.physics.distributed import SubstepIn, substep_c, work_c
 from drill_env.rig.loop import (
     N_TRUE,
     Substep,
@@ -88,10 +88,9 @@ def _advance(i, o, state, dist, grid, true_out, meas_out, sensors):
     db, lb = dp.bit, p.bit  # the same bit as the lumped model (its friction refreshed by pre_step)
     db.wf, db.tf, db.body_torque_per_n = lb.wf, lb.tf, lb.body_torque_per_n
     rec = dist.rec[i]
-    nodes = StringNodes(dist.u[i], dist.v[i], dist.phi[i], dist.om[i], dist.surf[i])
-    u, om = nodes.u, nodes.om
+    u, v, phi, om, surf = dist.u[i], dist.v[i], dist.phi[i], dist.om[i], dist.surf[i]
     n = dp.n_el
-    work, sp = work_c(dp, grid, i, nodes.surf.shape[0], es.pump_m3_per_s, dt)
+    w, (h, inv_h) = work_c(dp, grid, i, surf.shape[0], es.pump_m3_per_s, dt)
     lo, pm = rec.last_old, rec.phi_max
     wob, tob, hook, torque = rec.wob, rec.tob, rec.hookload, rec.surface_torque
     q = load_rig(g)
@@ -106,7 +105,8 @@ def _advance(i, o, state, dist, grid, true_out, meas_out, sensors):
             t_string, hl = torque, hook
             q, sat, w_surf = rig_substep(o, r, g, q, t_string, hl, alpha, dt)
             # 3. physics: the distributed string with the bit–rock law at the bit
-            out = substep_c(dp, grid, i, nodes, work, SubstepIn(e, q.v_top, q.om_top, lo, pm), sp)
+            x = SubstepIn(e, q.v_top, q.om_top, lo, pm, dt, h, inv_h)
+            out = substep_c(dp, grid, i, u, v, phi, om, surf, w, x)
             lo, pm = out.last_old, out.phi_max
             wob, tob, hook, torque = out.wob, out.tob, out.hookload, out.surface_torque
             a = sums_add(
@@ -116,11 +116,10 @@ def _advance(i, o, state, dist, grid, true_out, meas_out, sensors):
         add_heave(o, true_out[i, k], es.heave_phase, es.time_s + (k + 1) * o.sample_dt)
         sense_sample(chp, chs, sen, draws, lmask, buf, i, k, true_out, meas_out)
         q = rig_readings(meas_out[i, k], q)
-    phi = nodes.phi
     rec.last_old, rec.phi_max, rec.wob, rec.tob = lo, pm, wob, tob
     rec.hookload, rec.surface_torque, rec.elongation = hook, torque, u[n] - u[0]
     s = es.string  # the lumped mirror the estimator, rewards and info read
-    s.x, s.v, s.phi, s.omega, s.u_top, s.theta_top = u[n], nodes.v[n], phi[n], om[n], u[0], phi[0]
+    s.x, s.v, s.phi, s.omega, s.u_top, s.theta_top = u[n], v[n], phi[n], om[n], u[0], phi[0]
     s.last_old, s.phi_max, s.wob, s.tob = lo, pm, wob, tob
     es.dl_true_m = (u[n] - u[0]) - es.elong_ref_m
     store_rig(g, q)
