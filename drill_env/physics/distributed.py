@@ -30,7 +30,8 @@ compiled: what an env kernel calls), :func:`step_batch_distributed` (batch kerne
 from __future__ import annotations
 
 import math
-from typing import NamedTuple
+from collections import namedtuple
+from typing import Any, NamedTuple
 
 import numba as nb
 import numpy as np
@@ -72,18 +73,7 @@ class SubstepOut(NamedTuple):
 # rows of one string's work array (8, N + 1) of a kernel call: the node hydraulic loads for the pump rate, scratch
 # of the substep (element tension, transmitted torque, half-element contact force; N used), and the per-node
 # constants for the substep dt, hoisted out of the substeps (dt/m, dt/J, m/dt, J/(dt r))
-class WorkRows(NamedTuple):
-    hl: int = 0
-    ten: int = 1
-    tor: int = 2
-    nrm: int = 3
-    dt_m: int = 4
-    dt_i: int = 5
-    m_dt: int = 6
-    j_dtr: int = 7
-
-
-WK = WorkRows()
+WK: Any = namedtuple("WorkRows", "hl ten tor nrm dt_m dt_i m_dt j_dtr")(*range(8))
 
 
 @nb.njit(cache=True)
