@@ -26,7 +26,10 @@ def test_parallel_batch_equals_serial_bit_for_bit() -> None:
     serial = gym.make_vec("drill_env/RopControlRandom-v0", num_envs=8, vectorization_mode="vector_entry_point",
                           num_threads=1)  # fmt: skip
     parallel = gym.make_vec(
-        "drill_env/RopControlRandom-v0", num_envs=8, vectorization_mode="vector_entry_point", num_threads="auto"
+        "drill_env/RopControlRandom-v0",
+        num_envs=8,
+        vectorization_mode="vector_entry_point",
+        num_threads="auto",
     )
     assert serial.unwrapped.sim.num_threads == 1 and parallel.unwrapped.sim.num_threads >= 2
     a, ia = _roll(serial.unwrapped)
@@ -40,7 +43,9 @@ def test_num_threads_is_validated() -> None:
     with pytest.raises(ValueError, match="num_threads must be an integer"):
         DrillingVectorEnv(4, num_threads=0)
     assert DrillingVectorEnv(1, num_threads="auto").sim.num_threads == 1  # one env never pays for threads
-    assert DrillingVectorEnv(8).sim.num_threads == 1  # the default: one core, never slower on a loaded machine
+    assert (
+        DrillingVectorEnv(8).sim.num_threads == 1
+    )  # the default: one core, never slower on a loaded machine
     with pytest.raises(ValueError, match="'auto' or None"):
         DrillingVectorEnv(4, num_threads="all")
 
