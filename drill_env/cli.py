@@ -128,6 +128,7 @@ _COMMAND_MODULES = (
     "drill_env.envs.cli",
     "drill_env.envs.scenario_cli",
     "drill_env.cache",
+    "drill_env.console",
     "training.cli",
     "training.dataset",
 )

@@ -36,6 +36,9 @@ EXTRA_OF = {
     "rl_zoo3": "zoo",
     "sklearn": "ml",
     "mkdocs": "docs",
+    "starlette": "console",
+    "uvicorn": "console",
+    "websockets": "console",
 }
 
 
