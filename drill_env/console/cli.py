@@ -83,7 +83,7 @@ def _run(args: argparse.Namespace) -> int:
     import uvicorn
 
     from drill_env.console.resolve import resolve_agent, resolve_observer, resolve_task
-    from drill_env.console.server import make_app
+    from drill_env.console.server import make_app, uvicorn_config
     from drill_env.console.session import Session, log_path
 
     resolve_task(args.task)
@@ -122,9 +122,8 @@ def _run(args: argparse.Namespace) -> int:
     )
     if not args.no_browser:
         threading.Timer(0.5, _open_browser, (url,)).start()
-    config = uvicorn.Config(app, log_level="warning", lifespan="on", access_log=False)
     try:
-        uvicorn.Server(config).run(sockets=[sock])
+        uvicorn.Server(uvicorn_config(app)).run(sockets=[sock])
     finally:
         session.close()
         sock.close()

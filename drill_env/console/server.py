@@ -27,7 +27,8 @@ from drill_env.console.session import ConsoleError, Job, Session
 
 STATIC_DIR = Path(__file__).resolve().parent / "static"
 FRAME_HZ = 20.0  # frames per second to the page, at most
-SLICE_S = 0.02  # [s] longest run of env steps between two looks at the sockets (as fast as it runs)
+SLICE_S = 0.01  # [s] longest run of env steps between two looks at the sockets (as fast as it runs)
+YIELDS = 4  # loop turns between two slices: a command's hops (socket, handler, sender) all run in one gap
 QUEUE_MAX = 64  # messages a slow tab may have waiting before it is resynchronised
 
 
@@ -153,7 +154,8 @@ class Runner:
                 self.flush()
                 next_frame = now + self.frame_dt
             if s.can_step() and math.isinf(rate):
-                await asyncio.sleep(0)
+                for _ in range(YIELDS):
+                    await asyncio.sleep(0)
                 continue
             wait = next_frame - now
             if s.can_step():
@@ -260,6 +262,16 @@ def make_app(session: Session, startup_jobs: tuple[Job, ...] = (), frame_hz: flo
     )
 
 
+def uvicorn_config(app: Any) -> Any:
+    """uvicorn's settings for the console: quiet, no per-message compression (on one machine it costs CPU and
+    saves nothing)."""
+    import uvicorn
+
+    return uvicorn.Config(
+        app, log_level="warning", lifespan="on", access_log=False, ws_per_message_deflate=False
+    )
+
+
 class BackgroundServer:
     """The console served from a thread of this process (tests, benchmarks, notebooks): ``with
     BackgroundServer(session) as srv: srv.url``. Listens on 127.0.0.1 at ``port`` (0: any free one)."""
@@ -280,8 +292,7 @@ class BackgroundServer:
 
         import uvicorn
 
-        config = uvicorn.Config(make_app(self.session, self._jobs), log_level="warning", access_log=False)
-        self._server = uvicorn.Server(config)
+        self._server = uvicorn.Server(uvicorn_config(make_app(self.session, self._jobs)))
         self._thread = threading.Thread(target=self._server.run, kwargs={"sockets": [self.sock]}, daemon=True)
         self._thread.start()
         deadline = time.monotonic() + 30.0

@@ -47,7 +47,8 @@
     ["md_corrected_m", "MD corrected", "m", 2], ["bit_depth_true_m", "bit depth", "m", 2],
     ["stick_slip_index", "SSI", "-", 2],
   ];
-  let ws = null, gen = null, kind = null, lastState = null, dirty = false, cmdId = 0, reconnectMs = 500;
+  let ws = null, gen = null, kind = null, lastState = null, dirty = false, stateDirty = false, cmdId = 0;
+  let reconnectMs = 500;
   let keys = [], data = {}, charts = [], windowS = 600, dragging = null;
   const sent = new Map();             // command id -> {t0, ackStep, effect}
   const stats = { frames: 0, draws: 0, ackMs: [], effectMs: [], drawTimes: [], fps: 0, bytes: 0 };
@@ -101,7 +102,7 @@
   }
   function axisSize(u, values) {  // room for the longest tick label (depths of 4,000 m and more)
     const n = values ? Math.max(0, ...values.map((v) => String(v).length)) : 4;
-    return Math.max(40, 8 + 7 * n);
+    return Math.max(50, 22 + 8 * n);  // tick (10) + gap (5) + the text at ~8 px a character
   }
   function emptyData(n) { return Array.from({ length: n }, () => []); }
   function chartData(c) {
@@ -117,16 +118,19 @@
   }
   function draw() {
     requestAnimationFrame(draw);
+    if (stateDirty) { stateDirty = false; showState(lastState); }  // one paint per animation frame, at most
     if (!dirty) return;
     dirty = false;
     const t0 = performance.now();
     for (const c of charts) c.u.setData(chartData(c));
+    showReadouts();
     const now = performance.now();
     stats.draws++;
     stats.drawTimes.push(now);
     while (stats.drawTimes.length && now - stats.drawTimes[0] > 2000) stats.drawTimes.shift();
     stats.fps = stats.drawTimes.length / 2;
-    stats.lastDrawMs = now - t0;
+    if (now - (stats.shownAt || 0) > 500) { put("fps", stats.fps.toFixed(0)); stats.shownAt = now; }
+    queueMicrotask(() => { stats.lastDrawMs = performance.now() - t0; });  // after uPlot's own (queued first)
     for (const [id, p] of sent) {
       if (p.effect) { stats.effectMs.push(now - p.t0); sent.delete(id); }
     }
@@ -162,55 +166,65 @@
       sel.appendChild(o);
     }
   }
-  function showState(st) {
+  const shown = {};  // what the page shows now: write the DOM only where it changes (each write costs a paint)
+  function put(id, text) { if (shown[id] !== text) { shown[id] = text; $(id).textContent = text; } }
+  function onState(st) {  // at arrival: the latency probes; the page itself is updated at the next animation frame
     lastState = st;
-    $("step-count").textContent = String(st.step);
-    $("episode").textContent = st.source === "log" ? "log" : `${st.episode} (${st.step_in_episode})`;
-    $("sim-time").textContent = fmt(st.time_s, 0);
-    $("layer").textContent = st.source === "log" ? "–" : st.layer;
-    $("source").textContent = st.source === "log" ? "replay" : st.task;
-    $("rate").textContent = fmt(st.steps_per_s, 0);
-    $("clients").textContent = String(st.clients);
-    const busy = $("busy");
-    busy.textContent = st.busy ? st.busy + " …" : "";
-    busy.classList.toggle("hidden", !st.busy);
-    $("run-toggle").textContent = st.paused ? "Run" : "Pause";
-    if (document.activeElement !== $("speed")) $("speed").value = String(st.speed);
-    $("pause-at-end").checked = !!st.pause_at_end;
-    if (document.activeElement !== $("task")) $("task").value = st.task;
-    if (document.activeElement !== $("observer")) $("observer").value = st.observer;
-    if (document.activeElement !== $("seed")) $("seed").value = String(st.seed);
-    const mode = $("mode");
-    mode.textContent = st.source === "log" ? "log replay" : st.mode === "agent" ? "agent: " + st.agent : "manual";
-    mode.className = "mode " + (st.source === "log" ? "log" : st.mode);
-    for (const [id, key, range] of [["wob", "wob_kn", "wob_range_kn"], ["rpm", "rpm", "rpm_range"]]) {
-      const el = $(id);
-      el.min = String(st[range][0]); el.max = String(st[range][1]);
-      if (dragging !== id) el.value = String(st[key]);
-      $(id + "-out").textContent = fmt(dragging === id ? el.value : st[key], 0);
-      el.disabled = st.source === "log";
-    }
-    for (const id of ["task", "agent", "agent-btn", "manual-btn", "reset-btn", "seed"]) $(id).disabled = st.source === "log";
-    $("log-info").textContent = st.log ? `${st.log.summary}; row ${st.log.i} of ${st.log.n}` : "";
-    const msg = $("message");
-    $("message-text").textContent = st.error || "";
-    msg.classList.toggle("hidden", !st.error);
-    const ev = $("events");
-    ev.innerHTML = "";
-    for (const e of st.events.slice().reverse()) { const li = document.createElement("li"); li.textContent = e; ev.appendChild(li); }
+    stateDirty = true;
     if (st.source !== kind) { kind = st.source; buildCharts(); }
-    // latency probes: the state right after a command carries its id (ack) and the step count then (ack_step)
+    // the state right after a command carries its id (ack) and the step count then (ack_step)
     for (const [id, p] of sent) {
       if (p.ackStep == null && st.ack >= id) {
         p.ackStep = st.ack === id ? st.ack_step : -1;
         stats.ackMs.push(performance.now() - p.t0);
         if (p.ackStep < 0 || !p.track) sent.delete(id);
       } else if (p.ackStep != null && st.step > p.ackStep) {
-        p.effect = true;  // the rows now on their way to the charts were stepped with the command applied
+        p.effect = true;  // rows stepped with the command applied are now on their way to the charts
       }
     }
+  }
+  function showState(st) {
+    put("step-count", String(st.step));
+    put("episode", st.source === "log" ? "log" : `${st.episode} (${st.step_in_episode})`);
+    put("sim-time", fmt(st.time_s, 0));
+    put("layer", st.source === "log" ? "–" : st.layer);
+    put("source", st.source === "log" ? "replay" : st.task);
+    put("rate", fmt(st.steps_per_s, 0));
+    put("clients", String(st.clients));
+    put("busy", st.busy ? st.busy + " …" : "");
+    $("busy").classList.toggle("hidden", !st.busy);
+    put("run-toggle", st.paused ? "Run" : "Pause");
+    const sel = (id, v) => { const el = $(id); if (document.activeElement !== el && el.value !== v) el.value = v; };
+    sel("speed", String(st.speed));
+    sel("task", st.task);
+    sel("observer", st.observer);
+    sel("seed", String(st.seed));
+    if ($("pause-at-end").checked !== !!st.pause_at_end) $("pause-at-end").checked = !!st.pause_at_end;
+    put("mode", st.source === "log" ? "log replay" : st.mode === "agent" ? "agent: " + st.agent : "manual");
+    const modeClass = "mode " + (st.source === "log" ? "log" : st.mode);
+    if ($("mode").className !== modeClass) $("mode").className = modeClass;
+    const log = st.source === "log";
+    for (const [id, key, range] of [["wob", "wob_kn", "wob_range_kn"], ["rpm", "rpm", "rpm_range"]]) {
+      const el = $(id);
+      if (el.min !== String(st[range][0])) el.min = String(st[range][0]);
+      if (el.max !== String(st[range][1])) el.max = String(st[range][1]);
+      if (dragging !== id && Number(el.value) !== st[key]) el.value = String(st[key]);
+      put(id + "-out", fmt(dragging === id ? el.value : st[key], 0));
+      if (el.disabled !== log) el.disabled = log;
+    }
+    for (const id of ["task", "agent", "agent-btn", "manual-btn", "reset-btn", "seed"]) if ($(id).disabled !== log) $(id).disabled = log;
+    put("log-info", st.log ? `${st.log.summary}; row ${st.log.i} of ${st.log.n}` : "");
+    put("message-text", st.error || "");
+    $("message").classList.toggle("hidden", !st.error);
+    const events = JSON.stringify(st.events);
+    if (shown.events !== events) {
+      shown.events = events;
+      const ev = $("events");
+      ev.innerHTML = "";
+      for (const e of st.events.slice().reverse()) { const li = document.createElement("li"); li.textContent = e; ev.appendChild(li); }
+    }
     const recent = stats.ackMs.slice(-20).sort((a, b) => a - b);
-    if (recent.length) $("latency").textContent = recent[Math.floor(recent.length / 2)].toFixed(0);
+    if (recent.length) put("latency", recent[Math.floor(recent.length / 2)].toFixed(0));
   }
   function showReadouts() {
     const tb = $("readouts");
@@ -224,7 +238,7 @@
         row = $("val-" + key);
       }
       const arr = data[key];
-      row.textContent = n && arr && arr.length ? fmt(arr[arr.length - 1], d) : "–";
+      put("val-" + key, n && arr && arr.length ? fmt(arr[arr.length - 1], d) : "–");
     }
   }
 
@@ -258,15 +272,13 @@
       gen = msg.gen;
       clearData();
       append(msg.cols);
-      showState(msg.state);
-      showReadouts();
+      onState(msg.state);
     } else if (msg.type === "frame") {
       stats.frames++;
       applyParts(msg.parts);
-      showState(msg.state);
-      showReadouts();
+      onState(msg.state);
     } else if (msg.type === "state") {
-      showState(msg.state);
+      onState(msg.state);
     }
   }
   function connect() {
