@@ -61,16 +61,25 @@ def stats(url: str) -> dict:
         return json.loads(r.read())
 
 
+def read(ws, timeout: float = 30.0) -> dict:
+    """The next message of a tab: JSON text, or a binary frame (its header is enough here)."""
+    data = ws.recv(timeout=timeout)
+    if isinstance(data, bytes):
+        n = int.from_bytes(data[:4], "little")
+        return json.loads(data[4 : 4 + n])
+    return json.loads(data)
+
+
 def command(url: str, **cmd: object) -> None:
     """One command over a short-lived WebSocket (a control tab), waiting for its acknowledgement."""
     from websockets.sync.client import connect
 
     with connect(url.replace("http", "ws") + "ws", max_size=None) as ws:
-        json.loads(ws.recv())  # hello
+        read(ws)  # hello
         ws.send(json.dumps({**cmd, "id": 10**9}))
         end = time.monotonic() + 30
         while time.monotonic() < end:
-            m = json.loads(ws.recv(timeout=30))
+            m = read(ws)
             st = m.get("state", {})
             if st.get("ack") == 10**9 and st.get("busy") is None:
                 return
@@ -157,11 +166,11 @@ def python_client_ack_ms(url: str, n: int) -> list[float]:
 
     out = []
     with connect(url.replace("http", "ws") + "ws", max_size=None) as ws:
-        json.loads(ws.recv())
+        read(ws)
         for i in range(1, n + 1):
             t0 = time.perf_counter()
             ws.send(json.dumps({"cmd": "set", "wob_kn": 40.0 + 20 * (i % 2), "id": 2 * 10**9 + i}))
-            while json.loads(ws.recv(timeout=30)).get("state", {}).get("ack") != 2 * 10**9 + i:
+            while read(ws).get("state", {}).get("ack") != 2 * 10**9 + i:
                 pass
             out.append(1e3 * (time.perf_counter() - t0))
             time.sleep(0.1)
@@ -173,21 +182,26 @@ def pct(xs: list[float], q: float) -> float:
     return xs[min(len(xs) - 1, int(round(q * (len(xs) - 1))))] if xs else float("nan")
 
 
-def screenshot(ctx, url: str, path: str) -> None:
-    """The page with the extremum-seeking baseline drilling the default task (ten minutes of it, at ×30)."""
-    command(url, cmd="reset", seed=0)
-    command(url, cmd="speed", speed="30")
-    command(url, cmd="agent", spec="extremum_seeking")
-    command(url, cmd="run")
-    pg = ctx.new_page()
-    pg.set_viewport_size({"width": 1600, "height": 1000})
-    pg.goto(url)
-    pg.wait_for_function("consoleData.time_s.length > 0 && consoleData.time_s[consoleData.time_s.length-1] > 590",
-                         timeout=120_000)  # fmt: skip
-    command(url, cmd="pause")
-    time.sleep(0.5)
-    pg.screenshot(path=path)
-    pg.close()
+def screenshot(ctx, path: str) -> None:
+    """A fresh console with the extremum-seeking baseline drilling the default task: its first ten minutes (at ×30),
+    the cursor on the entry into the limestone stringer so the legends show the values there."""
+    proc, url = start_server()
+    try:
+        command(url, cmd="speed", speed="30")
+        command(url, cmd="agent", spec="extremum_seeking")
+        pg = ctx.new_page()
+        pg.set_viewport_size({"width": 1600, "height": 1000})
+        pg.goto(url)
+        pg.wait_for_function("consoleData.time_s.length > 0 && consoleData.time_s.at(-1) >= 600", timeout=120_000)
+        command(url, cmd="pause")
+        box = pg.locator("#chart-rop .u-over").bounding_box()
+        pg.mouse.move(box["x"] + 0.5 * box["width"], box["y"] + 0.5 * box["height"])  # t ≈ 300 s of 0–600
+        time.sleep(0.5)
+        pg.screenshot(path=path)
+        pg.close()
+    finally:
+        proc.terminate()
+        proc.wait(timeout=20)
     print(f"screenshot written to {path}")
 
 
@@ -221,7 +235,7 @@ def main(argv: list[str] | None = None) -> int:
                           f"{m['frames_per_s']:.1f} frames/s, {m['draws_per_s']:.1f} redraws/s, "
                           f"{m['cpu_ms_per_step']:.3f} ms CPU/step (bare env {1e3 * bare[-1]:.3f})", flush=True)  # fmt: skip
             if a.screenshot:
-                screenshot(ctx, url, a.screenshot)
+                screenshot(ctx, a.screenshot)
             ctx.close()
     finally:
         proc.terminate()

@@ -1,8 +1,11 @@
 """The columns the console streams to the page, declared once: where each comes from in the env and in a log.
 
-A frame carries the rows stepped since the previous frame as columns (``{"time_s": [...], ...}``); a value that a
-source does not have (the truth in a real log, the log's own ROP in the simulator) is ``null``. The page's charts
-(``static/console.js``) name their series by these keys.
+A row is one float per key of :data:`FRAME_KEYS`, NaN where a source does not have the value (the truth in a real
+log, the log's own ROP in the simulator): the page draws a gap there. Frames go to the page in binary
+(:func:`encode_frame`): a JSON header (the state, and per part its chart generation and row count) and the rows
+as little-endian float64, so encoding costs a copy, not a number-to-text conversion per value. The first message
+of a tab (``hello``) is JSON with ``null`` for NaN. The page's charts (``static/console.js``) name their series by
+these keys.
 """
 
 from __future__ import annotations
@@ -42,7 +45,6 @@ FRAME_FIELDS: tuple[tuple[str, str, str], ...] = (
 )
 FRAME_KEYS: tuple[str, ...] = tuple(f[0] for f in FRAME_FIELDS)
 SIM_FROM_OBS = ("topdrive_rpm", "surface_torque_knm", "hookload_kn")  # rows of the observation
-SIM_FROM_INFO = tuple(k for k in FRAME_KEYS if k not in SIM_FROM_OBS and k != "on_bottom")
 
 
 def finite_or_none(v: Any) -> float | None:
@@ -51,13 +53,43 @@ def finite_or_none(v: Any) -> float | None:
     return f if math.isfinite(f) else None
 
 
-def sim_row(info: Mapping[str, Any], obs: np.ndarray, obs_rows: Mapping[str, int]) -> list[float | None]:
+def sim_row(info: Mapping[str, Any], obs: np.ndarray, obs_rows: Mapping[str, int]) -> list[float]:
     """One simulator step as the values of :data:`FRAME_KEYS` (``obs_rows``: observation row per name)."""
-    row: dict[str, Any] = {k: info[k] for k in SIM_FROM_INFO}
-    for k in SIM_FROM_OBS:
-        row[k] = obs[obs_rows[k]]
-    row["on_bottom"] = 1.0 if int(info["phase"]) == 0 else 0.0
-    return [finite_or_none(row[k]) for k in FRAME_KEYS]
+    return [
+        float(obs[obs_rows[k]]) if k in obs_rows else float(info["phase"] == 0) if k == "on_bottom" else info[k]
+        for k in FRAME_KEYS
+    ]
+
+
+def json_columns(rows: np.ndarray) -> dict[str, list[float | None]]:
+    """Rows (n, len(FRAME_KEYS)) as JSON-safe columns (None for NaN / ±inf)."""
+    return {k: [finite_or_none(v) for v in rows[:, j]] for j, k in enumerate(FRAME_KEYS)}
+
+
+def encode_frame(header: Mapping[str, Any], parts: list[np.ndarray]) -> bytes:
+    """A binary frame: uint32 LE header length, the JSON header padded with spaces to a multiple of 8 bytes
+    (after the length), then each part's rows, row-major float64 LE (NaN for a missing value)."""
+    import json
+
+    head = json.dumps(header, separators=(",", ":"), allow_nan=False).encode()
+    head += b" " * (-(4 + len(head)) % 8)
+    body = b"".join(np.ascontiguousarray(p, dtype="<f8").tobytes() for p in parts)
+    return len(head).to_bytes(4, "little") + head + body
+
+
+def decode_frame(data: bytes) -> dict[str, Any]:
+    """:func:`encode_frame` read back: the header with each part's ``rows`` (n, len(FRAME_KEYS)) and ``cols``."""
+    import json
+
+    n_head = int.from_bytes(data[:4], "little")
+    header = json.loads(data[4 : 4 + n_head])
+    values = np.frombuffer(data, dtype="<f8", offset=4 + n_head)
+    k, at = len(FRAME_KEYS), 0
+    for part in header["parts"]:
+        rows = values[at : at + part["n"] * k].reshape(part["n"], k)
+        part["rows"], part["cols"] = rows, json_columns(rows)
+        at += part["n"] * k
+    return header
 
 
 def log_columns(columns: Mapping[str, np.ndarray], log: Any) -> dict[str, np.ndarray]:

@@ -2,9 +2,10 @@
 
 * ``GET /`` the page, ``/static/…`` its scripts (shipped in the package: no CDN), ``GET /api/state`` the session
   state, ``GET /api/stats`` the server's counters (steps, frames, bytes, its process CPU time) for benchmarks.
-* ``/ws``: on connect the tab gets a ``hello`` (choices, ranges, the recent rows), then ``frame`` messages (the
-  rows stepped since the last frame, as columns, with the state), ``state`` after each command and ``error``
-  lines. The tab sends commands (``{"cmd": "set", "wob_kn": 90, "id": 7}``, see :class:`Session`).
+* ``/ws``: on connect the tab gets a ``hello`` (JSON: choices, ranges, the recent rows), then binary ``frame``
+  messages (the rows stepped since the last frame with the state: :func:`~drill_env.console.frames.encode_frame`)
+  and JSON ``state`` messages after each command (errors are in the state). The tab sends commands as JSON
+  (``{"cmd": "set", "wob_kn": 90, "id": 7}``, see :class:`~drill_env.console.session.Session`).
 * :class:`Runner` is the single background task: it steps the session at its speed (× real time: ``speed /
   env.dt`` steps per second, or as fast as it runs in slices of :data:`SLICE_S` so commands are never held up
   longer than that) and sends at most :data:`FRAME_HZ` frames a second to every tab, so every tab sees the same
@@ -23,6 +24,7 @@ import time
 from pathlib import Path
 from typing import Any
 
+from drill_env.console.frames import encode_frame
 from drill_env.console.session import ConsoleError, Job, Session
 
 STATIC_DIR = Path(__file__).resolve().parent / "static"
@@ -37,11 +39,11 @@ def _dumps(msg: dict[str, Any]) -> str:
 
 
 class Client:
-    """One connected tab: a queue drained by its own sender task."""
+    """One connected tab: a queue (text: JSON messages; bytes: binary frames) drained by its own sender task."""
 
     def __init__(self, ws: Any) -> None:
         self.ws = ws
-        self.queue: asyncio.Queue[str] = asyncio.Queue()
+        self.queue: asyncio.Queue[str | bytes] = asyncio.Queue()
         self.resync = False
 
 
@@ -59,8 +61,8 @@ class Runner:
         self._jobs: set[asyncio.Task[None]] = set()
 
     # ------------------------------------------------------------------ fan-out
-    def broadcast(self, msg: dict[str, Any]) -> None:
-        text = _dumps(msg)
+    def broadcast(self, msg: dict[str, Any] | bytes) -> None:
+        text = msg if isinstance(msg, bytes) else _dumps(msg)
         for c in list(self.clients):
             if c.queue.qsize() >= QUEUE_MAX:  # a tab that cannot keep up: start it over
                 while not c.queue.empty():
@@ -81,7 +83,9 @@ class Runner:
         frame = self.session.take_frame()
         if frame is not None:
             self.frames_sent += 1
-            self.broadcast(frame)
+            parts = frame.pop("parts")
+            frame["parts"] = [{"gen": p["gen"], "n": p["n"]} for p in parts]
+            self.broadcast(encode_frame(frame, [p["rows"] for p in parts]))  # encoded once for every tab
 
     # ------------------------------------------------------------------ commands
     def handle(self, msg: Any) -> None:
@@ -228,7 +232,11 @@ def make_app(session: Session, startup_jobs: tuple[Job, ...] = (), frame_hz: flo
 
         async def sender() -> None:
             while True:
-                await ws.send_text(await client.queue.get())
+                msg = await client.queue.get()
+                if isinstance(msg, bytes):
+                    await ws.send_bytes(msg)
+                else:
+                    await ws.send_text(msg)
 
         send_task = asyncio.get_running_loop().create_task(sender())
         r.send_state()  # every tab sees the number of tabs

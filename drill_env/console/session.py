@@ -23,7 +23,15 @@ from typing import Any
 
 import numpy as np
 
-from drill_env.console.frames import FRAME_FIELDS, FRAME_KEYS, finite_or_none, log_columns, sim_row
+from drill_env.console.frames import (
+    FRAME_FIELDS,
+    FRAME_KEYS,
+    SIM_FROM_OBS,
+    finite_or_none,
+    json_columns,
+    log_columns,
+    sim_row,
+)
 from drill_env.console.resolve import (
     DEFAULT_OBSERVER,
     DEFAULT_TASK,
@@ -80,7 +88,8 @@ class SimSource:
         self.config = self.env.unwrapped.config
         from drill_env.envs import obs_index
 
-        self.obs_rows = obs_index(self.config)
+        rows = obs_index(self.config)
+        self.obs_rows = {k: rows[k] for k in SIM_FROM_OBS}  # the frame's columns read from the observation
         self.dt_s = float(self.env.unwrapped.dt)
         (lo, hi), (rlo, rhi) = self.config.rig.wob_range_n, self.config.rig.rpm_range
         self.wob_range_kn = (lo / 1e3, hi / 1e3)
@@ -102,7 +111,7 @@ class SimSource:
 
         self.formation = getattr(get_scenario(str(self.info.get("scenario", self.task))), "formation", None)
 
-    def step(self, action: np.ndarray) -> list[float | None]:
+    def step(self, action: np.ndarray) -> list[float]:
         self.obs, _, terminated, truncated, self.info = self.env.step(action)
         self.step_in_episode += 1
         self.episode_start = False
@@ -146,8 +155,8 @@ class LogSource:
             f"segments ({100 * s['on_bottom_fraction']:.0f} % on bottom), observer {s['observer']}"
         )
 
-    def step(self) -> list[float | None]:
-        row = [finite_or_none(v) for v in self.rows[self.i]]
+    def step(self) -> np.ndarray:
+        row = self.rows[self.i]
         self.i += 1
         return row
 
@@ -209,14 +218,15 @@ class Session:
         self.ack_step = 0  # the step count when it was applied (later rows were stepped with it)
         self.error: str | None = None
         self.events: deque[str] = deque(maxlen=EVENTS_KEPT)
-        self.history: deque[list[float | None]] = deque(maxlen=HISTORY_ROWS)
-        self.pending: list[tuple[int, list[list[float | None]]]] = []  # (generation, rows) not yet sent
+        self.history: deque[Any] = deque(maxlen=HISTORY_ROWS)  # rows (floats, NaN where missing)
+        self.pending: list[tuple[int, list[Any]]] = []  # (generation, rows) not yet sent
         self.clients = 0  # tabs connected (kept by the server)
         self.generation = 0  # bumped when the charts must start over (reset, another task, a log)
         self.report = report or (lambda line: None)
         self._rate_t: deque[tuple[float, int]] = deque(maxlen=64)
         self._tmp = tempfile.TemporaryDirectory(prefix="drill_env_console_")
         self._n_replays = 0
+        self._manual_action: tuple[Any, np.ndarray] = (None, np.zeros(2, np.float32))
 
     # ------------------------------------------------------------------ stepping
     def can_step(self) -> bool:
@@ -253,7 +263,10 @@ class Session:
         from drill_env.envs import rescale, setpoints_to_action
 
         if self.agent is None:
-            return setpoints_to_action(self.wob_kn * 1e3, self.rpm, src.config)
+            key = (self.wob_kn, self.rpm, src)
+            if self._manual_action[0] != key:  # (computed once per slider position, not per step)
+                self._manual_action = (key, setpoints_to_action(self.wob_kn * 1e3, self.rpm, src.config))
+            return self._manual_action[1]
         action, self.agent_state = self.agent.predict(
             src.obs, state=self.agent_state, episode_start=np.array([src.episode_start]), deterministic=True
         )
@@ -443,20 +456,21 @@ class Session:
 
     # ------------------------------------------------------------------ what the page receives
     def take_frame(self) -> dict[str, Any] | None:
-        """The rows stepped since the last call as columns, one part per chart generation (None: no rows)."""
+        """The rows stepped since the last call, one part per chart generation (None: no rows): each part's
+        ``rows`` an (n, len(FRAME_KEYS)) float array, NaN where missing (:func:`~drill_env.console.frames.encode_frame`
+        sends it)."""
         if not self.pending:
             return None
         parts = [
-            {"gen": gen, "cols": dict(zip(FRAME_KEYS, map(list, zip(*rows, strict=True)), strict=True))}
-            for gen, rows in self.pending
+            {"gen": gen, "n": len(rows), "rows": np.array(rows, dtype=np.float64)} for gen, rows in self.pending
         ]
         self.pending = []
         self._rate_t.append((time.perf_counter(), self.steps))
         return {"type": "frame", "parts": parts, "state": self.state()}
 
     def rate_steps_per_s(self) -> float:
-        """Measured steps per wall second over the last frames."""
-        if len(self._rate_t) < 2:
+        """Measured steps per wall second over the last frames (0 while paused or busy)."""
+        if len(self._rate_t) < 2 or not self.can_step():
             return 0.0
         (t0, n0), (t1, n1) = self._rate_t[0], self._rate_t[-1]
         if time.perf_counter() - t1 > 2.0:
@@ -502,8 +516,8 @@ class Session:
         """What a newly opened tab receives: the choices, the ranges, the recent rows and the state."""
         from drill_env import data
 
-        rows = list(self.history)
-        cols = {k: [r[j] for r in rows] for j, k in enumerate(FRAME_KEYS)}
+        rows = np.array(self.history, dtype=np.float64).reshape(-1, len(FRAME_KEYS))
+        cols = json_columns(rows)
         return {
             "type": "hello",
             "fields": [list(f) for f in FRAME_FIELDS],

@@ -8,6 +8,7 @@ import socket
 import time
 import urllib.request
 
+import numpy as np
 import pytest
 
 pytest.importorskip("starlette", reason='the console needs the `console` extra: uv pip install -e ".[console]"')
@@ -15,6 +16,7 @@ pytest.importorskip("uvicorn", reason='the console needs the `console` extra: uv
 ws_client = pytest.importorskip("websockets.sync.client", reason="the test's WebSocket client (websockets)")
 
 from drill_env.cli import main  # noqa: E402
+from drill_env.console.frames import FRAME_KEYS, decode_frame  # noqa: E402
 from drill_env.console.server import BackgroundServer  # noqa: E402
 from drill_env.console.session import Session  # noqa: E402
 
@@ -27,7 +29,8 @@ def get(url: str) -> tuple[int, bytes]:
 def receive(ws, kind: str, timeout: float = 10.0, where=lambda m: True) -> dict:
     end = time.monotonic() + timeout
     while time.monotonic() < end:
-        msg = json.loads(ws.recv(timeout=max(end - time.monotonic(), 0.01)))
+        data = ws.recv(timeout=max(end - time.monotonic(), 0.01))
+        msg = decode_frame(data) if isinstance(data, bytes) else json.loads(data)
         if msg["type"] == kind and where(msg):
             return msg
     raise AssertionError(f"no {kind} message within {timeout} s")
@@ -59,6 +62,8 @@ def test_two_tabs_see_one_session(server):
         f1 = receive(a, "frame")
         f2 = receive(a, "frame", where=lambda m: m["state"]["step"] > f1["state"]["step"])
         assert f2["state"]["step"] > f1["state"]["step"]  # the env steps in the background
+        rows = f2["parts"][-1]["rows"]  # binary frames: float64 rows of the frame's columns
+        assert rows.shape[1] == len(FRAME_KEYS) and np.all(np.diff(rows[:, 0]) == 1.0)  # one row per 1 s step
         a.send(json.dumps({"cmd": "set", "wob_kn": 77.0, "id": 41}))
         # the other tab sees the command applied, and then the env's setpoint reach it (slew 10 kN/s)
         st = receive(b, "state", where=lambda m: m["state"]["ack"] == 41)["state"]

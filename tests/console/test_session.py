@@ -8,7 +8,7 @@ import math
 import numpy as np
 import pytest
 
-from drill_env.console.frames import FRAME_KEYS
+from drill_env.console.frames import FRAME_KEYS, decode_frame, encode_frame
 from drill_env.console.resolve import (
     DEVIATED_ENV_ID,
     observer_names,
@@ -27,7 +27,7 @@ def run_job(job: Job | None) -> None:
 
 
 def last(session: Session, key: str) -> float:
-    return session.history[-1][FRAME_KEYS.index(key)]
+    return float(session.history[-1][FRAME_KEYS.index(key)])
 
 
 @pytest.fixture()
@@ -69,18 +69,24 @@ def test_the_wob_slider_moves_the_env_setpoint(session):
     assert session.steps == 11 and session.state()["step"] == 11
 
 
-def test_frames_are_json_columns_without_nan(session):
+def test_frames_round_trip_and_hello_is_json_without_nan(session):
     for _ in range(5):
         session.advance()
     frame = session.take_frame()
     assert frame is not None and session.take_frame() is None  # rows go out once
     (part,) = frame["parts"]
-    assert set(part["cols"]) == set(FRAME_KEYS) and len(part["cols"]["time_s"]) == 5
-    assert part["cols"]["time_s"] == [1.0, 2.0, 3.0, 4.0, 5.0]
-    json.dumps(frame, allow_nan=False)  # NaN would break JSON.parse on the page
+    assert part["n"] == 5 and part["rows"].shape == (5, len(FRAME_KEYS))
+    assert part["rows"][:, FRAME_KEYS.index("time_s")].tolist() == [1.0, 2.0, 3.0, 4.0, 5.0]
+    rows = part["rows"].copy()
+    rows[0, 3] = np.nan  # a missing value travels as NaN and comes back as None in the columns
+    data = encode_frame({"type": "frame", "parts": [{"gen": 0, "n": 5}], "state": frame["state"]}, [rows])
+    assert (4 + int.from_bytes(data[:4], "little")) % 8 == 0  # the rows start 8-byte aligned (Float64Array)
+    back = decode_frame(data)
+    np.testing.assert_array_equal(back["parts"][0]["rows"], rows)
+    assert back["parts"][0]["cols"][FRAME_KEYS[3]][0] is None and back["state"]["step"] == 5
     hello = session.hello()
     assert len(hello["cols"]["time_s"]) == 5 and "kf_paper" in hello["observers"]
-    json.dumps(hello, allow_nan=False)
+    json.dumps(hello, allow_nan=False)  # NaN would break JSON.parse on the page
 
 
 def test_bad_commands_are_one_line_errors(session):
@@ -110,7 +116,7 @@ def test_reset_with_a_seed_repeats_the_episode(session):
         session.command({"cmd": "reset", "seed": seed})
         for _ in range(4):
             session.advance()
-        return [r[FRAME_KEYS.index("rop_est_m_per_h")] for r in session.history]
+        return [float(r[FRAME_KEYS.index("rop_est_m_per_h")]) for r in session.history]
 
     a, b, c = episode(3), episode(4), episode(3)
     assert a == c and a != b
@@ -168,7 +174,7 @@ def test_replay_of_the_shipped_log_plays_its_rows():
         assert st["source"] == "log" and st["log"]["n"] == 5198
         for _ in range(2000):
             s.advance()
-        rows = np.array([[np.nan if v is None else v for v in r] for r in s.history], dtype=float)
+        rows = np.array(s.history, dtype=float)
         est = rows[:, FRAME_KEYS.index("rop_est_m_per_h")]
         assert np.isfinite(est).sum() > 100  # the observer's estimate on the on-bottom rows
         assert np.isfinite(rows[:, FRAME_KEYS.index("hookload_kn")]).all()

@@ -84,7 +84,7 @@
                      scales: { x: { time: false } }, legend: { live: true },
                      axes: [{ label: kind === "log" ? "time in the log [s]" : "time [s]", size: 34, labelSize: 14 },
                             { size: axisSize }],
-                     cursor: { drag: { x: false, y: false } } };
+                     cursor: { y: false, drag: { x: false, y: false }, sync: { key: "drill_env" } } };  // one time cursor on all
       if (def.band) {  // the observer's ±2σ band: two more series, filled between and left out of the legend
         series.push({ label: "+2σ", stroke: "rgba(21,101,192,0.25)", width: 1, points: { show: false } });
         series.push({ label: "−2σ", stroke: "rgba(21,101,192,0.25)", width: 1, points: { show: false } });
@@ -251,9 +251,28 @@
     ws.send(JSON.stringify(msg));
   }
   function showConn(text) { const c = $("conn"); c.textContent = text; c.classList.toggle("hidden", !text); }
+  function decodeFrame(buf) {  // uint32 header length, JSON header (padded to 8), float64 rows (NaN: missing)
+    const n = new DataView(buf).getUint32(0, true);
+    const msg = JSON.parse(new TextDecoder().decode(new Uint8Array(buf, 4, n)));
+    const f64 = new Float64Array(buf, 4 + n);
+    const K = keys.length;
+    let at = 0;
+    for (const part of msg.parts) {
+      const cols = {};
+      keys.forEach((k, j) => {
+        const col = new Array(part.n);
+        for (let i = 0; i < part.n; i++) { const v = f64[at + i * K + j]; col[i] = Number.isNaN(v) ? null : v; }
+        cols[k] = col;
+      });
+      part.cols = cols;
+      at += part.n * K;
+    }
+    return msg;
+  }
   function onMessage(ev) {
-    stats.bytes += ev.data.length;
-    const msg = JSON.parse(ev.data);
+    const binary = typeof ev.data !== "string";
+    stats.bytes += binary ? ev.data.byteLength : ev.data.length;
+    const msg = binary ? decodeFrame(ev.data) : JSON.parse(ev.data);
     if (msg.type === "hello") {
       keys = msg.fields.map((f) => f[0]);
       setOptions($("task"), msg.tasks);
@@ -285,6 +304,7 @@
     const proto = location.protocol === "https:" ? "wss:" : "ws:";
     if (location.protocol === "file:") { showConn("open this page through drill-env console (http://127.0.0.1:PORT/)"); return; }
     ws = new WebSocket(`${proto}//${location.host}/ws`);
+    ws.binaryType = "arraybuffer";
     ws.onopen = () => { showConn(""); reconnectMs = 500; };
     ws.onmessage = onMessage;
     ws.onclose = () => {
