@@ -55,6 +55,7 @@ nav:
   - Observer benchmarks: observer-benchmarks.md
   - Reproducing the paper: paper.md
   - Real drilling logs: real-logs.md
+  - The driller's console: console.md
   - Agents, training and the RL benchmark: rl.md
   - Performance: performance.md
   - Scaling out: scaling.md

@@ -44,8 +44,19 @@ FLAGS = ["--headless", "--no-sandbox", "--disable-gpu", "--disable-background-ne
 CONFIGS = (("max", 1), ("max", 3), ("10", 1))  # (speed, tabs)
 
 
-def start_server() -> tuple[subprocess.Popen, str]:
-    cmd = [sys.executable, "-m", "drill_env.cli", "console", "--port", "0", "--no-browser", "--speed", "max"]
+def start_server(*args: str) -> tuple[subprocess.Popen, str]:
+    cmd = [
+        sys.executable,
+        "-m",
+        "drill_env.cli",
+        "console",
+        "--port",
+        "0",
+        "--no-browser",
+        "--speed",
+        "max",
+        *args,
+    ]
     proc = subprocess.Popen(cmd, cwd=ROOT, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
                             env={**os.environ, "PYTHONUNBUFFERED": "1"})  # fmt: skip
     line = proc.stdout.readline()
@@ -88,8 +99,6 @@ def command(url: str, **cmd: object) -> None:
 
 def bare_env_cpu_per_step(n: int) -> float:
     """CPU seconds per step of the bare env: the console's default task at its initial setpoints."""
-    import numpy as np
-
     from drill_env.envs import DrillingEnv, setpoints_to_action
 
     env = DrillingEnv(scenario="default")
@@ -185,17 +194,23 @@ def pct(xs: list[float], q: float) -> float:
 def screenshot(ctx, path: str) -> None:
     """A fresh console with the extremum-seeking baseline drilling the default task: its first ten minutes (at ×30),
     the cursor on the entry into the limestone stringer so the legends show the values there."""
-    proc, url = start_server()
+    proc, url = start_server("--agent", "extremum_seeking", "--speed", "30")  # the same episode every time
     try:
-        command(url, cmd="speed", speed="30")
-        command(url, cmd="agent", spec="extremum_seeking")
         pg = ctx.new_page()
         pg.set_viewport_size({"width": 1600, "height": 1000})
         pg.goto(url)
-        pg.wait_for_function("consoleData.time_s.length > 0 && consoleData.time_s.at(-1) >= 600", timeout=120_000)
+        pg.wait_for_function(
+            "consoleData.time_s.length > 0 && consoleData.time_s.at(-1) >= 600", timeout=120_000
+        )
         command(url, cmd="pause")
+        time.sleep(0.3)
+        x = pg.evaluate(  # the first second in the hardest layer, in pixels of the ROP chart's plot area
+            "() => { const d = consoleData, e = d.rock_energy_mpa, m = Math.max(...e.filter(v => v !== null));"
+            " const t = d.time_s[e.indexOf(m)]; const u = consoleCharts().find(c => c.id === 'rop').u;"
+            " return u.valToPos(t, 'x'); }"
+        )
         box = pg.locator("#chart-rop .u-over").bounding_box()
-        pg.mouse.move(box["x"] + 0.5 * box["width"], box["y"] + 0.5 * box["height"])  # t ≈ 300 s of 0–600
+        pg.mouse.move(box["x"] + x, box["y"] + 0.5 * box["height"])
         time.sleep(0.5)
         pg.screenshot(path=path)
         pg.close()
@@ -248,7 +263,9 @@ def main(argv: list[str] | None = None) -> int:
         ack = [x for m in ms for x in m["ack_ms"]]
         eff = [x for m in ms for x in m["effect_ms"]]
         ack_py = [x for m in ms for x in m["ack_py_ms"]]
-        label = f"{'as fast as it runs' if speed == 'max' else '×' + speed}, {tabs} tab{'s' if tabs > 1 else ''}"
+        label = (
+            f"{'as fast as it runs' if speed == 'max' else '×' + speed}, {tabs} tab{'s' if tabs > 1 else ''}"
+        )
         rows.append([label, med["steps_per_s"], med["frames_per_s"], med["draws_per_s"], pct(ack, 0.5),
                      pct(ack, 0.9), pct(eff, 0.5), pct(ack_py, 0.5), med["cpu_ms_per_step"], med["cpu_ms_per_step"] / bare_ms,
                      100 * med["cpu_share"]])  # fmt: skip
@@ -265,15 +282,17 @@ def main(argv: list[str] | None = None) -> int:
         sys.path.insert(0, str(ROOT))
         from drill_env.published import record, table
 
-        fmt = {k: (".0f" if k.startswith(("steps", "ack", "effect")) else ".1f" if k.startswith(("draws", "frames", "cpu_percent"))
-                   else ".2f" if k.startswith("cpu_ratio") else ".3f") for k in values}  # fmt: skip
         load = os.getloadavg()[0]
+        values["load_average"] = load
+        fmt = {k: (",.0f" if k.startswith(("steps", "ack_ms", "effect")) else ".1f" if k.startswith(("draws", "frames", "ack_py"))
+                   else ".0f" if k.startswith("cpu_percent") else ".2f" if k.startswith("cpu_ratio")
+                   else ".1f" if k == "load_average" else ".3f") for k in values}  # fmt: skip
         record(
             a.results, name="console", method="mixed",
             command=f"python benchmarks/bench_console.py --rounds {a.rounds} --window {a.window:g} --results {a.results}",
             notes=f"headless Chromium tabs on drill-env console (default task, kf_paper); medians of {a.rounds} "
                   f"rounds of {a.window:g} s; CPU per step from the server's process_time; load average {load:.1f} "
-                  "at the end",
+                  "(1 min) at the end",
             values=values, formats=fmt,
             tables={"console": table(
                 ["speed, tabs", "env steps/s", "frames/s sent", "redraws/s per tab", "ack [ms] median",

@@ -55,7 +55,8 @@ def bind(host: str, port_: int) -> socket.socket:
     family, _, _, _, addr = infos[0]
     sock = socket.socket(family, socket.SOCK_STREAM)
     try:
-        sock.setsockopt(socket.SOL_SOCKET, socket.SO_REUSEADDR, 1)  # a restart right after a stop; not a 2nd server
+        # a restart right after a stop may bind again; a second server on the port may not
+        sock.setsockopt(socket.SOL_SOCKET, socket.SO_REUSEADDR, 1)
         sock.bind(addr)
         sock.listen(64)
     except OSError as exc:
@@ -65,7 +66,9 @@ def bind(host: str, port_: int) -> socket.socket:
                 f"--port {port_}: port {port_} on {host} is in use (another console or server?); choose another "
                 "--port, or --port 0 for any free one"
             ) from None
-        raise ValueError(f"--host {host} --port {port_}: cannot listen there ({exc.strerror or exc})") from None
+        raise ValueError(
+            f"--host {host} --port {port_}: cannot listen there ({exc.strerror or exc})"
+        ) from None
     sock.setblocking(False)
     return sock
 
@@ -151,8 +154,12 @@ def add_cli(subparsers: Any) -> argparse.ArgumentParser:
         "and the observer; an agent in control; a real log replayed through the observer. Every open tab sees "
         "the same session. Needs the `console` extra.",
     )
-    p.add_argument("--port", type=port, default=DEFAULT_PORT, help=f"TCP port (default {DEFAULT_PORT}; 0: any free)")
-    p.add_argument("--host", default="127.0.0.1", help="address to listen on (default 127.0.0.1: this machine only)")
+    p.add_argument(
+        "--port", type=port, default=DEFAULT_PORT, help=f"TCP port (default {DEFAULT_PORT}; 0: any free)"
+    )
+    p.add_argument(
+        "--host", default="127.0.0.1", help="address to listen on (default 127.0.0.1: this machine only)"
+    )
     p.add_argument(
         "--allow-remote", action="store_true",
         help="allow a --host that is not a loopback address (the console has no login: a warning is printed)",
@@ -176,7 +183,9 @@ def add_cli(subparsers: Any) -> argparse.ArgumentParser:
         "--log", default=None, metavar="PATH",
         help="replay this log (CSV + --mapping, WITSML, LAS; or a shipped dataset name such as pdc_sample1)",
     )  # fmt: skip
-    p.add_argument("--mapping", default=None, metavar="M", help="the log's mapping TOML or shipped mapping name")
+    p.add_argument(
+        "--mapping", default=None, metavar="M", help="the log's mapping TOML or shipped mapping name"
+    )
     p.add_argument("--seed", type=seed, default=0, help="seed of the first reset (default 0)")
     p.add_argument(
         "--speed", type=speed, default=10.0,

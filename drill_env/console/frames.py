@@ -33,7 +33,11 @@ FRAME_FIELDS: tuple[tuple[str, str, str], ...] = (
     ("rop_true_m_per_h", "m/h", "true ROP"),
     ("rop_est_m_per_h", "m/h", "the observer's ROP"),
     ("rop_est_std_m_per_h", "m/h", "the observer's ROP standard deviation"),
-    ("rop_measured_m_per_h", "m/h", "raw ROP: measured-depth difference over the step (the log's ROP channel)"),
+    (
+        "rop_measured_m_per_h",
+        "m/h",
+        "raw ROP: measured-depth difference over the step (the log's ROP channel)",
+    ),
     ("md_measured_m", "m", "measured depth"),
     ("md_corrected_m", "m", "elongation-corrected depth (paper eq. 24)"),
     ("bit_depth_true_m", "m", "true bit depth (the log's hole depth in a replay)"),
@@ -56,7 +60,11 @@ def finite_or_none(v: Any) -> float | None:
 def sim_row(info: Mapping[str, Any], obs: np.ndarray, obs_rows: Mapping[str, int]) -> list[float]:
     """One simulator step as the values of :data:`FRAME_KEYS` (``obs_rows``: observation row per name)."""
     return [
-        float(obs[obs_rows[k]]) if k in obs_rows else float(info["phase"] == 0) if k == "on_bottom" else info[k]
+        float(obs[obs_rows[k]])
+        if k in obs_rows
+        else float(info["phase"] == 0)
+        if k == "on_bottom"
+        else info[k]
         for k in FRAME_KEYS
     ]
 

@@ -61,7 +61,9 @@ def resolve_task(name: str) -> Task:
             return gym.make(env_id, estimator=estimator)
 
         return Task(name, make_id)
-    raise ValueError(f"task {name!r}: unknown; choose a scenario ({', '.join(SCENARIOS)}) or an env id {ENV_IDS}")
+    raise ValueError(
+        f"task {name!r}: unknown; choose a scenario ({', '.join(SCENARIOS)}) or an env id {ENV_IDS}"
+    )
 
 
 @functools.lru_cache(maxsize=1)
@@ -97,6 +99,7 @@ def resolve_agent(spec: str, env: Any) -> Any:
     from agents.rllib_agent import is_rllib_checkpoint
 
     config = getattr(env.unwrapped, "config", None)
+    agent: Any
     if spec in agent_names():
         agent = agents.make_baseline(spec, config)
     else:

@@ -171,7 +171,8 @@ class LogSource:
 def _replay_work(path: str, mapping: str | None, observer: str, out_dir: str) -> Any:
     from drill_env.replay import KF_ALIAS, replay
 
-    name = KF_ALIAS if observer == DEFAULT_OBSERVER else observer  # the paper's KF: replay's compiled fast path
+    # the paper's KF: replay's compiled fast path
+    name = KF_ALIAS if observer == DEFAULT_OBSERVER else observer
     return replay(path, mapping or None, out_dir, name, figure=False)
 
 
@@ -241,6 +242,7 @@ class Session:
     def advance(self) -> None:
         """One step of the current source (an env step or a log row)."""
         src = self.source
+        row: Any
         if isinstance(src, LogSource):
             row = src.step()
             if src.finished:
@@ -462,7 +464,8 @@ class Session:
         if not self.pending:
             return None
         parts = [
-            {"gen": gen, "n": len(rows), "rows": np.array(rows, dtype=np.float64)} for gen, rows in self.pending
+            {"gen": gen, "n": len(rows), "rows": np.array(rows, dtype=np.float64)}
+            for gen, rows in self.pending
         ]
         self.pending = []
         self._rate_t.append((time.perf_counter(), self.steps))

@@ -26,7 +26,9 @@ CHROMIUM_FLAGS = [
     "--disable-component-update",
     "--no-first-run",
 ]
-pytest.importorskip("starlette", reason='the console needs the `console` extra: uv pip install -e ".[console]"')
+pytest.importorskip(
+    "starlette", reason='the console needs the `console` extra: uv pip install -e ".[console]"'
+)
 pytest.importorskip("uvicorn", reason='the console needs the `console` extra: uv pip install -e ".[console]"')
 sync_api = pytest.importorskip(
     "playwright.sync_api", reason='the browser test needs Playwright: uv pip install -e ".[dev]"'
@@ -133,7 +135,10 @@ def test_console_in_headless_chromium(console_url, tmp_path):
         wait_for(lambda: page.evaluate("window.consoleStats.draws") > 5, 10, "chart redraws")
         sim_png = tmp_path / "console_sim.png"
         page.screenshot(path=str(sim_png))
-        boxes = [page.locator(f"#chart-{c} canvas").bounding_box() for c in ("wob", "rpm", "rop", "depth", "hookload")]
+        boxes = [
+            page.locator(f"#chart-{c} canvas").bounding_box()
+            for c in ("wob", "rpm", "rop", "depth", "hookload")
+        ]
         drawn = charts_drawn(sim_png, boxes)
         assert all(f > 0.002 for f in drawn), drawn
 
@@ -144,7 +149,9 @@ def test_console_in_headless_chromium(console_url, tmp_path):
         assert page.input_value("#log-path").endswith("SampleData1.csv")
         page.click("#replay-btn")
         wait_for(lambda: page.inner_text("#source") == "replay", 60, "the replay to start")
-        wait_for(lambda: page.evaluate("window.consoleData.time_s.length") > 300, 30, "log rows on the charts")
+        wait_for(
+            lambda: page.evaluate("window.consoleData.time_s.length") > 300, 30, "log rows on the charts"
+        )
         wait_for(
             lambda: page.evaluate("window.consoleData.rop_est_m_per_h.filter(v => v !== null).length") > 50,
             30, "the observer's estimate on the log",
@@ -152,7 +159,9 @@ def test_console_in_headless_chromium(console_url, tmp_path):
         time.sleep(0.3)
         log_png = tmp_path / "console_log.png"
         page.screenshot(path=str(log_png))
-        boxes = [page.locator(f"#chart-{c} canvas").bounding_box() for c in ("rop", "depth", "hookload", "torque")]
+        boxes = [
+            page.locator(f"#chart-{c} canvas").bounding_box() for c in ("rop", "depth", "hookload", "torque")
+        ]
         drawn = charts_drawn(log_png, boxes)
         assert all(f > 0.002 for f in drawn), drawn
         assert page.locator("#message").is_hidden()  # no error on the page

@@ -11,7 +11,9 @@ import urllib.request
 import numpy as np
 import pytest
 
-pytest.importorskip("starlette", reason='the console needs the `console` extra: uv pip install -e ".[console]"')
+pytest.importorskip(
+    "starlette", reason='the console needs the `console` extra: uv pip install -e ".[console]"'
+)
 pytest.importorskip("uvicorn", reason='the console needs the `console` extra: uv pip install -e ".[console]"')
 ws_client = pytest.importorskip("websockets.sync.client", reason="the test's WebSocket client (websockets)")
 
@@ -70,7 +72,11 @@ def test_two_tabs_see_one_session(server):
         assert st["wob_kn"] == 77.0 and st["clients"] == 2
 
         def reached(m):
-            return any(v is not None and abs(v - 77.0) < 1e-3 for p in m["parts"] for v in p["cols"]["wob_setpoint_kn"])
+            return any(
+                v is not None and abs(v - 77.0) < 1e-3
+                for p in m["parts"]
+                for v in p["cols"]["wob_setpoint_kn"]
+            )
 
         receive(b, "frame", where=reached)
         a.send(json.dumps({"cmd": "task", "name": "nope", "id": 42}))
@@ -79,7 +85,7 @@ def test_two_tabs_see_one_session(server):
         a.send("not json")
         st = receive(a, "state", where=lambda m: "JSON object" in (m["state"]["error"] or ""))["state"]
         assert st["step"] > 0  # the session goes on after bad input
-    status, body = get(server.url + "api/stats")
+    _, body = get(server.url + "api/stats")
     stats = json.loads(body)
     assert stats["steps"] > 0 and stats["frames"] > 0 and stats["process_time_s"] > 0
 
@@ -93,7 +99,10 @@ def test_port_in_use_bad_port_and_unknown_task_are_one_line(server, capsys):
     )
     assert main(["console", "--no-browser", "--task", "nope"]) == 2
     err = capsys.readouterr().err.strip()
-    assert err.startswith("drill-env console: error: task 'nope': unknown; choose a scenario") and "\n" not in err
+    assert (
+        err.startswith("drill-env console: error: task 'nope': unknown; choose a scenario")
+        and "\n" not in err
+    )
     assert main(["console", "--no-browser", "--observer", "rts"]) == 2
     assert "observer 'rts': unknown" in capsys.readouterr().err
     assert main(["console", "--no-browser", "--log", "/no/such.csv"]) == 2
@@ -115,7 +124,9 @@ def test_a_log_that_fails_to_load_is_shown_on_the_page(tmp_path):
     try:
         with BackgroundServer(session, startup_jobs=(session.replay_job(str(bad), "pdc_sample1"),)) as srv:
             with ws_client.connect(srv.url.replace("http", "ws") + "ws") as ws:
-                st = receive(ws, "state", timeout=30, where=lambda m: m["state"]["error"] is not None)["state"]
+                st = receive(ws, "state", timeout=30, where=lambda m: m["state"]["error"] is not None)[
+                    "state"
+                ]
                 assert "\n" not in st["error"] and st["source"] == "sim" and st["busy"] is None
                 f = receive(ws, "frame")  # the simulator goes on
                 assert f["state"]["step"] > 0

@@ -157,7 +157,10 @@ def test_agent_drives_and_the_slider_takes_back(session):
 
 def test_switching_task_and_observer_builds_a_new_env(session):
     run_job(session.command({"cmd": "observer", "spec": "alpha_beta"}))
-    assert session.state()["observer"] == "alpha_beta" and session.sim.env.unwrapped.config.estimator == "alpha_beta"
+    assert (
+        session.state()["observer"] == "alpha_beta"
+        and session.sim.env.unwrapped.config.estimator == "alpha_beta"
+    )
     run_job(session.command({"cmd": "task", "name": "hard_rock"}))
     st = session.state()
     assert st["task"] == "hard_rock" and st["observer"] == "alpha_beta"

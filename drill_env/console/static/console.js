@@ -54,6 +54,7 @@
   const stats = { frames: 0, draws: 0, ackMs: [], effectMs: [], drawTimes: [], fps: 0, bytes: 0 };
   window.consoleStats = stats;
   window.consoleData = data;
+  window.consoleCharts = () => charts.map((c) => ({ id: c.def.id, u: c.u }));  // for tests and screenshots
 
   // ------------------------------------------------------------------ charts
   function chartWidth() {
