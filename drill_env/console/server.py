@@ -95,8 +95,8 @@ class Runner:
             if not isinstance(msg, dict):
                 raise ConsoleError("a command is a JSON object with a 'cmd' key")
             job = s.command(msg)
-        except (ConsoleError, ValueError, FileNotFoundError) as exc:
-            s.fail(str(exc))
+        except Exception as exc:  # a bad command, a failing step: one line on the pages and the terminal
+            s.fail(_one_line(exc))
             self.flush()
             self.send_state()
             return
