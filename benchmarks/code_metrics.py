@@ -57,6 +57,7 @@ LAYERS: dict[str, int] = {
     "demo": 9,
     "docgen": 9,
     "published": 0,  # results JSON -> Markdown; the generators of docgen register into it
+    "console": 10,  # the browser console drives envs, observers, replay: an entry point like the CLI
     "cli": 10,
 }
 
@@ -158,8 +159,11 @@ def imports_of(path: Path, root: Path) -> list[tuple[str, int]]:
             else:
                 mod = node.module or ""
             if mod.startswith("drill_env"):
-                if mod == "drill_env":  # from drill_env import x: the sub-module or package x
-                    out.extend((f"drill_env.{a.name}", node.lineno) for a in node.names)
+                if mod == "drill_env":  # from drill_env import x: the sub-module or package x, else a name of
+                    for a in node.names:  # drill_env/__init__.py (ENV_IDS)
+                        sub = root / "drill_env" / a.name
+                        is_unit = sub.is_dir() or sub.with_suffix(".py").is_file()
+                        out.append((f"drill_env.{a.name}" if is_unit else "drill_env", node.lineno))
                 else:
                     out.append((mod, node.lineno))
         elif isinstance(node, ast.Import):
