@@ -42,7 +42,8 @@ def _from_log(args: argparse.Namespace) -> int:
     sc, cal = scenario_from_log(
         args.log, args.mapping, name=args.name, layer_m=args.layer_m, holdout=args.holdout,
         holdout_block_m=args.holdout_block_m, log_bit_diameter_in=args.log_bit_diameter_in, passes=args.passes,
-        setback_m=args.setback_m,
+        setback_m=args.setback_m, torque_correction=args.torque_correction, survey=survey_arg(args.survey),
+        friction_factor=args.friction_factor,
     )  # fmt: skip
     s = cal.summary()
     source = {
@@ -50,6 +51,8 @@ def _from_log(args: argparse.Namespace) -> int:
         "mapping": str(args.mapping or ""),
         "depth0_m": cal.depth0_m,
         "wob_scale": cal.wob_scale,
+        "bit_diameter_in": s["bit_diameter_in"],
+        "torque_correction": cal.torque_correction,
         "holdout": cal.holdout,
         "passes": cal.passes,
         "within_10pct_test": cal.within_10pct_test,
@@ -72,6 +75,26 @@ def _from_log(args: argparse.Namespace) -> int:
         f"{s['n_samples']} on-bottom samples)"
     )
     return 0
+
+
+def survey_arg(text: str | None) -> object:
+    """``--survey``: a survey CSV (md, inclination[, azimuth]) or ``LOG::MAPPING`` of a log with a TVD channel (its
+    path with ``::`` and a mapping name or file); None when not given."""
+    if text is None:
+        return None
+    if "::" in text:
+        from drill_env.io.bit_torque import survey_from_tvd
+        from drill_env.io.loader import load_log
+
+        path, _, mapping = text.partition("::")
+        lg = load_log(path, mapping or None)
+        tvd, md = lg.get("tvd"), lg.get("hole_depth")
+        if tvd is None or md is None:
+            raise ValueError(
+                f"--survey {text}: that log has no tvd and hole_depth channels to build a survey from"
+            )
+        return survey_from_tvd(md, tvd)
+    return text
 
 
 def _replay(args: argparse.Namespace) -> int:
@@ -139,9 +162,24 @@ def add_cli(sub: argparse._SubParsersAction) -> None:
         "--holdout-block-m", type=float, default=1.0, help="depth block of --holdout depth_blocks [m]"
     )
     f.add_argument(
-        "--log-bit-diameter-in", type=float, default=None, metavar="IN",
-        help="the log's bit diameter [in] when it is not the model's 8.5 in: WOB mapped per unit bit radius",
+        "--log-bit-diameter-in", default=None, metavar="SIZES",
+        help="the log's bit [in] when it is not the model's 8.5 in: one size (12.25) or sizes by the depth each "
+        "starts at (12.25,8.5@883: 12.25 in from the start, 8.5 in from 883 m MD); WOB and torque mapped per unit "
+        "bit radius. Default: the mapping's [well] bit_diameter_in, else the log's hole_diameter channel",
     )  # fmt: skip
+    f.add_argument(
+        "--torque-correction", default="auto", choices=("auto", "tare", "torque_drag", "none"),
+        help="take the string's rotating torque out of the surface torque: auto (the log's off-bottom rotating "
+        "tare at the same RPM, plus torque & drag's WOB-dependent part with --survey), tare, torque_drag, none",
+    )  # fmt: skip
+    f.add_argument(
+        "--survey", default=None, metavar="FILE",
+        help="well path for torque & drag: a survey CSV (md, inclination[, azimuth] in m, deg) or LOG::MAPPING "
+        "of a log with a TVD channel (e.g. a USROP file with the usrop mapping)",
+    )  # fmt: skip
+    f.add_argument(
+        "--friction-factor", type=float, default=0.25, help="wellbore friction factor of torque & drag (0.25)"
+    )
     f.add_argument(
         "--passes", default="last", choices=("last", "first", "all"),
         help="depths drilled twice (the depth steps back: a plug-back and sidetrack, a re-drill): keep the last "

@@ -31,6 +31,8 @@ TYPICAL_P95_SI: dict[str, tuple[float, float]] = {
     "rop": (3.0e-5, 0.3),
     "flow_in": (1.0e-3, 0.3),
     "spp": (1.0e5, 1.5e8),
+    "hole_diameter": (0.05, 1.2),
+    "tvd": (1.0, 2.0e4),
 }
 
 

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import dataclasses
 import os
 from collections.abc import Mapping
 from pathlib import Path
@@ -53,10 +54,14 @@ def load_log(
     m = load_mapping(mapping) if mapping is not None else None
     fmt = (m.format if m is not None else None) or sniff_format(path)
     if fmt == "csv":
-        return load_csv(path, m, **kwargs)
-    if fmt == "witsml":
-        return load_witsml(path, m, **kwargs)
-    return load_las(path, m, **kwargs)
+        log = load_csv(path, m, **kwargs)
+    elif fmt == "witsml":
+        log = load_witsml(path, m, **kwargs)
+    else:
+        log = load_las(path, m, **kwargs)
+    if m is not None and m.hole_sizes is not None:
+        log = dataclasses.replace(log, hole_sizes=m.hole_sizes)
+    return log
 
 
 def shared_data_dir() -> Path | None:

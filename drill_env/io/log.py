@@ -20,6 +20,7 @@ from pathlib import Path
 
 import numpy as np
 
+from drill_env.io.holesize import HoleSizes
 from drill_env.io.report import ChannelQuality, Gap, QualityReport
 
 __all__ = [
@@ -46,6 +47,8 @@ CANONICAL_CHANNELS: tuple[str, ...] = (
     "flow_in",
     "spp",
     "rig_state",
+    "hole_diameter",
+    "tvd",
 )
 
 
@@ -93,6 +96,11 @@ class DrillingLog:
         raw_rig_codes: the activity codes as read (float, NaN where missing), or None.
         extra: non-canonical channels the mapping asked for, in SI base units (``extra_units``).
         extra_units: unit label of each extra channel.
+        index: ``"time"`` (a clock) or ``"depth"`` (a depth-indexed log such as USROP: one row per depth step, no
+            clock; ``time_s`` is then the drilling time rebuilt from the log's own ROP, ∫ dMD / ROP, which is
+            honest for a duration and a schedule but circular for anything that compares depth progress over time
+            with the ROP, so such checks are skipped on it).
+        hole_sizes: the bit diameters by depth the mapping's ``[well] bit_diameter_in`` gives, or None.
     """
 
     time_s: np.ndarray  # [s]
@@ -105,8 +113,12 @@ class DrillingLog:
     raw_rig_codes: np.ndarray | None = None
     extra: Mapping[str, np.ndarray] = field(default_factory=dict)
     extra_units: Mapping[str, str] = field(default_factory=dict)
+    index: str = "time"
+    hole_sizes: HoleSizes | None = None
 
     def __post_init__(self) -> None:
+        if self.index not in ("time", "depth"):
+            raise ValueError(f"DrillingLog.index must be 'time' or 'depth', got {self.index!r}")
         t = _readonly(self.time_s)
         if t.ndim != 1:
             raise ValueError(f"DrillingLog.time_s must be 1-D, got shape {t.shape}")
@@ -234,6 +246,8 @@ class DrillingLog:
             raw_rig_codes=None if self.raw_rig_codes is None else self.raw_rig_codes[start:stop],
             extra={k: v[start:stop] for k, v in self.extra.items()},
             extra_units=dict(self.extra_units),
+            index=self.index,
+            hole_sizes=self.hole_sizes,
         )
 
     def summary(self) -> str:

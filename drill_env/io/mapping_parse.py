@@ -13,13 +13,16 @@ from typing import Any
 
 from drill_env.io import units as _units
 from drill_env.io.log import CANONICAL_CHANNELS, MappingError
-from drill_env.io.mapping_spec import ChannelSpec, CsvSpec, LogMapping, RigStateSpec, TimeSpec
+from drill_env.io.mapping_spec import ChannelSpec, CsvSpec, DepthSpec, LogMapping, RigStateSpec, TimeSpec
 from drill_env.io.quality import NullSpec, QualityOptions
 from drill_env.io.rigcodes import RIG_CODE_TABLES
 
 __all__ = ["FORMATS", "MAX_COLUMNS", "MAX_MAPPING_BYTES", "MAX_NULLS", "MAX_SKIP_ROWS", "parse_mapping"]
 
-_TOP_KEYS = ("source", "csv", "time", "nulls", "channels", "mnemonics", "extra", "rig_state", "quality")
+_TOP_KEYS = (
+    "source", "csv", "time", "depth", "nulls", "channels", "mnemonics", "extra", "rig_state", "quality", "well",
+)  # fmt: skip
+_WELL_KEYS = ("bit_diameter_in",)
 _SOURCE_KEYS = ("description", "match", "format", "attribution")
 _CSV_KEYS = ("header", "columns", "delimiter", "skip_rows", "comment", "encoding", "decimal")
 _TIME_KEYS = ("column", "format", "unit")
@@ -270,6 +273,40 @@ def parse_mapping(doc: Mapping[str, Any], where: str = "<dict>") -> LogMapping:
     except (TypeError, ValueError) as exc:
         raise _err(where, "quality", str(exc)) from None
 
+    depth_spec = None
+    if "depth" in doc:
+        dt = _table(doc, "depth", where, ("column", "unit"))
+        col = dt.get("column")
+        if (
+            col is None
+            or isinstance(col, bool)
+            or not isinstance(col, str | int)
+            or (isinstance(col, int) and col < 0)
+        ):
+            raise _err(where, "depth", f"column (a name or a 0-based index) is required, got {col!r}")
+        du = _str(dt.get("unit", ""), where, "depth.unit")
+        try:
+            _units.channel_factor("hole_depth", du)
+        except ValueError as exc:
+            raise _err(where, "depth", f"unit is required and must be a length (m, ft): {exc}") from None
+        if time_spec is not None:
+            raise _err(where, "depth", "a log is indexed by [time] or by [depth], not both")
+        if "hole_depth" in channels or "bit_depth" in channels:
+            raise _err(
+                where, "depth", "the [depth] index is the hole and bit depth; do not map them in [channels]"
+            )
+        depth_spec = DepthSpec(col, du)
+
+    w = _table(doc, "well", where, _WELL_KEYS)
+    hole_sizes = None
+    if "bit_diameter_in" in w:
+        from drill_env.io.holesize import parse_hole_sizes
+
+        try:
+            hole_sizes = parse_hole_sizes(w["bit_diameter_in"], f"mapping {where}: [well] bit_diameter_in")
+        except ValueError as exc:
+            raise MappingError(str(exc)) from None
+
     return LogMapping(
         path=where,
         time=time_spec,
@@ -283,4 +320,6 @@ def parse_mapping(doc: Mapping[str, Any], where: str = "<dict>") -> LogMapping:
         match=tuple(match),
         format=fmt,
         description=str(src.get("description", "")),
+        hole_sizes=hole_sizes,
+        depth=depth_spec,
     )

@@ -6,9 +6,10 @@ from collections.abc import Mapping
 from dataclasses import dataclass, field
 from pathlib import Path
 
+from drill_env.io.holesize import HoleSizes
 from drill_env.io.quality import NullSpec, QualityOptions
 
-__all__ = ["ChannelSpec", "CsvSpec", "LogMapping", "RigStateSpec", "TimeSpec"]
+__all__ = ["ChannelSpec", "CsvSpec", "DepthSpec", "LogMapping", "RigStateSpec", "TimeSpec"]
 
 
 @dataclass(frozen=True)
@@ -49,6 +50,15 @@ class TimeSpec:
 
 
 @dataclass(frozen=True)
+class DepthSpec:
+    """The ``[depth]`` table of a depth-indexed log (one row per depth step, no clock): the measured-depth column
+    and its unit. It is the hole and the bit depth of every row (the bit on bottom, drilling)."""
+
+    column: str | int
+    unit: str
+
+
+@dataclass(frozen=True)
 class RigStateSpec:
     """The ``[rig_state]`` table."""
 
@@ -68,6 +78,8 @@ class LogMapping:
         match: file-name globs from ``[source] match``.
         format: forced reader from ``[source] format``, or None.
         description: ``[source] description``.
+        depth: the ``[depth]`` index of a depth-indexed log (instead of ``[time]``), or None.
+        hole_sizes: ``[well] bit_diameter_in``: the bit diameters by depth (:mod:`drill_env.io.holesize`), or None.
     """
 
     path: str = "<dict>"
@@ -82,6 +94,8 @@ class LogMapping:
     match: tuple[str, ...] = ()
     format: str | None = None
     description: str = ""
+    hole_sizes: HoleSizes | None = None
+    depth: DepthSpec | None = None
 
     @property
     def directory(self) -> Path | None:

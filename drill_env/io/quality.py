@@ -66,6 +66,8 @@ DEFAULT_RANGES_SI: dict[str, tuple[float, float]] = {
     "rop": (0.0, 500.0 / M_PER_H),  # [m/s] 0 .. 500 m/h
     "flow_in": (-1.0e-3, 0.2),  # [m³/s] 0 .. 3170 gpm
     "spp": (-2.0e5, 1.0e8),  # [Pa] 0 .. 14500 psi
+    "hole_diameter": (0.05, 1.5),  # [m] 2 .. 59 in
+    "tvd": (-100.0, 15000.0),  # [m]
 }
 
 #: Channels checked for sample-and-hold runs by default.

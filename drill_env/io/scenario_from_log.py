@@ -51,14 +51,18 @@ is what :mod:`drill_env.envs.log_schedule` replays through the env.
 
 from __future__ import annotations
 
+import itertools
 import math
+from collections.abc import Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 
+from drill_env.io.bit_torque import load_survey, rotating_tare, string_torque_td, survey_from_tvd
 from drill_env.io.fallbacks import complete_for_rules
+from drill_env.io.holesize import IN_M, HoleSizes, diameter_at, parse_hole_sizes
 from drill_env.io.log import DrillingLog
 from drill_env.io.rigrules import RigStateRules, _centred_rate, classify_by_rules
 from drill_env.io.rigstate import RigState, rig_state
@@ -69,11 +73,19 @@ from drill_env.physics.formation import EPS_MAX_PA, EPS_MIN_PA, Formation, Layer
 from drill_env.scenario import register_loader
 from drill_env.units import M_PER_H
 
-__all__ = ["HOLDOUTS", "PASSES", "LogCalibration", "calibrate_formation", "scenario_from_log", "steady_rop"]
+__all__ = [
+    "HOLDOUTS",
+    "PASSES",
+    "TORQUE_CORRECTIONS",
+    "LogCalibration",
+    "calibrate_formation",
+    "scenario_from_log",
+    "steady_rop",
+]
 
 HOLDOUTS = ("alternate", "depth_blocks")
 PASSES = ("last", "first", "all")
-_IN_PER_M = 1.0 / 0.0254
+TORQUE_CORRECTIONS = ("auto", "tare", "torque_drag", "none")
 
 
 @dataclass(frozen=True)
@@ -96,12 +108,19 @@ class LogCalibration:
         within_10pct_test_all: the same over all usable on-bottom samples (transients included).
         within_10pct_fit: share of steady samples within 10 % with the scenario's profile (in-sample, not a test).
         holdout: ``"alternate"`` or ``"depth_blocks"`` (module docstring); holdout_block_m: block of the latter.
-        wob_scale: a_model / a_log applied to the log's WOB (1: the log's WOB as is).
+        wob_scale: median of a_model / a_log applied to the log's WOB (1: the log's WOB as is);
+            ``wob_scale_per_sample`` and ``bit_diameter_in`` per sample (the log's bit by depth).
         n_above_range: steady samples whose ε_W exceeds the model's 400 MPa.
         passes: which pass of re-drilled depths was kept (module docstring); n_redrilled: on-bottom samples left
             out for it; n_setbacks: setbacks of the depth found.
         envelope: 5th–95th percentiles of WOB [N] and RPM [rad/s] on bottom (WOB on the model's bit).
         notes: what was assumed, derived or dropped.
+        torque_surface_nm, torque_string_nm: the log's surface torque and the string's rotating torque taken out
+            of it (NaN: none), on the log's bit; ``torque_correction`` says how (``"tare"``, ``"torque_drag"``,
+            ``"tare+torque_drag"``, ``"none"``). # [N·m]
+        n_torque_below_friction: steady samples whose bit torque is below the bit's friction torque at their WOB
+            (2T/(aW) < μγ): WOB not on the bit, or torque not from it (a motor).
+        depth_indexed: the log is depth-indexed (no clock; module docstring of :mod:`drill_env.io.log`).
     """
 
     formation: Formation
@@ -131,6 +150,13 @@ class LogCalibration:
     n_setbacks: int = 0
     envelope: dict[str, tuple[float, float]] = field(default_factory=dict)
     notes: tuple[str, ...] = ()
+    wob_scale_per_sample: np.ndarray | None = None
+    bit_diameter_in: np.ndarray | None = None
+    torque_surface_nm: np.ndarray | None = None
+    torque_string_nm: np.ndarray | None = None
+    torque_correction: str = "none"
+    depth_indexed: bool = False
+    n_torque_below_friction: int = 0
 
     def corr_heldout(self) -> float:
         """Pearson correlation of the held-out model ROP and the log's ROP over the steady samples."""
@@ -158,6 +184,47 @@ class LogCalibration:
     def _layer_index(self) -> np.ndarray:
         return ((self.depth_m - self.depth0_m) // self.layer_m).astype(np.int64)
 
+    def _torque_removed(self) -> tuple[float | None, float | None]:
+        """Median string torque taken out [kN·m] and its share of the median surface torque [%], steady samples."""
+        if self.torque_string_nm is None or self.torque_surface_nm is None:
+            return None, None
+        m = self.steady & np.isfinite(self.torque_string_nm) & np.isfinite(self.torque_surface_nm)
+        if not m.any():
+            return None, None
+        out = float(np.median(self.torque_string_nm[m]))
+        return out / 1e3, 100.0 * out / max(float(np.median(self.torque_surface_nm[m])), 1e-9)
+
+    def residual_structure(self, by: str, edges: Sequence[float]) -> list[dict[str, Any]]:
+        """The held-out check per bin of ``by`` (``"depth_m"``, ``"rpm"`` in rev/min, ``"wob_kn"`` on the log's bit):
+        steady samples, share within 10 %, median signed error of the held-out ROP [%] and median ε_W [MPa]."""
+        x = {
+            "depth_m": self.depth_m,
+            "rpm": self.rpm_rad_per_s * 60.0 / (2.0 * math.pi),
+            "wob_kn": self.wob_n
+            / (self.wob_scale_per_sample if self.wob_scale_per_sample is not None else 1.0)
+            / 1e3,
+        }.get(by)
+        if x is None:
+            raise ValueError(f"residual_structure: by must be depth_m, rpm or wob_kn, got {by!r}")
+        err = self.rop_heldout_m_per_s / self.rop_m_per_s - 1.0
+        rows = []
+        for lo, hi in itertools.pairwise(edges):
+            m = self.steady & (x >= lo) & (x < hi)
+            if not m.any():
+                continue
+            rows.append(
+                {
+                    "lo": float(lo),
+                    "hi": float(hi),
+                    "n_steady": int(m.sum()),
+                    "within_10pct": float(np.mean(np.abs(err[m]) < 0.1)),
+                    "median_error_pct": float(100.0 * np.median(err[m])),
+                    "eps_median_mpa": float(np.median(self.eps_wob_pa[m]) / 1e6),
+                    "n_above_eps_range": int(np.sum(self.eps_wob_pa[m] > EPS_MAX_PA)),
+                }
+            )
+        return rows
+
     def summary(self) -> dict[str, Any]:
         """Plain numbers for a report."""
         s = self.steady
@@ -171,6 +238,17 @@ class LogCalibration:
             "holdout": self.holdout,
             "holdout_block_m": self.holdout_block_m if self.holdout == "depth_blocks" else None,
             "wob_scale": self.wob_scale,
+            "bit_diameter_in": sorted({round(float(x), 3) for x in self.bit_diameter_in[self.steady]})
+            if self.bit_diameter_in is not None
+            else [],
+            "torque_correction": self.torque_correction,
+            "torque_removed_median_knm": self._torque_removed()[0],
+            "torque_removed_pct": self._torque_removed()[1],
+            "eps_torque_median_mpa": float(np.nanmedian(self.eps_torque_pa[s]) / 1e6)
+            if np.any(np.isfinite(self.eps_torque_pa[s]))
+            else None,
+            "depth_indexed": self.depth_indexed,
+            "n_torque_below_friction": self.n_torque_below_friction,
             "eps_median_mpa": float(np.median(self.eps_wob_pa[s]) / 1e6),
             "n_above_eps_range": self.n_above_range,
             "passes": self.passes,
@@ -259,6 +337,36 @@ def _steady_mask(
     return settled & near(wob, wtol) & near(omega, rtol)
 
 
+def _sizes_arg(value: Any) -> HoleSizes | None:
+    if value is None or isinstance(value, HoleSizes):
+        return value
+    return parse_hole_sizes(value, "calibrate_formation: log_bit_diameter_in")
+
+
+def _survey_arg(survey: Any, log: DrillingLog, notes: list[str]) -> Any:
+    """A Trajectory from ``survey`` (a Trajectory, a survey CSV path, ``"log"``: the log's TVD channel), or None."""
+    if survey is None:
+        return None
+    from drill_env.physics.trajectory import Trajectory
+
+    if isinstance(survey, Trajectory):
+        return survey
+    if isinstance(survey, str) and survey == "log":
+        tvd = log.get("tvd")
+        md = log.get("hole_depth")
+        if tvd is None or md is None or not np.any(np.isfinite(tvd)):
+            raise ValueError(
+                f"{log.source or 'log'}: survey='log' needs the log's tvd and hole_depth channels"
+            )
+        tr = survey_from_tvd(md, tvd)
+        notes.append(
+            f"survey from the log's TVD: {tr.md_m.size} stations, inclination up to "
+            f"{float(np.max(tr.inclination_deg)):.1f} deg, azimuth unknown (held at 0: turns missed)"
+        )
+        return tr
+    return load_survey(survey)
+
+
 def calibrate_formation(
     log: DrillingLog,
     *,
@@ -269,11 +377,15 @@ def calibrate_formation(
     settle_s: float = 90.0,
     steady_wob_tol: float = 0.10,
     steady_rpm_tol: float = 0.05,
-    log_bit_diameter_in: float | None = None,
+    log_bit_diameter_in: float | str | Sequence[Any] | HoleSizes | None = None,
     passes: str = "last",
     setback_m: float = 1.0,
     rig_source: str = "auto",
     rules: RigStateRules | None = None,
+    torque_correction: str = "auto",
+    survey: Any = None,
+    friction_factor: float = 0.25,
+    tare_window_s: float = 3600.0,
 ) -> LogCalibration:
     """ε(depth) from the log's on-bottom WOB, RPM and ROP, with its held-out check (module docstring).
 
@@ -283,14 +395,25 @@ def calibrate_formation(
         layer_m: layer thickness of the profile, in [0.1, 100] m. # [m]
         holdout: ``"alternate"`` or ``"depth_blocks"``.
         holdout_block_m: depth block of ``holdout="depth_blocks"``, in [0.1, 1000] m. # [m]
-        settle_s: time on bottom before a sample counts as steady, in [0, 3600] s. # [s]
+        settle_s: time on bottom before a sample counts as steady, in [0, 3600] s (not used on a depth-indexed
+            log: it has no clock, every row is drilled depth). # [s]
         steady_wob_tol, steady_rpm_tol: relative change to the neighbouring samples still steady, in [0, 10].
-        log_bit_diameter_in: the log's bit diameter when it differs from the model's, in [2, 40] in (WOB mapped per
-            unit bit radius); None: the log's WOB as is. # [in]
+        log_bit_diameter_in: the log's bit: a diameter, or sizes by depth (``"12.25,8.5@883"``: 12¼ in from the
+            start, 8½ in from 883 m; :mod:`drill_env.io.holesize`), each in [2, 40] in; WOB and torque are mapped
+            onto the model's bit per unit bit radius (WOB ∝ a, torque ∝ a²). None: the mapping's ``[well]
+            bit_diameter_in``, else the log's ``hole_diameter`` channel, else the log as is. # [in]
         passes: ``"last"``, ``"first"`` or ``"all"``: which pass of depths drilled twice to keep (module docstring).
         setback_m: a step back of the depth by more than this between two usable samples starts a new pass, in
             [0.1, 1000] m. # [m]
         rig_source, rules: on-bottom detection as in the replay.
+        torque_correction: how the string's rotating torque is taken out of the surface torque
+            (:mod:`drill_env.io.bit_torque`): ``"auto"`` (the off-bottom rotating tare where the log has one, plus
+            torque & drag's WOB-dependent part when ``survey`` is given, or all of torque & drag where no tare),
+            ``"tare"``, ``"torque_drag"`` (needs ``survey``) or ``"none"`` (surface torque as the bit's).
+        survey: the well path for torque & drag: a Trajectory, a survey CSV (md, inc[, azi]) or ``"log"`` (the
+            log's own ``tvd`` channel); None: no torque & drag.
+        friction_factor: wellbore friction factor of torque & drag, in [0, 1].
+        tare_window_s: off-bottom readings within this time of a sample count for its tare, in [60, 86400] s. # [s]
 
     Raises:
         ValueError: a bad option, a missing channel or too few usable on-bottom samples, naming the reason.
@@ -304,15 +427,22 @@ def calibrate_formation(
     check_range(o, "steady_wob_tol", steady_wob_tol, 0.0, 10.0)
     check_range(o, "steady_rpm_tol", steady_rpm_tol, 0.0, 10.0)
     check_range(o, "setback_m", setback_m, 0.1, 1000.0, unit="m")
+    check_range(o, "friction_factor", friction_factor, 0.0, 1.0)
+    check_range(o, "tare_window_s", tare_window_s, 60.0, 86400.0, unit="s")
     if holdout not in HOLDOUTS:
         raise ValueError(f"{o}: holdout must be one of {HOLDOUTS}, got {holdout!r}")
     if passes not in PASSES:
         raise ValueError(f"{o}: passes must be one of {PASSES}, got {passes!r}")
+    if torque_correction not in TORQUE_CORRECTIONS:
+        raise ValueError(
+            f"{o}: torque_correction must be one of {TORQUE_CORRECTIONS}, got {torque_correction!r}"
+        )
+    if torque_correction == "torque_drag" and survey is None:
+        raise ValueError(f"{o}: torque_correction='torque_drag' needs a survey (survey=FILE or 'log')")
+    sizes = _sizes_arg(log_bit_diameter_in)
+    if sizes is None:
+        sizes = log.hole_sizes
     a_model = b.radius_m
-    scale = 1.0
-    if log_bit_diameter_in is not None:
-        check_range(o, "log_bit_diameter_in", log_bit_diameter_in, 2.0, 40.0, unit="in")
-        scale = a_model / (0.5 * log_bit_diameter_in / _IN_PER_M)
     src = log.source or "log"
     full, notes = complete_for_rules(log, r)
     missing = [c for c in ("wob", "rpm") if full.get(c) is None or not np.any(np.isfinite(full[c]))]
@@ -321,8 +451,18 @@ def calibrate_formation(
             f"{src}: a formation profile needs {missing} (WOB may be derived from hook load with hole and bit "
             "depth; and rop or a depth channel)"
         )
+    depth_indexed = log.index == "depth"
     codes = log.get("rig_state")
-    if rig_source == "rules" or (rig_source == "auto" and (codes is None or not np.any(np.isfinite(codes)))):
+    if depth_indexed:
+        states = np.full(log.n_samples, int(RigState.DRILLING), dtype=np.int8)
+        notes.append(
+            "depth-indexed log (no clock): every row is drilled depth, so rig states, the on-bottom settle time "
+            f"({settle_s:g} s) and ROP from depth progress are skipped; steadiness is judged against the "
+            "neighbouring depth rows, ROP is the log's channel"
+        )
+    elif rig_source == "rules" or (
+        rig_source == "auto" and (codes is None or not np.any(np.isfinite(codes)))
+    ):
         states = classify_by_rules(full, r)
     else:
         states = rig_state(log, source=rig_source, rules=r)
@@ -337,14 +477,19 @@ def calibrate_formation(
     depth = np.asarray(depth, dtype=np.float64)
     rop = log.get("rop")
     if rop is None or not np.any(np.isfinite(rop)):
+        if depth_indexed:
+            raise ValueError(
+                f"{src}: a depth-indexed log needs its rop channel (no clock for depth progress)"
+            )
         rop = _centred_rate(t, depth, 120.0)
         notes.append("ROP from hole-depth progress over a centred 120 s window (the log has no ROP channel)")
-    wob = np.asarray(full["wob"], dtype=np.float64) * scale
-    if scale != 1.0:
-        notes.append(
-            f"WOB mapped from the log's {log_bit_diameter_in:g} in bit to the model's "
-            f"{2 * a_model * _IN_PER_M:.2f} in bit by WOB per unit radius (x{scale:.3f})"
-        )
+    diam_in, diam_src = diameter_at(depth, sizes, log.get("hole_diameter"))
+    with np.errstate(invalid="ignore", divide="ignore"):
+        scale_all = np.where(np.isfinite(diam_in), a_model / (0.5 * diam_in * IN_M), np.nan)
+    if not diam_src:
+        scale_all = np.ones(log.n_samples)
+    wob_raw = np.asarray(full["wob"], dtype=np.float64)
+    wob = wob_raw * scale_all
     omega, torque = np.asarray(full["rpm"], dtype=np.float64), full.get("torque")
     wf, tf, _ = wear_flat_friction(b.contact_strength_pa, a_model, b.wear_flat_m, b.friction_mu, b.gamma)
     drilling = states == RigState.DRILLING
@@ -359,7 +504,10 @@ def calibrate_formation(
             & (wob > wf)
             & (omega > r.rotation_threshold_rad_per_s)
         )
-    steady_log = _steady_mask(t, drilling, wob, omega, settle_s, steady_wob_tol, steady_rpm_tol)
+    if depth_indexed:
+        steady_log = _steady_mask(depth, drilling, wob, omega, 0.0, steady_wob_tol, steady_rpm_tol)
+    else:
+        steady_log = _steady_mask(t, drilling, wob, omega, settle_s, steady_wob_tol, steady_rpm_tol)
     i = np.flatnonzero(ok)
     n_setbacks, n_redrilled = 0, 0
     if i.size:
@@ -388,9 +536,27 @@ def calibrate_formation(
             f"{steady_rpm_tol:g} of their neighbours); a formation profile needs at least 10 of each"
         )
     W, Om, V, D, T_s = wob[i], omega[i], rop[i], depth[i], t[i]
+    scale = scale_all[i]
     st = steady_log[i]
+    if diam_src:
+        sizes_seen = np.unique(np.round(diam_in[i], 3))
+        per = "; ".join(
+            f"{dia:g} in (x{a_model / (0.5 * dia * IN_M):.3f}) on {int(np.sum(np.round(diam_in[i], 3) == dia))} samples"
+            for dia in sizes_seen
+        )
+        notes.append(
+            f"the log's bit from {diam_src}: WOB mapped (and torque) onto the model's {2 * a_model / IN_M:.2f} in bit "
+            f"per unit radius (WOB x a_model/a_log, torque x its square): {per}"
+        )
     eps_w = (W - wf) * Om / (2.0 * math.pi * b.zeta * a_model * V)
-    Tq = np.asarray(torque, dtype=np.float64)[i] * scale**2 if torque is not None else np.full(i.size, np.nan)
+    tq_surf = np.asarray(torque, dtype=np.float64)[i] if torque is not None else np.full(i.size, np.nan)
+    tq_string, tq_how = _string_torque(
+        log, full, t, drilling, omega, wob_raw, torque, i, tq_surf, wob_raw[i], D,
+        torque_correction=torque_correction, survey=_survey_arg(survey, log, notes),
+        friction_factor=friction_factor, window_s=tare_window_s, rules=r, notes=notes,
+    )  # fmt: skip
+    tq_bit = tq_surf - np.nan_to_num(tq_string)
+    Tq = tq_bit * scale**2
     eps_t = (Tq - tf) * Om / (math.pi * a_model**2 * V)
     mse = W / (math.pi * a_model**2) + Om * Tq / (math.pi * a_model**2 * V)
     d0 = float(D.min())
@@ -420,6 +586,17 @@ def calibrate_formation(
             f"{above} of {n_steady} steady samples need eps > {EPS_MAX_PA / 1e6:g} MPa on the model's bit (the model "
             "drills them faster than the log whatever eps; a larger bit in the log: log_bit_diameter_in)"
         )
+    with np.errstate(invalid="ignore", divide="ignore"):
+        low_torque = st & np.isfinite(Tq) & (2.0 * Tq / (a_model * W) < b.friction_mu * b.gamma)
+    n_low_torque = int(low_torque.sum())
+    if n_low_torque:
+        rel_lt = np.abs(v_held[low_torque] / V[low_torque] - 1.0) < 0.1
+        notes.append(
+            f"{n_low_torque} of {n_steady} steady samples carry less bit torque than the bit's friction alone would "
+            f"at their WOB (2T/(aW) < mu*gamma = {b.friction_mu * b.gamma:g}): there the WOB is not all on the bit "
+            f"(sliding, drag) or the torque not all from it (a downhole motor); {100 * np.mean(rel_lt):.1f} % of "
+            "them within 10 % held out"
+        )
     rel_held = np.abs(v_held / V - 1.0)
     rel_fit = np.abs(v_model / V - 1.0)
     layers = tuple(Layer(float(j * layer_m), float(e), b.friction_mu, f"log{j}") for j, e in enumerate(prof))
@@ -448,14 +625,106 @@ def calibrate_formation(
         within_10pct_fit=float(np.mean(rel_fit[st] < 0.1)),
         holdout=holdout,
         holdout_block_m=float(holdout_block_m),
-        wob_scale=float(scale),
+        wob_scale=float(np.median(scale)),
         n_above_range=above,
         passes=passes,
         n_redrilled=n_redrilled,
         n_setbacks=n_setbacks,
         envelope=env,
         notes=tuple(notes),
+        wob_scale_per_sample=scale,
+        bit_diameter_in=diam_in[i] if diam_src else np.full(i.size, 2 * a_model / IN_M),
+        torque_surface_nm=tq_surf,
+        torque_string_nm=tq_string,
+        torque_correction=tq_how,
+        depth_indexed=depth_indexed,
+        n_torque_below_friction=n_low_torque,
     )
+
+
+def _string_torque(
+    log: DrillingLog,
+    full: DrillingLog,
+    t: np.ndarray,
+    drilling: np.ndarray,
+    omega: np.ndarray,
+    wob_raw: np.ndarray,
+    torque: np.ndarray | None,
+    i: np.ndarray,
+    tq_surf: np.ndarray,
+    w_i: np.ndarray,
+    depth_i: np.ndarray,
+    *,
+    torque_correction: str,
+    survey: Any,
+    friction_factor: float,
+    window_s: float,
+    rules: RigStateRules,
+    notes: list[str],
+) -> tuple[np.ndarray, str]:
+    """The string's rotating torque at the usable samples ``i`` (NaN: none taken out) and what was used."""
+    n = i.size
+    if torque is None or not np.any(np.isfinite(tq_surf)):
+        return np.full(n, np.nan), "none (no torque channel)"
+    if torque_correction == "none":
+        notes.append("torque: the surface torque taken as the bit's (torque_correction='none')")
+        return np.full(n, np.nan), "none"
+    tare = np.full(n, np.nan)
+    n_off_bottom = 0
+    if torque_correction in ("auto", "tare") and log.index == "time":
+        tare, n_off_bottom = rotating_tare(
+            t, drilling, omega, wob_raw, np.asarray(torque, dtype=np.float64), full.get("hole_depth"),
+            full.get("bit_depth"), i, window_s=window_s, rotation_threshold_rad_per_s=rules.rotation_threshold_rad_per_s,
+        )  # fmt: skip
+    elif torque_correction == "tare":
+        notes.append(
+            "torque: no off-bottom rotating tare on a depth-indexed log (it holds drilled depth only)"
+        )
+    td_w = td_0 = None
+    if survey is not None and torque_correction in ("auto", "torque_drag"):
+        td_w, td_0 = string_torque_td(survey, depth_i, w_i, friction_factor=friction_factor)
+    have_tare = np.isfinite(tare)
+    out = np.full(n, np.nan)
+    if td_w is not None and torque_correction == "torque_drag":
+        out = td_w
+        how = "torque_drag"
+    elif td_w is not None:
+        out = np.where(have_tare, tare + (td_w - td_0), td_w)
+        how = "tare+torque_drag" if have_tare.any() else "torque_drag"
+    else:
+        out = tare
+        how = "tare" if have_tare.any() else "none"
+    fin = np.isfinite(out) & np.isfinite(tq_surf)
+    if fin.any():
+        pct = 100.0 * np.median(out[fin]) / max(float(np.median(tq_surf[fin])), 1e-9)
+        parts = []
+        if have_tare.any():
+            parts.append(
+                f"off-bottom rotating tare ({n_off_bottom} readings off bottom; same RPM within 10 %, within "
+                f"{window_s:g} s) on {int(have_tare.sum())} "
+                f"of {n} samples, median {np.median(tare[have_tare]) / 1e3:.2f} kN.m"
+            )
+        if td_w is not None:
+            parts.append(
+                f"torque & drag (friction factor {friction_factor:g}): string torque median "
+                f"{np.median(td_w) / 1e3:.2f} kN.m at the samples' WOB, {np.median(td_w - td_0) / 1e3:+.2f} kN.m "
+                "from the WOB"
+            )
+        notes.append(
+            f"torque: bit torque = surface torque - string torque ({how}): "
+            + "; ".join(parts)
+            + f"; taken out: median {np.median(out[fin]) / 1e3:.2f} kN.m = {pct:.0f} % of the median surface torque"
+            + (
+                f"; {int(n - fin.sum())} samples without a tare keep their surface torque"
+                if n > fin.sum()
+                else ""
+            )
+        )
+    else:
+        notes.append(
+            "torque: no off-bottom rotating reading at the samples' RPM and no survey; surface torque kept"
+        )
+    return out, how
 
 
 def scenario_from_log(

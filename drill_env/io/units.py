@@ -56,6 +56,8 @@ SI_UNITS: dict[str, str] = {
     "flow_in": "m**3/s",
     "spp": "Pa",
     "rig_state": "dimensionless",
+    "hole_diameter": "m",
+    "tvd": "m",
 }
 
 #: Human-readable label of each SI target (what ``DrillingLog.units`` holds).
