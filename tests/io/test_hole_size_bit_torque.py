@@ -50,7 +50,9 @@ def two_size_log(tmp_path: Path, *, torque: bool = False, diameter_col: bool = F
             hd += v * 10.0
             tq = (t_bit * k**2 + _string_torque(rpm)) / 1e3
             dia = 2 * B.radius_m * k * 1000.0
-            lines.append(f"{t:.0f},{hd:.4f},{hd:.4f},{w * k / 1e3:.3f},{rpm:.2f},{v * 3600:.4f},{tq:.4f},{dia:.2f}")
+            lines.append(
+                f"{t:.0f},{hd:.4f},{hd:.4f},{w * k / 1e3:.3f},{rpm:.2f},{v * 3600:.4f},{tq:.4f},{dia:.2f}"
+            )
             t += 10.0
         n_set += 1
         if n_set % 3 == 0:  # off bottom, rotating at the same RPM, no WOB
@@ -126,7 +128,9 @@ def test_sizes_by_depth_map_each_sections_wob(tmp_path: Path, how: str) -> None:
     assert "(x0.500)" in note and "(x1.000)" in note
     assert ("hole_diameter channel" in note) == (how == "channel")
     one = calibrate_formation(load_log(path, mapping()), layer_m=10.0, log_bit_diameter_in=8.5)
-    assert _layers_mpa(one)[0] > 1.8 * EPS[0] / 1e6 and _layers_mpa(one)[2] == pytest.approx(EPS[2] / 1e6, rel=0.04)
+    assert _layers_mpa(one)[0] > 1.8 * EPS[0] / 1e6 and _layers_mpa(one)[2] == pytest.approx(
+        EPS[2] / 1e6, rel=0.04
+    )
 
 
 def test_off_bottom_rotating_tare_gives_the_bits_torque(tmp_path: Path) -> None:
@@ -145,7 +149,9 @@ def test_off_bottom_rotating_tare_gives_the_bits_torque(tmp_path: Path) -> None:
         assert np.median(cal.eps_torque_pa[m]) == pytest.approx(want, rel=0.03)
         assert np.median(raw.eps_torque_pa[raw.steady & (k == j)]) > 1.1 * want
     rpm = cal.rpm_rad_per_s[st] * 60 / (2 * math.pi)
-    np.testing.assert_allclose(cal.torque_string_nm[st], _string_torque(rpm), rtol=0.04)  # RPM matched within 10 %
+    np.testing.assert_allclose(
+        cal.torque_string_nm[st], _string_torque(rpm), rtol=0.04
+    )  # RPM matched within 10 %
     note = next(n for n in cal.notes if n.startswith("torque:"))
     assert "off-bottom rotating tare" in note and "taken out: median" in note
     s = cal.summary()

@@ -240,11 +240,53 @@ def test_volve_csv_keeps_one_pass_of_the_interval_drilled_twice(volve_cal, real_
     assert cal.corr_heldout() > mixed.corr_heldout() + 0.1
 
 
+SIZES = "12.25,8.5@883"  # Volve 15/9-F-9 A: 12 1/4 in from the window to 883 m MD, 8 1/2 in to TD (shared data README)
+
+
+@pytest.fixture(scope="module")
+def volve_sized(real_path):
+    return calibrate_formation(load_log(real_path(VOLVE), "volve_f9a_time_30s"), log_bit_diameter_in=SIZES)
+
+
+def test_volve_csv_hole_sizes_help_and_the_residual_has_structure(volve_cal, volve_sized) -> None:
+    """The true hole sizes map the 12 1/4 in section's WOB onto the model's bit: held out better than reading the whole
+    log as 8 1/2 in; what still fails sits in two depth intervals, at high WOB, where eps_W leaves the model's range."""
+    sized = volve_sized
+    assert sized.within_10pct_test > volve_cal.within_10pct_test + 0.03
+    assert sorted({round(float(x), 2) for x in sized.bit_diameter_in}) == [8.5, 12.25]
+    by_depth = {
+        (r["lo"], r["hi"]): r for r in sized.residual_structure("depth_m", (480, 883, 970, 1160, 1210))
+    }
+    assert by_depth[(480, 883)]["within_10pct"] > 0.85  # the 12 1/4 in section, mapped
+    assert (
+        by_depth[(883, 970)]["within_10pct"] < 0.05
+    )  # first pass of the 8 1/2 in hole: 190-200 kN at 104 rpm
+    assert by_depth[(883, 970)]["eps_median_mpa"] > 600 and by_depth[(1160, 1210)]["eps_median_mpa"] > 450
+    by_wob = sized.residual_structure("wob_kn", (0, 100, 250))
+    assert by_wob[0]["within_10pct"] > 0.8 > 0.4 > by_wob[1]["within_10pct"]
+    assert sized.torque_correction == "tare" and sized.n_torque_below_friction > 500
+
+
 @pytest.mark.xfail(
     strict=True,
-    reason="issue 13 target not met on the Volve CSV with the model's 8.5 in bit: held-out 57.6 % of steady "
-    "samples within 10 % (80 % asked); 44 % of them need eps > 400 MPa (the model's range) on that bit, and the "
-    "file does not give the log's bit size (17.5 in: 79.4 %, 26 in: 80.3 %; without the 400 MPa clip: 86.0 %)",
+    reason="issue 20 check not met on the Volve CSV with --log-bit-diameter-in 12.25,8.5@883: held out 61.8 % of "
+    "2,032 steady samples within 10 % (80 % asked; 57.6 % reading it all as 8.5 in). The misses sit in 883-970 m "
+    "(pass 1 of the 8.5 in hole: 190-200 kN at 104 rpm, eps_W 630-940 MPa, bit torque below the bit's own "
+    "friction at that WOB: the WOB is not on a rotary-driven bit there, sliding or a motor) and 1160-1206 m "
+    "(eps_W 520 MPa, above the model's 400 MPa); docs/real-logs.md has the residual by depth, RPM and WOB",
 )
-def test_volve_csv_meets_the_issue_target(volve_cal) -> None:
-    assert volve_cal.within_10pct_test >= 0.8
+def test_volve_csv_meets_the_issue_target(volve_sized) -> None:
+    assert volve_sized.within_10pct_test >= 0.8
+
+
+def test_published_calibration_is_what_the_code_computes(real_path) -> None:
+    """docs/results/calibration_volve_f9a.json (docs/real-logs.md) holds what the calibration computes now."""
+    from drill_env.io.calibration_report import calibration_tables
+    from drill_env.published import load
+
+    values, tables = calibration_tables(load_log(real_path(VOLVE), "volve_f9a_time_30s"), SIZES)
+    pub = load("calibration_volve_f9a")
+    for k, v in values.items():
+        assert pub["values"][k] == (pytest.approx(v, rel=1e-9) if isinstance(v, float) else v), k
+    for k, t in tables.items():
+        assert pub["tables"][k]["rows"] == [pytest.approx(r, rel=1e-9) for r in t["rows"]], k
