@@ -10,6 +10,7 @@ channel needs ``column`` and ``unit``. Rig-state codes come from a mapped column
 from __future__ import annotations
 
 import csv
+import dataclasses
 import fnmatch
 from collections.abc import Iterator, Mapping
 from pathlib import Path
@@ -172,8 +173,12 @@ def load_csv(
             )
     else:
         m = load_mapping(mapping)
-    if m.time is None or m.time.column is None:
-        raise MappingError(f"mapping {m.path}: [time] column is required for CSV files")
+    depth_idx = m.depth is not None
+    if not depth_idx and (m.time is None or m.time.column is None):
+        raise MappingError(
+            f"mapping {m.path}: [time] column is required for CSV files ([depth] column for a depth-indexed log)"
+        )
+    index_col: str | int = m.depth.column if m.depth is not None else m.time.column  # type: ignore[union-attr,assignment]
     spec = m.csv
     where = f"mapping {m.path}"
     nulls = m.nulls if m.nulls is not None else NullSpec()
@@ -189,7 +194,9 @@ def load_csv(
                     break
             rows = _rows(csv.reader(fh, delimiter=spec.delimiter), spec, blank)
             header, pending = _header(next(rows, None), p, m)
-            tcol = find_column(header, m.time.column, where=f"{where}: [time] in {src}")
+            tcol = find_column(
+                header, index_col, where=f"{where}: [{'depth' if depth_idx else 'time'}] in {src}"
+            )
             chans: list[tuple[str, int, str, float, bool]] = []
             for name, cs in list(m.channels.items()) + list(m.extra.items()):
                 is_extra = name in m.extra
@@ -233,7 +240,10 @@ def load_csv(
     unmapped = [h for j, h in enumerate(header) if j not in used]
     if unmapped:
         notes.append(f"unmapped columns: {', '.join(unmapped)}")
-    return assemble_log(
+    if m.depth is not None:
+        return _depth_log(src, cols, m, raw, nulls, notes, rig_codes)
+    assert m.time is not None
+    log = assemble_log(
         source=src,
         time_cells=_time_cells(cols.time, m),
         time_format=m.time.format,
@@ -245,3 +255,30 @@ def load_csv(
         notes=notes,
         n_ragged_rows=cols.ragged,
     )
+    return dataclasses.replace(log, hole_sizes=m.hole_sizes) if m.hole_sizes is not None else log
+
+
+def _depth_log(
+    src: str, cols: _Columns, m: LogMapping, raw: list[RawChannel], nulls: NullSpec, notes: list[str],
+    rig_codes: str | None,
+) -> DrillingLog:  # fmt: skip
+    """A depth-indexed log (:mod:`drill_env.io.depthindex`): the index column in the place of time."""
+    from drill_env.io import units as _units
+    from drill_env.io.depthindex import to_depth_indexed
+
+    assert m.depth is not None
+    cells = np.array(cols.time, dtype=str)
+    if m.csv.decimal != ".":
+        cells = np.char.replace(cells, m.csv.decimal, ".")
+    v, _reason = parse_cells(cells, nulls)
+    v = v * _units.channel_factor("hole_depth", m.depth.unit)
+    if not np.any(np.isfinite(v)):
+        raise LogFormatError(f"{src}: no row has a valid depth in the [depth] column {m.depth.column!r}")
+    d0 = float(np.nanmin(v))
+    log = assemble_log(
+        source=src, time_cells=v - d0, time_format=None, time_unit="s", channels=raw, nulls=nulls,
+        options=m.quality, rig_codes=rig_codes if any(r.channel == "rig_state" for r in raw) else None,
+        notes=notes, n_ragged_rows=cols.ragged,
+    )  # fmt: skip
+    dl = to_depth_indexed(log, d0)
+    return dataclasses.replace(dl, hole_sizes=m.hole_sizes) if m.hole_sizes is not None else dl

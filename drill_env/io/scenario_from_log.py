@@ -733,7 +733,8 @@ def scenario_from_log(
     """A :class:`drill_env.scenario.Scenario` with the log's formation profile, and the calibration.
 
     The scenario's ``duration_s`` is the time the log spent drilling the interval (its usable on-bottom samples
-    times the median sampling interval), within [60 s, 7 days].
+    times the median sampling interval; a depth-indexed log: its drilling time rebuilt from its ROP), within
+    [60 s, 7 days].
 
     Args:
         log: a :class:`DrillingLog` or a data file (read with ``mapping``).
@@ -747,8 +748,11 @@ def scenario_from_log(
     lg = log if isinstance(log, DrillingLog) else load_log(log, mapping)
     cal = calibrate_formation(lg, **kwargs)
     stem = Path(lg.source).stem or "log"
-    dt = float(np.median(np.diff(lg.time_s))) if lg.n_samples > 1 else 1.0
-    duration = float(np.clip(cal.steady.size * dt, 60.0, 7 * 86400.0))
+    if lg.index == "depth":  # the drilling time rebuilt from the log's ROP (drill_env.io.depthindex)
+        duration = float(np.clip(lg.duration_s, 60.0, 7 * 86400.0))
+    else:
+        dt = float(np.median(np.diff(lg.time_s))) if lg.n_samples > 1 else 1.0
+        duration = float(np.clip(cal.steady.size * dt, 60.0, 7 * 86400.0))
     positive("scenario_from_log", "duration_s", duration, "s")
     return Scenario(name=name or f"log:{stem}", formation=cal.formation, duration_s=duration), cal
 

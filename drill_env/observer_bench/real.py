@@ -200,6 +200,12 @@ def benchmark_real(
     for path, mapping in logs:
         log = load_log(path, mapping)
         lname = Path(str(path)).name
+        if log.index == "depth":
+            raise ValueError(
+                f"{lname}: a depth-indexed log (no clock): the observers estimate ROP from depth against time, and "
+                "its only time axis is rebuilt from its own ROP, so the ranking would be circular; rank ROP models "
+                "on it with `drill-env benchmark-rop`"
+            )
         for name in names:
             t0 = time.perf_counter()
             with tempfile.TemporaryDirectory() as tmp:

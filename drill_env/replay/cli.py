@@ -46,6 +46,15 @@ def _run(args: argparse.Namespace) -> int:
         allow_empty=args.allow_empty,
     )
     s = res.summary
+    if s.get("index") == "depth":
+        print(
+            f"replay of {s['source']}: depth-indexed, {s['n_samples']} rows from {s['md_from_m']:.1f} to "
+            f"{s['md_to_m']:.1f} m, {s['n_segments']} runs of drilled depth; estimator skipped (no clock)"
+        )
+        for n in s["notes"]:
+            print(f"drill-env replay: note: {n}", file=sys.stderr)
+        print(f"  written to {res.out_dir}: {', '.join(p.name for p in res.files.values())}")
+        return 0
     a = s["agreement"]
     print(
         f"replay of {s['source']}: {s['n_samples']} samples, dt {s['dt_s']:.3g} s, {s['n_segments']} on-bottom "

@@ -119,6 +119,12 @@ def replay_log(
             f"{MAX_DT_S:g} s: pass dt_s={MAX_DT_S:g} (--dt {MAX_DT_S:g}), the filter then predicts through the "
             "slots without a sample"
         )
+    if log.index == "depth":  # no clock: the estimator is skipped, the log is written by depth (replay.depth)
+        from drill_env.replay.depth import replay_depth_log
+
+        return replay_depth_log(
+            log, out, figure=opts.figure, rotation_threshold_rad_per_s=rules.rotation_threshold_rad_per_s
+        )
     out.mkdir(parents=True, exist_ok=True)
     _obs.check_observer(opts.observer, dt)  # fail early, before any work
 
