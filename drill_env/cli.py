@@ -129,6 +129,7 @@ _COMMAND_MODULES = (
     "drill_env.envs.scenario_cli",
     "drill_env.cache",
     "drill_env.console",
+    "drill_env.ropbench.cli",
     "training.cli",
     "training.dataset",
 )

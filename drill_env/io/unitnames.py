@@ -34,6 +34,8 @@ UNIT_ALIASES: dict[str, str] = {
     "none": "dimensionless",
     "code": "dimensionless",
     "euc": "dimensionless",
+    "gapi": "dimensionless",  # API gamma-ray units: a relative count scale, kept as the number
+    "api": "dimensionless",
     "%": "percent",
     "pct": "percent",
     "percent": "percent",
