@@ -16,6 +16,8 @@ from collections.abc import Sequence
 from pathlib import Path
 from typing import Any
 
+import numpy as np
+
 __all__ = ["DEPTH_EDGES_M", "RPM_EDGES", "WOB_EDGES_KN", "calibration_tables", "main"]
 
 DEPTH_EDGES_M = (480.0, 600.0, 700.0, 800.0, 883.0, 930.0, 970.0, 1000.0, 1100.0, 1160.0, 1210.0)
@@ -54,6 +56,10 @@ def calibration_tables(log: Any, sizes: str | None, **kwargs: Any) -> tuple[dict
         "corr_before": sb["corr_rop_test"],
         "corr_after": sa["corr_rop_test"],
         "sizes": sizes or "",
+        "n_samples_after": sa["n_samples"],
+        "n_tared": int(np.sum(np.isfinite(after.torque_string_nm)))
+        if after.torque_string_nm is not None
+        else 0,
     }
     cols = (
         "from",
@@ -63,8 +69,11 @@ def calibration_tables(log: Any, sizes: str | None, **kwargs: Any) -> tuple[dict
         "median error [%]",
         "eps median [MPa]",
         "eps > 400",
+        "WOB [kN]",
+        "RPM",
+        "ROP [m/h]",
     )
-    fmts = (".0f", ".0f", "d", ".1f", "+.1f", ".0f", "d")
+    fmts = (".0f", ".0f", "d", ".1f", "+.1f", ".0f", "d", ".0f", ".0f", ".1f")
     tables = {}
     for key, by, edges in (
         ("by_depth", "depth_m", DEPTH_EDGES_M),
@@ -73,7 +82,8 @@ def calibration_tables(log: Any, sizes: str | None, **kwargs: Any) -> tuple[dict
     ):
         rows = [
             (r["lo"], r["hi"], r["n_steady"], 100.0 * r["within_10pct"], r["median_error_pct"],
-             r["eps_median_mpa"], r["n_above_eps_range"])
+             r["eps_median_mpa"], r["n_above_eps_range"], r["wob_median_kn"], r["rpm_median"],
+             r["rop_median_m_per_h"])
             for r in after.residual_structure(by, edges)
         ]  # fmt: skip
         tables[key] = table(cols, rows, fmts)

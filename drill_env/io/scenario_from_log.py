@@ -196,14 +196,12 @@ class LogCalibration:
 
     def residual_structure(self, by: str, edges: Sequence[float]) -> list[dict[str, Any]]:
         """The held-out check per bin of ``by`` (``"depth_m"``, ``"rpm"`` in rev/min, ``"wob_kn"`` on the log's bit):
-        steady samples, share within 10 %, median signed error of the held-out ROP [%] and median ε_W [MPa]."""
-        x = {
-            "depth_m": self.depth_m,
-            "rpm": self.rpm_rad_per_s * 60.0 / (2.0 * math.pi),
-            "wob_kn": self.wob_n
-            / (self.wob_scale_per_sample if self.wob_scale_per_sample is not None else 1.0)
-            / 1e3,
-        }.get(by)
+        steady samples, share within 10 %, median signed error of the held-out ROP [%], median ε_W [MPa], WOB on the
+        log's bit [kN], RPM and the log's ROP [m/h]."""
+        x_rpm = self.rpm_rad_per_s * 60.0 / (2.0 * math.pi)
+        scale = self.wob_scale_per_sample if self.wob_scale_per_sample is not None else 1.0
+        x_wob = self.wob_n / scale / 1e3
+        x = {"depth_m": self.depth_m, "rpm": x_rpm, "wob_kn": x_wob}.get(by)
         if x is None:
             raise ValueError(f"residual_structure: by must be depth_m, rpm or wob_kn, got {by!r}")
         err = self.rop_heldout_m_per_s / self.rop_m_per_s - 1.0
@@ -221,6 +219,9 @@ class LogCalibration:
                     "median_error_pct": float(100.0 * np.median(err[m])),
                     "eps_median_mpa": float(np.median(self.eps_wob_pa[m]) / 1e6),
                     "n_above_eps_range": int(np.sum(self.eps_wob_pa[m] > EPS_MAX_PA)),
+                    "wob_median_kn": float(np.median(x_wob[m])),
+                    "rpm_median": float(np.median(x_rpm[m])),
+                    "rop_median_m_per_h": float(np.median(self.rop_m_per_s[m]) * M_PER_H),
                 }
             )
         return rows

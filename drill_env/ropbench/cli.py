@@ -95,13 +95,22 @@ def _run(args: argparse.Namespace) -> int:
             f"--results {args.results}"
         )
         rows = [(r["model"], r["mae_m_per_h"], r["mape_pct"], r["n_predictions"]) for r in res.rows]
-        vals = {
+        import numpy as np
+
+        pred = np.zeros(res.n_samples, bool)
+        pred[res.increment :] = True
+        z = pred & (data.rpm < 5.0)
+        vals: dict[str, Any] = {
             "n_predictions": res.rows[0]["n_predictions"],
+            "n_predicted_below_5rpm": int(z.sum()),
             "physics_to_best_regressor": summary["physics_to_best_regressor"],
             "best_regressor": best["model"] if best else "",
         }
+        if "physics" in res.predictions:
+            e = np.abs(res.predictions["physics"] - res.truth)
+            vals["physics_error_share_below_5rpm_pct"] = float(100.0 * e[z].sum() / e[pred].sum())
         record(args.results, name=Path(args.results).stem, command=cmd, method="deterministic", values=vals,
-               formats={"physics_to_best_regressor": ".2f"},
+               formats={"physics_to_best_regressor": ".2f", "physics_error_share_below_5rpm_pct": ".0f"},
                tables={"rop_models": table(COLUMNS, rows, (None, ".2f", ".1f", "d"))})  # fmt: skip
     for r in sorted(res.rows, key=lambda r: r["mae_m_per_h"]):
         print(
