@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import argparse
 import json
+import math
 import os
 from pathlib import Path
 
@@ -64,10 +65,13 @@ def _from_log(args: argparse.Namespace) -> int:
         "wob_n": list(cal.envelope["wob_n"]),
         "rpm": [x * 60.0 / (2 * 3.141592653589793) for x in cal.envelope["rpm_rad_per_s"]],
     }
-    write_scenario_toml(out, sc, source=source, envelope=env, schedule=cal.schedule())
+    try:
+        write_scenario_toml(out, sc, source=source, envelope=env, schedule=cal.schedule())
+    except OSError as exc:
+        raise ValueError(f"--out {args.out}: cannot be written: {exc.strerror or exc}") from None
     for n in cal.notes:
         print(f"note: {n}")
-    print(json.dumps({k: v for k, v in s.items() if k != "notes"}))
+    print(json.dumps({k: _finite(v) for k, v in s.items() if k != "notes"}, allow_nan=False))
     print(
         f"scenario {sc.name!r} ({len(sc.formation.layers)} layers of {cal.layer_m:g} m from {cal.depth0_m:.1f} m) "
         f"written to {out}; held-out ({cal.holdout}): {100 * cal.within_10pct_test:.1f} % of {s['n_steady']} steady "
@@ -75,6 +79,11 @@ def _from_log(args: argparse.Namespace) -> int:
         f"{s['n_samples']} on-bottom samples)"
     )
     return 0
+
+
+def _finite(v: object) -> object:
+    """NaN / inf as None (strict JSON)."""
+    return None if isinstance(v, float) and not math.isfinite(v) else v
 
 
 def survey_arg(text: str | None) -> object:

@@ -12,6 +12,7 @@ from __future__ import annotations
 import csv
 import dataclasses
 import fnmatch
+import re
 from collections.abc import Iterator, Mapping
 from pathlib import Path
 from typing import Any
@@ -21,6 +22,7 @@ import numpy as np
 from drill_env.io._common import find_column
 from drill_env.io.log import DrillingLog, LogFormatError, MappingError
 from drill_env.io.mapping import LogMapping, list_mappings, load_mapping, mappings_dir
+from drill_env.io.mapping_parse import MAX_COLUMNS
 from drill_env.io.quality import NullSpec, RawChannel, assemble_log, parse_cells
 
 
@@ -50,6 +52,7 @@ class _Columns:
         self.need, self.tcol, self.width, self.nulls, self.decimal = need, tcol, width, nulls, decimal
         self.time: list[str] = []
         self._parsed: dict[int, list[tuple[np.ndarray, np.ndarray]]] = {j: [] for j in need}
+        self.examples: dict[int, list[str]] = {}  # a few cells of each column that are not numbers
         self.n_rows = self.ragged = 0
 
     def add(self, block: list[list[str]]) -> None:
@@ -65,12 +68,35 @@ class _Columns:
             cells = np.array(fields[j], dtype=str)
             if self.decimal != ".":  # decimal commas: "1000,5" is 1000.5
                 cells = np.char.replace(cells, self.decimal, ".")
-            self._parsed[j].append(parse_cells(cells, self.nulls))
+            v, reason = parse_cells(cells, self.nulls)
+            self._parsed[j].append((v, reason))
+            ex = self.examples.setdefault(j, [])
+            if len(ex) < 3:
+                ex.extend(str(c) for c in cells[reason == 3][: 3 - len(ex)])
         self.n_rows += len(block)
 
     def column(self, j: int) -> tuple[np.ndarray, np.ndarray]:
         parts = self._parsed[j]
         return np.concatenate([p[0] for p in parts]), np.concatenate([p[1] for p in parts])
+
+
+def _bounded_lines(fh: Any, path: Path) -> Iterator[str]:
+    """The file's lines, each at most :data:`~drill_env.io.inputs.MAX_LINE_CHARS` long (a header of millions of
+    columns, or a file without line breaks, is refused instead of filling memory)."""
+    from drill_env.io.inputs import MAX_LINE_CHARS
+
+    k = 0
+    while True:
+        line = fh.readline(MAX_LINE_CHARS + 1)
+        if not line:
+            return
+        k += 1
+        if len(line) > MAX_LINE_CHARS:
+            raise LogFormatError(
+                f"{path}: line {k} is longer than {MAX_LINE_CHARS} characters (a header of millions of columns, or "
+                "no line breaks): not a drilling log"
+            )
+        yield line
 
 
 def _rows(reader: Any, spec: Any, blank: list[int]) -> Iterator[list[str]]:
@@ -150,6 +176,24 @@ def _read_aux_codes(data_path: Path, m: LogMapping, n_rows: int) -> tuple[np.nda
     return np.array(cells, dtype=object), f"{aux} (resolved against {what})"
 
 
+def _check_text_cells(
+    p: Path, name: str, column: str, reason: np.ndarray, examples: list[str], spec: Any
+) -> None:
+    """A mapped column whose non-empty cells are mostly not numbers was read with the wrong format: refuse it,
+    naming the fix (decimal commas, a delimiter), rather than keep the few cells that happen to parse."""
+    filled = int(np.sum((reason != 1) & (reason != 2)))  # neither a null marker nor empty
+    text = int(np.sum(reason == 3))
+    if name == "rig_state" or filled < 10 or text <= 0.5 * filled:
+        return
+    shown = ", ".join(repr(e[:30]) for e in examples)
+    hint = "check the column and the [csv] delimiter"
+    if examples and all(re.fullmatch(r"\s*[-+]?\d+,\d+\s*", e) for e in examples) and spec.decimal == ".":
+        hint = 'decimal commas: set [csv] decimal = "," (with a delimiter other than ",")'
+    raise LogFormatError(
+        f"{p}: column {column!r} ({name}): {text} of {filled} filled cells are not numbers (e.g. {shown}); {hint}"
+    )
+
+
 def load_csv(
     path: str | Path, mapping: str | Path | Mapping[str, Any] | LogMapping | None = None
 ) -> DrillingLog:
@@ -192,8 +236,12 @@ def load_csv(
             for _ in range(spec.skip_rows):
                 if not fh.readline():
                     break
-            rows = _rows(csv.reader(fh, delimiter=spec.delimiter), spec, blank)
+            rows = _rows(csv.reader(_bounded_lines(fh, p), delimiter=spec.delimiter), spec, blank)
             header, pending = _header(next(rows, None), p, m)
+            if len(header) > MAX_COLUMNS:
+                raise LogFormatError(
+                    f"{p}: {len(header)} columns, more than {MAX_COLUMNS}: not a drilling log"
+                )
             tcol = find_column(
                 header, index_col, where=f"{where}: [{'depth' if depth_idx else 'time'}] in {src}"
             )
@@ -228,6 +276,7 @@ def load_csv(
         used.add(j)
         by_col.setdefault(j, []).append(name)
         v, reason = cols.column(j)
+        _check_text_cells(p, name, header[j], reason, cols.examples.get(j, []), spec)
         raw.append(RawChannel(name, header[j], unit, v, scale, is_extra, parsed=(v, reason)))
     rig_codes = m.rig_state.codes
     if m.rig_state.file is not None:

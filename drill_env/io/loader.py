@@ -9,6 +9,7 @@ from pathlib import Path
 from typing import Any
 
 from drill_env.io.csv_reader import load_csv
+from drill_env.io.inputs import readable_input
 from drill_env.io.las import load_las
 from drill_env.io.log import DrillingLog, LogFormatError
 from drill_env.io.mapping import LogMapping, load_mapping
@@ -52,16 +53,36 @@ def load_log(
         LogFormatError, MappingError: see the readers.
     """
     m = load_mapping(mapping) if mapping is not None else None
-    fmt = (m.format if m is not None else None) or sniff_format(path)
-    if fmt == "csv":
-        log = load_csv(path, m, **kwargs)
-    elif fmt == "witsml":
-        log = load_witsml(path, m, **kwargs)
-    else:
-        log = load_las(path, m, **kwargs)
+    if m is None and Path(path).suffix.lower() in (".csv", ".txt", ".tsv"):
+        from drill_env.io.csv_reader import find_shipped_mapping
+
+        m = find_shipped_mapping(path)  # by the name given, also when the content comes through a pipe
+    with readable_input(path) as real:  # bounded, never blocking: FIFOs and pipes are read once into a file
+        ext = Path(path).suffix.lower()
+        fmt = (m.format if m is not None else None) or _EXT.get(ext) or sniff_format(real)
+        if fmt == "csv":
+            log = load_csv(real, m, **kwargs)
+        elif fmt == "witsml":
+            log = load_witsml(real, m, **kwargs)
+        else:
+            log = load_las(real, m, **kwargs)
+    if Path(real) != Path(path):
+        log = _renamed(log, str(path), str(real))
     if m is not None and m.hole_sizes is not None:
         log = dataclasses.replace(log, hole_sizes=m.hole_sizes)
     return log
+
+
+def _renamed(log: DrillingLog, source: str, tmp: str) -> DrillingLog:
+    """The log read from a temporary copy, with the name it was given as its source (messages included)."""
+    q = log.quality
+    q2 = dataclasses.replace(
+        q,
+        source=source,
+        notes=tuple(n.replace(tmp, source) for n in q.notes),
+        warnings=tuple(w.replace(tmp, source) for w in q.warnings),
+    )
+    return dataclasses.replace(log, source=source, quality=q2)
 
 
 def shared_data_dir() -> Path | None:

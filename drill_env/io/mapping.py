@@ -123,6 +123,8 @@ def read_toml(path: Path) -> dict[str, Any]:
         return tomllib.loads(text)
     except tomllib.TOMLDecodeError as exc:
         raise MappingError(f"mapping {path}: invalid TOML: {exc}") from None
+    except RecursionError:
+        raise MappingError(f"mapping {path}: TOML nested too deeply to be a mapping") from None
 
 
 def load_mapping(mapping: str | Path | Mapping[str, Any] | LogMapping) -> LogMapping:

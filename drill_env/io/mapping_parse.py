@@ -93,8 +93,13 @@ def _channel_spec(name: str, v: Any, where: str, key: str, *, extra: bool) -> Ch
     scale = v.get("scale", 1.0)
     if isinstance(scale, bool) or not isinstance(scale, int | float) or not (scale == scale) or scale == 0:
         raise _err(where, k, f"scale must be a non-zero finite number, got {scale!r}")
-    if abs(float(scale)) == float("inf"):
-        raise _err(where, k, f"scale must be finite, got {scale!r}")
+    try:
+        finite = abs(float(scale)) != float("inf")
+    except OverflowError:  # an integer beyond the float range
+        finite = False
+    if not finite or not 1e-12 <= abs(float(scale)) <= 1e12:
+        shown = f"{scale!r}"[:40] + ("..." if len(f"{scale!r}") > 40 else "")
+        raise _err(where, k, f"scale must be a finite number with 1e-12 <= |scale| <= 1e12, got {shown}")
     return ChannelSpec(column=col, unit=unit, scale=float(scale))
 
 

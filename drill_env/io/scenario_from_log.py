@@ -64,8 +64,9 @@ from drill_env.io.bit_torque import load_survey, rotating_tare, string_torque_td
 from drill_env.io.fallbacks import complete_for_rules
 from drill_env.io.holesize import IN_M, HoleSizes, diameter_at, parse_hole_sizes
 from drill_env.io.log import DrillingLog
-from drill_env.io.rigrules import RigStateRules, _centred_rate, classify_by_rules
+from drill_env.io.rigrules import RigStateRules, _centred_rate, classify_by_rules, rule_masks
 from drill_env.io.rigstate import RigState, rig_state
+from drill_env.io.sanity import frozen_log, rig_codes_check, rop_progress_check, rpm_unit_hint
 from drill_env.params._validate import check_range, positive
 from drill_env.params.lumped import BitParams
 from drill_env.physics.bitrock import wear_flat_friction
@@ -161,7 +162,10 @@ class LogCalibration:
     def corr_heldout(self) -> float:
         """Pearson correlation of the held-out model ROP and the log's ROP over the steady samples."""
         s = self.steady
-        return float(np.corrcoef(self.rop_heldout_m_per_s[s], self.rop_m_per_s[s])[0, 1])
+        a, b = self.rop_heldout_m_per_s[s], self.rop_m_per_s[s]
+        if a.size < 3 or np.std(a) == 0.0 or np.std(b) == 0.0:
+            return float("nan")
+        return float(np.corrcoef(a, b)[0, 1])
 
     def schedule(self) -> dict[str, np.ndarray]:
         """The log's WOB/RPM schedule and ROP per layer (medians of the steady samples; layers without one left out):
@@ -448,9 +452,12 @@ def calibrate_formation(
     full, notes = complete_for_rules(log, r)
     missing = [c for c in ("wob", "rpm") if full.get(c) is None or not np.any(np.isfinite(full[c]))]
     if missing:
+        from drill_env.io.measurements import _why_unusable
+
+        why = "; ".join(_why_unusable(log, c) for c in missing)
         raise ValueError(
-            f"{src}: a formation profile needs {missing} (WOB may be derived from hook load with hole and bit "
-            "depth; and rop or a depth channel)"
+            f"{src}: a formation profile needs {missing}: {why} (WOB may be derived from hook load with hole and "
+            "bit depth; and rop or a depth channel)"
         )
     depth_indexed = log.index == "depth"
     codes = log.get("rig_state")
@@ -467,6 +474,19 @@ def calibrate_formation(
         states = classify_by_rules(full, r)
     else:
         states = rig_state(log, source=rig_source, rules=r)
+        by_rules = classify_by_rules(full, r)
+        _, code_note = rig_codes_check(states, by_rules, rule_masks(full, r)["geom_known"])
+        if code_note and rig_source == "auto":
+            states = by_rules
+            notes.append(
+                f"warning: {code_note}; the rules used instead (rig_source='codes' forces the codes)"
+            )
+        elif code_note:
+            notes.append(f"warning: {code_note} (rig_source='codes' given: kept)")
+    frozen = frozen_log(log)
+    if frozen:
+        raise ValueError(f"{src}: {frozen}; no formation profile can be fitted")
+    notes.extend(f"warning: {w}" for w in (*log.quality.warnings, *log.quality.unit_warnings))
     t = log.time_s
     depth = full.get("hole_depth")
     if depth is None:
@@ -509,6 +529,13 @@ def calibrate_formation(
         steady_log = _steady_mask(depth, drilling, wob, omega, 0.0, steady_wob_tol, steady_rpm_tol)
     else:
         steady_log = _steady_mask(t, drilling, wob, omega, settle_s, steady_wob_tol, steady_rpm_tol)
+    rpm_note = rpm_unit_hint(omega, drilling)
+    if rpm_note:
+        notes.append(f"warning: {rpm_note}")
+    if not depth_indexed:
+        _, rop_note = rop_progress_check(t, depth, log.get("rop"), drilling)
+        if rop_note:
+            notes.append(f"warning: {rop_note}")
     i = np.flatnonzero(ok)
     n_setbacks, n_redrilled = 0, 0
     if i.size:
@@ -531,12 +558,26 @@ def calibrate_formation(
         i = i[keep]
     n_steady = int(np.sum(steady_log[i]))
     if i.size < 10 or n_steady < 10:
+        wd = wob[drilling & np.isfinite(wob)]
+        if wd.size and not np.any(wd > wf):
+            src_w = "derived from hook load" if log.get("wob") is None else "the log's"
+            raise ValueError(
+                f"{src}: WOB ({src_w}, on the model's bit) never exceeds the bit's wear-flat friction W_f = "
+                f"{wf / 1e3:.1f} kN on the {int(drilling.sum())} drilling samples (median {np.median(wd) / 1e3:.2f} kN, "
+                f"max {np.max(wd) / 1e3:.2f} kN): the model's bit would not cut; a light string or a WOB reference "
+                "that is off (wob channel, hook-load tare, log_bit_diameter_in)"
+            )
         raise ValueError(
-            f"{src}: {i.size} usable on-bottom samples (drilling, WOB > W_f = {wf:.0f} N, rotating, ROP > 0.5 m/h), "
+            f"{src}: {i.size} usable on-bottom samples ({_why_excluded(log, drilling, wob, omega, rop, wf, r)}), "
             f"{n_steady} of them steady (on bottom >= {settle_s:g} s, WOB and RPM within {steady_wob_tol:g} / "
             f"{steady_rpm_tol:g} of their neighbours); a formation profile needs at least 10 of each"
         )
     W, Om, V, D, T_s = wob[i], omega[i], rop[i], depth[i], t[i]
+    if float(D.max() - D.min()) < max(layer_m, 0.5):
+        raise ValueError(
+            f"{src}: the usable on-bottom samples span {float(D.max() - D.min()):.2f} m of depth (layer_m "
+            f"{layer_m:g} m): no depth progress to build a formation profile on (a frozen depth channel?)"
+        )
     scale = scale_all[i]
     st = steady_log[i]
     if diam_src:
@@ -641,6 +682,30 @@ def calibrate_formation(
         depth_indexed=depth_indexed,
         n_torque_below_friction=n_low_torque,
     )
+
+
+def _why_excluded(
+    log: DrillingLog, drilling: np.ndarray, wob: np.ndarray, omega: np.ndarray, rop: np.ndarray, wf: float,
+    r: RigStateRules,
+) -> str:  # fmt: skip
+    """Which condition removed the drilling samples, with the reader's reason for a channel missing there."""
+    n = int(drilling.sum())
+    parts = [f"{n} drilling samples"]
+    with np.errstate(invalid="ignore"):
+        for name, bad, what in (
+            ("wob", ~np.isfinite(wob), "no WOB"),
+            ("wob", np.isfinite(wob) & (wob <= wf), f"WOB <= W_f = {wf:.0f} N"),
+            ("rpm", ~np.isfinite(omega) | (omega <= r.rotation_threshold_rad_per_s), "not rotating"),
+            ("rop", ~np.isfinite(rop) | (rop <= 0.5 / M_PER_H), "ROP missing or < 0.5 m/h"),
+        ):
+            k = int(np.sum(drilling & bad))
+            if k:
+                q = log.quality.channels.get(name)
+                extra = ""
+                if q is not None and what.startswith("no") and q.n_out_of_range:
+                    extra = f" ({q.n_out_of_range} cells of {name} out of its plausible range {q.valid_range}: the unit?)"
+                parts.append(f"{k} with {what}{extra}")
+    return "; ".join(parts)
 
 
 def _string_torque(

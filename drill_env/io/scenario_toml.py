@@ -104,6 +104,9 @@ def write_scenario_toml(
     return p
 
 
+MAX_SCENARIO_BYTES = 50_000_000  # a 1 m profile of 20 km with its schedule is a few MB
+
+
 def read_scenario_toml(path: str | Path) -> dict[str, Any]:
     """The parsed TOML (a UTF-8 BOM is accepted); ValueError naming the file and the line on bad TOML."""
     try:
@@ -111,16 +114,27 @@ def read_scenario_toml(path: str | Path) -> dict[str, Any]:
     except ModuleNotFoundError:  # Python 3.10
         import tomli as tomllib  # type: ignore[no-redef]
     p = Path(path)
+    if p.exists() and not p.is_file():  # a FIFO or a device would block or never end
+        raise ValueError(f"scenario file {path}: not a regular file")
     try:
-        text = p.read_text(encoding="utf-8-sig")
+        with open(p, "rb") as fh:
+            data = fh.read(MAX_SCENARIO_BYTES + 1)
     except FileNotFoundError:
         raise FileNotFoundError(f"scenario file {path} not found") from None
-    except (UnicodeDecodeError, IsADirectoryError) as exc:
+    except (IsADirectoryError, PermissionError) as exc:
+        raise ValueError(f"scenario file {path}: cannot be read ({exc.__class__.__name__})") from None
+    if len(data) > MAX_SCENARIO_BYTES:
+        raise ValueError(f"scenario file {path}: larger than {MAX_SCENARIO_BYTES} bytes; not a scenario file")
+    try:
+        text = data.decode("utf-8-sig")
+    except UnicodeDecodeError as exc:
         raise ValueError(f"scenario file {path}: not a UTF-8 text file ({exc.__class__.__name__})") from None
     try:
         return tomllib.loads(text)
     except tomllib.TOMLDecodeError as exc:
         raise ValueError(f"scenario file {path}: invalid TOML: {exc}") from None
+    except RecursionError:
+        raise ValueError(f"scenario file {path}: TOML nested too deeply to be a scenario") from None
 
 
 def load_scenario_toml(path: str | Path) -> Any:

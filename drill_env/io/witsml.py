@@ -78,6 +78,10 @@ def _parse_xml(p: Path, src: str) -> ET.Element:
         return ET.fromstring(data)
     except ET.ParseError as exc:
         raise LogFormatError(f"{src}: not well-formed XML: {exc}") from None
+    except LookupError as exc:  # <?xml ... encoding="unknown"?>
+        raise LogFormatError(f"{src}: XML in an encoding Python does not know: {exc}") from None
+    except RecursionError:
+        raise LogFormatError(f"{src}: XML nested too deeply to be a WITSML log") from None
     except OSError as exc:
         raise LogFormatError(f"{src}: cannot be read: {exc}") from None
     except ValueError as exc:  # defusedxml: DTDForbidden, EntitiesForbidden, ExternalReferenceForbidden

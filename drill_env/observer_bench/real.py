@@ -24,6 +24,7 @@ Not wired into the command line here: ``drill-env benchmark-observers --real [LO
 from __future__ import annotations
 
 import argparse
+import sys
 import tempfile
 import time
 from collections.abc import Mapping, Sequence
@@ -64,6 +65,7 @@ LEADERBOARD_COLUMNS = (
     "corr_60s",
     "lag_s",
     "runtime_s",
+    "reason",
 )
 SEGMENT_COLUMNS = (
     "observer",
@@ -144,12 +146,26 @@ def log_metrics(
         rate = (_interp(ts, ds, ts + half) - _interp(ts, ds, ts - half)) / BIN_S * M_PER_H
         ser_true.append(rate)
         ser_est.append(es)
-    out: dict[str, Any] = {"n_segments": len(segs), "duration_s": float(sum(s["duration_s"] for s in segs))}
+    out: dict[str, Any] = {
+        "n_segments": len(segs),
+        "duration_s": float(sum(s["duration_s"] for s in segs)),
+        "reason": "",
+    }
+    reason = ""
     if not segs:
-        out.update(
-            mae_m_per_h=np.nan, bias_m_per_h=np.nan, median_rel_err=np.nan, corr_60s=np.nan, lag_s=np.nan
+        longest = max((float(r["duration_s"]) for r in rows), default=0.0)
+        reason = (
+            f"no on-bottom segment of at least {min_segment_s:g} s with depth progress (longest {longest:.0f} s; "
+            "--min-segment)"
         )
-        return out, segs
+    elif all(abs(s["truth_m_per_h"]) < 1e-9 for s in segs):
+        reason = "no depth progress in any scored segment (a frozen depth channel?): nothing to score against"
+    if reason:
+        out.update(
+            mae_m_per_h=np.nan, bias_m_per_h=np.nan, median_rel_err=np.nan, corr_60s=np.nan, lag_s=np.nan,
+            reason=reason,
+        )  # fmt: skip
+        return out, []
     w = np.array([s["duration_s"] for s in segs])
     err = np.array([s["err_m_per_h"] for s in segs])
     truth = np.array([s["truth_m_per_h"] for s in segs])
@@ -162,7 +178,9 @@ def log_metrics(
     best, lag = -np.inf, np.nan
     for k in range(int(MAX_LAG_S / dt) + 1):
         a = np.concatenate([e[k:] for e in ser_est])
-        b = np.concatenate([x[: x.size - k] for x in ser_true])
+        b = np.concatenate(
+            [x[: max(x.size - k, 0)] for x in ser_true]
+        )  # a segment shorter than the lag: empty
         c = _corr(a, b)
         if np.isfinite(c) and c > best:
             best, lag = c, k * dt
@@ -221,8 +239,10 @@ def benchmark_real(
             (r for r in board if r["log"] == lname), key=lambda r: np.nan_to_num(r["mae_m_per_h"], nan=np.inf)
         )
         for i, r in enumerate(ranked, 1):
-            r["rank"] = i
-    board.sort(key=lambda r: (r["log"], r["rank"]))
+            r["rank"] = (
+                i if np.isfinite(r["mae_m_per_h"]) else None
+            )  # not scored: no rank (its reason says why)
+    board.sort(key=lambda r: (r["log"], r["rank"] if r["rank"] is not None else 10**9))
     files = {
         "leaderboard_csv": out / "leaderboard_real.csv",
         "leaderboard_md": out / "leaderboard_real.md",
@@ -253,7 +273,7 @@ def _markdown(board: Sequence[dict[str, Any]], min_segment_s: float) -> str:
     ]
     for r in board:
         lines.append(
-            f"| {r['log']} | {r['rank']} | {r['observer']} | {r['n_segments']} | {_fmt(r['mae_m_per_h'], '.2f')} | "
+            f"| {r['log']} | {r['rank'] if r['rank'] is not None else '–'} | {r['observer']} | {r['n_segments']} | {_fmt(r['mae_m_per_h'], '.2f')} | "
             f"{_fmt(r['bias_m_per_h'], '+.2f')} | {_fmt(r['median_rel_err'], '.3f')} | "
             f"{_fmt(r['corr_60s'], '.3f')} | {_fmt(r['lag_s'], '.0f')} |"
         )
@@ -314,7 +334,11 @@ def run_real(args: argparse.Namespace) -> int:
     )
     res = benchmark_real(logs, args.out, observers=names, min_segment_s=args.min_segment, progress=True)
     for r in res["leaderboard"]:
-        if r["rank"] <= 3:
+        if r["rank"] is not None and r["rank"] <= 3:
             print(f"  {r['log']:28s} #{r['rank']} {r['observer']:20s} MAE {r['mae_m_per_h']:.2f} m/h")
+    for lname in dict.fromkeys(r["log"] for r in res["leaderboard"]):
+        un = [r for r in res["leaderboard"] if r["log"] == lname and r["rank"] is None]
+        if un and len(un) == sum(1 for r in res["leaderboard"] if r["log"] == lname):
+            print(f"  {lname:28s} not ranked: {un[0].get('reason', 'no score')}", file=sys.stderr)
     print(f"real-log leaderboard written to {args.out}")
     return 0

@@ -13,7 +13,9 @@ import numpy as np
 from drill_env.io import DrillingLog, classify_by_rules, load_log, rig_state
 from drill_env.io.fallbacks import complete_for_rules
 from drill_env.io.measurements import depth_spikes, dynamic_elongation, measured_depth, pipe_ea_n
+from drill_env.io.rigrules import rule_masks
 from drill_env.io.rigstate import RigState, mask_segments
+from drill_env.io.sanity import frozen_log, rig_codes_check, rop_progress_check, rpm_unit_hint
 from drill_env.physics.depth import corrected_md, md_tilde
 from drill_env.replay import observers as _obs
 from drill_env.replay.diagnose import EmptyReplayError, explain_empty
@@ -132,12 +134,24 @@ def replay_log(
     has_codes = codes is not None and bool(np.any(np.isfinite(codes)))
     src = opts.rig_source
     used_source = "codes" if src == "codes" or (src == "auto" and has_codes) else "rules"
+    code_note = ""
+    if used_source == "codes":  # codes are cross-checked against what the depths and hook load show
+        states = rig_state(log, source=src, rules=rules)
+        clog, _ = complete_for_rules(log, rules)
+        _, code_note = rig_codes_check(
+            states, classify_by_rules(clog, rules), rule_masks(clog, rules)["geom_known"]
+        )
+        if code_note and src == "auto":
+            used_source = "rules"
+            code_note = f"warning: {code_note}; the rules used instead (--rig-state codes forces the codes)"
+        elif code_note:
+            code_note = f"warning: {code_note} (--rig-state codes given: kept)"
     if used_source == "rules":  # derive what the rules need from what the log has (io.fallbacks), say so
         rlog, fallback_notes = complete_for_rules(log, rules)
         states = classify_by_rules(rlog, rules)
     else:
         rlog, fallback_notes = log, []
-        states = rig_state(log, source=src, rules=rules)
+    frozen = frozen_log(log)
     gaps = np.array([g.index for g in log.quality.gaps], dtype=np.int64)
     segments = mask_segments(
         log.time_s,
@@ -148,6 +162,9 @@ def replay_log(
     )
     md, md_source, md_absolute, md_notes = measured_depth(log, states, rules)
     segments, frozen_notes = drop_frozen_bit(log, segments, md)
+    frozen_drop = bool(frozen and segments)  # the rules found "drilling" in a log that never changes
+    if frozen_drop:
+        segments = []
     on_bottom = np.zeros(log.n_samples, bool)
     seg_id = np.full(log.n_samples, -1, dtype=np.int64)
     for k, s in enumerate(segments):
@@ -156,6 +173,13 @@ def replay_log(
 
     # findings of the reader that can make a result silently wrong come first (also printed on stderr by the CLI)
     notes = [f"warning: {w}" for w in (*log.quality.warnings, *log.quality.unit_warnings)]
+    if code_note:
+        notes.append(code_note)
+    hd_log = log.get("hole_depth")
+    hd_or_md: np.ndarray = hd_log if hd_log is not None else md
+    _, rop_note = rop_progress_check(log.time_s, hd_or_md, log.get("rop"), on_bottom)
+    rpm_note = rpm_unit_hint(log["rpm"], on_bottom) if log.get("rpm") is not None else ""
+    notes += [f"warning: {w}" for w in (rop_note, rpm_note) if w]
     notes += fallback_notes + md_notes + frozen_notes
     y2, dyn_used, n_y2_filled = dynamic_elongation(
         log, md if md_absolute else None, segments, opts.dyn_elongation, opts.dyn_ref_window_s, ea
@@ -221,12 +245,23 @@ def replay_log(
         log, rlog, states, used_source, segments, rop_h[on_bottom], rules,
         opts.min_segment_samples, opts.min_segment_s,
     )  # fmt: skip
+    if frozen_drop:
+        empty = frozen
     if empty is not None:
         if frozen_notes:
             empty += "; " + "; ".join(frozen_notes)
         notes.append(empty)
     rows = segment_rows(log, segments, md, rop_h)
     agree = agreement(rows, opts.compare_min_s)
+    if agree.get("n_negative_progress_left_out"):
+        notes.append(
+            f"{agree['n_negative_progress_left_out']} segments whose hole depth goes back (negative progress) left "
+            "out of the agreement"
+        )
+    if np.isfinite(agree.get("ratio_log_to_progress", np.nan)):
+        _, w = rop_progress_check(log.time_s, hd_or_md, log.get("rop"), on_bottom)
+        if w and f"warning: {w}" not in notes:
+            notes.append(f"warning: {w}")
     files = {"replay_csv": out / "replay.csv", "segments_csv": out / "segments.csv"}
     write_columns(files["replay_csv"], cols)
     write_rows(files["segments_csv"], SEGMENT_COLUMNS, rows)

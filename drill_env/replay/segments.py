@@ -11,7 +11,11 @@ from drill_env.io import DrillingLog
 from drill_env.io.rigstate import Segment
 from drill_env.units import M_PER_H
 
-__all__ = ["SEGMENT_COLUMNS", "agreement", "drop_frozen_bit", "segment_rows"]
+__all__ = ["MIN_PROGRESS_S", "SEGMENT_COLUMNS", "agreement", "drop_frozen_bit", "segment_rows"]
+
+#: Segments shorter than this get no depth-progress ROP (a 5 s segment's depth change is the sensor's
+#: resolution: rates of ±80 m/h out of 1 cm steps). # [s]
+MIN_PROGRESS_S = 30.0
 
 #: Columns of ``segments.csv``.
 SEGMENT_COLUMNS = (
@@ -81,7 +85,9 @@ def segment_rows(
         t = log.time_s[sl]
         prog, src = float("nan"), ""
         for name, v in (("hole_depth", hd), ("bit_depth", md)):
-            if v is None:
+            if (
+                v is None or s.duration_s < MIN_PROGRESS_S
+            ):  # a few samples: the depth's resolution, not a rate
                 continue
             ok = np.flatnonzero(np.isfinite(v[sl]))
             if ok.size >= 2 and t[ok[-1]] > t[ok[0]]:
@@ -115,8 +121,9 @@ def _ratio(a: float, b: float) -> float:
 def agreement(rows: Sequence[Mapping[str, Any]], min_duration_s: float = 0.0) -> dict[str, Any]:
     """Duration-weighted mean ROP of the estimate, the progress and the log over segments ≥ ``min_duration_s``.
 
-    Returns the three weighted means [m/h], the ratio estimate/progress (NaN when the segments show no depth
-    progress at all), the median of the per-segment relative difference |est − progress|/progress over segments
+    Segments whose depth goes back (progress below −0.5 m/h: a depth reset, a sidetrack) are left out and counted
+    (``n_negative_progress_left_out``). Returns the three weighted means [m/h], the ratio estimate/progress (NaN when
+    the segments show no depth progress at all), the median of the per-segment relative difference |est − progress|/progress over segments
     progressing faster than 0.5 m/h, and how many segments were compared.
     """
     sel = [
@@ -127,7 +134,11 @@ def agreement(rows: Sequence[Mapping[str, Any]], min_duration_s: float = 0.0) ->
         and np.isfinite(r["rop_hole_depth_m_per_h"])
         and r["duration_s"] > 0
     ]
+    back = [r for r in sel if r["rop_hole_depth_m_per_h"] < -0.5]  # the hole depth going back is not drilling
+    sel = [r for r in sel if r["rop_hole_depth_m_per_h"] >= -0.5]
     out: dict[str, Any] = {"min_duration_s": min_duration_s, "n_segments": len(sel)}
+    if back:
+        out["n_negative_progress_left_out"] = len(back)
     if not sel:
         return out
     w = np.array([r["duration_s"] for r in sel])
