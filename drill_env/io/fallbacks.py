@@ -51,8 +51,18 @@ def _with(log: DrillingLog, name: str, values: np.ndarray, unit: str) -> Drillin
     )
 
 
+def _instead(log: DrillingLog, name: str) -> str:
+    """Why the log's own channel is not used: absent, or present with no valid value (and the reader's reason)."""
+    from drill_env.io.measurements import _why_unusable
+
+    if log.get(name) is None:
+        return f"the log has no {name}"
+    return f"the log's {_why_unusable(log, name)}"
+
+
 def complete_for_rules(log: DrillingLog, rules: RigStateRules | None = None) -> tuple[DrillingLog, list[str]]:
-    """A copy of ``log`` with the rule inputs it lacks derived (module docstring) and one note per fallback."""
+    """A copy of ``log`` with the rule inputs it lacks derived (module docstring) and one note per fallback, naming
+    why the log's own channel was not used (absent, or every value null, unparseable or out of range)."""
     from drill_env.io.measurements import measured_depth  # measurements imports the rig-state rules
 
     r = rules or RigStateRules()
@@ -64,7 +74,7 @@ def complete_for_rules(log: DrillingLog, rules: RigStateRules | None = None) -> 
         out = _with(out, "bit_depth", md, "m")
         notes.append(
             "fallback: bit depth rebuilt from block position (−Δblock out of slips, hook load < "
-            f"{thr:.0f} N: {how}), relative to the first sample, for the rig-state rules"
+            f"{thr:.0f} N: {how}), relative to the first sample, for the rig-state rules ({_instead(log, 'bit_depth')})"
         )
     if not usable(out, "hole_depth") and usable(out, "bit_depth"):
         bd = _forward_fill(np.asarray(out["bit_depth"], dtype=np.float64))
@@ -73,7 +83,7 @@ def complete_for_rules(log: DrillingLog, rules: RigStateRules | None = None) -> 
         out = _with(out, "hole_depth", hd, "m")
         notes.append(
             "fallback: hole depth derived as the running maximum of bit depth (on bottom within "
-            f"{r.on_bottom_tol_m:g} m of it)"
+            f"{r.on_bottom_tol_m:g} m of it; {_instead(log, 'hole_depth')})"
         )
     if (
         not usable(out, "wob")
@@ -92,8 +102,8 @@ def complete_for_rules(log: DrillingLog, rules: RigStateRules | None = None) -> 
             out = _with(out, "wob", ref - hk, "N")
             notes.append(
                 "fallback: WOB derived from hook load: the last off-bottom hook load (bit more than "
-                f"{r.on_bottom_tol_m:g} m above hole depth, out of slips) minus hook load"
+                f"{r.on_bottom_tol_m:g} m above hole depth, out of slips) minus hook load ({_instead(log, 'wob')})"
             )
     if not usable(out, "flow_in") and usable(out, "spp"):
-        notes.append("fallback: pumping from stand-pipe pressure (the log has no flow in)")
+        notes.append(f"fallback: pumping from stand-pipe pressure ({_instead(log, 'flow_in')})")
     return out, notes

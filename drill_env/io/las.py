@@ -10,7 +10,10 @@ section unless the mapping gives one.
 
 from __future__ import annotations
 
-from collections.abc import Mapping, Sequence
+import contextlib
+import logging
+import re
+from collections.abc import Iterator, Mapping, Sequence
 from pathlib import Path
 from typing import Any
 
@@ -70,6 +73,39 @@ def _note_duplicates(
                 rejected.setdefault(ch, msg)
 
 
+def _declared_version(p: Path) -> str:
+    """The ``VERS.`` value of the ``~V`` section (the first 64 KiB), ``""`` when not found."""
+    try:
+        with open(p, "rb") as fh:
+            head = fh.read(65536).decode("latin-1")
+    except OSError:
+        return ""
+    mt = re.search(r"^\s*VERS\s*\.\s*([0-9][0-9.]*)", head, re.M | re.I)
+    return mt.group(1) if mt else ""
+
+
+@contextlib.contextmanager
+def _lasio_messages(out: list[str]) -> Iterator[None]:
+    """Collect what lasio logs while reading (it would print "Only engine='normal' can read wrapped files" and the
+    like on every read) into ``out``."""
+
+    class _Keep(logging.Handler):
+        def emit(self, record: logging.LogRecord) -> None:
+            out.append(record.getMessage()[:300])
+
+    lg = logging.getLogger("lasio")
+    h = _Keep(level=logging.INFO)
+    old_prop, old_level = lg.propagate, lg.level
+    lg.addHandler(h)
+    lg.propagate = False
+    lg.setLevel(logging.INFO)
+    try:
+        yield
+    finally:
+        lg.removeHandler(h)
+        lg.propagate, lg.level = old_prop, old_level
+
+
 def load_las(
     path: str | Path,
     mapping: str | Path | Mapping[str, Any] | LogMapping | None = None,
@@ -93,14 +129,24 @@ def load_las(
     p = Path(path)
     src = str(p)
     m = load_mapping(mapping) if mapping is not None else None
+    declared = _declared_version(p)
+    if declared and not declared.startswith("2"):
+        raise LogFormatError(
+            f"{src}: LAS version {declared} is not supported: this reader reads LAS 2.0 (export the log as LAS 2.0 "
+            "or CSV with a mapping)"
+        )
+    said: list[str] = []
     try:
-        las = lasio.read(src, null_policy="none")
+        with _lasio_messages(
+            said
+        ):  # lasio logs to the root logger; its messages become notes, not stderr lines
+            las = lasio.read(src, null_policy="none")
     except Exception as exc:  # lasio raises many types (LASHeaderError, ValueError, KeyError, ...)
         raise LogFormatError(f"{src}: lasio cannot read it as LAS: {type(exc).__name__}: {exc}") from None
     curves = list(las.curves)
     if not curves or len(curves[0].data) == 0:
         raise LogFormatError(f"{src}: LAS file has no curves or no data")
-    notes: list[str] = []
+    notes: list[str] = [f"lasio: {t}" for t in dict.fromkeys(said)]
     version = str(getattr(las.version.get("VERS"), "value", "")) if "VERS" in las.version else ""
     if version and not version.startswith("2"):
         notes.append(f"LAS version {version!r}; this reader targets 2.0")

@@ -111,27 +111,27 @@ def rpm_unit_hint(omega_rad_per_s: np.ndarray, drilling: np.ndarray) -> str:
 
 
 def rig_codes_check(
-    code_states: np.ndarray, rule_states: np.ndarray, geom_known: np.ndarray
+    code_states: np.ndarray, rule_states: np.ndarray, off_bottom_m: np.ndarray | None = None
 ) -> tuple[float, str]:
-    """The share of samples the codes call drilling that the rules (depths, hook load, block movement) place off
-    bottom, in slips or tripping, and a warning when it exceeds 10 % (``""`` otherwise or when the rules have too
-    little to judge by)."""
+    """The share of samples the codes call drilling that the log's own measurements contradict, and a warning when
+    it exceeds 10 % (``""`` otherwise, or when fewer than 20 such samples can be judged). Contradicted: the rules put
+    the sample in slips (hook load at the block weight) or tripping (the bit moving at trip speed without rotation),
+    or the bit is more than 2 m above the hole bottom (``off_bottom_m`` = hole depth − bit depth, where known). The
+    rules' weaker classes (circulating, other) are not counted: they disagree with good codes at every transition."""
     from drill_env.io.rigcodes import RigState
 
     drill = code_states == RigState.DRILLING
-    judged = drill & (rule_states != RigState.UNKNOWN) & (rule_states != RigState.OTHER) | (
-        drill & geom_known
-    )
-    if judged.sum() < 20:
+    if drill.sum() < 20:
         return float("nan"), ""
-    contra = judged & np.isin(
-        rule_states,
-        [RigState.IN_SLIPS, RigState.TRIP_IN, RigState.TRIP_OUT, RigState.REAMING, RigState.CIRCULATING],
-    )
-    share = float(contra.sum() / judged.sum())
+    contra = np.isin(rule_states, [RigState.IN_SLIPS, RigState.TRIP_IN, RigState.TRIP_OUT])
+    if off_bottom_m is not None:
+        with np.errstate(invalid="ignore"):
+            contra |= np.asarray(off_bottom_m) > 2.0
+    share = float(np.sum(drill & contra) / drill.sum())
     if share <= 0.1:
         return share, ""
     return share, (
-        f"the rig-state codes call {int(drill.sum())} samples drilling, but depths / hook load / block movement put "
-        f"{100 * share:.0f} % of them off bottom, in slips or tripping: the codes are not trustworthy here"
+        f"the rig-state codes call {int(drill.sum())} samples drilling, but the hook load, block movement and depths "
+        f"put {100 * share:.0f} % of them in slips, tripping or more than 2 m off bottom: the codes are not "
+        "trustworthy here"
     )

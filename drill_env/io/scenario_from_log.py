@@ -64,7 +64,7 @@ from drill_env.io.bit_torque import load_survey, rotating_tare, string_torque_td
 from drill_env.io.fallbacks import complete_for_rules
 from drill_env.io.holesize import IN_M, HoleSizes, diameter_at, parse_hole_sizes
 from drill_env.io.log import DrillingLog
-from drill_env.io.rigrules import RigStateRules, _centred_rate, classify_by_rules, rule_masks
+from drill_env.io.rigrules import RigStateRules, _centred_rate, classify_by_rules
 from drill_env.io.rigstate import RigState, rig_state
 from drill_env.io.sanity import frozen_log, rig_codes_check, rop_progress_check, rpm_unit_hint
 from drill_env.params._validate import check_range, positive
@@ -475,7 +475,9 @@ def calibrate_formation(
     else:
         states = rig_state(log, source=rig_source, rules=r)
         by_rules = classify_by_rules(full, r)
-        _, code_note = rig_codes_check(states, by_rules, rule_masks(full, r)["geom_known"])
+        hd_, bd_ = full.get("hole_depth"), full.get("bit_depth")
+        off_m = hd_ - bd_ if hd_ is not None and bd_ is not None else None
+        _, code_note = rig_codes_check(states, by_rules, off_m)
         if code_note and rig_source == "auto":
             states = by_rules
             notes.append(

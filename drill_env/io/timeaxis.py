@@ -70,6 +70,14 @@ def _epoch_window(v: np.ndarray, notes: list[str], unit: str | None) -> np.ndarr
 
     if out.sum() > 0.5 * fin.sum():
         med = float(np.median(v[fin]))
+        if med < lo:  # before 1900: not a unit mistake (dividing would only move it towards 1970)
+            when = _dt.datetime(1970, 1, 1, tzinfo=_dt.timezone.utc) + _dt.timedelta(
+                seconds=max(med, -6.2e10)
+            )
+            raise LogFormatError(
+                f"absolute times before 1900 (median {when.date().isoformat()}): a spreadsheet's zero date "
+                "(1899-12-30) with times of day but no date, or a wrong [time] format"
+            )
         for name, k in (("ms", 1e-3), ("us", 1e-6), ("ns", 1e-9)):
             if lo <= med * k <= hi:
                 raise LogFormatError(
@@ -139,6 +147,8 @@ def dst_warning(t_abs: np.ndarray, n_naive: int) -> str:
     if fin.size < 3:
         return ""
     d = np.diff(fin)
+    if np.sum(d < 0) > 3:  # rows out of order everywhere (shuffled): not a fall-back, the repair reports them
+        return ""
     step = float(np.median(d[d > 0])) if np.any(d > 0) else 0.0
     # back to the start of the repeated hour: about 1 h minus one sampling step
     back = np.flatnonzero((d < 0.0) & (d >= -3900.0) & (d <= -3600.0 + 1.5 * step))

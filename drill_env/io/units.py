@@ -108,6 +108,12 @@ def _parse_cached(text: str) -> Any:
     except (
         Exception
     ) as exc:  # pint raises several error types (UndefinedUnitError, DefinitionSyntaxError, ...)
+        if any(c.isalpha() for c in text) and text == text.upper() and text != text.lower():
+            # all capitals (LAS, WITS: "GAL/MIN", "FT*LBF"): the case carries no meaning there, read it lower-case
+            try:
+                return _parse_cached(text.lower())
+            except ValueError:
+                pass
         raise ValueError(f"unknown unit {text!r} (tried pint expression {expr!r})") from exc
     if not hasattr(q, "units") or str(q.units) == "dimensionless":
         raise ValueError(f"unit {text!r} is a bare number, not a unit")

@@ -20,6 +20,7 @@ or more ``<log>`` elements (a bare ``<log>`` root and a missing namespace are ac
 
 from __future__ import annotations
 
+import dataclasses
 import xml.etree.ElementTree as ET
 from collections.abc import Mapping, Sequence
 from pathlib import Path
@@ -119,6 +120,13 @@ def load_witsml(
     root = _parse_xml(p, src)
     notes: list[str] = []
     ns = root.tag[1:].split("}")[0] if root.tag.startswith("{") else ""
+    schema = root.get("schemaVersion", "") or root.get("version", "")
+    if "witsmlv2" in ns.lower() or "energyml" in ns.lower() or schema.startswith("2"):
+        raise LogFormatError(
+            f"{src}: WITSML 2.x ({'namespace ' + repr(ns) if ns else 'schemaVersion ' + repr(schema)}, root "
+            f"<{_local(root.tag)}>) is not supported: this reader reads WITSML 1.4.1.1 <logs>/<log> (export the log "
+            "as WITSML 1.4.1.1, LAS 2.0 or CSV)"
+        )
     if ns and ns != WITSML_1_SERIES_NS:
         notes.append(f"XML namespace {ns!r} is not the WITSML 1.x namespace; read anyway")
     if _local(root.tag) == "logs":
@@ -157,6 +165,14 @@ def load_witsml(
     if not mlist:
         raise LogFormatError(f"{src}: <logData> has no <mnemonicList> (WITSML 1.4.1.1 requires it)")
     names = [s.strip() for s in mlist.split(",")]
+    dup_warnings = []
+    for n in dict.fromkeys(names):
+        at = [i for i, x in enumerate(names) if x == n]
+        if len(at) > 1:
+            dup_warnings.append(
+                f"mnemonic {n!r} appears {len(at)} times in mnemonicList (fields {at}): the first is used; rename the "
+                "others or map the channel you mean explicitly"
+            )
     ulist_text = _text(ld, "unitList")
     ulist = [s.strip() for s in ulist_text.split(",")] if ulist_text is not None else [""] * len(names)
     if len(ulist) != len(names):
@@ -211,7 +227,7 @@ def load_witsml(
         if tunit.strip().lower() in ("", "unitless", "none", "euc"):
             notes.append(f"elapsed-time index {index_curve!r} has no unit; seconds assumed")
             tunit = "s"
-    return assemble_log(
+    out = assemble_log(
         source=src,
         time_cells=cols[names.index(index_curve)],
         time_format=tfmt,
@@ -224,6 +240,10 @@ def load_witsml(
         rejected=rejected,
         n_ragged_rows=ragged,
     )
+    if dup_warnings:
+        q = dataclasses.replace(out.quality, warnings=(*out.quality.warnings, *dup_warnings))
+        out = dataclasses.replace(out, quality=q)
+    return out
 
 
 def _merge_nulls(base: NullSpec | None, m: LogMapping | None) -> NullSpec:

@@ -35,6 +35,7 @@ import numpy as np
 
 from drill_env.io import DrillingLog, load_log
 from drill_env.replay import replay_log
+from drill_env.replay.diagnose import EmptyReplayError
 from drill_env.replay.writers import write_json, write_rows
 from drill_env.units import M_PER_H
 
@@ -227,8 +228,22 @@ def benchmark_real(
         for name in names:
             t0 = time.perf_counter()
             with tempfile.TemporaryDirectory() as tmp:
-                res = replay_log(log, tmp, observer=name, figure=False, compare_min_s=min_segment_s)
-            m, segs = log_metrics(log, dict(res.columns), res.segments, min_segment_s)
+                try:
+                    res = replay_log(log, tmp, observer=name, figure=False, compare_min_s=min_segment_s)
+                except EmptyReplayError as exc:  # nothing on bottom (a frozen log, no drilling): not scored
+                    res = None
+                    why = str(exc).split(" (outputs written to")[0]
+            if res is None:
+                m: dict[str, Any] = {"n_segments": 0, "duration_s": 0.0, "reason": why}
+                m.update(
+                    {
+                        k: np.nan
+                        for k in ("mae_m_per_h", "bias_m_per_h", "median_rel_err", "corr_60s", "lag_s")
+                    }
+                )
+                segs: list[dict[str, Any]] = []
+            else:
+                m, segs = log_metrics(log, dict(res.columns), res.segments, min_segment_s)
             m.update(observer=name, log=lname, runtime_s=time.perf_counter() - t0)
             board.append(m)
             seg_rows += [{"observer": name, "log": lname, **s} for s in segs]

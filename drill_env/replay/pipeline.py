@@ -13,7 +13,6 @@ import numpy as np
 from drill_env.io import DrillingLog, classify_by_rules, load_log, rig_state
 from drill_env.io.fallbacks import complete_for_rules
 from drill_env.io.measurements import depth_spikes, dynamic_elongation, measured_depth, pipe_ea_n
-from drill_env.io.rigrules import rule_masks
 from drill_env.io.rigstate import RigState, mask_segments
 from drill_env.io.sanity import frozen_log, rig_codes_check, rop_progress_check, rpm_unit_hint
 from drill_env.physics.depth import corrected_md, md_tilde
@@ -37,6 +36,12 @@ class _GridStats:
     n_collisions: int = 0
     n_y1_missing: int = 0
     n_y2_missing: int = 0
+
+
+def _off_bottom(log: DrillingLog) -> np.ndarray | None:
+    """Hole depth − bit depth where the log has both, else None. # [m]"""
+    hd, bd = log.get("hole_depth"), log.get("bit_depth")
+    return hd - bd if hd is not None and bd is not None else None
 
 
 def _run_chunk(
@@ -138,9 +143,7 @@ def replay_log(
     if used_source == "codes":  # codes are cross-checked against what the depths and hook load show
         states = rig_state(log, source=src, rules=rules)
         clog, _ = complete_for_rules(log, rules)
-        _, code_note = rig_codes_check(
-            states, classify_by_rules(clog, rules), rule_masks(clog, rules)["geom_known"]
-        )
+        _, code_note = rig_codes_check(states, classify_by_rules(clog, rules), _off_bottom(clog))
         if code_note and src == "auto":
             used_source = "rules"
             code_note = f"warning: {code_note}; the rules used instead (--rig-state codes forces the codes)"

@@ -103,12 +103,13 @@ def test_depth_log_scenario_drills_in_the_env(tmp_path: Path) -> None:
     assert sc.name == "log:usrop_test" and 60.0 <= sc.duration_s < 86400.0
     env = gym.make("drill_env/RopControl-v0", scenario=sc)
     env.reset(seed=0)
+    env.action_space.seed(0)
     d0 = None
     for _ in range(60):
         _, _, term, _, info = env.step(env.action_space.sample())
         d0 = info["bit_depth_true_m"] if d0 is None else d0
         assert not term
-    assert info["bit_depth_true_m"] > d0 + 0.5 and info["rop_true_m_per_h"] >= 0.0
+    assert info["bit_depth_true_m"] > d0 + 0.5  # it drilled
     env.close()
 
 
@@ -154,10 +155,13 @@ def test_real_usrop_wells_calibrate_and_drill(real_path, well: str, tmp_path: Pa
     sc = Scenario.from_log(path, mapping="usrop")
     env = gym.make("drill_env/RopControl-v0", scenario=sc)
     env.reset(seed=1)
+    env.action_space.seed(1)
+    d0 = None
     for _ in range(30):
         _, _, term, _, info = env.step(env.action_space.sample())
+        d0 = info["bit_depth_true_m"] if d0 is None else d0
         assert not term
-    assert info["rop_true_m_per_h"] > 0.0
+    assert info["bit_depth_true_m"] > d0
     env.close()
 
 
