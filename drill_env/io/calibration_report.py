@@ -73,7 +73,7 @@ def calibration_tables(log: Any, sizes: str | None, **kwargs: Any) -> tuple[dict
         "RPM",
         "ROP [m/h]",
     )
-    fmts = (".0f", ".0f", "d", ".1f", "+.1f", ".0f", "d", ".0f", ".0f", ".1f")
+    fmts = (".0f", ".0f", ".0f", ".1f", "+.1f", ".0f", ".0f", ".0f", ".0f", ".1f")
     tables = {}
     for key, by, edges in (
         ("by_depth", "depth_m", DEPTH_EDGES_M),

@@ -111,7 +111,7 @@ def _run(args: argparse.Namespace) -> int:
             vals["physics_error_share_below_5rpm_pct"] = float(100.0 * e[z].sum() / e[pred].sum())
         record(args.results, name=Path(args.results).stem, command=cmd, method="deterministic", values=vals,
                formats={"physics_to_best_regressor": ".2f", "physics_error_share_below_5rpm_pct": ".0f"},
-               tables={"rop_models": table(COLUMNS, rows, (None, ".2f", ".1f", "d"))})  # fmt: skip
+               tables={"rop_models": table(COLUMNS, rows, (None, ".2f", ".1f", ".0f"))})  # fmt: skip
     for r in sorted(res.rows, key=lambda r: r["mae_m_per_h"]):
         print(
             f"  {r['model']:18s} MAE {r['mae_m_per_h']:6.2f} m/h  MAPE {r['mape_pct']:6.1f} %  ({r['n_predictions']})"

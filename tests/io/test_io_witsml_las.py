@@ -132,5 +132,5 @@ def test_las_without_lasio_gives_install_hint(write, monkeypatch) -> None:
     import sys
 
     monkeypatch.setitem(sys.modules, "lasio", None)  # import lasio → ImportError
-    with pytest.raises(ImportError, match=r"pip install drill_env\[logs\]"):
+    with pytest.raises(ImportError, match=r"pip install -e \"\.\[logs\]\""):
         load_las(write("t.las", LAS))
