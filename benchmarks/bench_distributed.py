@@ -136,7 +136,7 @@ DTS_S = (0.25e-3, 0.5e-3, 1e-3, 2e-3, 4e-3)
 
 def element_rows(lengths: tuple[float, ...] = ELEMENT_LENGTHS_M) -> list[list[float]]:
     """Convergence in element length: [ds_max, N, axial f1..f3 error %, torsional f1..f3 error %, J-well hook
-    load error %, J-well surface torque error % (the mud's viscous torque taken out), stable dt ms]."""
+    load error %, J-well surface torque error % (the damping loads no steady state since issue 20), stable dt ms]."""
     s = physics_d5_string()
     fa0, ft0 = closed_form_frequencies(s, "axial"), closed_form_frequencies(s, "torsional")
     traj = j_well_trajectory()
@@ -153,9 +153,8 @@ def element_rows(lengths: tuple[float, ...] = ELEMENT_LENGTHS_M) -> list[list[fl
         out = set_steady_state(
             st, 0, mj, top_speed_m_per_s=0.0, rotary_speed_rad_per_s=10.0, rock_energy_pa=None
         )
-        visc = float(np.sum(mj.node["ctm"])) * 10.0
         eh = (out["hookload_n"] / td.hookload_n - 1) * 100
-        eq = ((out["surface_torque_nm"] - visc) / td.surface_torque_nm - 1) * 100
+        eq = (out["surface_torque_nm"] / td.surface_torque_nm - 1) * 100
         rows.append([ds, float(m.n_elements), *map(float, ea), *map(float, et), float(eh), float(eq),
                      1e3 * max_stable_dt_s(m, 1e8, 20.0)])  # fmt: skip
     return rows

@@ -4,8 +4,8 @@ Equations (docs/physics.md §D.1, Aarsnes & van de Wouw 2019; lumped-element for
 elements i − 1 (above) and i (below), with element tension T_e = k_a,e (u_{e+1} − u_e) + c_a,e (v_{e+1} − v_e) and
 transmitted torque M_e = k_t,e (φ_e − φ_{e+1}) + c_t,e (ω_e − ω_{e+1}):
 
-    m_i v̇_i = T_i − T_{i−1} + w_b ΔTVD share + hydraulic share (eq. 6) − c_m,i v_i + f_a,i        (axial)
-    J_i ω̇_i = M_{i−1} − M_i − c_t,i ω_i + τ_f,i                                                 (torsional)
+    m_i v̇_i = T_i − T_{i−1} + w_b ΔTVD share + hydraulic share (eq. 6) − c_m,i (v_i − V_top) + f_a,i   (axial)
+    J_i ω̇_i = M_{i−1} − M_i − c_t,i (ω_i − Ω_top) + τ_f,i                                       (torsional)
 
 with (f_a, τ_f) the combined Coulomb wellbore friction with stick of :mod:`.wellbore_friction` (normal force from
 the current element tensions, or the quasi-static profile), and at the bit node N, instead of the element below,
@@ -13,7 +13,7 @@ the bit–rock interface law with its state-dependent delay: the **same** functi
 (:func:`~drill_env.physics.bitrock.interface_law`, the rock-surface memory :func:`~.bitrock.surface_below` /
 :func:`~.bitrock.write_surface`) and the same Karnopp stick logic (docs/physics.md §A.2, §A.9). Top boundary: node 0
 moves with the block velocity V_top and the top-drive speed Ω_top. Hook load = T_0 + the top node's weight,
-hydraulic, friction and damping loads (+ block weight), surface torque = M_0 + its friction and damping torque,
+hydraulic and friction loads (+ block weight), surface torque = M_0 + its friction torque,
 both from the strain at the top, i.e. after the waves have travelled (docs/physics.md §D.3). Elongation as integrated
 strain u_N − u_0 (§D.3).
 
@@ -201,8 +201,8 @@ def substep_c(p, g: DistGrid, i: int, u, v, phi, om, surf, w, x) -> SubstepOut:
     vs = p.v_stribeck
     # interior nodes
     for k in range(1, n):
-        f = w[WK.ten, k] - w[WK.ten, k - 1] + g.grav[i, k] + w[WK.hl, k] - g.cam[i, k] * v[k]
-        t = w[WK.tor, k - 1] - w[WK.tor, k] - g.ctm[i, k] * om[k]
+        f = w[WK.ten, k] - w[WK.ten, k - 1] + g.grav[i, k] + w[WK.hl, k] - g.cam[i, k] * (v[k] - v_top)
+        t = w[WK.tor, k - 1] - w[WK.tor, k] - g.ctm[i, k] * (om[k] - om_top)
         vt = v[k] + w[WK.dt_m, k] * f
         wt = om[k] + w[WK.dt_i, k] * t
         c = g.n_static[i, k] + w[WK.nrm, k - 1] + w[WK.nrm, k]
@@ -212,8 +212,8 @@ def substep_c(p, g: DistGrid, i: int, u, v, phi, om, surf, w, x) -> SubstepOut:
         v[k] = vt
         om[k] = wt
     # bit node: wellbore friction of its share (operator split), then the bit–rock law with Karnopp stick
-    f = -w[WK.ten, n - 1] + g.grav[i, n] + w[WK.hl, n] - g.cam[i, n] * v[n]
-    t = w[WK.tor, n - 1] - g.ctm[i, n] * om[n]
+    f = -w[WK.ten, n - 1] + g.grav[i, n] + w[WK.hl, n] - g.cam[i, n] * (v[n] - v_top)
+    t = w[WK.tor, n - 1] - g.ctm[i, n] * (om[n] - om_top)
     c = g.n_static[i, n] + w[WK.nrm, n - 1]
     if c > 0.0:
         trial = NodeMotion(v[n] + w[WK.dt_m, n] * f, om[n] + w[WK.dt_i, n] * t)
@@ -255,8 +255,10 @@ def _top_loads(p, g, i, u, v, phi, om, hl0, v_top, om_top):
             cap = g.mu[i, 0] * c0
             fa0 = -cap * v_top / sp
             tq0 = -cap * r0 * r0 * om_top / sp
-    hook = ten0 + g.grav[i, 0] + hl0 + fa0 - g.cam[i, 0] * v_top + p.block_weight
-    torque = tor0 - tq0 + g.ctm[i, 0] * om_top
+    hook = (
+        ten0 + g.grav[i, 0] + hl0 + fa0 + p.block_weight
+    )  # the top node moves with the rig: no damping load
+    torque = tor0 - tq0
     return hook, torque
 
 

@@ -14,9 +14,13 @@ annulus. Lumped masses (second-order lumped-mass finite differences of docs/phys
 * ``bha="rigid"`` lumps the collars into the bit node (mass, inertia, weight, contact, hydraulics), as
   :func:`~drill_env.params.lumped_from_geometry` does; ``bha="elements"`` (default) discretises them like pipe.
 
-Damping: ``damping="mud"`` is viscous drag per length on the absolute velocities, c = 2 ζ ω₁ × (mass or inertia
-per length) with ζ the ratio wanted at the first (discrete) natural frequency ω₁; ``damping="internal"`` is
-stiffness-proportional element damping c_e = 2 ζ k_e / ω₁ (the lumped model's relative damping when N = 1).
+Damping: ``damping="mud"`` is mass-proportional damping c = 2 ζ ω₁ × (mass or inertia of the node) with ζ the ratio
+wanted at the first (discrete) natural frequency ω₁, acting on each node's velocity **relative to the rig's rigid-body
+motion** (v − V_top, ω − Ω_top): it damps the string's vibrations and does no work in a steady state, so the steady
+hook load and surface torque are torque & drag's (an earlier release applied it to the absolute velocities, which
+put Σ c V on the hook and Σ c Ω on the torque, docs/physics.md §D gives the figures). The annular fluid's own
+viscous drag on the moving pipe is not modelled. ``damping="internal"`` is stiffness-proportional element damping
+c_e = 2 ζ k_e / ω₁ (the lumped model's relative damping when N = 1).
 
 Contact: the normal force of each element follows the element tension of the current substep
 (``normal_force="dynamic"``, default) or is fixed from the quasi-static tension profile of the reference operating
@@ -83,12 +87,16 @@ class DistributedConfig:
         n_elements: total element count instead (spread over the sections by length, ≥ 1 each); ``None``: use
             ``element_length_m``.
         bha: ``"elements"`` or ``"rigid"``.
-        damping: ``"mud"`` (per length, absolute) or ``"internal"`` (stiffness-proportional, relative).
+        damping: ``"mud"`` (mass-proportional, on the motion relative to the rig's) or ``"internal"``
+            (stiffness-proportional, element-relative).
         axial_damping_ratio: ζ at the first axial frequency, in [0, 1]. # [-]
         torsional_damping_ratio: ζ at the first torsional frequency, in [0, 1]. # [-]
         normal_force: ``"dynamic"`` (from the current tension) or ``"static"`` (reference profile).
         reference_wob_n: WOB of the reference profile for static contact. # [N]
         n_cells: rock-surface memory nodes per blade sector, in [8, 65536].
+        split_at_stations: put element edges at the survey stations inside each section (an element across a
+            change of curvature, e.g. the end of a build, errs to first order in its length; the torque & drag
+            model cuts there too); the section's elements are shared among the pieces by length.
     """
 
     element_length_m: float = 30.0  # [m] Simulator4nDOF's spacing
@@ -100,6 +108,7 @@ class DistributedConfig:
     normal_force: str = "dynamic"
     reference_wob_n: float = 0.0  # [N]
     n_cells: int = N_CELLS_DEFAULT
+    split_at_stations: bool = True
 
     def __post_init__(self) -> None:
         o = type(self).__name__
@@ -122,6 +131,8 @@ class DistributedConfig:
         check_range(o, "axial_damping_ratio", self.axial_damping_ratio, 0.0, 1.0)
         check_range(o, "torsional_damping_ratio", self.torsional_damping_ratio, 0.0, 1.0)
         check_range(o, "reference_wob_n", self.reference_wob_n, -1e8, 1e8, unit="N")
+        if not isinstance(self.split_at_stations, bool):
+            raise ValueError(f"{o}.split_at_stations must be True or False, got {self.split_at_stations!r}")
         if not (isinstance(self.n_cells, int) and 8 <= self.n_cells <= 1 << 16):
             raise ValueError(f"{o}.n_cells must be an integer in [8, 65536], got {self.n_cells!r}")
 
@@ -196,6 +207,30 @@ def _elements_per_section(lengths: list[float], cfg: DistributedConfig) -> list[
     return counts
 
 
+def _split_at_stations(md0: float, length: float, count: int, stations: _F) -> list[tuple[float, float, int]]:
+    """The section [md0, md0 + length] cut at the survey stations inside it, ``count`` elements shared among the
+    pieces by length (at least one each): ``(from, to, n_elements)``. A station closer than half an element to the
+    section's ends or to a kept station is not cut at (a piece that short would lower the stable time step; the
+    curvature change it carries is then misplaced by less than half an element)."""
+    md1 = md0 + length
+    tol = 0.5 * length / count
+    cuts = [md0]
+    for st in np.sort(np.asarray(stations, dtype=float)):
+        if st > cuts[-1] + tol and st < md1 - tol:
+            cuts.append(float(st))
+    cuts.append(md1)
+    lens = np.diff(cuts)
+    if lens.size == 1:
+        return [(md0, md1, count)]
+    n = max(count, lens.size)
+    cnt = np.maximum(1, np.floor(n * lens / length + 1e-9).astype(int))
+    while cnt.sum() < n:
+        cnt[int(np.argmax(lens / cnt))] += 1
+    while cnt.sum() > n:  # take one from the piece with the shortest elements (that has more than one)
+        cnt[int(np.argmin(np.where(cnt > 1, lens / cnt, np.inf)))] -= 1
+    return [(cuts[k], cuts[k + 1], int(cnt[k])) for k in range(lens.size)]
+
+
 def _curvature(traj: Trajectory, md_a: _F, md_b: _F) -> tuple[_F, _F, _F, _F]:
     """(ΔTVD, θ at the midpoint, θ', sin θ φ') of elements [md_a, md_b] on the minimum-curvature path."""
     ta, tb = traj.tangent_at(md_a), traj.tangent_at(md_b)
@@ -238,7 +273,7 @@ def _check_inputs(
     return bit, wb, rh, cfg
 
 
-def _chain(o: str, string: DrillString, cfg: DistributedConfig) -> tuple[list, list, _F]:
+def _chain(o: str, string: DrillString, cfg: DistributedConfig, stations: _F) -> tuple[list, list, _F]:
     """(sections of the element chain top first, the rigid BHA's sections, element edge MDs)."""
     top_md = string.bit_depth_md_m - string.length_m
     rigid = cfg.bha == "rigid"
@@ -252,8 +287,11 @@ def _chain(o: str, string: DrillString, cfg: DistributedConfig) -> tuple[list, l
     counts = _elements_per_section([s.length_m for s in chain], cfg)
     sec_of_el, edges = [], [top_md]
     for s, c in zip(chain, counts, strict=True):
-        sec_of_el += [s] * c
-        edges += list(edges[-1] + s.length_m * np.arange(1, c + 1) / c)
+        for lo, hi, cc in _split_at_stations(
+            edges[-1], s.length_m, c, stations if cfg.split_at_stations else np.zeros(0)
+        ):
+            sec_of_el += [s] * cc
+            edges += list(lo + (hi - lo) * np.arange(1, cc + 1) / cc)
     md_e = np.array(edges)
     md_e[-1] = top_md + sum(s.length_m for s in chain)
     return sec_of_el, bha, md_e
@@ -377,7 +415,7 @@ def build_distributed(
     bit, wb, rh, cfg = _check_inputs(o, string, bit, wellbore, rheology, config)
     traj = string.well_trajectory()
     rho_m = float(string.mud_density_kg_per_m3)
-    sec_of_el, bha, md_e = _chain(o, string, cfg)
+    sec_of_el, bha, md_e = _chain(o, string, cfg, traj.md_m)
     a, b = md_e[:-1], md_e[1:]
     ds = b - a
     dtvd, inc, k_hi, k_lat = _curvature(traj, a, b)

@@ -187,12 +187,14 @@ def _march_steady(
         for _ in range(n_iter):
             contact = nd["n_static"][k] + below + _half_contact(model, k - 1, t_above)
             fa, tq = _node_friction(model, k, contact, speeds)
-            t_above = t_below + nd["grav"][k] + hl[k] + fa - nd["cam"][k] * v0
+            t_above = (
+                t_below + nd["grav"][k] + hl[k] + fa
+            )  # damping acts on motion relative to the rig: none here
         half_n[k - 1] = _half_contact(model, k - 1, t_above)
         contact = nd["n_static"][k] + below + half_n[k - 1]
         fa, tq = _node_friction(model, k, contact, speeds)
         ten[k - 1] = t_above
-        tor[k - 1] = m_below + tq + nd["ctm"][k] * w0
+        tor[k - 1] = m_below + tq
         t_below, m_below = ten[k - 1], tor[k - 1]
     return ten, tor, half_n
 
@@ -214,8 +216,8 @@ def set_steady_state(
 
     On bottom (``rock_energy_pa`` given): W0, T0 of docs/physics.md §A.4 (i) at the bit and the memory filled with the
     steady pre-history; off bottom (``None``): the rock ``clearance_m`` below the bit, W = T = 0. The tension and
-    torque are marched from the bit up through the same node balance the kernel uses (weight, hydraulics, mud
-    damping, along-string friction f_a = −μ N V0/|V|, τ_f = −μ N r² Ω0/|V| with N from the tension itself in
+    torque are marched from the bit up through the same node balance the kernel uses (weight, hydraulics; the
+    damping acts on the motion relative to the rig's, so none in a steady state; along-string friction f_a = −μ N V0/|V|, τ_f = −μ N r² Ω0/|V| with N from the tension itself in
     ``normal_force="dynamic"``, fixed-point per node). With V0 = Ω0 = 0 the string hangs frictionless.
 
     Returns:
@@ -241,8 +243,8 @@ def set_steady_state(
         ph[e] = ph[e + 1] + tor[e] / el["kt"][e]
     c0 = nd["n_static"][0] + half_n[0]
     fa0, tq0 = _node_friction(model, 0, c0, (v0, w0))
-    hook = ten[0] + nd["grav"][0] + hl[0] + fa0 - nd["cam"][0] * v0 + float(p["block_weight"])
-    torque = tor[0] + tq0 + nd["ctm"][0] * w0
+    hook = ten[0] + nd["grav"][0] + hl[0] + fa0 + float(p["block_weight"])
+    torque = tor[0] + tq0
     state.u[i] = 0.0
     state.v[i] = 0.0
     state.phi[i] = 0.0

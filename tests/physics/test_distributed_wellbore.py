@@ -47,17 +47,15 @@ def _step(st, params, grid, n, v_top=0.0, om_top=0.0, eps=1e8, q=0.0, every=0): 
 
 def test_rotating_off_bottom_matches_torque_drag(jwell) -> None:  # type: ignore[no-untyped-def]
     """Hanging still, then the top drive starts: after the transient the hook load and the surface torque are the
-    soft-string values (plus the mud's viscous torque Σ c_t Ω, which torque & drag leaves out) within 1 %."""
+    soft-string values within 0.5 % (the damping acts on the motion relative to the rig's: no steady load)."""
     traj, s, m = jwell
     params, grid, st = _batch(m)
     set_steady_state(st, 0, m, top_speed_m_per_s=0.0, rotary_speed_rad_per_s=0.0, rock_energy_pa=None)
     om = 10.0
     rec = _step(st, params, grid, 100_000, om_top=om, every=100)[0]  # 200 s
     td = torque_drag(traj, s, operation="rotating_off_bottom", friction_factor=MU)
-    viscous = float(np.sum(m.node["ctm"])) * om
-    assert rec[-1, 6] == pytest.approx(td.hookload_n, rel=0.01)
-    assert rec[-1, 7] == pytest.approx(td.surface_torque_nm + viscous, rel=0.01)
-    assert viscous < 0.05 * td.surface_torque_nm
+    assert rec[-1, 6] == pytest.approx(td.hookload_n, rel=0.005)
+    assert rec[-1, 7] == pytest.approx(td.surface_torque_nm, rel=0.005)
     # the static stretch is the static elongation (tension + drag, no pressure or thermal terms)
     se = static_elongation(s, trajectory=traj, friction_factor=MU, operation="rotating_off_bottom",
                            delta_p_inner_pa=0.0, delta_p_outer_pa=0.0, thermal=ThermalProfile.none())  # fmt: skip
@@ -73,10 +71,9 @@ def test_steady_drilling_matches_torque_drag(jwell) -> None:  # type: ignore[no-
     td = torque_drag(
         traj, s, operation="drilling", friction_factor=MU, wob_n=ss["wob_n"], tob_nm=ss["tob_nm"]
     )
-    viscous = float(np.sum(m.node["ctm"])) * om
     for hook, torque in ((ss["hookload_n"], ss["surface_torque_nm"]), (r.hookload[-1], r.surface_torque[-1])):
-        assert hook == pytest.approx(td.hookload_n, rel=0.01)
-        assert torque == pytest.approx(td.surface_torque_nm + viscous, rel=0.01)
+        assert hook == pytest.approx(td.hookload_n, rel=0.005)
+        assert torque == pytest.approx(td.surface_torque_nm, rel=0.005)
     assert r.wob[-1] == pytest.approx(ss["wob_n"], rel=0.02)  # still drilling steadily
     assert r.stick_fraction == 0.0
     # The paper's WOB correction (§2.1) inverts torque & drag, which puts no axial drag on a rotating string; the
@@ -216,8 +213,9 @@ def test_hydraulics_correlations() -> None:
         2 * 0.0791 * re**-0.25 * rho * v_t**2 / d_e
     )
     bing = MudRheology()
-    gs = [annular_flow(qq, dh, do, rho, bing)[0] for qq in np.linspace(0.001, 0.08, 80)]
-    assert np.all(np.diff(gs) > 0.0)  # monotone through the turbulent transition
+    gs = np.array([annular_flow(qq, dh, do, rho, bing)[0] for qq in np.linspace(0.001, 0.08, 4000)])
+    assert np.all(np.diff(gs) > 0.0)  # monotone through the turbulent transition ...
+    assert np.max(np.diff(gs) / gs[:-1]) < 0.003  # ... and continuous: no jump at Re_a = 2100
     assert annular_flow(0.0, dh, do, rho, bing) == (0.0, 0.0)  # pumps off: no flow-induced force
 
 
@@ -278,3 +276,75 @@ def test_steady_state_is_an_exact_equilibrium_of_the_kernel(jwell, v0, om, eps) 
     np.testing.assert_allclose(rec[:, 6], ss["hookload_n"], rtol=1e-10)
     np.testing.assert_allclose(rec[:, 7], ss["surface_torque_nm"], rtol=1e-10, atol=1e-6)
     np.testing.assert_allclose(rec[:, 4], ss["wob_n"], rtol=1e-9)
+
+
+@pytest.mark.parametrize(("dh", "do"), [(0.2159, 0.127), (0.31115, 0.127), (0.2159, 0.1651)])
+def test_bingham_hydraulics_against_the_exact_concentric_annulus(dh: float, do: float) -> None:
+    """The slot's exact (Buckingham) solution against the exact concentric annulus (Fredrickson & Bird): within
+    0.7 % over the laminar flow rates from 0.5 L/s; both tend to the gel-breaking gradient 4 τ_y/Δ as Q → 0."""
+    from drill_env.physics.hydraulics import RE_CRITICAL, bingham_annulus_exact
+
+    bing, rho = MudRheology(), 1200.0
+    pv, yp = bing.plastic_viscosity_pa_s, bing.yield_point_pa
+    n_lam = 0
+    for q in np.geomspace(5e-4, 0.06, 15):
+        g, tau = annular_flow(q, dh, do, rho, bing)
+        ge, tau_e = bingham_annulus_exact(q, dh, do, pv, yp)
+        v = q / (np.pi / 4 * (dh**2 - do**2))
+        re_a = (
+            rho * v * 0.816 * (dh - do) / (ge * (dh - do) / 4 / (12 * v / (dh - do)))
+        )  # laminar wall stress
+        if re_a > 0.95 * RE_CRITICAL:  # the exact solution is laminar; turbulence starts at Re_a = 2100
+            continue
+        n_lam += 1
+        assert g == pytest.approx(ge, rel=0.007), q
+        assert tau_e * 0.9 < tau <= tau_e, (
+            q
+        )  # the slot's G Δ/4: up to 10 % below the annulus' inner-wall stress
+    assert n_lam >= 8
+    g0 = 4.0 * yp / (dh - do)
+    assert annular_flow(1e-7, dh, do, rho, bing)[0] == pytest.approx(g0, rel=0.01)
+    assert bingham_annulus_exact(1e-7, dh, do, pv, yp)[0] == pytest.approx(g0, rel=0.01)
+
+
+def test_damping_does_not_load_the_steady_state(jwell) -> None:  # type: ignore[no-untyped-def]
+    """Tripping out at 0.5 m/s and rotating at 120 rpm: the steady hook load and surface torque are torque & drag's
+    (no Σ c V, Σ c Ω from the damping), while a vibration still dies out."""
+    traj, s, m = jwell
+    params, grid, st = _batch(m)
+    ss = set_steady_state(st, 0, m, top_speed_m_per_s=-0.5, rotary_speed_rad_per_s=0.0, rock_energy_pa=None)
+    trip = torque_drag(traj, s, operation="trip_out", friction_factor=MU).hookload_n
+    assert ss["hookload_n"] == pytest.approx(trip, rel=0.003)
+    om = 120.0 * 2 * np.pi / 60
+    ss = set_steady_state(st, 0, m, top_speed_m_per_s=0.0, rotary_speed_rad_per_s=om, rock_energy_pa=None)
+    td = torque_drag(traj, s, operation="rotating_off_bottom", friction_factor=MU)
+    assert ss["surface_torque_nm"] == pytest.approx(td.surface_torque_nm, rel=0.003)
+    # a kick: the string set in motion 0.05 m/s below the rig's speed; the damping takes the vibration out
+    st.v[0, : m.n_nodes] -= 0.05
+    rec = _step(st, params, grid, 30_000, om_top=om, every=50)[0]  # 60 s
+    dev = np.abs(rec[:, 6] - ss["hookload_n"])
+    assert dev[: len(dev) // 6].max() > 10.0 * dev[-len(dev) // 6 :].max()
+
+
+def test_elements_are_split_at_survey_stations(jwell) -> None:  # type: ignore[no-untyped-def]
+    """The J-well's stations (kick-off at 800 m, end of build at 1,400 m) are element edges, and the surface torque
+    rotating off bottom is closer to torque & drag's than with elements straddling them."""
+    traj, s, m = jwell
+    assert {800.0, 1400.0} <= set(np.round(m.md_nodes_m, 6).tolist())
+    wb = Wellbore(friction_cased=MU, friction_open=MU)
+    m0 = build_distributed(s, wellbore=wb, config=DistributedConfig(split_at_stations=False))
+    assert m0.n_elements == m.n_elements and not {800.0, 1400.0} & set(np.round(m0.md_nodes_m, 6).tolist())
+    td = torque_drag(traj, s, operation="rotating_off_bottom", friction_factor=MU).surface_torque_nm
+    err = []
+    for mm in (m0, m):
+        st = DistributedState.for_models([mm])
+        out = set_steady_state(
+            st, 0, mm, top_speed_m_per_s=0.0, rotary_speed_rad_per_s=10.0, rock_energy_pa=None
+        )
+        err.append(abs(out["surface_torque_nm"] / td - 1.0))
+    assert err[1] < 0.5 * err[0] and err[1] < 0.002
+    from drill_env.physics.distributed_check import max_stable_dt_s
+
+    assert max_stable_dt_s(m, 1e8, 20.0) > 0.66 * max_stable_dt_s(
+        m0, 1e8, 20.0
+    )  # no short element: dt barely moves
