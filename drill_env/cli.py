@@ -239,7 +239,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     except KeyboardInterrupt:
         print(f"\ndrill-env {args.command}: interrupted", file=sys.stderr)
         return 130
-    except (ValueError, OSError) as exc:  # OSError: a file that cannot be read or written (permissions, disk)
+    except (ValueError, FileNotFoundError) as exc:
         print(f"drill-env {args.command}: error: {exc}", file=sys.stderr)
         return 2
     except ModuleNotFoundError as exc:
