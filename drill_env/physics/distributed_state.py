@@ -176,8 +176,7 @@ def _march_steady(
 ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:  # fmt: skip
     """Element tensions and torques from the bit up at the speeds (V0, Ω0) with (WOB, TOB) at the bit, through
     the kernel's node balance (fixed point per node for the dynamic normal force); and the half-element contacts."""
-    nd = model.node
-    v0, w0 = speeds
+    nd = model.node  # the damping acts on the motion relative to the rig's: it loads no steady state
     n = model.n_elements
     ten, tor, half_n = np.zeros(n), np.zeros(n), np.zeros(n)
     t_below, m_below = -bit_loads[0], bit_loads[1]  # virtual element under the bit
@@ -187,9 +186,7 @@ def _march_steady(
         for _ in range(n_iter):
             contact = nd["n_static"][k] + below + _half_contact(model, k - 1, t_above)
             fa, tq = _node_friction(model, k, contact, speeds)
-            t_above = (
-                t_below + nd["grav"][k] + hl[k] + fa
-            )  # damping acts on motion relative to the rig: none here
+            t_above = t_below + nd["grav"][k] + hl[k] + fa
         half_n[k - 1] = _half_contact(model, k - 1, t_above)
         contact = nd["n_static"][k] + below + half_n[k - 1]
         fa, tq = _node_friction(model, k, contact, speeds)
