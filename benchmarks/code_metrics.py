@@ -54,6 +54,7 @@ LAYERS: dict[str, int] = {
     "replay": 7,
     "reproduce": 8,
     "observer_bench": 9,
+    "ropbench": 9,
     "demo": 9,
     "docgen": 9,
     "published": 0,  # results JSON -> Markdown; the generators of docgen register into it
