@@ -10,7 +10,9 @@ channel needs ``column`` and ``unit``. Rig-state codes come from a mapped column
 from __future__ import annotations
 
 import csv
+import dataclasses
 import fnmatch
+import re
 from collections.abc import Iterator, Mapping
 from pathlib import Path
 from typing import Any
@@ -20,6 +22,7 @@ import numpy as np
 from drill_env.io._common import find_column
 from drill_env.io.log import DrillingLog, LogFormatError, MappingError
 from drill_env.io.mapping import LogMapping, list_mappings, load_mapping, mappings_dir
+from drill_env.io.mapping_parse import MAX_COLUMNS
 from drill_env.io.quality import NullSpec, RawChannel, assemble_log, parse_cells
 
 
@@ -49,6 +52,7 @@ class _Columns:
         self.need, self.tcol, self.width, self.nulls, self.decimal = need, tcol, width, nulls, decimal
         self.time: list[str] = []
         self._parsed: dict[int, list[tuple[np.ndarray, np.ndarray]]] = {j: [] for j in need}
+        self.examples: dict[int, list[str]] = {}  # a few cells of each column that are not numbers
         self.n_rows = self.ragged = 0
 
     def add(self, block: list[list[str]]) -> None:
@@ -64,12 +68,35 @@ class _Columns:
             cells = np.array(fields[j], dtype=str)
             if self.decimal != ".":  # decimal commas: "1000,5" is 1000.5
                 cells = np.char.replace(cells, self.decimal, ".")
-            self._parsed[j].append(parse_cells(cells, self.nulls))
+            v, reason = parse_cells(cells, self.nulls)
+            self._parsed[j].append((v, reason))
+            ex = self.examples.setdefault(j, [])
+            if len(ex) < 3:
+                ex.extend(str(c) for c in cells[reason == 3][: 3 - len(ex)])
         self.n_rows += len(block)
 
     def column(self, j: int) -> tuple[np.ndarray, np.ndarray]:
         parts = self._parsed[j]
         return np.concatenate([p[0] for p in parts]), np.concatenate([p[1] for p in parts])
+
+
+def _bounded_lines(fh: Any, path: Path) -> Iterator[str]:
+    """The file's lines, each at most :data:`~drill_env.io.inputs.MAX_LINE_CHARS` long (a header of millions of
+    columns, or a file without line breaks, is refused instead of filling memory)."""
+    from drill_env.io.inputs import MAX_LINE_CHARS
+
+    k = 0
+    while True:
+        line = fh.readline(MAX_LINE_CHARS + 1)
+        if not line:
+            return
+        k += 1
+        if len(line) > MAX_LINE_CHARS:
+            raise LogFormatError(
+                f"{path}: line {k} is longer than {MAX_LINE_CHARS} characters (a header of millions of columns, or "
+                "no line breaks): not a drilling log"
+            )
+        yield line
 
 
 def _rows(reader: Any, spec: Any, blank: list[int]) -> Iterator[list[str]]:
@@ -149,6 +176,24 @@ def _read_aux_codes(data_path: Path, m: LogMapping, n_rows: int) -> tuple[np.nda
     return np.array(cells, dtype=object), f"{aux} (resolved against {what})"
 
 
+def _check_text_cells(
+    p: Path, name: str, column: str, reason: np.ndarray, examples: list[str], spec: Any
+) -> None:
+    """A mapped column whose non-empty cells are mostly not numbers was read with the wrong format: refuse it,
+    naming the fix (decimal commas, a delimiter), rather than keep the few cells that happen to parse."""
+    filled = int(np.sum((reason != 1) & (reason != 2)))  # neither a null marker nor empty
+    text = int(np.sum(reason == 3))
+    if name == "rig_state" or filled < 10 or text <= 0.5 * filled:
+        return
+    shown = ", ".join(repr(e[:30]) for e in examples)
+    hint = "check the column and the [csv] delimiter"
+    if examples and all(re.fullmatch(r"\s*[-+]?\d+,\d+\s*", e) for e in examples) and spec.decimal == ".":
+        hint = 'decimal commas: set [csv] decimal = "," (with a delimiter other than ",")'
+    raise LogFormatError(
+        f"{p}: column {column!r} ({name}): {text} of {filled} filled cells are not numbers (e.g. {shown}); {hint}"
+    )
+
+
 def load_csv(
     path: str | Path, mapping: str | Path | Mapping[str, Any] | LogMapping | None = None
 ) -> DrillingLog:
@@ -172,8 +217,12 @@ def load_csv(
             )
     else:
         m = load_mapping(mapping)
-    if m.time is None or m.time.column is None:
-        raise MappingError(f"mapping {m.path}: [time] column is required for CSV files")
+    depth_idx = m.depth is not None
+    if not depth_idx and (m.time is None or m.time.column is None):
+        raise MappingError(
+            f"mapping {m.path}: [time] column is required for CSV files ([depth] column for a depth-indexed log)"
+        )
+    index_col: str | int = m.depth.column if m.depth is not None else m.time.column  # type: ignore[union-attr,assignment]
     spec = m.csv
     where = f"mapping {m.path}"
     nulls = m.nulls if m.nulls is not None else NullSpec()
@@ -187,9 +236,15 @@ def load_csv(
             for _ in range(spec.skip_rows):
                 if not fh.readline():
                     break
-            rows = _rows(csv.reader(fh, delimiter=spec.delimiter), spec, blank)
+            rows = _rows(csv.reader(_bounded_lines(fh, p), delimiter=spec.delimiter), spec, blank)
             header, pending = _header(next(rows, None), p, m)
-            tcol = find_column(header, m.time.column, where=f"{where}: [time] in {src}")
+            if len(header) > MAX_COLUMNS:
+                raise LogFormatError(
+                    f"{p}: {len(header)} columns, more than {MAX_COLUMNS}: not a drilling log"
+                )
+            tcol = find_column(
+                header, index_col, where=f"{where}: [{'depth' if depth_idx else 'time'}] in {src}"
+            )
             chans: list[tuple[str, int, str, float, bool]] = []
             for name, cs in list(m.channels.items()) + list(m.extra.items()):
                 is_extra = name in m.extra
@@ -221,6 +276,7 @@ def load_csv(
         used.add(j)
         by_col.setdefault(j, []).append(name)
         v, reason = cols.column(j)
+        _check_text_cells(p, name, header[j], reason, cols.examples.get(j, []), spec)
         raw.append(RawChannel(name, header[j], unit, v, scale, is_extra, parsed=(v, reason)))
     rig_codes = m.rig_state.codes
     if m.rig_state.file is not None:
@@ -233,7 +289,10 @@ def load_csv(
     unmapped = [h for j, h in enumerate(header) if j not in used]
     if unmapped:
         notes.append(f"unmapped columns: {', '.join(unmapped)}")
-    return assemble_log(
+    if m.depth is not None:
+        return _depth_log(src, cols, m, raw, nulls, notes, rig_codes)
+    assert m.time is not None
+    log = assemble_log(
         source=src,
         time_cells=_time_cells(cols.time, m),
         time_format=m.time.format,
@@ -245,3 +304,30 @@ def load_csv(
         notes=notes,
         n_ragged_rows=cols.ragged,
     )
+    return dataclasses.replace(log, hole_sizes=m.hole_sizes) if m.hole_sizes is not None else log
+
+
+def _depth_log(
+    src: str, cols: _Columns, m: LogMapping, raw: list[RawChannel], nulls: NullSpec, notes: list[str],
+    rig_codes: str | None,
+) -> DrillingLog:  # fmt: skip
+    """A depth-indexed log (:mod:`drill_env.io.depthindex`): the index column in the place of time."""
+    from drill_env.io import units as _units
+    from drill_env.io.depthindex import to_depth_indexed
+
+    assert m.depth is not None
+    cells = np.array(cols.time, dtype=str)
+    if m.csv.decimal != ".":
+        cells = np.char.replace(cells, m.csv.decimal, ".")
+    v, _reason = parse_cells(cells, nulls)
+    v = v * _units.channel_factor("hole_depth", m.depth.unit)
+    if not np.any(np.isfinite(v)):
+        raise LogFormatError(f"{src}: no row has a valid depth in the [depth] column {m.depth.column!r}")
+    d0 = float(np.nanmin(v))
+    log = assemble_log(
+        source=src, time_cells=v - d0, time_format=None, time_unit="s", channels=raw, nulls=nulls,
+        options=m.quality, rig_codes=rig_codes if any(r.channel == "rig_state" for r in raw) else None,
+        notes=notes, n_ragged_rows=cols.ragged,
+    )  # fmt: skip
+    dl = to_depth_indexed(log, d0)
+    return dataclasses.replace(dl, hole_sizes=m.hole_sizes) if m.hole_sizes is not None else dl

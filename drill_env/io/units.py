@@ -56,6 +56,8 @@ SI_UNITS: dict[str, str] = {
     "flow_in": "m**3/s",
     "spp": "Pa",
     "rig_state": "dimensionless",
+    "hole_diameter": "m",
+    "tvd": "m",
 }
 
 #: Human-readable label of each SI target (what ``DrillingLog.units`` holds).
@@ -106,6 +108,12 @@ def _parse_cached(text: str) -> Any:
     except (
         Exception
     ) as exc:  # pint raises several error types (UndefinedUnitError, DefinitionSyntaxError, ...)
+        if any(c.isalpha() for c in text) and text == text.upper() and text != text.lower():
+            # all capitals (LAS, WITS: "GAL/MIN", "FT*LBF"): the case carries no meaning there, read it lower-case
+            try:
+                return _parse_cached(text.lower())
+            except ValueError:
+                pass
         raise ValueError(f"unknown unit {text!r} (tried pint expression {expr!r})") from exc
     if not hasattr(q, "units") or str(q.units) == "dimensionless":
         raise ValueError(f"unit {text!r} is a bare number, not a unit")

@@ -14,6 +14,7 @@ from drill_env.io import DrillingLog, classify_by_rules, load_log, rig_state
 from drill_env.io.fallbacks import complete_for_rules
 from drill_env.io.measurements import depth_spikes, dynamic_elongation, measured_depth, pipe_ea_n
 from drill_env.io.rigstate import RigState, mask_segments
+from drill_env.io.sanity import frozen_log, rig_codes_check, rop_progress_check, rpm_unit_hint
 from drill_env.physics.depth import corrected_md, md_tilde
 from drill_env.replay import observers as _obs
 from drill_env.replay.diagnose import EmptyReplayError, explain_empty
@@ -35,6 +36,12 @@ class _GridStats:
     n_collisions: int = 0
     n_y1_missing: int = 0
     n_y2_missing: int = 0
+
+
+def _off_bottom(log: DrillingLog) -> np.ndarray | None:
+    """Hole depth − bit depth where the log has both, else None. # [m]"""
+    hd, bd = log.get("hole_depth"), log.get("bit_depth")
+    return hd - bd if hd is not None and bd is not None else None
 
 
 def _run_chunk(
@@ -119,6 +126,12 @@ def replay_log(
             f"{MAX_DT_S:g} s: pass dt_s={MAX_DT_S:g} (--dt {MAX_DT_S:g}), the filter then predicts through the "
             "slots without a sample"
         )
+    if log.index == "depth":  # no clock: the estimator is skipped, the log is written by depth (replay.depth)
+        from drill_env.replay.depth import replay_depth_log
+
+        return replay_depth_log(
+            log, out, figure=opts.figure, rotation_threshold_rad_per_s=rules.rotation_threshold_rad_per_s
+        )
     out.mkdir(parents=True, exist_ok=True)
     _obs.check_observer(opts.observer, dt)  # fail early, before any work
 
@@ -126,12 +139,22 @@ def replay_log(
     has_codes = codes is not None and bool(np.any(np.isfinite(codes)))
     src = opts.rig_source
     used_source = "codes" if src == "codes" or (src == "auto" and has_codes) else "rules"
+    code_note = ""
+    if used_source == "codes":  # codes are cross-checked against what the depths and hook load show
+        states = rig_state(log, source=src, rules=rules)
+        clog, _ = complete_for_rules(log, rules)
+        _, code_note = rig_codes_check(states, classify_by_rules(clog, rules), _off_bottom(clog))
+        if code_note and src == "auto":
+            used_source = "rules"
+            code_note = f"warning: {code_note}; the rules used instead (--rig-state codes forces the codes)"
+        elif code_note:
+            code_note = f"warning: {code_note} (--rig-state codes given: kept)"
     if used_source == "rules":  # derive what the rules need from what the log has (io.fallbacks), say so
         rlog, fallback_notes = complete_for_rules(log, rules)
         states = classify_by_rules(rlog, rules)
     else:
         rlog, fallback_notes = log, []
-        states = rig_state(log, source=src, rules=rules)
+    frozen = frozen_log(log)
     gaps = np.array([g.index for g in log.quality.gaps], dtype=np.int64)
     segments = mask_segments(
         log.time_s,
@@ -142,6 +165,9 @@ def replay_log(
     )
     md, md_source, md_absolute, md_notes = measured_depth(log, states, rules)
     segments, frozen_notes = drop_frozen_bit(log, segments, md)
+    frozen_drop = bool(frozen and segments)  # the rules found "drilling" in a log that never changes
+    if frozen_drop:
+        segments = []
     on_bottom = np.zeros(log.n_samples, bool)
     seg_id = np.full(log.n_samples, -1, dtype=np.int64)
     for k, s in enumerate(segments):
@@ -150,6 +176,13 @@ def replay_log(
 
     # findings of the reader that can make a result silently wrong come first (also printed on stderr by the CLI)
     notes = [f"warning: {w}" for w in (*log.quality.warnings, *log.quality.unit_warnings)]
+    if code_note:
+        notes.append(code_note)
+    hd_log = log.get("hole_depth")
+    hd_or_md: np.ndarray = hd_log if hd_log is not None else md
+    _, rop_note = rop_progress_check(log.time_s, hd_or_md, log.get("rop"), on_bottom)
+    rpm_note = rpm_unit_hint(log["rpm"], on_bottom) if log.get("rpm") is not None else ""
+    notes += [f"warning: {w}" for w in (rop_note, rpm_note) if w]
     notes += fallback_notes + md_notes + frozen_notes
     y2, dyn_used, n_y2_filled = dynamic_elongation(
         log, md if md_absolute else None, segments, opts.dyn_elongation, opts.dyn_ref_window_s, ea
@@ -215,12 +248,23 @@ def replay_log(
         log, rlog, states, used_source, segments, rop_h[on_bottom], rules,
         opts.min_segment_samples, opts.min_segment_s,
     )  # fmt: skip
+    if frozen_drop:
+        empty = frozen
     if empty is not None:
         if frozen_notes:
             empty += "; " + "; ".join(frozen_notes)
         notes.append(empty)
     rows = segment_rows(log, segments, md, rop_h)
     agree = agreement(rows, opts.compare_min_s)
+    if agree.get("n_negative_progress_left_out"):
+        notes.append(
+            f"{agree['n_negative_progress_left_out']} segments whose hole depth goes back (negative progress) left "
+            "out of the agreement"
+        )
+    if np.isfinite(agree.get("ratio_log_to_progress", np.nan)):
+        _, w = rop_progress_check(log.time_s, hd_or_md, log.get("rop"), on_bottom)
+        if w and f"warning: {w}" not in notes:
+            notes.append(f"warning: {w}")
     files = {"replay_csv": out / "replay.csv", "segments_csv": out / "segments.csv"}
     write_columns(files["replay_csv"], cols)
     write_rows(files["segments_csv"], SEGMENT_COLUMNS, rows)
