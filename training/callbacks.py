@@ -1,79 +1,58 @@
-"""Training callbacks: atomic checkpoints (+ VecNormalize, replay buffer), best-model saving, drilling metrics in
-TensorBoard, a tqdm progress bar that needs no ``rich``, and a graceful stop on SIGINT / SIGTERM."""
+"""Training callbacks: atomic checkpoints (+ VecNormalize, replay buffer), loading the newest checkpoint that loads
+(falling back past damaged ones), best-model saving, drilling metrics in TensorBoard, a tqdm progress bar that
+needs no ``rich``, and a graceful stop on SIGINT / SIGTERM."""
 
 from __future__ import annotations
 
-import json
-import os
 import re
 import signal
 import threading
 import zipfile
+from collections.abc import Callable
 from pathlib import Path
-from typing import Any
+from typing import Any, TypeVar
 
 import numpy as np
 from stable_baselines3.common.callbacks import BaseCallback
 
+from drill_env.atomicio import atomic_path, write_json, write_text
+
+T = TypeVar("T")
+
 CHECKPOINT_RE = re.compile(r"^model_(\d+)\.zip$")
+COMPANION_RE = re.compile(r"^(model|vecnormalize|replay_buffer)_(\d+)\.(zip|pkl)$")
 
 
 # ---------------------------------------------------------------------- atomic files
-def _fsync(path: Path) -> None:
-    try:
-        fd = os.open(path, os.O_RDONLY)
-    except OSError:  # pragma: no cover
-        return
-    try:
-        os.fsync(fd)
-    finally:
-        os.close(fd)
-
-
-def _tmp(path: Path, suffix: str) -> Path:
-    return path.with_name(f".{path.name}.{os.getpid()}.tmp{suffix}")
-
-
 def atomic_write_text(path: str | Path, text: str) -> None:
-    """Write ``text`` to ``path`` through a temporary file and ``os.replace`` (never a half-written file)."""
-    p = Path(path)
-    tmp = _tmp(p, "")
-    with tmp.open("w") as fh:
-        fh.write(text)
-        fh.flush()
-        os.fsync(fh.fileno())
-    os.replace(tmp, p)
+    """Write ``text`` to ``path`` atomically (:func:`drill_env.atomicio.write_text`)."""
+    write_text(path, text)
 
 
 def atomic_save_model(model: Any, path: str | Path) -> Path:
-    """``model.save`` into a temporary ``.zip`` beside ``path``, then ``os.replace``."""
-    p = Path(path)
-    tmp = _tmp(p, ".zip")
-    model.save(tmp)
-    _fsync(tmp)
-    os.replace(tmp, p)
-    return p
+    """``model.save`` into a temporary file beside ``path``, fsynced, then ``os.replace``
+    (:func:`drill_env.atomicio.atomic_path`)."""
+    with atomic_path(path) as tmp:
+        model.save(tmp)
+    return Path(path)
 
 
 def atomic_save_pickle_obj(save: Any, path: str | Path) -> Path:
-    """Call ``save(tmp_path)`` (``VecNormalize.save``, ``model.save_replay_buffer``) then ``os.replace``."""
-    p = Path(path)
-    tmp = _tmp(p, ".pkl")
-    save(tmp)
-    _fsync(tmp)
-    os.replace(tmp, p)
-    return p
+    """Call ``save(tmp_path)`` (``VecNormalize.save``, ``model.save_replay_buffer``), then ``os.replace``."""
+    with atomic_path(path) as tmp:
+        save(tmp)
+    return Path(path)
 
 
 # ---------------------------------------------------------------------- checkpoints
 def save_checkpoint(model: Any, directory: str | Path, keep: int = 3) -> dict[str, Any]:
     """Save ``model_<steps>.zip`` (+ ``vecnormalize_<steps>.pkl``, + ``replay_buffer_<steps>.pkl`` for off-policy
-    models) atomically, then point ``latest.json`` at them; older checkpoints beyond ``keep`` are removed."""
+    models) atomically, then point ``latest.json`` at them; older checkpoints beyond ``keep`` are removed (only
+    after the new one is complete, so a kill at any moment leaves at least one whole checkpoint)."""
     d = Path(directory)
     d.mkdir(parents=True, exist_ok=True)
     steps = int(model.num_timesteps)
     entry: dict[str, Any] = {"timesteps": steps, "model": f"model_{steps}.zip"}
-    atomic_save_model(model, d / entry["model"])
     vn = model.get_vec_normalize_env()
     if vn is not None:
         entry["vecnormalize"] = f"vecnormalize_{steps}.pkl"
@@ -81,12 +60,14 @@ def save_checkpoint(model: Any, directory: str | Path, keep: int = 3) -> dict[st
     if getattr(model, "replay_buffer", None) is not None:
         entry["replay_buffer"] = f"replay_buffer_{steps}.pkl"
         atomic_save_pickle_obj(model.save_replay_buffer, d / entry["replay_buffer"])
-    atomic_write_text(d / "latest.json", json.dumps(entry, indent=2))
+    atomic_save_model(model, d / entry["model"])  # last: a model file means its companions are there
+    write_json(d / "latest.json", entry)
     if keep > 0:
-        old = sorted(checkpoint_steps(d))[:-keep]
-        for s in old:
-            for name in (f"model_{s}.zip", f"vecnormalize_{s}.pkl", f"replay_buffer_{s}.pkl"):
-                (d / name).unlink(missing_ok=True)
+        kept = set(sorted(checkpoint_steps(d))[-keep:])
+        for p in d.iterdir():  # older checkpoints, and companions a failed save left without their model
+            m = COMPANION_RE.match(p.name)
+            if m and int(m.group(2)) not in kept:
+                p.unlink(missing_ok=True)
     return entry
 
 
@@ -97,32 +78,82 @@ def checkpoint_steps(directory: str | Path) -> list[int]:
     return sorted(int(m.group(1)) for p in d.iterdir() if (m := CHECKPOINT_RE.match(p.name)))
 
 
-def latest_checkpoint(directory: str | Path) -> dict[str, Any] | None:
-    """The newest complete checkpoint: ``latest.json`` if its files are there, else the newest readable
-    ``model_<steps>.zip``. Paths in the returned dict are absolute."""
+class CheckpointError(ValueError):
+    """``--resume`` found checkpoints but none of them loads; the message names each and why (one line)."""
+
+
+def checkpoint_entry(directory: str | Path, steps: int) -> dict[str, Any]:
+    """The files of checkpoint ``steps`` that exist (absolute paths; ``timesteps`` an int)."""
     d = Path(directory)
-    entry = None
-    lj = d / "latest.json"
-    if lj.is_file():
+    entry: dict[str, Any] = {"timesteps": steps, "model": str(d / f"model_{steps}.zip")}
+    for key, name in (
+        ("vecnormalize", f"vecnormalize_{steps}.pkl"),
+        ("replay_buffer", f"replay_buffer_{steps}.pkl"),
+    ):
+        if (d / name).is_file():
+            entry[key] = str(d / name)
+    return entry
+
+
+def check_zip(path: str | Path, members: tuple[str, ...] = ("data", "policy.pth")) -> None:
+    """Raise ``ValueError`` naming the problem unless ``path`` is a whole SB3 model zip: its central directory
+    readable, the ``members`` SB3 writes there (a cut-off file can still parse as a zip: the torch archives
+    inside it are zips too, and the reader then finds theirs), every member's CRC right."""
+    try:
+        with zipfile.ZipFile(path) as zf:
+            names = set(zf.namelist())
+            missing = [m for m in members if m not in names]
+            bad = None if missing else zf.testzip()
+    except zipfile.BadZipFile as exc:
+        raise ValueError(f"not a whole zip file ({exc}); truncated or damaged") from None
+    except OSError as exc:
+        raise ValueError(f"cannot read it ({exc.strerror or exc})") from None
+    if missing:
+        raise ValueError(f"not a whole zip file (no {', '.join(missing)} member); truncated or damaged")
+    if bad is not None:
+        raise ValueError(f"member {bad} fails its CRC check; damaged")
+
+
+def _reason(exc: BaseException) -> str:
+    text = str(exc).strip().splitlines()
+    first = text[0] if text else ""
+    return first if isinstance(exc, ValueError) and first else f"{type(exc).__name__}: {first}"
+
+
+def load_newest(
+    directory: str | Path, load: Callable[[dict[str, Any]], T], *, what: str = "checkpoint"
+) -> tuple[T | None, dict[str, Any] | None, list[str]]:
+    """Try the checkpoints in ``directory`` newest first with ``load(entry)`` (which loads and validates,
+    raising on any problem); returns ``(loaded, entry, skipped)``, ``skipped`` naming each newer checkpoint that
+    did not load and why. ``(None, None, [])`` when there is no checkpoint at all.
+
+    Raises:
+        CheckpointError: there are checkpoints but none loads.
+    """
+    d = Path(directory)
+    skipped: list[str] = []
+    for steps in reversed(checkpoint_steps(d)):
+        entry = checkpoint_entry(d, steps)
         try:
-            entry = json.loads(lj.read_text())
-        except json.JSONDecodeError:
-            entry = None
-    if entry is None or not (d / entry.get("model", "")).is_file():
-        entry = None
-        for s in reversed(checkpoint_steps(d)):
-            if zipfile.is_zipfile(d / f"model_{s}.zip"):
-                entry = {"timesteps": s, "model": f"model_{s}.zip"}
-                for key, name in (
-                    ("vecnormalize", f"vecnormalize_{s}.pkl"),
-                    ("replay_buffer", f"replay_buffer_{s}.pkl"),
-                ):
-                    if (d / name).is_file():
-                        entry[key] = name
-                break
-    if entry is None:
-        return None
-    return {k: (str(d / v) if k != "timesteps" else v) for k, v in entry.items()}
+            return load(entry), entry, skipped
+        except Exception as exc:  # any failure to load means: try the previous one
+            skipped.append(f"{Path(entry['model']).name}: {_reason(exc)}")
+    if skipped:
+        raise CheckpointError(f"none of the {len(skipped)} {what}s in {d} loads: " + "; ".join(skipped))
+    return None, None, []
+
+
+def latest_checkpoint(directory: str | Path) -> dict[str, Any] | None:
+    """The newest checkpoint whose model file is a whole zip (paths absolute), None when none is. For loading
+    with validation of every file, :func:`load_newest`."""
+    d = Path(directory)
+    for s in reversed(checkpoint_steps(d)):
+        try:
+            check_zip(d / f"model_{s}.zip")
+        except ValueError:
+            continue
+        return checkpoint_entry(d, s)
+    return None
 
 
 class CheckpointCallback(BaseCallback):

@@ -11,10 +11,14 @@ holds::
     eval/                 evaluations.npz (EvalCallback), best_model.zip, best_vecnormalize.pkl
     model.zip             the final model, vecnormalize.pkl its observation statistics
 
-Every model / statistics file is written to a temporary file and ``os.replace``d, so a killed run never leaves a
-corrupt one. ``--resume`` continues from the newest checkpoint (losing at most one checkpoint interval) up to the
-same total ``--timesteps``; the episodes in progress at the checkpoint are restarted (fresh env seeds
-``seed + 7919·k`` for the k-th resume, recorded in config.yml).
+Every file a later step reads (model, statistics, replay buffer, ``latest.json``, config.yml, summary.json) is
+written through :mod:`drill_env.atomicio` (a temporary file in the same folder, fsynced, then ``os.replace``d), so
+a killed run or a full disk never leaves a partial file under a final name; a full disk stops the command with one
+line naming the file (rc 2). ``--resume`` continues from the newest checkpoint that loads and validates (losing at
+most one checkpoint interval), naming each newer one it skipped and why (stderr and config.yml's ``resumes``), up
+to the same total ``--timesteps``; it fails with a message naming every checkpoint only when none loads. The
+episodes in progress at the checkpoint are restarted (fresh env seeds ``seed + 7919·k`` for the k-th resume,
+recorded in config.yml).
 
 Seeds: training env i gets ``seed + i``, SB3 / torch get ``seed``; evaluation envs get ``eval_seed + j`` and are
 re-seeded identically at every evaluation (a fixed held-out set).
@@ -24,7 +28,6 @@ from __future__ import annotations
 
 import argparse
 import importlib.util
-import json
 import os
 import platform
 import shlex
@@ -37,6 +40,7 @@ from typing import Any
 
 import yaml
 
+from drill_env.atomicio import write_json, write_text
 from drill_env.cliargs import positive_int, seed
 from training import zoo
 
@@ -158,43 +162,22 @@ def train(
     command: str | None = None,
     extra_callbacks: Sequence[Any] = (),
 ) -> TrainResult:
-    """Train (or resume) one run; see the module docstring. Returns the model and where it was saved."""
-    import torch
-    from stable_baselines3.common.callbacks import CallbackList, EvalCallback
-    from stable_baselines3.common.utils import set_random_seed
-    from stable_baselines3.common.vec_env import VecNormalize
+    """Train (or resume) one run; see the module docstring. Returns the model and where it was saved.
 
-    from agents.sb3_agent import algo_class
-    from drill_env.cli import make_output_dir
-    from training.callbacks import (
-        CheckpointCallback,
-        DrillingMetricsCallback,
-        GracefulStop,
-        SaveBestCallback,
-        TqdmProgressCallback,
-        atomic_save_model,
-        atomic_save_pickle_obj,
-        atomic_write_text,
-        latest_checkpoint,
-        save_checkpoint,
-    )
-    from training.vec_env import make_vec_env
+    With ``resume`` the newest checkpoint that loads and validates is used (:func:`load_resume_checkpoint`); the
+    damaged ones skipped are named on stderr and in config.yml. Raises
+    :class:`~training.callbacks.CheckpointError` when there are checkpoints but none loads, and
+    :class:`~drill_env.atomicio.AtomicWriteError` (one line, naming the file) when a write fails (full disk).
+    """
+    import torch
+    from stable_baselines3.common.utils import set_random_seed
 
     algo = algo.lower()
     if algo not in ALGOS:
         raise ValueError(f"algo must be one of {ALGOS}, got {algo!r}")
     t0 = time.perf_counter()
     out_dir = Path(out) if out is not None else default_out(algo, env_id, seed)
-    ckpt_dir, eval_dir, tb_dir = out_dir / "checkpoints", out_dir / "eval", out_dir / "tb"
-    ckpt = latest_checkpoint(ckpt_dir) if resume else None
-    if not resume and (out_dir / "config.yml").exists():
-        raise ValueError(
-            f"{out_dir} already holds a run; pass --resume to continue it or choose another --out"
-        )
-    prev_cfg: dict[str, Any] = {}
-    if resume and (out_dir / "config.yml").is_file():
-        prev_cfg = yaml.safe_load((out_dir / "config.yml").read_text()) or {}
-
+    prev_cfg = _previous_config(out_dir, resume)
     hp_path = zoo.hyperparams_file(algo, hyperparams)
     raw = zoo.load_hyperparams(algo, env_id, hp_path)
     raw.update(overrides or {})
@@ -203,95 +186,225 @@ def train(
     if timesteps is not None:
         raw["n_timesteps"] = int(timesteps)
     res = zoo.resolve(raw)
-    total = res["n_timesteps"]
-    n = res["n_envs"]
     if torch_threads is not None:
         torch.set_num_threads(int(torch_threads))
-
+    _prepare_folder(out_dir, command)
+    run = _Run(algo, env_id, out_dir, res, env_kwargs, seed, eval_seed, n_eval_episodes, device, verbose)
     resumes = list(prev_cfg.get("resumes", []))
-    k = len(resumes) + 1 if ckpt is not None else 0
-    env_seed = seed + RESUME_SEED_STRIDE * k
-    eval_seeds = [eval_seed + j for j in range(n_eval_episodes)]
+    set_random_seed(seed)
+    model, venv, eval_env, ckpt, skipped = run.build(resume, k=len(resumes) + 1)
+    if ckpt is not None:
+        resumes.append({"from_timesteps": int(ckpt["timesteps"]), "env_seed": run.env_seed, "time": time.ctime(),
+                        **({"skipped": skipped} if skipped else {})})  # fmt: skip
+    config = {
+        "algo": algo, "env_id": env_id, "env_kwargs": env_kwargs or {}, "seed": seed,
+        "train_env_seeds": f"{seed}..{seed + res['n_envs'] - 1} (+{RESUME_SEED_STRIDE}*k on the k-th resume)",
+        "eval_seeds": run.eval_seeds, "total_timesteps": res["n_timesteps"], "checkpoint_freq": checkpoint_freq,
+        "eval_freq": eval_freq, "hyperparams_file": str(hp_path), "hyperparams": raw, "resolved": zoo.describe(res),
+        "device": device, "torch_threads": torch.get_num_threads(), "cpu_count": os.cpu_count(),
+        "versions": _versions(), "created": prev_cfg.get("created", time.ctime()), "resumes": resumes,
+    }  # fmt: skip
+    write_text(out_dir / "config.yml", yaml.safe_dump(zoo.describe(config), sort_keys=False))
+    stop, note = _learn(run, model, eval_env, ckpt is None, checkpoint_freq, keep_checkpoints, eval_freq,
+                        progress, extra_callbacks)  # fmt: skip
+    model_path, vn_path = _save_final(model, out_dir, keep_checkpoints)
+    seconds = time.perf_counter() - t0
+    evaluated = _note_if_not_evaluated(out_dir / "eval", eval_freq, model, model_path, vn_path)
+    summary = {
+        "timesteps": int(model.num_timesteps),
+        "target_timesteps": res["n_timesteps"],
+        "rounding": note or None,
+        "evaluated": evaluated,
+        "seconds_this_invocation": round(seconds, 1),
+        "interrupted": stop.requested,
+        "finished": stop.requested is None and int(model.num_timesteps) >= res["n_timesteps"],
+    }
+    write_json(out_dir / "summary.json", summary)
+    venv.close()
+    eval_env.close()
+    return TrainResult(model, out_dir, model_path, vn_path, int(model.num_timesteps), seconds, stop.requested)
+
+
+def _previous_config(out_dir: Path, resume: bool) -> dict[str, Any]:
+    """config.yml of the run being resumed ({} for a new run); refuses to start a new run over an old one."""
+    cfg = out_dir / "config.yml"
+    if not resume:
+        if cfg.exists():
+            raise ValueError(
+                f"{out_dir} already holds a run; pass --resume to continue it or choose another --out"
+            )
+        return {}
+    return (yaml.safe_load(cfg.read_text()) or {}) if cfg.is_file() else {}
+
+
+def _prepare_folder(out_dir: Path, command: str | None) -> None:
+    from drill_env.atomicio import remove_stale_temporaries
+    from drill_env.cli import make_output_dir
+
     make_output_dir(out_dir)
+    for p in remove_stale_temporaries(out_dir, recursive=True):  # left by a killed run: never a final name
+        print(f"removed {p}: a partial write of an interrupted run", file=sys.stderr)
     cmd = (
         command
         if command is not None
         else shlex.join([sys.executable, "-m", "training.train", *sys.argv[1:]])
     )
-    with (out_dir / "command.txt").open("a") as fh:
+    with (out_dir / "command.txt").open("a") as fh:  # a log for people, appended
         fh.write(cmd + "\n")
 
-    venv = make_vec_env(env_id, n, seed=env_seed, env_kwargs=env_kwargs)
-    eval_env = make_vec_env(env_id, n_eval_episodes, seed=eval_seed, env_kwargs=env_kwargs, fixed_seeds=True)
-    norm = res["normalize"]
-    if norm is not None:
-        norm_kw = {"gamma": res["algo_kwargs"].get("gamma", 0.99), **norm}
-        if ckpt is not None and "vecnormalize" in ckpt:
-            venv = VecNormalize.load(ckpt["vecnormalize"], venv)
-            venv.training = True
-        else:
-            venv = VecNormalize(venv, **norm_kw)
-        eval_env = VecNormalize(
-            eval_env, training=False, norm_obs=norm_kw.get("norm_obs", True), norm_reward=False
-        )
 
-    cls = algo_class(algo)
-    set_random_seed(seed)
-    if ckpt is not None:
-        model = cls.load(ckpt["model"], env=venv, device=device, tensorboard_log=str(tb_dir))
-        if "replay_buffer" in ckpt and hasattr(model, "load_replay_buffer"):
-            model.load_replay_buffer(ckpt["replay_buffer"])
-        model.set_random_seed(env_seed)
-        resumes.append({"from_timesteps": int(ckpt["timesteps"]), "env_seed": env_seed, "time": time.ctime()})
-    else:
+@dataclass
+class _Run:
+    """The settings one invocation of :func:`train` builds its envs and model from."""
+
+    algo: str
+    env_id: str
+    out_dir: Path
+    res: dict[str, Any]
+    env_kwargs: dict[str, Any] | None
+    seed: int
+    eval_seed: int
+    n_eval_episodes: int
+    device: str
+    verbose: int
+    env_seed: int = 0
+
+    @property
+    def eval_seeds(self) -> list[int]:
+        return [self.eval_seed + j for j in range(self.n_eval_episodes)]
+
+    @property
+    def norm_kw(self) -> dict[str, Any] | None:
+        norm = self.res["normalize"]
+        return None if norm is None else {"gamma": self.res["algo_kwargs"].get("gamma", 0.99), **norm}
+
+    def build(self, resume: bool, k: int) -> tuple[Any, Any, Any, dict[str, Any] | None, list[str]]:
+        """(model, training env, evaluation env, checkpoint entry or None, skipped checkpoints): a new model, or
+        with ``resume`` the newest checkpoint that loads (env seeds ``seed + 7919·k`` then)."""
+        from stable_baselines3.common.vec_env import VecNormalize
+
+        from agents.sb3_agent import algo_class  # looked up here: training.benchmark_models substitutes it
+        from training.vec_env import make_vec_env
+
+        cls = algo_class(self.algo)
+        tb = str(self.out_dir / "tb")
+        eval_env = make_vec_env(self.env_id, self.n_eval_episodes, seed=self.eval_seed, env_kwargs=self.env_kwargs,
+                                fixed_seeds=True)  # fmt: skip
+        norm_kw = self.norm_kw
+        if norm_kw is not None:
+            eval_env = VecNormalize(
+                eval_env, training=False, norm_obs=norm_kw.get("norm_obs", True), norm_reward=False
+            )
         if resume:
-            print(f"no checkpoint in {ckpt_dir}: starting a new run", file=sys.stderr)
-        model = cls(
-            res["policy"], venv, seed=seed, device=device, tensorboard_log=str(tb_dir), verbose=verbose,
-            **res["algo_kwargs"],
-        )  # fmt: skip
+            self.env_seed = self.seed + RESUME_SEED_STRIDE * k
+            venv = make_vec_env(
+                self.env_id, self.res["n_envs"], seed=self.env_seed, env_kwargs=self.env_kwargs
+            )
+            loaded, entry, skipped = load_resume_checkpoint(
+                self.out_dir / "checkpoints", cls, venv, normalize=norm_kw is not None, device=self.device,
+                tensorboard_log=tb,
+            )  # fmt: skip
+            if loaded is not None and entry is not None:
+                model, env = loaded
+                model.set_random_seed(self.env_seed)
+                return model, env, eval_env, entry, skipped
+            print(f"no checkpoint in {self.out_dir / 'checkpoints'}: starting a new run", file=sys.stderr)
+            venv.close()
+        self.env_seed = self.seed
+        venv = make_vec_env(self.env_id, self.res["n_envs"], seed=self.seed, env_kwargs=self.env_kwargs)
+        if norm_kw is not None:
+            venv = VecNormalize(venv, **norm_kw)
+        model = cls(self.res["policy"], venv, seed=self.seed, device=self.device, tensorboard_log=tb,
+                    verbose=self.verbose, **self.res["algo_kwargs"])  # fmt: skip
+        return model, venv, eval_env, None, []
 
-    config = {
-        "algo": algo,
-        "env_id": env_id,
-        "env_kwargs": env_kwargs or {},
-        "seed": seed,
-        "train_env_seeds": f"{seed}..{seed + n - 1} (+{RESUME_SEED_STRIDE}*k on the k-th resume)",
-        "eval_seeds": eval_seeds,
-        "total_timesteps": total,
-        "checkpoint_freq": checkpoint_freq,
-        "eval_freq": eval_freq,
-        "hyperparams_file": str(hp_path),
-        "hyperparams": raw,
-        "resolved": zoo.describe(res),
-        "device": device,
-        "torch_threads": torch.get_num_threads(),
-        "cpu_count": os.cpu_count(),
-        "versions": _versions(),
-        "created": prev_cfg.get("created", time.ctime()),
-        "resumes": resumes,
-    }
-    atomic_write_text(out_dir / "config.yml", yaml.safe_dump(zoo.describe(config), sort_keys=False))
 
-    remaining = max(total - int(model.num_timesteps), 0)
-    planned = planned_timesteps(algo, int(model.num_timesteps), total, n, res["algo_kwargs"])
-    note = rounding_note(algo, total, planned, n, res["algo_kwargs"])
+def load_resume_checkpoint(
+    directory: str | Path, cls: Any, venv: Any, *, normalize: bool, device: str = "cpu", **load_kw: Any
+) -> tuple[tuple[Any, Any] | None, dict[str, Any] | None, list[str]]:
+    """The newest checkpoint of ``directory`` that loads and validates, as ``((model, env), entry, skipped)``.
+
+    A checkpoint is valid when its model zip is whole (every CRC checked), loads with ``cls.load``, holds as
+    many timesteps as its name says, and its companions load: ``vecnormalize_<steps>.pkl`` when the run
+    normalises (its observation shape that of ``venv``), ``replay_buffer_<steps>.pkl`` for off-policy models.
+    ``skipped`` names each newer one that did not, and why; printed to stderr here.
+
+    Raises:
+        training.callbacks.CheckpointError: checkpoints exist but none loads (the message names each).
+    """
+    from stable_baselines3.common.off_policy_algorithm import OffPolicyAlgorithm
+    from stable_baselines3.common.vec_env import VecNormalize
+
+    from training.callbacks import check_zip, load_newest
+
+    def load(entry: dict[str, Any]) -> tuple[Any, Any]:
+        check_zip(entry["model"])
+        env = venv
+        if normalize:
+            if "vecnormalize" not in entry:
+                raise ValueError(f"its vecnormalize_{entry['timesteps']}.pkl is missing")
+            env = VecNormalize.load(entry["vecnormalize"], venv)
+            env.training = True
+        model = cls.load(entry["model"], env=env, device=device, **load_kw)
+        if int(model.num_timesteps) != int(entry["timesteps"]):
+            raise ValueError(
+                f"it holds {model.num_timesteps} timesteps, not the {entry['timesteps']} of its name"
+            )
+        if isinstance(model, OffPolicyAlgorithm):
+            if "replay_buffer" not in entry:
+                raise ValueError(f"its replay_buffer_{entry['timesteps']}.pkl is missing")
+            model.load_replay_buffer(entry["replay_buffer"])
+        return model, env
+
+    loaded, entry, skipped = load_newest(directory, load)
+    for note in skipped:
+        print(f"resume: skipped {note}", file=sys.stderr)
+    if entry is not None and skipped:
+        print(
+            f"resume: continuing from {Path(entry['model']).name} ({entry['timesteps']} timesteps)",
+            file=sys.stderr,
+        )
+    return loaded, entry, skipped
+
+
+def _learn(
+    run: _Run, model: Any, eval_env: Any, fresh: bool, checkpoint_freq: int, keep_checkpoints: int, eval_freq: int,
+    progress: bool, extra_callbacks: Sequence[Any],
+) -> tuple[Any, str]:  # fmt: skip
+    """``model.learn`` up to the total with the run's callbacks; returns the graceful-stop callback and the
+    rounding note."""
+    from stable_baselines3.common.callbacks import CallbackList, EvalCallback
+
+    from training.callbacks import (
+        CheckpointCallback,
+        DrillingMetricsCallback,
+        GracefulStop,
+        SaveBestCallback,
+        TqdmProgressCallback,
+    )
+
+    total, n, algo_kwargs = run.res["n_timesteps"], run.res["n_envs"], run.res["algo_kwargs"]
+    done = int(model.num_timesteps)
+    note = rounding_note(
+        run.algo, total, planned_timesteps(run.algo, done, total, n, algo_kwargs), n, algo_kwargs
+    )
     if note:
         print(note, file=sys.stderr)
+    eval_dir = run.out_dir / "eval"
     stop = GracefulStop().install()
     callbacks: list[Any] = [
-        CheckpointCallback(checkpoint_freq, ckpt_dir, keep=keep_checkpoints),
+        CheckpointCallback(checkpoint_freq, run.out_dir / "checkpoints", keep=keep_checkpoints),
         DrillingMetricsCallback(),
         EvalCallback(
             eval_env,
-            n_eval_episodes=n_eval_episodes,
+            n_eval_episodes=run.n_eval_episodes,
             eval_freq=max(eval_freq // n, 1),
             log_path=str(eval_dir),
             best_model_save_path=None,
             callback_on_new_best=SaveBestCallback(eval_dir),
             deterministic=True,
             warn=False,
-            verbose=verbose,
+            verbose=run.verbose,
         ),
         stop,
         *extra_callbacks,
@@ -300,42 +413,40 @@ def train(
     if progress and not use_rich:
         callbacks.append(TqdmProgressCallback(total))
     try:
-        if remaining > 0:
+        if total > done:
             model.learn(
-                total_timesteps=remaining, callback=CallbackList(callbacks), tb_log_name=algo.upper(),
-                reset_num_timesteps=ckpt is None, progress_bar=use_rich,
+                total_timesteps=total - done, callback=CallbackList(callbacks), tb_log_name=run.algo.upper(),
+                reset_num_timesteps=fresh, progress_bar=use_rich,
             )  # fmt: skip
     finally:
         stop.restore()
-    save_checkpoint(model, ckpt_dir, keep=keep_checkpoints)
-    model_path = atomic_save_model(model, out_dir / "model.zip")
+    return stop, note
+
+
+def _save_final(model: Any, out_dir: Path, keep_checkpoints: int) -> tuple[Path, Path | None]:
+    from training.callbacks import atomic_save_model, atomic_save_pickle_obj, save_checkpoint
+
+    save_checkpoint(model, out_dir / "checkpoints", keep=keep_checkpoints)
     vn = model.get_vec_normalize_env()
     vn_path = atomic_save_pickle_obj(vn.save, out_dir / "vecnormalize.pkl") if vn is not None else None
-    seconds = time.perf_counter() - t0
-    evaluated = (eval_dir / "evaluations.npz").is_file()
-    if not evaluated:
-        eval_dir.mkdir(parents=True, exist_ok=True)
-        msg = (
-            f"No evaluation ran: --eval-freq {eval_freq} is more than the {int(model.num_timesteps)} timesteps of "
-            f"this run. The final model is {model_path}"
-            + (f" (observation statistics {vn_path})" if vn_path is not None else "")
-            + "; there is no best_model.zip.\n"
-        )
-        atomic_write_text(eval_dir / "NO_EVALUATION.txt", msg)
-        print(msg.strip(), file=sys.stderr)
-    summary = {
-        "timesteps": int(model.num_timesteps),
-        "target_timesteps": total,
-        "rounding": note or None,
-        "evaluated": evaluated,
-        "seconds_this_invocation": round(seconds, 1),
-        "interrupted": stop.requested,
-        "finished": stop.requested is None and int(model.num_timesteps) >= total,
-    }
-    atomic_write_text(out_dir / "summary.json", json.dumps(summary, indent=2))
-    venv.close()
-    eval_env.close()
-    return TrainResult(model, out_dir, model_path, vn_path, int(model.num_timesteps), seconds, stop.requested)
+    return atomic_save_model(model, out_dir / "model.zip"), vn_path  # the model last: it marks the run done
+
+
+def _note_if_not_evaluated(
+    eval_dir: Path, eval_freq: int, model: Any, model_path: Path, vn_path: Path | None
+) -> bool:
+    if (eval_dir / "evaluations.npz").is_file():
+        return True
+    eval_dir.mkdir(parents=True, exist_ok=True)
+    msg = (
+        f"No evaluation ran: --eval-freq {eval_freq} is more than the {int(model.num_timesteps)} timesteps of "
+        f"this run. The final model is {model_path}"
+        + (f" (observation statistics {vn_path})" if vn_path is not None else "")
+        + "; there is no best_model.zip.\n"
+    )
+    write_text(eval_dir / "NO_EVALUATION.txt", msg)
+    print(msg.strip(), file=sys.stderr)
+    return False
 
 
 # ---------------------------------------------------------------------- command line
@@ -433,9 +544,11 @@ def main(argv: Sequence[str] | None = None) -> int:
         argparse.ArgumentParser(prog="python -m training.train", description=__doc__.split("\n")[0])
     )
     args = p.parse_args(argv)
+    from drill_env.atomicio import AtomicWriteError
+
     try:
         return run_from_args(args)
-    except (ValueError, FileNotFoundError) as exc:
+    except (ValueError, FileNotFoundError, AtomicWriteError) as exc:
         print(f"python -m training.train: error: {exc}", file=sys.stderr)
         return 2
 

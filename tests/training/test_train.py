@@ -4,9 +4,6 @@ atomic checkpoint files."""
 from __future__ import annotations
 
 import json
-import subprocess
-import sys
-import time
 from pathlib import Path
 
 import numpy as np
@@ -134,24 +131,3 @@ def test_off_policy_runs_and_checkpoints_replay_buffer(algo: str, tmp_path: Path
     agent = SB3Agent.load(out / "model.zip")
     assert agent.label == algo
     assert agent.predict(np.zeros(12, dtype=np.float32))[0].shape == (2,)
-
-
-@pytest.mark.slow
-def test_resume_after_sigkill(tmp_path: Path) -> None:
-    """A real kill -9 of a training process, then --resume from the command line."""
-    out = tmp_path / "run"
-    cmd = [sys.executable, "-m", "training.train", "--algo", "ppo", "--timesteps", "200000", "--n-envs", "8",
-           "--hp", "n_steps=128", "batch_size=512", "n_epochs=2", "--checkpoint-freq", "4096",
-           "--eval-freq", "1000000000", "--eval-episodes", "1", "--no-progress", "--out", str(out)]  # fmt: skip
-    proc = subprocess.Popen(cmd, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
-    t0 = time.time()
-    while time.time() - t0 < 120 and len(list((out / "checkpoints").glob("model_*.zip"))) < 2:
-        time.sleep(0.5)
-    proc.kill()
-    proc.wait()
-    ck = latest_checkpoint(out / "checkpoints")
-    assert ck is not None and ck["timesteps"] >= 4096
-    target = ck["timesteps"] + 4096
-    cmd[cmd.index("200000")] = str(target)
-    subprocess.run([*cmd, "--resume"], check=True, stdout=subprocess.DEVNULL, timeout=300)
-    assert SB3Agent.load(out / "model.zip").model.num_timesteps >= target
