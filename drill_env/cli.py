@@ -261,6 +261,8 @@ FIRST_COMPILE_S = "about 30-60 s on 2 cores"
 
 
 def main(argv: Sequence[str] | None = None) -> int:
+    from drill_env.atomicio import AtomicWriteError
+
     args = build_parser().parse_args(argv)
     try:
         _first_run_notice(args.command)
@@ -270,7 +272,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     except KeyboardInterrupt:
         print(f"\ndrill-env {args.command}: interrupted", file=sys.stderr)
         return 130
-    except (ValueError, FileNotFoundError) as exc:
+    except (ValueError, FileNotFoundError, AtomicWriteError) as exc:  # AtomicWriteError: a full disk, one line
         print(f"drill-env {args.command}: error: {exc}", file=sys.stderr)
         return 2
     except ModuleNotFoundError as exc:

@@ -3,7 +3,9 @@
 ``run_cells(fn, cells)`` returns ``[fn(c) for c in cells]``; ``workers=N`` runs them in N local processes,
 ``ray_address=...`` as Ray tasks (one CPU each) on a local Ray (``"local"``) or a running cluster (``"auto"``,
 ``"host:6379"``, ``"ray://host:10001"``). A cell's result depends only on the cell (its seeds are in it), so every
-mode returns the same numbers; only the wall time differs. Used by ``drill-env evaluate --ray``,
+mode returns the same numbers; only the wall time differs. With a :class:`~drill_env.cellstore.CellStore` each
+finished cell is stored at once and a later run skips it (a grid killed mid-way recomputes only what is missing).
+Used by ``drill-env evaluate --ray``,
 ``drill-env benchmark-observers --ray`` and ``drill-env map --ray``.
 
 Ray pays when a cell is long against Ray's overhead per task (a few ms, ``benchmarks/bench_ray.py``) and the
@@ -16,10 +18,23 @@ from __future__ import annotations
 import contextlib
 import os
 import sys
+import time
 from collections.abc import Callable, Iterator, Sequence
-from typing import Any, TypeVar
+from typing import TYPE_CHECKING, Any, TypeVar
 
-__all__ = ["LOCAL", "SETUP_HOOK", "connect_ray", "process_pool", "run_cells", "setup_worker"]
+if TYPE_CHECKING:
+    from drill_env.cellstore import CellStore
+
+__all__ = [
+    "LOCAL",
+    "SETUP_HOOK",
+    "connect_ray",
+    "is_startup_failure",
+    "process_pool",
+    "run_cells",
+    "setup_worker",
+    "start_with_retries",
+]
 
 T = TypeVar("T")
 R = TypeVar("R")
@@ -91,10 +106,51 @@ def connect_ray(
         if env_vars:
             runtime_env["env_vars"] = dict(env_vars)
         if address in (None, "", LOCAL):
-            ray.init(num_cpus=num_cpus, include_dashboard=False, log_to_driver=False, runtime_env=runtime_env)
+            start_with_retries(
+                lambda: ray.init(
+                    num_cpus=num_cpus, include_dashboard=False, log_to_driver=False, runtime_env=runtime_env
+                ),
+                ray.shutdown,
+            )
         else:
             ray.init(address=address, log_to_driver=False, runtime_env=runtime_env)
     return ray
+
+
+START_ATTEMPTS = 4
+"""Tries of a local Ray start-up (:func:`start_with_retries`)."""
+_STARTUP_FAILURES = (
+    "timed out during startup",
+    "failed to start",
+    "failed to connect to gcs",
+    "gcs has become",
+)
+
+
+def is_startup_failure(exc: BaseException) -> bool:
+    """Whether ``exc`` is Ray failing to *start* (a node's processes not up in time: Ray waits a fixed 30 s for
+    a new raylet to register, too little on a loaded machine), as opposed to an error of the work itself."""
+    text = str(exc).lower()
+    return isinstance(exc, TimeoutError) or any(m in text for m in _STARTUP_FAILURES)
+
+
+def start_with_retries(
+    start: Callable[[], R], cleanup: Callable[[], Any], attempts: int = START_ATTEMPTS, wait_s: float = 5.0
+) -> R:
+    """``start()`` (a Ray start-up), retried up to ``attempts`` times when it fails to start
+    (:func:`is_startup_failure`), with ``cleanup()`` and a growing pause between tries; any other error, and the
+    last one, propagate. Only start-ups are retried, never the work that follows."""
+    for k in range(1, attempts + 1):
+        try:
+            return start()
+        except Exception as exc:
+            if k == attempts or not is_startup_failure(exc):
+                raise
+            first = (str(exc).strip().splitlines() or [""])[0]
+            print(f"Ray start-up failed ({first}); retrying ({k + 1}/{attempts})", file=sys.stderr)
+            cleanup()
+            time.sleep(wait_s * k)
+    raise AssertionError("unreachable")  # pragma: no cover
 
 
 def run_cells(
@@ -105,6 +161,8 @@ def run_cells(
     workers: int | None = None,
     on_result: Callable[[int, R], None] | None = None,
     cpus_per_cell: int = 1,
+    store: CellStore | None = None,
+    describe: Callable[[T], Any] | None = None,
 ) -> list[R]:
     """``[fn(c) for c in cells]``, serially, in ``workers`` local processes, or as Ray tasks.
 
@@ -115,10 +173,15 @@ def run_cells(
         workers: local processes when ``ray_address`` is None (None or 1: in this process); with Ray, the CPUs
             of a local Ray started here (default: all).
         on_result: called as ``on_result(index, result)`` when a cell finishes (in completion order), e.g. a
-            progress bar.
+            progress bar; also for the cells taken from ``store``.
         cpus_per_cell: CPUs Ray reserves per task, and the numba threads the batch simulator uses in it
             (``NUMBA_NUM_THREADS`` of the task's worker; without it every task would spread over all cores of
             its node and the tasks would fight for them).
+        store: finished cells are taken from it and each new result is written to it as soon as it arrives
+            (:class:`drill_env.cellstore.CellStore`), so a run killed mid-grid and started again computes only
+            the missing cells.
+        describe: the description a cell's store key is made of (default: the cell itself); it must hold
+            everything the result depends on.
 
     Returns:
         The results in cell order.
@@ -127,6 +190,43 @@ def run_cells(
     if workers is not None and int(workers) < 1:
         raise ValueError(f"workers must be >= 1, got {workers!r}")
     results: list[Any] = [None] * len(cells)
+    keys: list[str | None] = [None] * len(cells)
+    todo: list[int] = []
+    for i, c in enumerate(cells):
+        if store is not None:
+            keys[i] = store.key(fn, describe(c) if describe is not None else c)
+            value = store.get(keys[i])
+            if store.has(value):
+                results[i] = value
+                store.reused += 1
+                if on_result is not None:
+                    on_result(i, value)
+                continue
+        todo.append(i)
+
+    def done(j: int, r: Any) -> None:
+        i = todo[j]
+        results[i] = r
+        if store is not None:
+            store.put(keys[i], r)  # at once: a kill after this loses no finished cell
+        if on_result is not None:
+            on_result(i, r)
+
+    if todo:
+        _execute(fn, [cells[i] for i in todo], ray_address, workers, cpus_per_cell, done)
+    return results
+
+
+def _execute(
+    fn: Callable[[Any], Any],
+    cells: list[Any],
+    ray_address: str | None,
+    workers: int | None,
+    cpus_per_cell: int,
+    done: Callable[[int, Any], None],
+) -> None:
+    """Run ``fn`` on every cell (serially, in processes or as Ray tasks), calling ``done(index, result)`` as each
+    finishes."""
     if ray_address is not None:
         ray = connect_ray(ray_address, num_cpus=workers)
         ncpu = int(cpus_per_cell)
@@ -137,27 +237,18 @@ def run_cells(
         index = {r: i for i, r in enumerate(refs)}
         pending = list(refs)
         while pending:
-            done, pending = ray.wait(pending, num_returns=1)
-            for ref in done:
-                i = index[ref]
-                results[i] = ray.get(ref)
-                if on_result is not None:
-                    on_result(i, results[i])
-        return results
+            finished, pending = ray.wait(pending, num_returns=1)
+            for ref in finished:
+                done(index[ref], ray.get(ref))
+        return
     n = 1 if workers is None else int(workers)
     if n == 1 or len(cells) <= 1:
         for i, c in enumerate(cells):
-            results[i] = fn(c)
-            if on_result is not None:
-                on_result(i, results[i])
-        return results
+            done(i, fn(c))
+        return
     from concurrent.futures import as_completed
 
     with process_pool(min(n, len(cells))) as pool:
         futs = {pool.submit(fn, c): i for i, c in enumerate(cells)}
         for f in as_completed(futs):
-            i = futs[f]
-            results[i] = f.result()
-            if on_result is not None:
-                on_result(i, results[i])
-    return results
+            done(futs[f], f.result())

@@ -198,3 +198,51 @@ def test_cli_parses_and_reports_bad_names(tmp_path, capsys) -> None:  # type: ig
     assert args.quick and args.observers == "kf_paper,x"
     with pytest.raises(ValueError, match=r"observers: unknown name\(s\) \['x'\]"):
         args.func(args)
+
+
+def _csv_without_timings(path) -> list[dict]:  # type: ignore[no-untyped-def]
+    with open(path, newline="") as fh:
+        return [{k: v for k, v in r.items() if "steps_per_s" not in k} for r in csv.DictReader(fh)]
+
+
+def test_killed_mid_grid_then_rerun_recomputes_only_the_missing_episodes(tmp_path) -> None:  # type: ignore[no-untyped-def]
+    """``kill -9`` of ``drill-env benchmark-closed-loop`` once 2 of its 6 episodes are stored, then the same
+    command again: it reuses the stored episodes, computes the rest, and writes the tables of an uninterrupted run
+    (timings aside); a changed setting (the episode length) reuses nothing."""
+    import os
+    import signal
+    import subprocess
+    import sys
+    import time
+
+    args = ["--scenarios", "heave", "--controllers", "rop_seeker", "--observers", "kf_paper,alpha_beta",
+            "--seeds", "2", "--duration", "60", "--workers", "1", "--no-figures", "--no-progress"]  # fmt: skip
+    cmd = [sys.executable, "-m", "drill_env.cli", "benchmark-closed-loop", *args]
+    out = tmp_path / "killed"
+    proc = subprocess.Popen([*cmd, "--out", str(out)], stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+    t0 = time.monotonic()
+    try:
+        while time.monotonic() - t0 < 300 and len(list((out / "cells").glob("*.pkl"))) < 2:
+            time.sleep(0.05)
+    finally:
+        proc.send_signal(signal.SIGKILL)
+        proc.wait()
+    stored = len(list((out / "cells").glob("*.pkl")))
+    assert 2 <= stored < 6, "the run was not killed mid-grid"
+    assert not (out / "leaderboard.csv").exists()
+    r = subprocess.run([*cmd, "--out", str(out)], capture_output=True, text=True, timeout=600)
+    assert r.returncode == 0, r.stderr[-2000:]
+    assert f"{stored} of 6 cells reused" in r.stderr and f"{6 - stored} computed" in r.stderr
+    ref = tmp_path / "uninterrupted"
+    cl.benchmark_closed_loop(
+        ref, scenarios=["heave"], controllers=["rop_seeker"], observers=["kf_paper", "alpha_beta"], n_seeds=2,
+        duration_s=60.0, workers=1, figures=False, progress=False,
+    )  # fmt: skip
+    for name in ("runs.csv", "leaderboard.csv", "overall.csv"):
+        assert _csv_without_timings(out / name) == _csv_without_timings(ref / name), name
+    assert not [p for p in out.rglob("*.tmp")] and os.path.isfile(out / "config.json")
+    store_before = len(list((out / "cells").glob("*.pkl")))
+    changed = [a if a != "60" else "61" for a in cmd]
+    r = subprocess.run([*changed, "--out", str(out)], capture_output=True, text=True, timeout=600)
+    assert r.returncode == 0 and "cells reused" not in r.stderr  # a changed setting: nothing stale
+    assert len(list((out / "cells").glob("*.pkl"))) == store_before + 6

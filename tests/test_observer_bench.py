@@ -258,3 +258,41 @@ def test_benchmark_cli_rejects_bad_names(tmp_path, capsys) -> None:
     )
     assert rc == 2
     assert "scenarios" in capsys.readouterr().err
+
+
+def _csv_rows(path) -> list[dict]:  # type: ignore[no-untyped-def]
+    """The rows without the cost timings (wall-clock measurements)."""
+    with path.open(newline="") as fh:
+        return [{k: v for k, v in r.items() if "cost_us_per_step" not in k} for r in csv.DictReader(fh)]
+
+
+def test_benchmark_killed_mid_grid_recomputes_only_the_missing_tasks(tmp_path, monkeypatch) -> None:
+    """A benchmark that dies after 2 of its 4 (scenario, seed, observer group) tasks, run again: only the 2
+    missing tasks are computed, and the tables equal an uninterrupted run's (the cost timings aside)."""
+    from drill_env.observer_bench import runner
+    from drill_env.observer_bench.bench import benchmark_observers
+
+    kw = dict(quick=True, workers=1, n_seeds=2, scenarios=["formation_changes"],
+              observers=["kf_paper", "alpha_beta", "ukf"], figures=False, progress=False)  # fmt: skip
+    real_task = runner._task
+    calls: list[tuple] = []
+
+    def dying_task(*args):  # type: ignore[no-untyped-def]
+        if len(calls) == 2:
+            raise KeyboardInterrupt  # the process is stopped here
+        calls.append(args[:3])
+        return real_task(*args)
+
+    monkeypatch.setattr(runner, "_task", dying_task)
+    out = tmp_path / "interrupted"
+    with pytest.raises(KeyboardInterrupt):
+        benchmark_observers(out, **kw)
+    assert len(list((out / "cells").glob("*.pkl"))) == 2 and not (out / "leaderboard.csv").exists()
+    calls.clear()
+    monkeypatch.setattr(runner, "_task", lambda *a: (calls.append(a[:3]), real_task(*a))[1])
+    benchmark_observers(out, **kw)
+    assert len(calls) == 2  # only the missing tasks
+    ref = tmp_path / "uninterrupted"
+    benchmark_observers(ref, **kw)
+    for name in ("runs.csv", "leaderboard.csv", "leaderboard_overall.csv"):
+        assert _csv_rows(out / name) == _csv_rows(ref / name), name

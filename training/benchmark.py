@@ -56,6 +56,7 @@ from typing import Any
 
 import numpy as np
 
+from drill_env.atomicio import AtomicWriteError, atomic_open, savefig, write_json, write_text
 from drill_env.cliargs import positive_int
 
 SCENARIO_ENV_IDS = {
@@ -259,7 +260,7 @@ def _train_locked(
     resume = (folder / "config.yml").exists()
     kw: dict[str, Any] = dict(
         seed=spec.seed, timesteps=spec.timesteps, out=folder, eval_freq=eval_freq, n_eval_episodes=n_eval_episodes,
-        checkpoint_freq=max(spec.timesteps // 4, 1), keep_checkpoints=1, progress=False, resume=resume,
+        checkpoint_freq=max(spec.timesteps // 4, 1), keep_checkpoints=2, progress=False, resume=resume,
         overrides=dict(hp.get(spec.algo, {})), hyperparams=hyperparams,
         command=f"training.benchmark run {spec.label} seed {spec.seed} ({spec.timesteps} timesteps)",
     )  # fmt: skip
@@ -311,8 +312,8 @@ def train_all(
     def record(spec: RunSpec, r: dict) -> None:
         r = {"run": spec.folder, "label": spec.label, **r}
         results.append(r)
-        with logf.open("a") as fh:
-            fh.write(json.dumps(r) + "\n")
+        old = logf.read_text() if logf.is_file() else ""
+        write_text(logf, old + json.dumps(r) + "\n")  # the whole file rewritten: never a torn line
         log(f"  {spec.folder}: {r.get('timesteps', '?')} steps, {r.get('seconds', 0):.0f} s")
 
     if jobs <= 1 or len(args) <= 1:
@@ -364,7 +365,7 @@ def agent_specs(runs: Sequence[RunSpec], out: Path, checkpoint: str = "final") -
         return OracleAgent(cfg, cache_dir=cache)
 
     specs: list[Any] = [parse_agent(n) for n in ("random", *CLASSICAL)]
-    specs.append(AgentSpec("oracle", oracle_factory, False, "oracle"))
+    specs.append(AgentSpec("oracle", oracle_factory, False, "oracle", "reference oracle"))
     for r in runs:
         p = model_path(r, out, checkpoint)
         if not p.is_file():
@@ -393,19 +394,42 @@ def eval_one(spec: Any, scenario: str, out: Path, n_seeds: int, log: Any = print
 
     dest = out / "eval" / scenario / "agents" / spec.label
     seeds = eval_seeds(n_seeds)
-    meta = dest / "cpu.json"
-    if meta.is_file() and json.loads(meta.read_text()).get("seeds") == seeds:
-        return dest
     env_id = env_id_of(scenario)
+    key = eval_key(spec, env_id, seeds)
+    if key is not None and eval_done(dest, key):
+        return dest
     c0 = time.process_time()
     planned = precompute_plans(env_id, seeds, out / "oracle_cache") if spec.name == "oracle" else 0
     c1 = time.process_time()
     evaluate([spec], env_id, n_seeds=n_seeds, out=dest, regret=False, figures=False, progress=False)
     c2 = time.process_time()
-    meta.write_text(json.dumps({"seeds": seeds, "oracle_plan_cpu_s": c1 - c0, "eval_cpu_s": c2 - c1,
-                                "oracle_plans_made": planned}))  # fmt: skip
+    write_json(dest / "cpu.json", {"seeds": seeds, "key": key, "oracle_plan_cpu_s": c1 - c0, "eval_cpu_s": c2 - c1,
+                                   "oracle_plans_made": planned})  # fmt: skip  # last: it marks the cell done
     log(f"  eval {scenario} {spec.label}: {c2 - c0:.0f} CPU s")
     return dest
+
+
+def eval_key(spec: Any, env_id: str, seeds: Sequence[int]) -> str | None:
+    """The key of one (agent, evaluation scenario) cell: everything its result depends on (the agent's source:
+    baseline name or a digest of its model files; the env id and its registered config; the held-out seeds);
+    None for an agent without a source (always recomputed)."""
+    from drill_env.cellstore import cell_key
+    from training.vec_env import env_config
+
+    if not spec.source:
+        return None
+    return cell_key(eval_one, (spec.label, spec.name, spec.source, env_id, env_config(env_id), list(seeds)))
+
+
+def eval_done(dest: Path, key: str) -> bool:
+    """Whether ``dest`` holds a finished evaluation of the cell ``key`` (``cpu.json`` is written last)."""
+    try:
+        meta = json.loads((dest / "cpu.json").read_text())
+    except (OSError, ValueError):
+        return False
+    return (
+        meta.get("key") == key and (dest / "per_episode.csv").is_file() and (dest / "summary.json").is_file()
+    )
 
 
 def evaluate_scenario(
@@ -435,24 +459,24 @@ def evaluate_scenario(
         rows.append(row)
     dest = out / "eval" / scenario
     cols = list(next(iter(per.values())))
-    with (dest / "per_episode.csv").open("w", newline="") as fh:
+    with atomic_open(dest / "per_episode.csv", "w", newline="") as fh:
         w = csv.writer(fh)
         w.writerow(["agent", *cols])
         for lab, pe in per.items():
             for i in range(len(pe["seed"])):
                 w.writerow([lab, *(f"{int(pe[k][i])}" if k == "seed" else f"{pe[k][i]:.9g}" for k in cols)])
-    with (dest / "results.csv").open("w", newline="") as fh:
+    with atomic_open(dest / "results.csv", "w", newline="") as fh:
         w2 = csv.DictWriter(fh, fieldnames=list(rows[0]))
         w2.writeheader()
         for r in rows:
             w2.writerow({k: (f"{v:.6g}" if isinstance(v, float) else v) for k, v in r.items()})
-    (dest / "results.md").write_text(markdown_table(rows))
+    write_text(dest / "results.md", markdown_table(rows))
     cpu = [json.loads((d / "cpu.json").read_text()) for d in dirs]
-    (dest / "benchmark_eval.json").write_text(json.dumps({
+    write_json(dest / "benchmark_eval.json", {
         "labels": [sp.label for sp in specs], "seeds": eval_seeds(n_seeds), "env_id": env_id_of(scenario),
         "checkpoint": checkpoint, "oracle_plan_cpu_s": sum(c["oracle_plan_cpu_s"] for c in cpu),
         "eval_cpu_s": sum(c["eval_cpu_s"] for c in cpu),
-    }, indent=1))  # fmt: skip
+    }, indent=1)  # fmt: skip
     return dest
 
 
@@ -879,8 +903,8 @@ def report(
             L.append(f"### Evaluated on `{s}`\n")
             L.append(md.read_text())
     text = "\n".join(L) + "\n"
-    (out / "report.md").write_text(text)
-    (out / "scores.json").write_text(json.dumps({
+    write_text(out / "report.md", text)
+    write_text(out / "scores.json", json.dumps({
         "tasks": tasks, "tables": {k: v.tolist() for k, v in tables.items()},
         "per_scenario": per_sc, "overall": overall, "best_classical": best_classical,
         "probability_of_improvement": poi, "probability_of_improvement_vs_constant_best": poi_cb,
@@ -934,7 +958,7 @@ def make_figures(
              ha="center", fontsize=8)  # fmt: skip
     fig.tight_layout(rect=(0.0, 0.06, 1.0, 1.0))
     names = {"performance profiles": str(dest / "benchmark_performance_profiles.png")}
-    fig.savefig(names["performance profiles"], dpi=110)
+    savefig(fig, names["performance profiles"], dpi=110)
     plt_close(fig)
     if curves:
         trains = sorted({g.split("@")[1] for g in curves})
@@ -955,7 +979,7 @@ def make_figures(
             ax.legend(fontsize=8)
         fig.tight_layout()
         names["learning curves"] = str(dest / "benchmark_learning_curves.png")
-        fig.savefig(names["learning curves"], dpi=110)
+        savefig(fig, names["learning curves"], dpi=110)
         plt_close(fig)
     return names
 
@@ -1059,7 +1083,7 @@ def run_from_args(args: argparse.Namespace, argv: Sequence[str] | None = None) -
             link_base=Path(args.results_md).parent if args.results_md else None,
         )
         if args.results_md:
-            Path(args.results_md).write_text(text)
+            write_text(args.results_md, text)
         print(f"report: {out / 'report.md'}" + (f" and {args.results_md}" if args.results_md else ""))
     return 0
 
@@ -1071,7 +1095,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     args = p.parse_args(argv)
     try:
         return run_from_args(args, argv)
-    except (ValueError, FileNotFoundError) as exc:
+    except (ValueError, FileNotFoundError, AtomicWriteError) as exc:
         print(f"python -m training.benchmark: error: {exc}", file=sys.stderr)
         return 2
 

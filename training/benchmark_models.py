@@ -116,4 +116,6 @@ def variant_spec(label: str, path: str | Path, algo: str, frame_stack: int = 1) 
             return FrameStackAgent(model, vn, frame_stack, label=label)
         return SB3Agent(model, vn, label=label)
 
-    return AgentSpec(label, factory, True)
+    from training.evaluate import sb3_source
+
+    return AgentSpec(label, factory, True, "", f"{algo} frame_stack={frame_stack} {sb3_source(p)}")

@@ -44,6 +44,8 @@ from typing import Any
 
 import numpy as np
 
+from drill_env.atomicio import AtomicWriteError, atomic_open, savefig, write_text
+from drill_env.cellstore import file_digest
 from drill_env.cliargs import positive_int, seed
 
 METRICS = (
@@ -72,6 +74,10 @@ class AgentSpec:
     factory: Callable[[Any], Any]  # config -> agent
     uses_observation: bool = True
     name: str = ""  # the baseline's name (``random``, ``oracle``, …) whatever its label; "" for models
+    source: str = (
+        ""  # what the factory builds from (baseline name, model files' digest): part of a cell's key;
+    )
+    # "" means unknown, and such an agent's cells are always recomputed
 
 
 @dataclass
@@ -101,7 +107,9 @@ def parse_agent(spec: str, vecnormalize: bool = True) -> AgentSpec:
         def baseline_factory(cfg: Any, t: str = target) -> Any:
             return agents.make_baseline(t, cfg)
 
-        return AgentSpec(label or target, baseline_factory, probe.uses_observation, target)
+        return AgentSpec(
+            label or target, baseline_factory, probe.uses_observation, target, f"baseline {target}"
+        )
     p = Path(target)
     from agents.rllib_agent import is_rllib_checkpoint
 
@@ -110,7 +118,10 @@ def parse_agent(spec: str, vecnormalize: bool = True) -> AgentSpec:
         def rllib_factory(cfg: Any, p: Path = p, lab: str = label or p.name) -> Any:
             return agents.RLlibAgent.load(p, label=lab)
 
-        return AgentSpec(label or p.name, rllib_factory, True)
+        from agents.rllib_agent import checkpoint_dir
+
+        source = f"rllib {p.resolve()} {file_digest(checkpoint_dir(p))}"
+        return AgentSpec(label or p.name, rllib_factory, True, "", source)
     if p.exists():
         if not label:
             label = p.parent.name if p.is_file() else p.name
@@ -118,11 +129,24 @@ def parse_agent(spec: str, vecnormalize: bool = True) -> AgentSpec:
         def sb3_factory(cfg: Any, p: Path = p, lab: str = label) -> Any:
             return agents.SB3Agent.load(p, label=lab, vecnormalize=None if vecnormalize else False)
 
-        return AgentSpec(label, sb3_factory, True)
+        return AgentSpec(label, sb3_factory, True, "", sb3_source(p, vecnormalize))
     raise ValueError(
         f"agent {spec!r}: neither a baseline ({sorted(agents.BASELINES)}), the oracle "
         f"({sorted(agents.REFERENCES)}) nor an existing model path"
     )
+
+
+def sb3_source(path: str | Path, vecnormalize: bool = True) -> str:
+    """An SB3 model's part of a cell key: its path and a digest of the files its agent loads (the zip, the
+    statistics beside it, the run's config.yml that names the algorithm)."""
+    from agents.sb3_agent import stats_path_for
+
+    p = Path(path)
+    model = p / "model.zip" if p.is_dir() else p
+    files = [model, model.parent / "config.yml", model.parent.parent / "config.yml"]
+    if vecnormalize:
+        files.append(stats_path_for(model))
+    return f"sb3 {model.resolve()} vecnormalize={vecnormalize} {file_digest(*files)}"
 
 
 def t_interval(x: np.ndarray, level: float = 0.95) -> tuple[float, float]:
@@ -258,9 +282,16 @@ def evaluate(
     progress: bool = True,
     vecnormalize: bool = True,
     ray: str | None = None,
+    reuse_cells: bool = True,
 ) -> list[dict[str, Any]]:
     """Evaluate every agent; returns one row per agent (``<metric>`` mean and ``<metric>_ci95`` half-width) and
     writes the files listed in the module docstring into ``out`` (when given).
+
+    With ``out``, every finished (agent, observation mode) cell is stored in ``out/cells`` at once, keyed by all
+    it depends on (the agent's source, i.e. its baseline name or a digest of its model files, the env config,
+    env id, options, seeds, observation mode); run again after a kill, only the missing cells are computed and
+    the tables equal an uninterrupted run's (``seconds`` of a reused cell is the one it took when it ran).
+    ``reuse_cells=False`` recomputes every cell.
 
     ``env_kwargs`` may hold ``observation`` (``estimated`` — the default —, ``measured`` or ``true``): what the
     agents see; the regret runs always see ``true``. ``num_envs`` / ``vectorization_mode`` are the harness's own
@@ -302,11 +333,19 @@ def evaluate(
         from tqdm.auto import tqdm
 
         bar = tqdm(total=len(cells), desc="evaluate", unit="run")
+    store = None
+    if out is not None:
+        from drill_env.cellstore import CellStore
+
+        store = CellStore(Path(out) / "cells", salt="evaluate", reuse=reuse_cells)
     try:
-        done = run_cells(_episode_cell, cells, ray_address=ray, on_result=lambda i, r: bar and bar.update(1))
+        done = run_cells(_episode_cell, cells, ray_address=ray, on_result=lambda i, r: bar and bar.update(1),
+                         store=store, describe=describe_cell)  # fmt: skip
     finally:
         if bar is not None:
             bar.close()
+    if store is not None and store.reused:
+        print(f"evaluate: {store.summary(len(cells))}", file=sys.stderr)
     rows: list[dict[str, Any]] = []
     results: list[AgentResult] = []
     ref = {spec.name: done[k][0].per_episode["rop_true_m_per_h"].mean() for k, spec in enumerate(specs)}
@@ -348,6 +387,15 @@ def normalised_score(x: np.ndarray, random_ref: float, oracle_ref: float) -> np.
     if not (math.isfinite(span) and span != 0.0):
         return np.full(x.shape, np.nan)
     return (x - random_ref) / span
+
+
+def describe_cell(cell: tuple) -> tuple:
+    """What a cell's result depends on (the key of its stored result): the agent by its source (an agent with
+    no source, e.g. a user's own factory, is described by the factory: never reused), the env config, env id,
+    seeds, observation mode, env options and whether the trajectory is recorded."""
+    spec, cfg, env_id, seeds, observation, kw, record = cell
+    agent = (spec.label, spec.name, spec.source, spec.uses_observation) if spec.source else spec.factory
+    return agent, cfg, env_id, [int(s) for s in seeds], observation, kw, record
 
 
 def _episode_cell(cell: tuple) -> tuple[AgentResult, float]:
@@ -398,12 +446,12 @@ def write_outputs(
 ) -> None:
     out.mkdir(parents=True, exist_ok=True)
     keys = list(rows[0])
-    with (out / "results.csv").open("w", newline="") as fh:
+    with atomic_open(out / "results.csv", "w", newline="") as fh:
         w = csv.DictWriter(fh, fieldnames=keys)
         w.writeheader()
         for r in rows:
             w.writerow({k: (f"{v:.6g}" if isinstance(v, float) else v) for k, v in r.items()})
-    with (out / "per_episode.csv").open("w", newline="") as fh:
+    with atomic_open(out / "per_episode.csv", "w", newline="") as fh:
         cols = ["agent", *results[0].per_episode.keys()]
         w2 = csv.writer(fh)
         w2.writerow(cols)
@@ -418,15 +466,12 @@ def write_outputs(
     )
     if any(math.isfinite(r["normalised_score"]) for r in rows):
         header += "Normalised score: (agent − random) / (oracle − random) in true ROP, per episode.\n\n"
-    (out / "results.md").write_text(header + markdown_table(rows))
+    write_text(out / "results.md", header + markdown_table(rows))
     summary = {"env_id": env_id, "env_kwargs": env_kwargs or {}, "seeds": list(seeds), "rows": rows}
-    (out / "summary.json").write_text(
-        json.dumps(
-            summary,
-            indent=2,
-            default=lambda v: float(v) if isinstance(v, (int, float, np.number)) else repr(v),
-        )
+    text = json.dumps(
+        summary, indent=2, default=lambda v: float(v) if isinstance(v, (int, float, np.number)) else repr(v)
     )
+    write_text(out / "summary.json", text)
     if figures:
         _figures(out, rows, results)
 
@@ -462,7 +507,7 @@ def _figures(out: Path, rows: Sequence[dict[str, Any]], results: Sequence[AgentR
     fig.text(0.5, 0.005, f"bars: mean over {n} held-out seeds; whiskers: 95 % percentile-bootstrap interval of "
              "the mean (stays in the physical range; the tables give t-intervals)", ha="center", fontsize=8)  # fmt: skip
     fig.tight_layout(rect=(0.0, 0.04, 1.0, 1.0))
-    fig.savefig(out / "rop_bars.png", dpi=110)
+    savefig(fig, out / "rop_bars.png", dpi=110)
     plt_close(fig)
 
     seeds0 = int(results[0].per_episode["seed"][0]) if results else "?"
@@ -479,11 +524,17 @@ def _figures(out: Path, rows: Sequence[dict[str, Any]], results: Sequence[AgentR
     axes[1, 0].set(ylabel="WOB setpoint [kN]")
     axes[2, 0].set(ylabel="RPM setpoint [rpm]", xlabel="time [s]")
     fig.tight_layout()
-    fig.savefig(out / "trajectories.png", dpi=110)
+    savefig(fig, out / "trajectories.png", dpi=110)
     plt_close(fig)
 
 
 # ---------------------------------------------------------------------- command line
+FRESH_HELP = (
+    "recompute every cell (default: reuse the cells an earlier run with the same settings stored in OUT/cells, "
+    "e.g. one that was interrupted)"
+)
+
+
 def add_arguments(p: argparse.ArgumentParser) -> argparse.ArgumentParser:
     p.add_argument(
         "--agents", nargs="+", default=None, metavar="AGENT",
@@ -510,6 +561,7 @@ def add_arguments(p: argparse.ArgumentParser) -> argparse.ArgumentParser:
     )
     p.add_argument("--no-figures", action="store_true", help="tables only")
     p.add_argument("--no-progress", action="store_true", help="no progress bar")
+    p.add_argument("--fresh", action="store_true", help=FRESH_HELP)
     p.add_argument(
         "--ray", nargs="?", const="local", default=None, metavar="ADDR",
         help="run the (agent, observation) cells as Ray tasks: a local Ray, or the cluster at ADDR (auto, "
@@ -527,6 +579,7 @@ def run_from_args(args: argparse.Namespace) -> int:
         specs, args.env, n_seeds=args.seeds, seed_base=args.seed_base, out=args.out, regret=not args.no_regret,
         env_kwargs=_parse_kv(args.env_kwargs, "--env-kwargs"), figures=not args.no_figures,
         progress=not args.no_progress, vecnormalize=not args.no_vecnormalize, ray=args.ray,
+        reuse_cells=not getattr(args, "fresh", False),
     )  # fmt: skip
     print(markdown_table(rows), end="")
     print(f"written to {args.out}")
@@ -548,7 +601,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     args = p.parse_args(argv)
     try:
         return run_from_args(args)
-    except (ValueError, FileNotFoundError) as exc:
+    except (ValueError, FileNotFoundError, AtomicWriteError) as exc:
         print(f"python -m training.evaluate: error: {exc}", file=sys.stderr)
         return 2
 

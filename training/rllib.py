@@ -21,10 +21,15 @@ The run folder (``--out``, default ``runs/rllib_<algo>_<env>_s<seed>``) mirrors 
     checkpoint/           the final algorithm checkpoint (``agents.RLlibAgent.load(out)`` reads it)
     summary.json          timesteps, seconds, finished / interrupted
 
-Checkpoints are written to a temporary folder and renamed, so a killed run never leaves a half-written one;
-``--resume`` restores the newest and continues to the given total ``--timesteps`` with the settings of
+Checkpoints are written to a temporary folder and renamed when complete (:func:`drill_env.atomicio.atomic_dir`),
+``latest.json``, config.yml, summary.json and ``evaluations.csv`` atomically, so a killed run never leaves a
+half-written one; ``--resume`` restores the newest checkpoint that restores (naming each newer one it skipped and
+why; an error naming them all when none does) and continues to the given total ``--timesteps`` with the settings of
 config.yml (RLlib keeps its step counters in the checkpoint; env options that are Python objects are stored by
-repr, so pass the same ``env_kwargs`` to :func:`train` to resume such a run). Seeds: RLlib seeds runner w with ``seed + w``; its vector env gets ``(seed + w)·M + j`` for
+repr, so pass the same ``env_kwargs`` to :func:`train` to resume such a run). An env runner that dies mid-run
+(its process killed, its node lost) is restarted by Ray with the same worker index and the current weights
+(:data:`~training.rllib_config.FAULT_TOLERANCE`); the iteration samples from the others meanwhile, so the run
+still reaches its total (``env_runner_restarts_this_invocation`` in summary.json). Seeds: RLlib seeds runner w with ``seed + w``; its vector env gets ``(seed + w)·M + j`` for
 env j, so no two runners step the same scenario sequence.
 """
 
@@ -38,17 +43,20 @@ import shlex
 import shutil
 import sys
 import time
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
+from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 import yaml
 
+from drill_env.atomicio import atomic_dir, atomic_open, write_json, write_text
 from drill_env.cliargs import positive_int, seed
 from training.rllib_config import (  # re-exported: the public names of this module
     ALGOS,
     DEFAULT_HP,
+    FAULT_TOLERANCE,
     build_config,
     make_env,
     on_episode_end,
@@ -59,6 +67,7 @@ from training.rllib_config import (  # re-exported: the public names of this mod
 __all__ = [
     "ALGOS",
     "DEFAULT_HP",
+    "FAULT_TOLERANCE",
     "build_config",
     "main",
     "make_env",
@@ -77,49 +86,85 @@ def init_ray(address: str | None = None, num_cpus: int | None = None) -> None:
 
 
 # ---------------------------------------------------------------------- checkpoints
+CKPT_PREFIX = "ckpt_"
+
+
+def _ckpt_steps(p: Path) -> int | None:
+    name = p.name
+    if not name.startswith(CKPT_PREFIX) or not name[len(CKPT_PREFIX) :].isdigit():
+        return None
+    return int(name[len(CKPT_PREFIX) :])
+
+
+def checkpoint_folders(directory: Path) -> list[Path]:
+    """The ``ckpt_<steps>`` folders of ``directory``, oldest first (temporaries of an interrupted save are never
+    under that name: :func:`save_checkpoint` writes them whole, then renames)."""
+    if not directory.is_dir():
+        return []
+    found = [p for p in directory.iterdir() if p.is_dir() and _ckpt_steps(p) is not None]
+    return sorted(found, key=lambda p: _ckpt_steps(p) or 0)
+
+
 def save_checkpoint(algo: Any, directory: Path, steps: int, keep: int = 3) -> Path:
-    """``algo.save_to_path`` into ``ckpt_<steps>.tmp``, renamed to ``ckpt_<steps>``; ``latest.json`` points at it;
-    older checkpoints beyond ``keep`` are removed."""
+    """``algo.save_to_path`` into a temporary folder renamed to ``ckpt_<steps>`` when complete
+    (:func:`drill_env.atomicio.atomic_dir`); ``latest.json`` points at it; older checkpoints beyond ``keep`` are
+    removed. A checkpoint of the same steps already there is kept (the algorithm has not changed since)."""
     directory.mkdir(parents=True, exist_ok=True)
-    final = directory / f"ckpt_{steps:012d}"
-    tmp = directory / f"ckpt_{steps:012d}.tmp"
-    shutil.rmtree(tmp, ignore_errors=True)
-    algo.save_to_path(str(tmp.resolve()))
-    shutil.rmtree(final, ignore_errors=True)
-    os.replace(tmp, final)
-    _write(directory / "latest.json", json.dumps({"timesteps": steps, "path": final.name}, indent=2))
+    final = directory / f"{CKPT_PREFIX}{steps:012d}"
+    if not (final / "rllib_checkpoint.json").is_file():
+        with atomic_dir(final) as tmp:
+            algo.save_to_path(str(tmp.resolve()))
+    write_json(directory / "latest.json", {"timesteps": steps, "path": final.name})
     if keep > 0:
-        for old in sorted(p for p in directory.glob("ckpt_*") if not p.name.endswith(".tmp"))[:-keep]:
+        for old in checkpoint_folders(directory)[:-keep]:
             shutil.rmtree(old, ignore_errors=True)
     return final
 
 
 def latest_checkpoint(directory: Path) -> Path | None:
-    """The newest complete checkpoint folder (``latest.json`` if its folder is there, else the newest)."""
-    lj = directory / "latest.json"
-    if lj.is_file():
-        try:
-            p = directory / json.loads(lj.read_text())["path"]
-            if (p / "rllib_checkpoint.json").is_file():
-                return p
-        except (json.JSONDecodeError, KeyError):
-            pass
-    done = sorted(p for p in directory.glob("ckpt_*") if (p / "rllib_checkpoint.json").is_file())
+    """The newest checkpoint folder with its ``rllib_checkpoint.json`` (for loading with validation, see
+    :func:`restore_newest`)."""
+    done = [p for p in checkpoint_folders(directory) if (p / "rllib_checkpoint.json").is_file()]
     return done[-1] if done else None
 
 
-def _write(path: Path, text: str) -> None:
-    tmp = path.with_name(path.name + ".tmp")
-    tmp.write_text(text)
-    os.replace(tmp, path)
+def restore_newest(build: Any, directory: Path) -> tuple[Any, Path | None, int, list[str]]:
+    """Build an algorithm with ``build()`` and restore the newest checkpoint of ``directory`` that restores:
+    returns ``(algo, checkpoint or None, its env steps, skipped)``, ``skipped`` naming each newer checkpoint that
+    did not restore and why (an algorithm whose restore failed is stopped and a fresh one built). No checkpoint
+    at all: a fresh algorithm, ``(algo, None, 0, [])``.
+
+    Raises:
+        training.callbacks.CheckpointError: checkpoints exist but none restores (the message names each).
+    """
+    from training.callbacks import CheckpointError
+
+    algo = build()
+    skipped: list[str] = []
+    for ckpt in reversed(checkpoint_folders(directory)):
+        try:
+            meta = json.loads((ckpt / "rllib_checkpoint.json").read_text())
+            if not isinstance(meta, dict):
+                raise ValueError("rllib_checkpoint.json is not a mapping")
+            algo.restore_from_path(str(ckpt.resolve()))
+            return algo, ckpt, int(_ckpt_steps(ckpt) or 0), skipped
+        except Exception as exc:  # any failure to restore means: try the previous one on a fresh algorithm
+            first = (str(exc).strip().splitlines() or [""])[0]
+            skipped.append(f"{ckpt.name}: {type(exc).__name__}: {first}"[:300])
+            algo.stop()
+            algo = build()
+    if skipped:
+        algo.stop()
+        raise CheckpointError(
+            f"none of the {len(skipped)} checkpoints in {directory} restores: " + "; ".join(skipped)
+        )
+    return algo, None, 0, []
 
 
 def _copy_dir(src: Path, dst: Path) -> None:
-    tmp = dst.with_name(dst.name + ".tmp")
-    shutil.rmtree(tmp, ignore_errors=True)
-    shutil.copytree(src, tmp)
-    shutil.rmtree(dst, ignore_errors=True)
-    os.replace(tmp, dst)
+    """Copy the folder ``src`` to ``dst`` whole (written beside it, then renamed; the old ``dst`` replaced)."""
+    with atomic_dir(dst) as tmp:
+        shutil.copytree(src, tmp, dirs_exist_ok=True)
 
 
 def scalars(result: dict[str, Any], prefix: str = "") -> dict[str, float]:
@@ -188,77 +233,127 @@ def train(
     eval_freq: int = 100_000,
     n_eval_episodes: int = 8,
     eval_seed: int = 10_000,
+    fault_tolerance: dict[str, Any] | None = None,
     command: str | None = None,
     verbose: bool = True,
+    extra_callbacks: Sequence[Callable[[Any, dict[str, Any]], None]] = (),
 ) -> dict[str, Any]:
-    """Train (or resume) one RLlib run; see the module docstring. Returns the summary (also summary.json)."""
-    from drill_env.cli import make_output_dir
-    from training.callbacks import GracefulStop
+    """Train (or resume) one RLlib run; see the module docstring. Returns the summary (also summary.json).
 
+    ``fault_tolerance`` overrides :data:`~training.rllib_config.FAULT_TOLERANCE` (RLlib's
+    ``AlgorithmConfig.fault_tolerance`` settings: failed env runners are restarted by default).
+    ``extra_callbacks`` are called as ``f(algo, result)`` after every training iteration.
+    """
     if timesteps < 1:
         raise ValueError(f"timesteps must be >= 1, got {timesteps}")
     t0 = time.perf_counter()
     out_dir = Path(out) if out is not None else default_out(algo, env_id, seed)
-    ckpt_dir, eval_dir, tb_dir = out_dir / "checkpoints", out_dir / "eval", out_dir / "tb"
-    prev: dict[str, Any] = {}
-    if (out_dir / "config.yml").is_file():
-        if not resume:
-            raise ValueError(
-                f"{out_dir} already holds a run; pass --resume to continue it or choose another --out"
-            )
-        prev = yaml.safe_load((out_dir / "config.yml").read_text()) or {}
+    prev = _previous_config(out_dir, resume)
+    s: dict[str, Any] = {
+        "algo": algo.upper(), "env_id": env_id, "env_kwargs": dict(env_kwargs or {}), "seed": seed,
+        "num_env_runners": num_env_runners, "num_envs_per_env_runner": num_envs_per_env_runner,
+        "hp": dict(hp or {}), "obs_filter": obs_filter,
+    }  # fmt: skip
     if prev:  # a resumed run keeps its settings (only the total timesteps may grow)
-        s = prev["settings"]
-        algo, env_id, seed = s["algo"], s["env_id"], int(s["seed"])
-        num_env_runners, num_envs_per_env_runner = (
-            int(s["num_env_runners"]),
-            int(s["num_envs_per_env_runner"]),
-        )
-        hp, obs_filter = s["hp"], bool(s["obs_filter"])
-        env_kwargs = env_kwargs if env_kwargs else s["env_kwargs"]
-    ckpt = latest_checkpoint(ckpt_dir) if resume else None
+        s = {
+            **prev["settings"],
+            "env_kwargs": dict(env_kwargs) if env_kwargs else prev["settings"]["env_kwargs"],
+        }
+    ft = {**FAULT_TOLERANCE, **(prev.get("fault_tolerance") or {}), **(fault_tolerance or {})}
+    _prepare_folder(out_dir, command)
+    init_ray(address)
+    cfg = build_config(
+        s["algo"], s["env_id"], num_env_runners=int(s["num_env_runners"]),
+        num_envs_per_env_runner=int(s["num_envs_per_env_runner"]), seed=int(s["seed"]), env_kwargs=s["env_kwargs"],
+        hp=s["hp"], obs_filter=bool(s["obs_filter"]), fault_tolerance=ft,
+    )  # fmt: skip
+    ckpt_dir = out_dir / "checkpoints"
+    if resume:
+        algo_obj, ckpt, start_steps, skipped = restore_newest(cfg.build_algo, ckpt_dir)
+    else:
+        algo_obj, ckpt, start_steps, skipped = cfg.build_algo(), None, 0, []
+    for note in skipped:
+        print(f"resume: skipped {note}", file=sys.stderr)
     if resume and ckpt is None:
         print(f"no checkpoint in {ckpt_dir}: starting a new run", file=sys.stderr)
+    elif ckpt is not None and skipped:
+        print(f"resume: continuing from {ckpt.name} ({start_steps} env steps)", file=sys.stderr)
+    resumes = list(prev.get("resumes", []))
+    if ckpt is not None:
+        resumes.append({"from": ckpt.name, "time": time.ctime(), **({"skipped": skipped} if skipped else {})})
+    config = _run_config(s, cfg, ft, timesteps, eval_seed, n_eval_episodes, checkpoint_freq, eval_freq, address,
+                         prev, resumes)  # fmt: skip
+    from training.zoo import describe  # YAML-safe (objects in env_kwargs by repr: such a run resumes only
+    # through the Python API with the same env_kwargs)
+
+    write_text(out_dir / "config.yml", yaml.safe_dump(describe(config), sort_keys=False))
+    loop = _Loop(out_dir, s["env_id"], s["env_kwargs"], config["eval_seeds"], timesteps, checkpoint_freq,
+                 keep_checkpoints, eval_freq, verbose, extra_callbacks)  # fmt: skip
+    steps, iters, stop, train_s = loop.run(algo_obj, start_steps, resumed=ckpt is not None)
+    final = save_checkpoint(algo_obj, ckpt_dir, steps, keep_checkpoints)
+    _copy_dir(final, out_dir / "checkpoint")
+    restarts = _env_runner_restarts(algo_obj)
+    algo_obj.stop()
+    summary = {
+        "timesteps": steps,
+        "target_timesteps": int(timesteps),
+        "iterations_this_invocation": iters,
+        "env_steps_per_s_this_invocation": round((steps - start_steps) / max(train_s, 1e-9), 1),
+        "env_runner_restarts_this_invocation": restarts,
+        "evaluated": (out_dir / "eval" / "evaluations.csv").is_file(),
+        "seconds_this_invocation": round(time.perf_counter() - t0, 1),
+        "interrupted": stop,
+        "finished": stop is None and steps >= timesteps,
+        "checkpoint": str(out_dir / "checkpoint"),
+    }
+    write_json(out_dir / "summary.json", summary)
+    return summary
+
+
+def _previous_config(out_dir: Path, resume: bool) -> dict[str, Any]:
+    """config.yml of the run being resumed ({} for a new run); refuses to start a new run over an old one."""
+    cfg = out_dir / "config.yml"
+    if not cfg.is_file():
+        return {}
+    if not resume:
+        raise ValueError(
+            f"{out_dir} already holds a run; pass --resume to continue it or choose another --out"
+        )
+    return yaml.safe_load(cfg.read_text()) or {}
+
+
+def _prepare_folder(out_dir: Path, command: str | None) -> None:
+    from drill_env.atomicio import remove_stale_temporaries
+    from drill_env.cli import make_output_dir
+
     make_output_dir(out_dir)
+    for p in remove_stale_temporaries(out_dir, recursive=True):  # left by a killed run: never a final name
+        print(f"removed {p}: a partial write of an interrupted run", file=sys.stderr)
     cmd = (
         command
         if command is not None
         else shlex.join([sys.executable, "-m", "training.rllib", *sys.argv[1:]])
     )
-    with (out_dir / "command.txt").open("a") as fh:
+    with (out_dir / "command.txt").open("a") as fh:  # a log for people, appended
         fh.write(cmd + "\n")
 
-    init_ray(address)
-    cfg = build_config(
-        algo, env_id, num_env_runners=num_env_runners, num_envs_per_env_runner=num_envs_per_env_runner,
-        seed=seed, env_kwargs=env_kwargs, hp=hp, obs_filter=obs_filter,
-    )  # fmt: skip
-    algo_obj = cfg.build_algo()
-    resumes = list(prev.get("resumes", []))
-    if ckpt is not None:
-        algo_obj.restore_from_path(str(ckpt.resolve()))
-        resumes.append({"from": ckpt.name, "time": time.ctime()})
-    eval_seeds = [eval_seed + j for j in range(n_eval_episodes)]
+
+def _run_config(
+    s: dict[str, Any], cfg: Any, ft: dict[str, Any], timesteps: int, eval_seed: int, n_eval_episodes: int,
+    checkpoint_freq: int, eval_freq: int, address: str | None, prev: dict[str, Any], resumes: list[Any],
+) -> dict[str, Any]:  # fmt: skip
     import ray
 
-    config = {
-        "settings": {
-            "algo": algo.upper(),
-            "env_id": env_id,
-            "env_kwargs": dict(env_kwargs or {}),
-            "seed": seed,
-            "num_env_runners": num_env_runners,
-            "num_envs_per_env_runner": num_envs_per_env_runner,
-            "hp": dict(hp or {}),
-            "obs_filter": obs_filter,
-        },
+    return {
+        "settings": s,
         "total_timesteps": int(timesteps),
-        "resolved_hp": {**DEFAULT_HP, **(hp or {})},
+        "resolved_hp": {**DEFAULT_HP, **(s["hp"] or {})},
         "train_batch_size_per_learner": int(cfg.train_batch_size_per_learner),
-        "train_env_seeds": f"runner w (1..N), env j: (seed + w) * M + j (seed {seed})",
-        "eval_seeds": eval_seeds,
+        "train_env_seeds": f"runner w (1..N), env j: (seed + w) * M + j (seed {s['seed']})",
+        "eval_seeds": [eval_seed + j for j in range(n_eval_episodes)],
         "checkpoint_freq": checkpoint_freq,
         "eval_freq": eval_freq,
+        "fault_tolerance": ft,
         "ray_address": address or "local",
         "ray_cluster_cpus": float(ray.cluster_resources().get("CPU", 0)),
         "cpu_count": os.cpu_count(),
@@ -266,79 +361,94 @@ def train(
         "created": prev.get("created", time.ctime()),
         "resumes": resumes,
     }
-    from training.zoo import describe  # YAML-safe (objects in env_kwargs by repr: such a run resumes only
-    # through the Python API with the same env_kwargs)
 
-    _write(out_dir / "config.yml", yaml.safe_dump(describe(config), sort_keys=False))
-    writer = _summary_writer(tb_dir)
-    stop = GracefulStop().install()
-    steps, iters, last_ckpt, last_eval = 0, 0, 0, 0
-    best = -np.inf
-    if ckpt is not None:
-        steps = last_ckpt = last_eval = int(json.loads((ckpt_dir / "latest.json").read_text())["timesteps"])
-        best = _best_so_far(eval_dir)
-    t_train = time.perf_counter()
-    steps_at_start = steps
+
+def _env_runner_restarts(algo_obj: Any) -> int:
+    """How many times Ray restarted a failed env runner of ``algo_obj`` (0 when RLlib does not say)."""
+    group = getattr(algo_obj, "env_runner_group", None)
     try:
-        while steps < timesteps and stop.requested is None:
-            r = algo_obj.train()
-            iters += 1
-            steps = int(
-                r.get("num_env_steps_sampled_lifetime", r["env_runners"]["num_env_steps_sampled_lifetime"])
-            )
-            for tag, v in scalars(r).items():
-                writer.add_scalar(tag, v, steps)
-            if verbose:
-                ret = r.get("env_runners", {}).get("episode_return_mean", float("nan"))
-                print(
-                    f"iter {iters}: {steps}/{timesteps} env steps, episode return mean {ret:.4g}", flush=True
+        return int(group.num_remote_worker_restarts()) if group is not None else 0
+    except Exception:  # an API change: the count is informative only
+        return 0
+
+
+@dataclass
+class _Loop:
+    """The training loop of one invocation: iterations up to the total, TensorBoard scalars, periodic
+    checkpoints and held-out evaluations (the best kept as ``eval/best_checkpoint``)."""
+
+    out_dir: Path
+    env_id: str
+    env_kwargs: dict[str, Any] | None
+    eval_seeds: list[int]
+    timesteps: int
+    checkpoint_freq: int
+    keep: int
+    eval_freq: int
+    verbose: bool
+    callbacks: Sequence[Callable[[Any, dict[str, Any]], None]]
+
+    def run(self, algo_obj: Any, steps: int, resumed: bool) -> tuple[int, int, str | None, float]:
+        """Returns (env steps, iterations, the signal that stopped it or None, training seconds)."""
+        from training.callbacks import GracefulStop
+
+        ckpt_dir, eval_dir = self.out_dir / "checkpoints", self.out_dir / "eval"
+        writer = _summary_writer(self.out_dir / "tb")
+        stop = GracefulStop().install()
+        iters, last_ckpt, last_eval = 0, steps, steps
+        best = _best_so_far(eval_dir) if resumed else -np.inf
+        t_train = time.perf_counter()
+        try:
+            while steps < self.timesteps and stop.requested is None:
+                r = algo_obj.train()
+                iters += 1
+                steps = int(
+                    r.get(
+                        "num_env_steps_sampled_lifetime", r["env_runners"]["num_env_steps_sampled_lifetime"]
+                    )
                 )
-            saved = None
-            if steps - last_ckpt >= checkpoint_freq:
-                saved = save_checkpoint(algo_obj, ckpt_dir, steps, keep_checkpoints)
-                last_ckpt = steps
-            if eval_freq > 0 and n_eval_episodes > 0 and steps - last_eval >= eval_freq:
-                saved = saved or save_checkpoint(algo_obj, ckpt_dir, steps, keep_checkpoints)
-                last_ckpt = last_eval = steps
-                ev = evaluate_checkpoint(saved, env_id, env_kwargs, eval_seeds)
-                _append_eval(eval_dir, steps, ev)
-                for k, v in ev.items():
-                    writer.add_scalar(f"eval/{k}", v, steps)
-                if ev["mean_return"] > best:
-                    best = ev["mean_return"]
-                    _copy_dir(saved, eval_dir / "best_checkpoint")
-    finally:
-        stop.restore()
-        writer.close()
-    train_s = time.perf_counter() - t_train
-    final = save_checkpoint(algo_obj, ckpt_dir, steps, keep_checkpoints)
-    _copy_dir(final, out_dir / "checkpoint")
-    algo_obj.stop()
-    summary = {
-        "timesteps": steps,
-        "target_timesteps": int(timesteps),
-        "iterations_this_invocation": iters,
-        "env_steps_per_s_this_invocation": round((steps - steps_at_start) / max(train_s, 1e-9), 1),
-        "evaluated": (eval_dir / "evaluations.csv").is_file(),
-        "seconds_this_invocation": round(time.perf_counter() - t0, 1),
-        "interrupted": stop.requested,
-        "finished": stop.requested is None and steps >= timesteps,
-        "checkpoint": str(out_dir / "checkpoint"),
-    }
-    _write(out_dir / "summary.json", json.dumps(summary, indent=2))
-    return summary
+                for tag, v in scalars(r).items():
+                    writer.add_scalar(tag, v, steps)
+                if self.verbose:
+                    ret = r.get("env_runners", {}).get("episode_return_mean", float("nan"))
+                    print(
+                        f"iter {iters}: {steps}/{self.timesteps} env steps, episode return mean {ret:.4g}",
+                        flush=True,
+                    )
+                saved = None
+                if steps - last_ckpt >= self.checkpoint_freq:
+                    saved = save_checkpoint(algo_obj, ckpt_dir, steps, self.keep)
+                    last_ckpt = steps
+                if self.eval_freq > 0 and self.eval_seeds and steps - last_eval >= self.eval_freq:
+                    saved = saved or save_checkpoint(algo_obj, ckpt_dir, steps, self.keep)
+                    last_ckpt = last_eval = steps
+                    ev = evaluate_checkpoint(saved, self.env_id, self.env_kwargs, self.eval_seeds)
+                    _append_eval(eval_dir, steps, ev)
+                    for k, v in ev.items():
+                        writer.add_scalar(f"eval/{k}", v, steps)
+                    if ev["mean_return"] > best:
+                        best = ev["mean_return"]
+                        _copy_dir(saved, eval_dir / "best_checkpoint")
+                for cb in self.callbacks:
+                    cb(algo_obj, r)
+        finally:
+            stop.restore()
+            writer.close()
+        return steps, iters, stop.requested, time.perf_counter() - t_train
 
 
 EVAL_COLUMNS = ("timesteps", "mean_return", "std_return", "rop_true_m_per_h", "stick_slip_fraction")
 
 
 def _append_eval(eval_dir: Path, steps: int, ev: dict[str, float]) -> None:
+    """One row more in ``evaluations.csv``, the whole file rewritten atomically (a kill never leaves a torn row)."""
     eval_dir.mkdir(parents=True, exist_ok=True)
     path = eval_dir / "evaluations.csv"
-    new = not path.is_file()
-    with path.open("a", newline="") as fh:
+    old = path.read_text() if path.is_file() else ""
+    with atomic_open(path, "w", newline="") as fh:
+        fh.write(old)
         w = csv.writer(fh)
-        if new:
+        if not old:
             w.writerow(EVAL_COLUMNS)
         w.writerow([steps, *(f"{ev[k]:.6g}" for k in EVAL_COLUMNS[1:])])
 
@@ -398,6 +508,8 @@ def main(argv: Sequence[str] | None = None) -> int:
         argparse.ArgumentParser(prog="python -m training.rllib", description=__doc__.split("\n")[0])
     )
     args = p.parse_args(argv)
+    from drill_env.atomicio import AtomicWriteError
+
     try:
         s = train(
             args.algo,
@@ -418,7 +530,7 @@ def main(argv: Sequence[str] | None = None) -> int:
             n_eval_episodes=args.eval_episodes,
             eval_seed=args.eval_seed,
         )
-    except (ValueError, FileNotFoundError) as exc:
+    except (ValueError, FileNotFoundError, AtomicWriteError) as exc:
         print(f"python -m training.rllib: error: {exc}", file=sys.stderr)
         return 2
     state = f"interrupted by {s['interrupted']}" if s["interrupted"] else "done"

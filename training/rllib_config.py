@@ -35,6 +35,19 @@ DEFAULT_HP: dict[str, Any] = {
     "vf_share_layers": False,
 }
 ENV_RUNNER_KEYS = ("rollout_fragment_length",)
+FAULT_TOLERANCE: dict[str, Any] = {
+    # ``AlgorithmConfig.fault_tolerance``: an env runner that dies (its process killed, its node lost) is
+    # restarted by Ray as an identical copy (same worker index, so the same seeds) and gets the current weights
+    # and observation-filter statistics; the iteration in progress samples its batch from the others meanwhile,
+    # so a run still reaches its total of env steps. Generous timeouts: a loaded machine starts actors slowly.
+    "restart_failed_env_runners": True,
+    "max_num_env_runner_restarts": 100,
+    "delay_between_env_runner_restarts_s": 2.0,
+    "num_consecutive_env_runner_failures_tolerance": 10,
+    "env_runner_health_probe_timeout_s": 60.0,
+    "env_runner_restore_timeout_s": 600.0,
+}
+SAMPLE_TIMEOUT_S = 600.0  # [s] a sample() call that takes longer counts as failed (RLlib's default 60 s)
 
 
 # ---------------------------------------------------------------------- env creator (runs on the Ray workers)
@@ -134,8 +147,10 @@ def build_config(
     env_kwargs: dict[str, Any] | None = None,
     hp: dict[str, Any] | None = None,
     obs_filter: bool = True,
+    fault_tolerance: dict[str, Any] | None = None,
 ) -> Any:
-    """The RLlib ``AlgorithmConfig`` of a run (PPO on the current API stack)."""
+    """The RLlib ``AlgorithmConfig`` of a run (PPO on the current API stack), with
+    :data:`FAULT_TOLERANCE` (updated by ``fault_tolerance``): failed env runners are restarted."""
     from ray.rllib.algorithms.ppo import PPOConfig
     from ray.rllib.core.rl_module.default_model_config import DefaultModelConfig
 
@@ -171,8 +186,10 @@ def build_config(
             num_envs_per_env_runner=num_envs_per_env_runner,
             gym_env_vectorize_mode="vector_entry_point",
             env_to_module_connector=connector,
+            sample_timeout_s=SAMPLE_TIMEOUT_S,
             **runner,
         )
+        .fault_tolerance(**{**FAULT_TOLERANCE, **(fault_tolerance or {})})
         .training(**train)
         .rl_module(model_config=DefaultModelConfig(**model))
         .callbacks(on_episode_end=on_episode_end)

@@ -32,6 +32,11 @@ Samplers: ``uniform``, ``loguniform``, ``choice``, ``randint``, ``quniform: [lo,
 file used), ``command.txt``, and ``tune/`` (Tune's experiment folder: each trial's training run folder under
 ``<trial>/run``, with the final model.zip, the best-scoring policy as ``eval/best_model.zip`` and TensorBoard
 logs; a trial that ASHA stopped keeps its best policy, not a final model.zip).
+
+Faults: every report carries a Tune checkpoint of the policy (SB3 model, VecNormalize statistics, replay buffer;
+the last two kept), so a trial whose process dies (killed, its node lost) is restarted by Tune from its last
+report (``--max-failures``, default 2) and loses at most ``eval_freq`` timesteps; ``--resume`` continues a search
+whose driver was killed (``Tuner.restore``). Tables and figures are written atomically.
 """
 
 from __future__ import annotations
@@ -49,6 +54,7 @@ from typing import Any
 import numpy as np
 import yaml
 
+from drill_env.atomicio import atomic_open, atomic_path, savefig, write_json, write_text
 from drill_env.cliargs import positive_int
 
 SAMPLERS = ("uniform", "loguniform", "choice", "randint", "quniform")
@@ -150,9 +156,42 @@ class _LivePolicy:
         return self.model.predict(x, state=state, episode_start=episode_start, deterministic=deterministic)
 
 
-def _report_callback(space: dict[str, Any], env_kwargs: dict[str, Any], report: Any, out: Path) -> Any:
-    """SB3 callback: every ``eval_freq`` steps, the held-out evaluation reported to Tune; the policy with the best
-    ``metric`` so far saved as ``out/eval/best_model.zip`` (+ ``best_vecnormalize.pkl``, as training.train does)."""
+TRIAL_STATE = "trial_state.json"
+
+
+def save_trial_checkpoint(model: Any, dest: Path, state: dict[str, Any]) -> None:
+    """A Tune checkpoint folder of a trial: the SB3 checkpoint files of :func:`training.callbacks.save_checkpoint`
+    (model, VecNormalize statistics, replay buffer) and ``trial_state.json`` (the report callback's state)."""
+    from training.callbacks import save_checkpoint
+
+    save_checkpoint(model, dest, keep=1)
+    write_json(dest / TRIAL_STATE, state)
+
+
+def restore_trial_checkpoint(src: Path, run_dir: Path) -> dict[str, Any]:
+    """Put the SB3 checkpoint files of the Tune checkpoint ``src`` into ``run_dir/checkpoints`` (where
+    ``train(resume=True)`` finds them) and return its report state."""
+    import shutil
+
+    ckpt_dir = run_dir / "checkpoints"
+    ckpt_dir.mkdir(parents=True, exist_ok=True)
+    for f in src.iterdir():
+        if f.is_file() and f.name != TRIAL_STATE:
+            with atomic_path(ckpt_dir / f.name) as tmp:
+                shutil.copyfile(f, tmp)
+    return json.loads((src / TRIAL_STATE).read_text())
+
+
+def _report_callback(
+    space: dict[str, Any], env_kwargs: dict[str, Any], report: Any, out: Path, state: dict[str, Any]
+) -> Any:
+    """SB3 callback: every ``eval_freq`` steps, the held-out evaluation reported to Tune with a checkpoint of the
+    policy (so Tune can restart the trial from there if its process dies); the policy with the best ``metric``
+    so far saved as ``out/eval/best_model.zip`` (+ ``best_vecnormalize.pkl``, as training.train does).
+    ``state`` (``best``) comes from the checkpoint a restarted trial resumes from."""
+    import tempfile
+
+    from ray import tune
     from stable_baselines3.common.callbacks import BaseCallback
 
     from training.callbacks import atomic_save_model, atomic_save_pickle_obj
@@ -162,16 +201,20 @@ def _report_callback(space: dict[str, Any], env_kwargs: dict[str, Any], report: 
     kw = dict(env_kwargs)
     observation = str(kw.pop("observation", "estimated"))
     sign = 1.0 if space["mode"] == "max" else -1.0
+    every = int(space["eval_freq"])
 
     class ReportCallback(BaseCallback):
         def __init__(self) -> None:
             super().__init__(0)
-            self.next_at = int(space["eval_freq"])
-            self.best = -np.inf
+            self.next_at = every
+            self.best = float(state.get("best", -np.inf))
+
+        def _on_training_start(self) -> None:  # a resumed trial reports at the multiples still ahead
+            self.next_at = (int(self.num_timesteps) // every + 1) * every
 
         def _on_step(self) -> bool:
             if self.num_timesteps >= self.next_at:
-                self.next_at += int(space["eval_freq"])
+                self.next_at += every
                 res = run_episodes(
                     _LivePolicy(self.model), space["env"], seeds, observation, kw, record=False
                 )
@@ -184,14 +227,20 @@ def _report_callback(space: dict[str, Any], env_kwargs: dict[str, Any], report: 
                     vn = self.model.get_vec_normalize_env()
                     if vn is not None:
                         atomic_save_pickle_obj(vn.save, out / "eval" / "best_vecnormalize.pkl")
-                report({"timesteps": int(self.num_timesteps), **metrics})
+                with tempfile.TemporaryDirectory(
+                    prefix="drill_env_trial_ckpt_"
+                ) as d:  # Tune copies it to storage
+                    save_trial_checkpoint(self.model, Path(d), {"best": self.best})
+                    checkpoint = tune.Checkpoint.from_directory(d)
+                    report({"timesteps": int(self.num_timesteps), **metrics}, checkpoint=checkpoint)
             return True
 
     return ReportCallback()
 
 
 def trial(config: dict[str, Any], space: dict[str, Any]) -> None:
-    """Tune trainable: one SB3 run with the sampled ``hp.*`` / ``rewards.*`` of ``config``."""
+    """Tune trainable: one SB3 run with the sampled ``hp.*`` / ``rewards.*`` of ``config``. A trial that Tune
+    restarts after its process died (``FailureConfig``) resumes from the checkpoint of its last report."""
     from ray import tune
 
     from drill_env.envs.config import RewardWeights
@@ -203,11 +252,17 @@ def trial(config: dict[str, Any], space: dict[str, Any]) -> None:
     if weights:
         env_kwargs["rewards"] = RewardWeights(**weights)
     out = Path(tune.get_context().get_trial_dir()) / "run"
-    cb = _report_callback(space, env_kwargs, tune.report, out)
+    state: dict[str, Any] = {}
+    ckpt = tune.get_checkpoint()
+    if ckpt is not None:
+        with ckpt.as_directory() as d:
+            state = restore_trial_checkpoint(Path(d), out)
+    cb = _report_callback(space, env_kwargs, tune.report, out, state)
     train(
         space["algo"], space["env"], seed=int(space["seed"]), timesteps=int(space["timesteps"]), out=out,
         overrides=hp, n_envs=int(space["n_envs"]), env_kwargs=env_kwargs, eval_freq=10**12,
         checkpoint_freq=10**12, progress=False, torch_threads=1, extra_callbacks=[cb],
+        resume=ckpt is not None or (out / "config.yml").is_file(),
         command=f"training.tune trial {json.dumps(config, default=float)}",
     )  # fmt: skip
 
@@ -237,8 +292,14 @@ def search(
     max_concurrent: int | None = None,
     figures: bool = True,
     command: str | None = None,
+    max_failures: int = 2,
+    resume: bool = False,
 ) -> list[dict[str, Any]]:
-    """Run the search; writes the files of the module docstring and returns the table rows (best first)."""
+    """Run the search; writes the files of the module docstring and returns the table rows (best first).
+
+    A trial whose process dies is restarted from the checkpoint of its last report, up to ``max_failures``
+    times (Tune's ``FailureConfig``). ``resume`` continues an interrupted search in ``out`` (the driver killed):
+    ``Tuner.restore`` with the unfinished and errored trials resumed from their checkpoints."""
     from ray import tune
 
     from drill_env.cli import make_output_dir
@@ -254,23 +315,36 @@ def search(
         raise ValueError(f"algo must be one of {ALGOS}, got {space['algo']!r}")
     if num_samples < 1:
         raise ValueError(f"num_samples must be >= 1, got {num_samples}")
+    if max_failures < 0:
+        raise ValueError(f"max_failures must be >= 0, got {max_failures}")
     out_dir = make_output_dir(out).resolve()
-    (out_dir / "space.yml").write_text(yaml.safe_dump(space, sort_keys=False))
+    write_text(out_dir / "space.yml", yaml.safe_dump(space, sort_keys=False))
     with (out_dir / "command.txt").open("a") as fh:
         fh.write((command or shlex.join([sys.executable, "-m", "training.tune", *sys.argv[1:]])) + "\n")
     # one numba thread per reserved CPU in each trial (the batch simulator would otherwise use every core)
     connect_ray(address, env_vars={"NUMBA_NUM_THREADS": str(max(1, int(cpus_per_trial)))})
     t0 = time.perf_counter()
     trainable = tune.with_resources(tune.with_parameters(trial, space=space), {"cpu": cpus_per_trial})
-    tuner = tune.Tuner(
-        trainable,
-        param_space=param_space(space),
-        tune_config=tune.TuneConfig(
-            metric=space["metric"], mode=space["mode"], num_samples=num_samples, scheduler=scheduler(space),
-            max_concurrent_trials=max_concurrent,
-        ),
-        run_config=tune.RunConfig(storage_path=str(out_dir), name="tune", verbose=1),
-    )  # fmt: skip
+    experiment = out_dir / "tune"
+    if resume and tune.Tuner.can_restore(str(experiment)):
+        tuner = tune.Tuner.restore(str(experiment), trainable=trainable, resume_unfinished=True,
+                                   resume_errored=True)  # fmt: skip
+    else:
+        if resume:
+            print(f"no search to resume in {experiment}: starting a new one", file=sys.stderr)
+        tuner = tune.Tuner(
+            trainable,
+            param_space=param_space(space),
+            tune_config=tune.TuneConfig(
+                metric=space["metric"], mode=space["mode"], num_samples=num_samples, scheduler=scheduler(space),
+                max_concurrent_trials=max_concurrent,
+            ),
+            run_config=tune.RunConfig(
+                storage_path=str(out_dir), name="tune", verbose=1,
+                failure_config=tune.FailureConfig(max_failures=max_failures),
+                checkpoint_config=tune.CheckpointConfig(num_to_keep=2),
+            ),
+        )  # fmt: skip
     grid = tuner.fit()
     rows = table(grid, space)
     write_table(out_dir, rows, space, seconds=time.perf_counter() - t0)
@@ -310,7 +384,7 @@ def table(grid: Any, space: dict[str, Any]) -> list[dict[str, Any]]:
 
 def write_table(out: Path, rows: Sequence[dict[str, Any]], space: dict[str, Any], seconds: float) -> None:
     keys = list(dict.fromkeys(k for r in rows for k in r))
-    with (out / "results.csv").open("w", newline="") as fh:
+    with atomic_open(out / "results.csv", "w", newline="") as fh:
         w = csv.DictWriter(fh, fieldnames=keys)
         w.writeheader()
         for r in rows:
@@ -325,7 +399,7 @@ def write_table(out: Path, rows: Sequence[dict[str, Any]], space: dict[str, Any]
     for r in rows:
         lines.append("| " + " | ".join(f"{r.get(k, ''):.4g}" if isinstance(r.get(k), float) else str(r.get(k, ""))
                                        for k in shown) + " |")  # fmt: skip
-    (out / "results.md").write_text("\n".join(lines) + "\n")
+    write_text(out / "results.md", "\n".join(lines) + "\n")
 
 
 def figure(path: Path, grid: Any, rows: Sequence[dict[str, Any]], space: dict[str, Any]) -> None:
@@ -382,7 +456,7 @@ def figure(path: Path, grid: Any, rows: Sequence[dict[str, Any]], space: dict[st
     fig.text(0.5, 0.005, "right panels: best report per trial; red = stopped early by the scheduler",
              ha="center", fontsize=8)  # fmt: skip
     fig.tight_layout(rect=(0.0, 0.04, 1.0, 1.0))
-    fig.savefig(path, dpi=110)
+    savefig(fig, path, dpi=110)
     plt_close(fig)
 
 
@@ -403,13 +477,24 @@ def main(argv: Sequence[str] | None = None) -> int:
         "--max-concurrent", type=positive_int, default=None, help="trials at once (default: as CPUs allow)"
     )
     p.add_argument("--no-figures", action="store_true", help="tables only")
+    p.add_argument(
+        "--max-failures", type=int, default=2,
+        help="restarts of a trial whose process died, from its last checkpoint (default 2)",
+    )  # fmt: skip
+    p.add_argument(
+        "--resume", action="store_true",
+        help="continue the interrupted search in --out (Tuner.restore; unfinished trials from their checkpoints)",
+    )  # fmt: skip
     args = p.parse_args(argv)
+    from drill_env.atomicio import AtomicWriteError
+
     try:
         rows = search(
             args.space, num_samples=args.num_samples, out=args.out, address=args.address, algo=args.algo,
             cpus_per_trial=args.cpus_per_trial, max_concurrent=args.max_concurrent, figures=not args.no_figures,
+            max_failures=args.max_failures, resume=args.resume,
         )  # fmt: skip
-    except (ValueError, FileNotFoundError) as exc:
+    except (ValueError, FileNotFoundError, AtomicWriteError) as exc:
         print(f"python -m training.tune: error: {exc}", file=sys.stderr)
         return 2
     print((Path(args.out) / "results.md").read_text(), end="")

@@ -3,10 +3,13 @@
 from __future__ import annotations
 
 import json
+import sys
 import time
 from collections.abc import Sequence
 from pathlib import Path
 
+from drill_env.atomicio import write_text
+from drill_env.cellstore import CellStore
 from drill_env.observer_bench.report import aggregate, overall, summary_paragraph, write_figures, write_tables
 from drill_env.observer_bench.runner import TraceSpec, run_matrix
 from drill_env.observer_bench.scenarios import SCENARIOS, scenario_names
@@ -28,6 +31,7 @@ def benchmark_observers(
     figures: bool = True,
     progress: bool = True,
     ray: str | None = None,
+    reuse_cells: bool = True,
 ) -> dict:
     """Run the observer × scenario × seed matrix and write ``leaderboard.{csv,md}``,
     ``leaderboard_overall.csv``, ``runs.csv``, ``summary.md``, ``config.json`` and the figures into
@@ -35,6 +39,11 @@ def benchmark_observers(
 
     Seeds are 0 … n_seeds − 1 (default 3, quick 1); the tuning seeds (1000+) are never used here. ``ray``
     (``"local"`` or a cluster address) runs the tasks as Ray tasks instead of the process pool.
+
+    Every finished (scenario, seed, observer group) task is stored in ``out_dir/cells`` as it finishes; run again
+    (after a kill), only the missing tasks are computed and the tables equal an uninterrupted run's (the
+    ``cost_us_per_step`` timings of reused tasks are those measured when they ran). ``reuse_cells=False``
+    recomputes every task.
     """
     n = (1 if quick else DEFAULT_SEEDS) if n_seeds is None else int(n_seeds)
     if n < 1 or n > 100:
@@ -44,6 +53,7 @@ def benchmark_observers(
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
     t0 = time.perf_counter()
+    store = CellStore(out / "cells", salt="observer_bench", reuse=reuse_cells)
     rows = run_matrix(
         scenarios=scenarios,
         observers=observers,
@@ -53,8 +63,11 @@ def benchmark_observers(
         progress=progress,
         traces=TraceSpec() if figures else None,
         ray=ray,
+        store=store,
     )
     elapsed = time.perf_counter() - t0
+    if store.reused:
+        print(f"benchmark-observers: {store.summary(store.reused + store.computed)}", file=sys.stderr)
     agg = aggregate(rows)
     ov = overall(agg)
     scen = list(dict.fromkeys(r["scenario"] for r in agg))
@@ -78,7 +91,7 @@ def benchmark_observers(
     }
     write_tables(out, rows, agg, ov, config)
     text = summary_paragraph(agg, ov, config)
-    (out / "summary.md").write_text(text + "\n")
+    write_text(out / "summary.md", text + "\n")
     config["figures"] = write_figures(out, rows, agg, ov) if figures else []
-    (out / "config.json").write_text(json.dumps(config, indent=2))
+    write_text(out / "config.json", json.dumps(config, indent=2))
     return {**config, "overall": ov, "summary": text}

@@ -36,6 +36,7 @@ def _run(args: argparse.Namespace) -> int:
         figures=not args.no_figures,
         progress=not args.no_progress,
         ray=args.ray,
+        reuse_cells=not args.fresh,
     )
     print(f"observer benchmark written to {args.out} in {res['elapsed_s']:.1f} s")
     if args.results is not None:
@@ -72,6 +73,11 @@ def add_cli(subparsers: argparse._SubParsersAction) -> None:
         "--results", default=None, metavar="FILE.json", help="also write the published tables (JSON)"
     )
     p.add_argument("--no-progress", action="store_true", help="no progress bar")
+    p.add_argument(
+        "--fresh", action="store_true",
+        help="recompute every task (default: reuse the tasks an earlier run with the same settings stored in "
+        "OUT/cells, e.g. one that was interrupted)",
+    )  # fmt: skip
     p.add_argument(
         "--ray", nargs="?", const="local", default=None, metavar="ADDR",
         help="Ray tasks instead of the process pool: a local Ray, or the cluster at ADDR (auto, host:6379)",

@@ -39,6 +39,7 @@ regret against the paper's KF (``regret − regret(kf_paper)`` = ``footage(kf_pa
 from __future__ import annotations
 
 import math
+import sys
 import time
 from collections import defaultdict
 from collections.abc import Callable, Sequence
@@ -399,17 +400,26 @@ def overall(agg: Sequence[dict[str, Any]]) -> list[dict[str, Any]]:
     return out
 
 
+def describe_cell(cell: Cell) -> tuple[Cell, Any]:
+    """What a cell's result depends on: the cell and its full env config (scenario, rig, sensors, estimator …),
+    the key of its stored result (:class:`drill_env.cellstore.CellStore`)."""
+    return cell, cell_config(cell)
+
+
 def run_closed_loop(
     cells: Sequence[Cell],
     *,
     workers: int | None = None,
     ray_address: str | None = None,
     on_result: Callable[[int, dict[str, Any]], None] | None = None,
+    store: Any = None,
 ) -> list[dict[str, Any]]:
-    """Run every cell (serially, in ``workers`` processes, or as Ray tasks); the rows in cell order."""
+    """Run every cell (serially, in ``workers`` processes, or as Ray tasks); the rows in cell order. With a
+    :class:`~drill_env.cellstore.CellStore` finished cells are reused and new ones stored as they finish."""
     from drill_env.parallel import run_cells
 
-    return run_cells(run_cell, list(cells), ray_address=ray_address, workers=workers, on_result=on_result)
+    return run_cells(run_cell, list(cells), ray_address=ray_address, workers=workers, on_result=on_result,
+                     store=store, describe=describe_cell)  # fmt: skip
 
 
 QUICK_SEEDS, QUICK_DURATION_S = (
@@ -433,10 +443,15 @@ def benchmark_closed_loop(
     ray_address: str | None = None,
     figures: bool = True,
     progress: bool = True,
+    reuse_cells: bool = True,
 ) -> dict[str, Any]:
     """Run the matrix and write ``runs.csv``, ``leaderboard.{csv,md}``, ``overall.csv``, ``summary.md``,
     ``config.json`` and the figures (``closed_loop_regret.png``, ``closed_loop_regret_vs_rmse.png``) into
     ``out_dir``; returns the config with the leaderboard, the overall ranking and the summary.
+
+    Every finished episode is stored in ``out_dir/cells`` as it finishes (keyed by the cell and its full env
+    config); run again (after a kill), only the missing episodes are computed and the tables are those of an
+    uninterrupted run. ``reuse_cells=False`` recomputes every episode (still storing them).
 
     Seeds ``seed_base … seed_base + n_seeds − 1`` (default 12, quick 3); episodes of ``duration_s`` (default
     0 = each scenario's own duration, 1800 s; quick 240 s).
@@ -444,6 +459,7 @@ def benchmark_closed_loop(
     import json
     from pathlib import Path
 
+    from drill_env.atomicio import write_text
     from drill_env.observer_bench.closed_loop_report import summary_paragraph, write_figures, write_tables
 
     n = (QUICK_SEEDS if quick else DEFAULT_SEEDS) if n_seeds is None else n_seeds
@@ -468,14 +484,20 @@ def benchmark_closed_loop(
 
         bar = tqdm(total=len(cells), desc="closed-loop", unit="episode")
     t0 = time.perf_counter()
+    from drill_env.cellstore import CellStore
+
+    store = CellStore(out / "cells", salt="closed_loop", reuse=reuse_cells)
     try:
         rows = run_closed_loop(
-            cells, workers=workers, ray_address=ray_address, on_result=lambda i, r: bar and bar.update(1)
-        )
+            cells, workers=workers, ray_address=ray_address, on_result=lambda i, r: bar and bar.update(1),
+            store=store,
+        )  # fmt: skip
     finally:
         if bar is not None:
             bar.close()
     elapsed = time.perf_counter() - t0
+    if store.reused:
+        print(f"closed-loop: {store.summary(len(cells))}", file=sys.stderr)
     agg = aggregate(rows)
     ov = overall(agg)
     durations = sorted({c.duration_s for c in cells})
@@ -498,7 +520,7 @@ def benchmark_closed_loop(
     }
     text = summary_paragraph(agg, ov, config)
     write_tables(out, rows, agg, ov, config, text)
-    (out / "summary.md").write_text(text + "\n")
+    write_text(out / "summary.md", text + "\n")
     config["figures"] = write_figures(out, agg, config, prefix="closed_loop_") if figures else []
-    (out / "config.json").write_text(json.dumps(config, indent=2))
+    write_text(out / "config.json", json.dumps(config, indent=2))
     return {**config, "leaderboard": agg, "overall": ov, "summary": text}

@@ -35,6 +35,7 @@ def _run(args: argparse.Namespace) -> int:
         ray_address=args.ray,
         figures=not args.no_figures,
         progress=not args.no_progress,
+        reuse_cells=not args.fresh,
     )
     print(
         f"closed-loop benchmark ({res['n_cells']} episodes) written to {args.out} in {res['elapsed_s']:.1f} s"
@@ -92,4 +93,9 @@ def add_cli(subparsers: argparse._SubParsersAction) -> None:
     )  # fmt: skip
     p.add_argument("--no-figures", action="store_true", help="tables only")
     p.add_argument("--no-progress", action="store_true", help="no progress bar")
+    p.add_argument(
+        "--fresh", action="store_true",
+        help="recompute every episode (default: reuse the episodes an earlier run with the same settings stored in "
+        "OUT/cells, e.g. one that was interrupted)",
+    )  # fmt: skip
     p.set_defaults(func=_run)

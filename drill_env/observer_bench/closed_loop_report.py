@@ -10,6 +10,7 @@ from typing import Any
 
 import numpy as np
 
+from drill_env.atomicio import atomic_open, savefig, write_text
 from drill_env.observer_bench.closed_loop import METRICS, ORACLES, RAW, REFERENCE
 
 __all__ = ["LEADERBOARD_COLUMNS", "summary_paragraph", "write_figures", "write_tables"]
@@ -54,7 +55,7 @@ OVERALL_COLUMNS = (
 
 
 def _write_csv(path: Path, rows: Sequence[dict[str, Any]], keys: Sequence[str], digits: int = 6) -> None:
-    with path.open("w", newline="") as fh:
+    with atomic_open(path, "w", newline="") as fh:
         w = csv.DictWriter(fh, fieldnames=list(keys), extrasaction="ignore")
         w.writeheader()
         for r in rows:
@@ -167,7 +168,7 @@ def write_tables(
                 f"{r['cost']:.3f} |"
             )
         md.append("")
-    (out / "leaderboard.md").write_text("\n".join(md))
+    write_text(out / "leaderboard.md", "\n".join(md))
 
 
 def _find(agg: Sequence[dict[str, Any]], s: str, c: str, o: str) -> dict[str, Any] | None:
@@ -308,7 +309,7 @@ def write_figures(
     )  # fmt: skip
     fig.tight_layout(rect=(0.0, 0.03, 1.0, 0.97))
     name = f"{prefix}regret.png"
-    fig.savefig(out / name, dpi=110)
+    savefig(fig, out / name, dpi=110)
     plt_close(fig)
     written.append(name)
 
@@ -341,7 +342,7 @@ def write_figures(
     fig.suptitle(f"Regret against estimation error (mean over {n} seeds per point)", fontsize=11)
     fig.tight_layout()
     name = f"{prefix}regret_vs_rmse.png"
-    fig.savefig(out / name, dpi=110)
+    savefig(fig, out / name, dpi=110)
     plt_close(fig)
     written.append(name)
     return written

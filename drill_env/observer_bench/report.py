@@ -10,6 +10,7 @@ from pathlib import Path
 
 import numpy as np
 
+from drill_env.atomicio import atomic_open, savefig, write_text
 from drill_env.estimation.observers import DESCRIPTIONS, make_observer
 from drill_env.observer_bench.runner import METRICS
 from drill_env.observer_bench.scenarios import SCENARIOS
@@ -97,7 +98,7 @@ def _fmt(v: object, digits: int = 3) -> str:
 
 
 def _write_csv(path: Path, rows: Sequence[dict], keys: Sequence[str]) -> None:
-    with path.open("w", newline="") as fh:
+    with atomic_open(path, "w", newline="") as fh:
         w = csv.DictWriter(fh, fieldnames=list(keys), extrasaction="ignore")
         w.writeheader()
         for r in rows:
@@ -172,7 +173,7 @@ def write_tables(
         md += ["", f"## {title}", "", _pivot_md(agg, m, observers, scenarios)]
     md += ["", "## Scenarios", ""]
     md += [f"* `{s}`: {SCENARIOS[s].description}" for s in scenarios]
-    (out / "leaderboard.md").write_text("\n".join(md) + "\n")
+    write_text(out / "leaderboard.md", "\n".join(md) + "\n")
 
 
 def _get(agg: Sequence[dict], scenario: str, observer: str, metric: str) -> float:
@@ -285,7 +286,7 @@ def write_figures(out: Path, rows: Sequence[dict], agg: Sequence[dict], ov: Sequ
     ax.set_title("ROP RMSE [m/h], three significant digits (colour: log10 of the RMSE)")
     fig.colorbar(im, ax=ax, label="log10 RMSE [m/h]")
     fig.tight_layout()
-    fig.savefig(out / "rop_rmse_heatmap.png", dpi=110)
+    savefig(fig, out / "rop_rmse_heatmap.png", dpi=110)
     plt_close(fig)
     written.append("rop_rmse_heatmap.png")
 
@@ -308,7 +309,7 @@ def write_figures(out: Path, rows: Sequence[dict], agg: Sequence[dict], ov: Sequ
     ax.grid(True, which="both", alpha=0.3)
     ax.legend(loc="upper left", bbox_to_anchor=(1.02, 1.0), fontsize=8, title="ranked by accuracy")
     fig.tight_layout()
-    fig.savefig(out / "accuracy_vs_cost.png", dpi=110)
+    savefig(fig, out / "accuracy_vs_cost.png", dpi=110)
     plt_close(fig)
     written.append("accuracy_vs_cost.png")
 
@@ -332,7 +333,7 @@ def write_figures(out: Path, rows: Sequence[dict], agg: Sequence[dict], ov: Sequ
         ax.legend(fontsize=7, ncol=3)
         fig.tight_layout()
         name = f"traces_{s}.png"
-        fig.savefig(out / name, dpi=110)
+        savefig(fig, out / name, dpi=110)
         plt_close(fig)
         written.append(name)
     return written

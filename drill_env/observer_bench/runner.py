@@ -15,7 +15,6 @@ import os
 import statistics
 import time
 from collections.abc import Iterable, Sequence
-from concurrent.futures import as_completed
 from dataclasses import dataclass
 from typing import Any
 
@@ -25,7 +24,6 @@ from drill_env.estimation.observers import OBSERVERS, make_observer
 from drill_env.estimation.observers.smoother import RTSSmoother
 from drill_env.observer_bench import metrics
 from drill_env.observer_bench.scenarios import ScenarioData, scenario_names, simulate_scenario
-from drill_env.parallel import process_pool
 from drill_env.units import M_PER_H
 
 __all__ = ["METRICS", "TraceSpec", "run_matrix", "run_observer"]
@@ -151,6 +149,13 @@ def _task_of(args: tuple) -> list[dict]:
     return _task(*args)
 
 
+def describe_task(args: tuple) -> tuple:
+    """What a task's rows depend on (its stored result's key): the task and its scenario's definition."""
+    from drill_env.observer_bench.scenarios import SCENARIOS
+
+    return args, SCENARIOS[args[0]]
+
+
 def _check_names(kind: str, names: Iterable[str], allowed: Sequence[str]) -> tuple[str, ...]:
     names = tuple(names)
     bad = [n for n in names if n not in allowed]
@@ -169,6 +174,7 @@ def run_matrix(
     progress: bool = True,
     traces: TraceSpec | None = TraceSpec(),
     ray: str | None = None,
+    store: Any = None,
 ) -> list[dict]:
     """Score every observer on every (scenario, seed); returns one dict per run (keys: scenario, seed,
     observer, the :data:`METRICS`, and trace arrays where asked).
@@ -183,6 +189,8 @@ def run_matrix(
         traces: which runs keep ROP traces for the figures (None: none).
         ray: run the tasks as Ray tasks on a local Ray (``"local"``) or the cluster at this address instead of
             the process pool (:func:`drill_env.parallel.run_cells`); the same rows (timings aside).
+        store: a :class:`~drill_env.cellstore.CellStore`: finished (scenario, seed, observer group) tasks are
+            taken from it, new ones stored as they finish (a run killed mid-way recomputes only the rest).
     """
     scen = _check_names("scenarios", scenario_names() if scenarios is None else scenarios, scenario_names())
     obs = _check_names("observers", OBSERVERS if observers is None else observers, OBSERVERS)
@@ -208,34 +216,22 @@ def run_matrix(
         from tqdm.auto import tqdm
 
         bar = tqdm(total=n_runs, desc="observer benchmark", unit="run")
-    rows: list[dict] = []
+
+    def done(i: int, res: list[dict]) -> None:
+        if bar is not None:
+            bar.update(len(res))
+
+    from drill_env.parallel import run_cells
+
     try:
-        if ray is not None:
-            from drill_env.parallel import run_cells
-
-            def done(i: int, res: list[dict]) -> None:
-                if bar is not None:
-                    bar.update(len(res))
-
-            for res in run_cells(_task_of, tasks, ray_address=ray, on_result=done):
-                rows.extend(res)
-        elif n_workers == 1:
-            for t in tasks:
-                res = _task(*t)
-                rows.extend(res)
-                if bar is not None:
-                    bar.update(len(res))
-        else:
-            with process_pool(n_workers) as pool:
-                futs = [pool.submit(_task, *t) for t in tasks]
-                for f in as_completed(futs):
-                    res = f.result()
-                    rows.extend(res)
-                    if bar is not None:
-                        bar.update(len(res))
+        results = run_cells(
+            _task_of, tasks, ray_address=ray, workers=None if ray is not None else n_workers, on_result=done,
+            store=store, describe=describe_task,
+        )  # fmt: skip
     finally:
         if bar is not None:
             bar.close()
+    rows: list[dict] = [r for res in results for r in res]
     order = {
         (s, sd, o): i for i, (s, sd, o) in enumerate((s, sd, o) for sd in seeds for s in scen for o in obs)
     }

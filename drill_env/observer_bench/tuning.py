@@ -27,12 +27,12 @@ import argparse
 import json
 import math
 from collections.abc import Callable, Sequence
-from pathlib import Path
 
 import numpy as np
 import numpy.typing as npt
 import scipy.optimize
 
+from drill_env.atomicio import write_text
 from drill_env.estimation.kalman import kf_run
 from drill_env.estimation.observers import make_observer
 from drill_env.estimation.observers.linear import NoDynKF
@@ -224,7 +224,7 @@ def main(argv: Sequence[str] | None = None) -> int:  # pragma: no cover - a one-
     text = json.dumps(res, indent=2)
     print(text)
     if args.out:
-        Path(args.out).write_text(text)
+        write_text(args.out, text)
     return 0
 
 

@@ -204,3 +204,57 @@ def test_a_training_worker_exits_when_its_parent_dies(tmp_path: Path) -> None:
     while _running(pid) and time.time() - t0 < 10.0:
         time.sleep(0.05)
     assert not _running(pid), "the orphaned worker is still running"
+
+
+def _without_budget(text: str) -> str:
+    """report.md without what is a measurement of this run (the compute budget paragraph)."""
+    return "\n".join(ln for ln in text.splitlines() if "CPU-h" not in ln and "CPU time" not in ln)
+
+
+def test_killed_mid_evaluation_then_rerun_gives_the_same_report(tmp_path: Path, short_env: str, monkeypatch) -> None:
+    """A benchmark (1 tiny PPO run, 9 agents on 2 held-out seeds of a one-minute scenario) dies after 4 of its
+    9 evaluation cells; the same command again evaluates the other 5 only and writes the report and scores of an
+    uninterrupted run (the CPU budget, a measurement, aside)."""
+    import shutil
+
+    import training.evaluate as ev
+
+    hp = tmp_path / "ppo.yml"
+    hp.write_text(f"{short_env}:\n  n_envs: 2\n  policy: MlpPolicy\n  n_steps: 32\n  batch_size: 64\n  n_epochs: 1\n")
+
+    def argv(out: Path) -> list[str]:
+        return ["--algos", "ppo", "--seeds", "1", "--scenarios", "short", "--timesteps", "64", "--out", str(out),
+                "--eval-seeds", "2", "--eval-points", "1", "--val-episodes", "1", "--bootstrap-reps", "100",
+                "--hyperparams", str(hp), "--no-figures"]  # fmt: skip
+
+    ref = tmp_path / "uninterrupted"
+    assert bm.main(argv(ref)) == 0
+    out = tmp_path / "interrupted"
+    out.mkdir()
+    shutil.copytree(ref / "runs", out / "runs")  # the same trained model (training resumes on its own)
+    shutil.copy(ref / "train_log.jsonl", out / "train_log.jsonl")
+    real = ev.evaluate
+    calls: list[str] = []
+
+    def dying(specs, *a, **k):  # type: ignore[no-untyped-def]
+        if len(calls) == stop_after[0]:
+            raise KeyboardInterrupt
+        calls.append(specs[0].label)
+        return real(specs, *a, **k)
+
+    stop_after = [4]
+    monkeypatch.setattr(ev, "evaluate", dying)
+    with pytest.raises(KeyboardInterrupt):
+        bm.main(argv(out))
+    assert not (out / "report.md").exists()
+    first = list(calls)
+    calls.clear()
+    stop_after[0] = -1
+    assert bm.main(argv(out)) == 0
+    assert len(first) == 4 and len(calls) == 5 and not set(first) & set(calls)
+    assert _without_budget((out / "report.md").read_text()).replace(str(out), "") == _without_budget(
+        (ref / "report.md").read_text()
+    ).replace(str(ref), "")
+    a, b = (json.loads((d / "scores.json").read_text()) for d in (out, ref))
+    a.pop("budget"), b.pop("budget")
+    assert a == b

@@ -89,3 +89,59 @@ def test_bootstrap_interval_stays_in_the_data_range() -> None:
     _, lo, hi = bootstrap_interval(y)
     h = t_interval(y)[1]
     assert (hi - lo) / 2 == pytest.approx(h, rel=0.15)  # large n: close to the t-interval
+
+
+def _table(path: Path, drop: str = "seconds") -> list[dict]:
+    with path.open(newline="") as fh:
+        return [{k: v for k, v in r.items() if k != drop} for r in csv.DictReader(fh)]
+
+
+def test_evaluation_killed_mid_grid_recomputes_only_the_missing_cells(tmp_path: Path, monkeypatch) -> None:
+    """6 cells (3 agents x estimated/true observation); the run dies after 3; the same call again computes the
+    other 3 and writes the tables of an uninterrupted run (``seconds``, a timing, aside). Changed seeds or a
+    changed model file reuse nothing."""
+    import training.evaluate as ev
+
+    real = ev.run_episodes
+    calls: list[str] = []
+
+    def counting(agent, *a, **k):  # type: ignore[no-untyped-def]
+        if calls and len(calls) == limit[0]:
+            raise KeyboardInterrupt
+        calls.append(type(agent).__name__)
+        return real(agent, *a, **k)
+
+    limit = [3]
+    monkeypatch.setattr(ev, "run_episodes", counting)
+    kw = dict(n_seeds=2, env_kwargs=SHORT, progress=False, figures=False)
+    agents = ["constant", "rop_seeker", "random"]
+    with pytest.raises(KeyboardInterrupt):
+        evaluate(agents, out=tmp_path / "run", **kw)
+    assert len(list((tmp_path / "run" / "cells").glob("*.pkl"))) == 3
+    calls.clear()
+    limit[0] = -1
+    evaluate(agents, out=tmp_path / "run", **kw)
+    assert len(calls) == 3
+    evaluate(agents, out=tmp_path / "ref", **kw)
+    for name in ("results.csv", "per_episode.csv"):
+        assert _table(tmp_path / "run" / name) == _table(tmp_path / "ref" / name), name
+    calls.clear()
+    evaluate(agents, out=tmp_path / "run", **{**kw, "n_seeds": 3})
+    assert len(calls) == 6  # other seeds: nothing reused
+
+
+def test_a_changed_model_file_changes_the_cell(tmp_path: Path) -> None:
+    from training.evaluate import describe_cell
+
+    model = tmp_path / "m" / "model.zip"
+    model.parent.mkdir()
+    model.write_bytes(b"one")
+    a = parse_agent(f"ppo={model}")
+    model.write_bytes(b"two")
+    b = parse_agent(f"ppo={model}")
+    assert a.source != b.source and str(model.resolve()) in a.source
+    from drill_env.cellstore import cell_key
+
+    cell = (a, None, "id", [1], "estimated", {}, True)
+    assert cell_key(describe_cell, describe_cell(cell)) != cell_key(describe_cell, describe_cell((b, *cell[1:])))
+    assert parse_agent("constant").source == "baseline constant"

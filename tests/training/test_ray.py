@@ -1,7 +1,8 @@
 """Ray: RLlib on the plain env id in Ray workers, checkpoint -> RLlibAgent -> evaluation harness, a 2-trial Tune
 search, and Ray-parallel evaluation / observer benchmark / rate map equal to the serial runs.
 
-One local Ray with 2 CPUs for the module (started here, shut down after). Needs the ``ray`` extra.
+One local Ray with 2 CPUs for the module (the ``local_ray`` fixture of conftest.py: start-up retried under load,
+shut down after). Needs the ``ray`` extra.
 """
 
 from __future__ import annotations
@@ -24,16 +25,6 @@ import ray
 from drill_env.envs.config import SCENARIOS
 
 SHORT = dataclasses.replace(SCENARIOS["default"], name="short", duration_s=120.0)  # 120 steps per episode
-
-
-@pytest.fixture(scope="module")
-def local_ray():
-    from drill_env.parallel import connect_ray
-
-    assert not ray.is_initialized()
-    connect_ray("local", num_cpus=2)  # a local Ray with 2 CPUs, workers import drill_env at start
-    yield ray
-    ray.shutdown()
 
 
 def test_workers_know_the_plain_ids_without_a_creator(local_ray):
@@ -219,35 +210,28 @@ def test_cluster_launcher_yaml_is_valid():
     assert any("drill_env[ray]" in c for c in cfg["setup_commands"])
 
 
-def test_commands_on_a_two_node_cluster(tmp_path):
+def test_commands_on_a_two_node_cluster(two_node_cluster, tmp_path):
     """The README's cluster path: two Ray nodes (one CPU each, so the two env runners land on different nodes);
     ``python -m training.rllib --address`` and ``drill-env evaluate --ray ADDR`` as a user runs them."""
     import subprocess
     import sys
 
-    from ray.cluster_utils import Cluster
-
-    cluster = Cluster(initialize_head=True, head_node_args={"num_cpus": 1, "include_dashboard": False})
-    cluster.add_node(num_cpus=1)
-    cluster.wait_for_nodes()
-    try:
-        out = tmp_path / "rllib"
-        r = subprocess.run(
-            [sys.executable, "-m", "training.rllib", "--num-env-runners", "2", "--num-envs-per-env-runner", "2",
-             "--timesteps", "128", "--hp", "rollout_fragment_length=32", "minibatch_size=64", "num_epochs=1",
-             "--eval-freq", "0", "--out", str(out), "--address", cluster.address],
-            capture_output=True, text=True, timeout=600,
-        )  # fmt: skip
-        assert r.returncode == 0, r.stderr[-2000:]
-        assert (out / "checkpoint" / "rllib_checkpoint.json").is_file()
-        assert "ray_cluster_cpus: 2.0" in (out / "config.yml").read_text()
-        r = subprocess.run(
-            [sys.executable, "-m", "drill_env.cli", "evaluate", "--agents", "constant", f"rllib={out}", "--seeds",
-             "2", "--no-regret", "--no-figures", "--no-progress", "--out", str(tmp_path / "eval"), "--ray",
-             cluster.address],
-            capture_output=True, text=True, timeout=600,
-        )  # fmt: skip
-        assert r.returncode == 0, r.stderr[-2000:]
-        assert "| rllib |" in r.stdout and (tmp_path / "eval" / "results.csv").is_file()
-    finally:
-        cluster.shutdown()
+    cluster = two_node_cluster  # waits for (and retries) each node's start-up under load
+    out = tmp_path / "rllib"
+    r = subprocess.run(
+        [sys.executable, "-m", "training.rllib", "--num-env-runners", "2", "--num-envs-per-env-runner", "2",
+         "--timesteps", "128", "--hp", "rollout_fragment_length=32", "minibatch_size=64", "num_epochs=1",
+         "--eval-freq", "0", "--out", str(out), "--address", cluster.address],
+        capture_output=True, text=True, timeout=600,
+    )  # fmt: skip
+    assert r.returncode == 0, r.stderr[-2000:]
+    assert (out / "checkpoint" / "rllib_checkpoint.json").is_file()
+    assert "ray_cluster_cpus: 2.0" in (out / "config.yml").read_text()
+    r = subprocess.run(
+        [sys.executable, "-m", "drill_env.cli", "evaluate", "--agents", "constant", f"rllib={out}", "--seeds",
+         "2", "--no-regret", "--no-figures", "--no-progress", "--out", str(tmp_path / "eval"), "--ray",
+         cluster.address],
+        capture_output=True, text=True, timeout=600,
+    )  # fmt: skip
+    assert r.returncode == 0, r.stderr[-2000:]
+    assert "| rllib |" in r.stdout and (tmp_path / "eval" / "results.csv").is_file()
