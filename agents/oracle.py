@@ -39,6 +39,7 @@ from typing import Any
 import numpy as np
 
 from agents.base import BaselineAgent
+from drill_env.atomicio import write_text
 from drill_env.envs.config import DrillingEnvConfig, Scenario, get_scenario
 
 _PLANS: dict[str, np.ndarray] = {}  # in-memory plan cache: key -> (n_layers, 2) WOB [N], RPM [rpm]
@@ -289,7 +290,7 @@ class OracleAgent(BaselineAgent):
             if self.cache_dir is not None:
                 self.cache_dir.mkdir(parents=True, exist_ok=True)
                 sc = need[key][0]
-                (self.cache_dir / f"{key}.json").write_text(json.dumps({
+                write_text(self.cache_dir / f"{key}.json", json.dumps({
                     "scenario": sc.name, "tops_m": sc.formation.tops_m.tolist(),  # type: ignore[union-attr]
                     "initial_wear_flat_m": sc.initial_wear_flat_m,
                     "schedule": plan.tolist(), "columns": ["wob_n", "rpm"],

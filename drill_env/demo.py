@@ -21,6 +21,7 @@ from typing import Any
 
 import numpy as np
 
+from drill_env.atomicio import atomic_open, write_text
 from drill_env.envs import OBS_FIELDS, DrillingEnv
 
 COMPILE_NOTE_S = 2.0  # a first step slower than this was numba compiling (first run only; cached after)
@@ -87,7 +88,7 @@ def run_demo(
     elapsed = time.perf_counter() - t0
     assert info_keys is not None
     header = ["action_wob", "action_rpm", *[f"obs_{f[0]}" for f in OBS_FIELDS], "reward", *info_keys]
-    with (out / "demo_log.csv").open("w", newline="") as fh:
+    with atomic_open(out / "demo_log.csv", "w", newline="") as fh:
         w = csv.writer(fh)
         w.writerow(header)
         w.writerows(rows)
@@ -110,7 +111,7 @@ def run_demo(
         "final_md_error_corrected_m": float(col["md_error_corrected_m"][-1]),
         "run_time_s": elapsed,
     }
-    (out / "summary.json").write_text(json.dumps(summary, indent=2))
+    write_text(out / "summary.json", json.dumps(summary, indent=2))
     from drill_env.render.figures import demo_figure
 
     demo_figure(

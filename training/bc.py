@@ -30,6 +30,7 @@ from typing import Any
 
 import numpy as np
 
+from drill_env.atomicio import atomic_path, write_text
 from drill_env.cliargs import positive_int, seed
 
 POLICY_FILE = "policy.pt"
@@ -179,15 +180,14 @@ def save(agent: BCAgent, out: Path, meta: dict[str, Any]) -> None:
     import torch
 
     sd = {k: v.detach().clone() for k, v in agent.net.state_dict().items()}
-    torch.save(
-        {
-            "state_dict": sd,
-            "obs_mean": torch.as_tensor(agent.obs_mean),
-            "obs_std": torch.as_tensor(agent.obs_std),
-        },
-        out / POLICY_FILE,
-    )
-    (out / META_FILE).write_text(json.dumps(meta, indent=2, default=float) + "\n")
+    payload = {
+        "state_dict": sd,
+        "obs_mean": torch.as_tensor(agent.obs_mean),
+        "obs_std": torch.as_tensor(agent.obs_std),
+    }
+    with atomic_path(out / POLICY_FILE) as tmp:
+        torch.save(payload, tmp)
+    write_text(out / META_FILE, json.dumps(meta, indent=2, default=float) + "\n")
 
 
 def _summary(x: np.ndarray) -> dict[str, float]:
@@ -276,8 +276,8 @@ def run(
     save(agent, outp, meta)
     if eval_seeds:
         meta["evaluation"] = evaluate_clone(agent, teacher, spec.id, env_kwargs, eval_seeds, eval_seed_base)
-    (outp / META_FILE).write_text(json.dumps(meta, indent=2, default=float) + "\n")
-    (outp / "results.md").write_text(results_markdown(meta))
+    write_text(outp / META_FILE, json.dumps(meta, indent=2, default=float) + "\n")
+    write_text(outp / "results.md", results_markdown(meta))
     return meta
 
 

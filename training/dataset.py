@@ -90,10 +90,10 @@ def record_dataset(
     Returns the :class:`minari.MinariDataset`. An existing dataset of the same id is an error unless
     ``overwrite``.
     """
-    import gymnasium as gym
     import minari
 
     import drill_env  # noqa: F401  (registers the env ids)
+    from drill_env.atomicio import atomic_dir
     from training.evaluate import parse_agent
 
     if not isinstance(episodes, (int, np.integer)) or episodes < 1:
@@ -102,50 +102,65 @@ def record_dataset(
     ds_id = dataset_id(env_id, spec.label, version)
     with datasets_root(out) as root:
         target = root / ds_id
-        if target.exists():
-            if not overwrite:
-                raise FileExistsError(f"dataset {ds_id} exists in {root} (pass overwrite / --overwrite)")
-            shutil.rmtree(target)
-        env = minari.DataCollector(gym.make(env_id, **(env_kwargs or {})), record_infos=True)
-        agent = spec.factory(env.unwrapped.config)
-        t0 = time.perf_counter()
-        steps, returns = 0, []
-        for i in range(int(episodes)):
-            obs, _ = env.reset(seed=int(seed_base) + i)
-            state, start, done, ret = None, True, False, 0.0
-            while not done:
-                action, state = agent.predict(
-                    obs, state=state, episode_start=np.array([start]), deterministic=True
+        if target.exists() and not overwrite:
+            raise FileExistsError(f"dataset {ds_id} exists in {root} (pass overwrite / --overwrite)")
+        target.parent.mkdir(parents=True, exist_ok=True)
+        with atomic_dir(target) as staging:  # the dataset appears whole under its id, or not at all
+            with datasets_root(staging):
+                steps, returns, seconds = _collect(
+                    spec, agent_spec, episodes, env_id, env_kwargs, seed_base, ds_id
                 )
-                start = False
-                obs, reward, term, trunc, _ = env.step(np.asarray(action, dtype=np.float32).reshape(2))
-                ret += float(reward)
-                steps += 1
-                done = bool(term or trunc)
-            returns.append(ret)
-        seeds = f"{seed_base}…{seed_base + episodes - 1}"
-        with (
-            warnings.catch_warnings()
-        ):  # Minari's reminders of optional metadata (permalink, e-mail, eval env)
-            warnings.filterwarnings(
-                "ignore", message=r"`(code_permalink|author_email|eval_env)` is set to None"
-            )
-            ds = env.create_dataset(
-                dataset_id=ds_id,
-                algorithm_name=spec.label,
-                author="drill_env",
-                description=(
-                    f"{episodes} episodes of the {spec.label!r} agent ({agent_spec}) on {env_id} "
-                    f"(kwargs {env_kwargs or {}}), reset seeds {seeds}; infos: every info channel of the env. "
-                    f"Mean return {np.mean(returns):.1f}. Recorded by drill-env dataset."
-                ),
-            )
-        env.close()
+            for entry in (staging / ds_id).iterdir():  # Minari wrote <staging>/<id>/…: lift it to <staging>/…
+                entry.rename(staging / entry.name)
+            shutil.rmtree(staging / ds_id.split("/")[0])
+        ds = minari.load_dataset(ds_id)
     print(
         f"{ds_id}: {episodes} episodes, {steps} steps, mean return {np.mean(returns):.1f} "
-        f"({time.perf_counter() - t0:.0f} s) -> {target}"
+        f"({seconds:.0f} s) -> {target}"
     )
     return ds
+
+
+def _collect(
+    spec: Any, agent_spec: str, episodes: int, env_id: str, env_kwargs: dict[str, Any] | None, seed_base: int,
+    ds_id: str,
+) -> tuple[int, list[float], float]:  # fmt: skip
+    """Run the episodes through Minari's DataCollector and create the dataset (under MINARI_DATASETS_PATH)."""
+    import gymnasium as gym
+    import minari
+
+    env = minari.DataCollector(gym.make(env_id, **(env_kwargs or {})), record_infos=True)
+    agent = spec.factory(env.unwrapped.config)
+    t0 = time.perf_counter()
+    steps, returns = 0, []
+    for i in range(int(episodes)):
+        obs, _ = env.reset(seed=int(seed_base) + i)
+        state, start, done, ret = None, True, False, 0.0
+        while not done:
+            action, state = agent.predict(
+                obs, state=state, episode_start=np.array([start]), deterministic=True
+            )
+            start = False
+            obs, reward, term, trunc, _ = env.step(np.asarray(action, dtype=np.float32).reshape(2))
+            ret += float(reward)
+            steps += 1
+            done = bool(term or trunc)
+        returns.append(ret)
+    seeds = f"{seed_base}…{seed_base + episodes - 1}"
+    with warnings.catch_warnings():  # Minari's reminders of optional metadata (permalink, e-mail, eval env)
+        warnings.filterwarnings("ignore", message=r"`(code_permalink|author_email|eval_env)` is set to None")
+        env.create_dataset(
+            dataset_id=ds_id,
+            algorithm_name=spec.label,
+            author="drill_env",
+            description=(
+                f"{episodes} episodes of the {spec.label!r} agent ({agent_spec}) on {env_id} "
+                f"(kwargs {env_kwargs or {}}), reset seeds {seeds}; infos: every info channel of the env. "
+                f"Mean return {np.mean(returns):.1f}. Recorded by drill-env dataset."
+            ),
+        )
+    env.close()
+    return steps, returns, time.perf_counter() - t0
 
 
 def record_datasets(

@@ -92,7 +92,9 @@ class ScheduleReplay:
     def write_csv(self, path: str | Path) -> Path:
         """One row per compared layer: depth_m, rop_log_m_per_h, rop_model_m_per_h, rop_steady_m_per_h."""
         p = Path(path)
-        with p.open("w", newline="") as fh:
+        from drill_env.atomicio import atomic_open
+
+        with atomic_open(p, "w", newline="") as fh:
             w = csv.writer(fh)
             w.writerow(["depth_m", "rop_log_m_per_h", "rop_model_m_per_h", "rop_steady_m_per_h"])
             for row in zip(
@@ -315,6 +317,8 @@ def plot_schedule_replay(
     if title:
         fig.suptitle(title, fontsize=10)
     p = Path(path)
-    fig.savefig(p, dpi=110)
+    from drill_env.atomicio import savefig
+
+    savefig(fig, p, dpi=110)
     plt.close(fig)
     return p

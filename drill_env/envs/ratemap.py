@@ -22,6 +22,7 @@ from typing import Any
 
 import numpy as np
 
+from drill_env.atomicio import atomic_open, savefig, write_text
 from drill_env.envs.batch import BatchDrillingSim
 from drill_env.envs.config import DrillingEnvConfig, get_scenario
 
@@ -157,7 +158,7 @@ def write_map(m: RateMap, out_dir: str | Path) -> dict[str, Any]:
     """Write ``rate_map.png``, ``rate_map.csv`` and ``rate_map.json`` (with the optimum) into ``out_dir``."""
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
-    with (out / "rate_map.csv").open("w", newline="") as fh:
+    with atomic_open(out / "rate_map.csv", "w", newline="") as fh:
         w = csv.writer(fh)
         w.writerow(["wob_kn", "rpm", "footage_rate_m_per_h", "rop_on_bottom_m_per_h", "stick_slip_index",
                     "terminated_fraction", "mean_episode_s", "tripped_fraction", "worn_fraction"])  # fmt: skip
@@ -169,7 +170,7 @@ def write_map(m: RateMap, out_dir: str | Path) -> dict[str, Any]:
                             _frac(m.tripped_fraction, i, j), _frac(m.worn_fraction, i, j)])  # fmt: skip
     best = m.best()
     summary = {"scenario": m.scenario, "seeds": list(m.seeds), "best_constant_setpoint": best}
-    (out / "rate_map.json").write_text(json.dumps(summary, indent=2))
+    write_text(out / "rate_map.json", json.dumps(summary, indent=2))
     _figure(m, best, out / "rate_map.png")
     return summary
 
@@ -213,5 +214,5 @@ def _figure(m: RateMap, best: dict[str, Any], path: Path) -> None:
         f"Constant WOB and RPM held for a whole episode: scenario '{m.scenario}', mean of seeds {list(m.seeds)}"
     )
     fig.tight_layout(rect=(0.0, 0.07, 1.0, 1.0))
-    fig.savefig(path, dpi=110)
+    savefig(fig, path, dpi=110)
     plt_close(fig)

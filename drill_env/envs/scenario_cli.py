@@ -86,7 +86,9 @@ def _replay(args: argparse.Namespace) -> int:
         sc, sch, control_period_s=args.control_period, max_depth_m=args.max_depth, seed=args.seed
     )
     s = rep.summary()
-    (out / "schedule_replay.json").write_text(json.dumps(s, indent=2) + "\n")
+    from drill_env.atomicio import write_text
+
+    write_text(out / "schedule_replay.json", json.dumps(s, indent=2) + "\n")
     rep.write_csv(out / "schedule_replay.csv")
     if not args.no_figure:
         src = read_scenario_toml(args.scenario).get("source", {})

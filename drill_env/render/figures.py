@@ -4,6 +4,8 @@ from __future__ import annotations
 
 from typing import Any
 
+from drill_env.atomicio import savefig
+
 
 def pyplot(interactive: bool = False) -> Any:
     """Import ``matplotlib.pyplot`` lazily; Agg unless ``interactive``. Raises ImportError with an install hint."""
@@ -111,5 +113,5 @@ def demo_figure(
     ax.set_xlabel("time [min]")
     fig.suptitle(title)
     fig.tight_layout(rect=(0.0, 0.0, 1.0, 0.98))
-    fig.savefig(path, dpi=90)
+    savefig(fig, path, dpi=90)
     plt_close(fig)

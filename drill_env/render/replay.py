@@ -89,6 +89,8 @@ def replay_figure(
     a2.set_xlabel("segment depth-progress ROP [m/h] (segments with progress; marker area ∝ duration)")
     a2.set_ylabel("segment mean ROP [m/h]")
     p = Path(path)
-    fig.savefig(p, dpi=110)
+    from drill_env.atomicio import savefig
+
+    savefig(fig, p, dpi=110)
     plt_close(fig)
     return p

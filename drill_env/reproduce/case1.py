@@ -18,6 +18,7 @@ from typing import Any
 
 import numpy as np
 
+from drill_env.atomicio import savefig, write_text
 from drill_env.params import LumpedModel, paper_table1_string, paper_table2
 from drill_env.physics.bitrock import steady_state
 from drill_env.physics.depth import dynamic_elongation_from_force, string_compliance_m_per_n
@@ -151,7 +152,7 @@ def run(out_dir: str | Path, *, progress: bool = True, string: str = "lumped") -
     _figures(out, t, runs, static, total)
     if string == "distributed":
         summary["distributed"] = run_distributed(out)
-    (out / "summary.json").write_text(json.dumps(summary, indent=2))
+    write_text(out / "summary.json", json.dumps(summary, indent=2))
     return summary
 
 
@@ -216,7 +217,7 @@ def _figures(out: Path, t: np.ndarray, runs: dict, static: Any, total: dict) -> 
     )  # fmt: skip
     ax.legend(handles=[a, b, *h], fontsize=8, loc="lower left")
     fig.tight_layout()
-    fig.savefig(out / "case1_md_correction.png", dpi=110)
+    savefig(fig, out / "case1_md_correction.png", dpi=110)
     plt_close(fig)
 
 
@@ -315,5 +316,5 @@ def _figure_distributed(
     for a in axes:
         a.grid(alpha=0.3)
     fig.tight_layout()
-    fig.savefig(path, dpi=110)
+    savefig(fig, path, dpi=110)
     plt_close(fig)

@@ -29,6 +29,7 @@ from typing import Any
 
 import numpy as np
 
+from drill_env.atomicio import savefig, write_text
 from drill_env.estimation import RopKalmanFilter
 from drill_env.params import paper_table2
 from drill_env.physics.depth import dynamic_elongation_lumped
@@ -207,7 +208,7 @@ def run(
         "true_rop_definition": "bit axial velocity averaged over a centred 1 s window",
     }
     _figures(out, d, rop_raw, rop_kf, dl_dyn_kf, md_corr)
-    (out / "summary.json").write_text(json.dumps(summary, indent=2))
+    write_text(out / "summary.json", json.dumps(summary, indent=2))
     return summary
 
 
@@ -238,7 +239,7 @@ def _figures(
     ax.set(xlabel="time [s]", ylabel="ROP [m/h]", ylim=(-10, 80), title="Zoom on drilling ROP")
     ax.legend(fontsize=8)
     fig.tight_layout()
-    fig.savefig(out / "case2_fig3_rop.png", dpi=110)
+    savefig(fig, out / "case2_fig3_rop.png", dpi=110)
     plt_close(fig)
 
     fig, axes = plt_figure(1, 1, figsize=(12, 4))
@@ -249,7 +250,7 @@ def _figures(
     ax.set(xlabel="time [s]", ylabel="ΔL_dyn [mm]", title="Dynamic elongation correction (Fig. 4)")
     ax.legend(fontsize=8)
     fig.tight_layout()
-    fig.savefig(out / "case2_fig4_dynamic_elongation.png", dpi=110)
+    savefig(fig, out / "case2_fig4_dynamic_elongation.png", dpi=110)
     plt_close(fig)
 
     fig, axes = plt_figure(3, 1, figsize=(12, 9), sharex=True)
@@ -272,5 +273,5 @@ def _figures(
            title=f"MD error after correction, in centimetres (RMSE {100 * float(np.sqrt(np.mean(err_c**2))):.1f} cm)")  # fmt: skip
     ax.legend(fontsize=8)
     fig.tight_layout()
-    fig.savefig(out / "case2_fig5_md.png", dpi=110)
+    savefig(fig, out / "case2_fig5_md.png", dpi=110)
     plt_close(fig)

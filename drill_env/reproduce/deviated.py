@@ -19,6 +19,8 @@ from typing import Any
 
 import numpy as np
 
+from drill_env.atomicio import savefig, write_text
+
 SCHEDULE_KN = (40.0, 60.0, 90.0, 60.0)  # [kN] WOB setpoints, each held for HOLD_S
 HOLD_S = 150
 RPM = 120.0
@@ -114,7 +116,7 @@ def run(out_dir: str | Path, *, seed: int = 0, progress: bool = True) -> dict[st
         "estimator": est,
     }
     _figure(out / "deviated_wob.png", runs, summary)
-    (out / "summary.json").write_text(json.dumps(summary, indent=2))
+    write_text(out / "summary.json", json.dumps(summary, indent=2))
     return summary
 
 
@@ -178,5 +180,5 @@ def _figure(path: Path, runs: dict[str, dict[str, np.ndarray]], summary: dict[st
     for a in ax:
         a.grid(alpha=0.3)
     fig.tight_layout()
-    fig.savefig(path, dpi=110)
+    savefig(fig, path, dpi=110)
     plt.close(fig)
