@@ -58,6 +58,7 @@ nav:
   - Agents, training and the RL benchmark: rl.md
   - Performance: performance.md
   - Scaling out: scaling.md
+  - Faults and resume: faults.md
   - Architecture: architecture.md
   - Development: development.md
   - API reference: api.md

@@ -76,11 +76,17 @@ def canonical(obj: Any) -> Any:
     if isinstance(obj, (set, frozenset)):
         return {"set": sorted(json.dumps(canonical(v), sort_keys=True) for v in obj)}
     if isinstance(obj, functools.partial):
-        return {"partial": canonical(obj.func), "args": canonical(obj.args), "kwargs": canonical(obj.keywords)}
+        return {
+            "partial": canonical(obj.func),
+            "args": canonical(obj.args),
+            "kwargs": canonical(obj.keywords),
+        }
     if callable(obj):
         name = f"{getattr(obj, '__module__', None)}.{getattr(obj, '__qualname__', None)}"
         if getattr(obj, "__closure__", None) or "<" in name or name.startswith("None."):
-            raise Uncacheable(f"a closure, lambda or callable object ({obj!r}) has no description of its state")
+            raise Uncacheable(
+                f"a closure, lambda or callable object ({obj!r}) has no description of its state"
+            )
         return {"code": name}  # a module-level function or class: the code of this package version
     text = repr(obj)
     if " at 0x" in text or text.startswith("<"):

@@ -118,7 +118,7 @@ def connect_ray(
 
 
 START_ATTEMPTS = 4
-"""Tries of a local Ray start-up (:func:`start_with_retries`)."""
+"""Tries of a local Ray start-up (:func:`start_with_retries`); ``DRILL_ENV_RAY_START_ATTEMPTS`` overrides it."""
 _STARTUP_FAILURES = (
     "timed out during startup",
     "failed to start",
@@ -137,9 +137,11 @@ def is_startup_failure(exc: BaseException) -> bool:
 def start_with_retries(
     start: Callable[[], R], cleanup: Callable[[], Any], attempts: int = START_ATTEMPTS, wait_s: float = 5.0
 ) -> R:
-    """``start()`` (a Ray start-up), retried up to ``attempts`` times when it fails to start
-    (:func:`is_startup_failure`), with ``cleanup()`` and a growing pause between tries; any other error, and the
-    last one, propagate. Only start-ups are retried, never the work that follows."""
+    """``start()`` (a Ray start-up), retried up to ``attempts`` times (``DRILL_ENV_RAY_START_ATTEMPTS`` in the
+    environment overrides it) when it fails to start (:func:`is_startup_failure`), with ``cleanup()`` and a
+    growing pause between tries; any other error, and the last one, propagate. Only start-ups are retried, never
+    the work that follows."""
+    attempts = int(os.environ.get("DRILL_ENV_RAY_START_ATTEMPTS", attempts))
     for k in range(1, attempts + 1):
         try:
             return start()

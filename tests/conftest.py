@@ -14,6 +14,11 @@ import os
 # Ray >= 2.43 would start them with `uv run` in a copy of the project, built without the extras: see
 # drill_env.parallel._no_uv_worker_env). Set before any test imports ray.
 os.environ.setdefault("RAY_ENABLE_UV_RUN_RUNTIME_ENV", "0")
+
+import re
+
+import pytest
+
 # Generous Ray timeouts, read by every Ray process the tests start (their raylets and GCS inherit this
 # environment): on a loaded machine (load average 5-6 on 2 cores) workers and nodes start slowly, and a test must
 # wait for them instead of failing. The start of a node itself is retried (drill_env.parallel.start_with_retries).
@@ -22,12 +27,9 @@ for _key, _value in {
     "RAY_health_check_timeout_ms": "60000",
     "RAY_health_check_failure_threshold": "20",
     "RAY_gcs_rpc_server_reconnect_timeout_s": "300",
+    "DRILL_ENV_RAY_START_ATTEMPTS": "8",  # a node's start-up, retried (Ray gives its agent a fixed 15 s)
 }.items():
     os.environ.setdefault(_key, _value)
-
-import re
-
-import pytest
 
 # top-level import name -> extra that provides it
 OPTIONAL_MODULES = {

@@ -96,7 +96,12 @@ def test_only_missing_cells_are_computed(tmp_path: Path) -> None:
     assert (store.reused, store.computed) == (0, 3)
     (next(tmp_path.glob("*.pkl"))).write_bytes(b"damaged")  # one stored cell damaged
     store = CellStore(tmp_path)
-    assert run_cells(square, [1, 2, 3, 4], store=store, on_result=lambda i, r: counted.append(i)) == [1, 4, 9, 16]
+    assert run_cells(square, [1, 2, 3, 4], store=store, on_result=lambda i, r: counted.append(i)) == [
+        1,
+        4,
+        9,
+        16,
+    ]
     assert (store.reused, store.computed) == (2, 2) and len(store.unreadable) == 1
     assert sorted(counted) == [0, 1, 2, 3]
     assert "2 of 4 cells reused" in store.summary(4)

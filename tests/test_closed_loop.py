@@ -246,3 +246,30 @@ def test_killed_mid_grid_then_rerun_recomputes_only_the_missing_episodes(tmp_pat
     r = subprocess.run([*changed, "--out", str(out)], capture_output=True, text=True, timeout=600)
     assert r.returncode == 0 and "cells reused" not in r.stderr  # a changed setting: nothing stale
     assert len(list((out / "cells").glob("*.pkl"))) == store_before + 6
+
+
+def test_a_full_disk_stops_the_grid_with_one_line_naming_the_file(tmp_path) -> None:  # type: ignore[no-untyped-def]
+    """Files limited to 300 bytes (``RLIMIT_FSIZE`` in the child; a stored episode is larger): the command stops
+    at the first episode it stores, rc 2, one line naming the file and the cause, and no file is left half
+    written under a final name."""
+    import resource
+    import subprocess
+    import sys
+
+    def limit() -> None:
+        resource.setrlimit(resource.RLIMIT_FSIZE, (300, 300))
+
+    out = tmp_path / "full"
+    r = subprocess.run(
+        [sys.executable, "-m", "drill_env.cli", "benchmark-closed-loop", "--scenarios", "heave", "--controllers",
+         "rop_seeker", "--observers", "kf_paper", "--seeds", "1", "--duration", "30", "--workers", "1",
+         "--no-figures", "--no-progress", "--out", str(out)],
+        capture_output=True, text=True, timeout=600, preexec_fn=limit,
+    )  # fmt: skip
+    assert r.returncode == 2, r.stderr[-2000:]
+    lines = r.stderr.strip().splitlines()
+    assert "Traceback" not in r.stderr and len([ln for ln in lines if "error:" in ln]) == 1
+    err = next(ln for ln in lines if "error:" in ln)
+    assert err.startswith("drill-env benchmark-closed-loop: error: cannot write ") and "file too large" in err
+    assert str(out / "cells") in err
+    assert [p.name for p in out.rglob("*") if p.is_file()] == []  # nothing partial, nothing half-written

@@ -60,8 +60,10 @@ def test_ray_equals_serial():
     serial = run_cells(_cell, cells)
     started = not ray.is_initialized()
     try:
-        if started:
-            ray.init(num_cpus=2, include_dashboard=False, log_to_driver=False)
+        if started:  # a local Ray of 2 CPUs, its start-up retried under load
+            from drill_env.parallel import connect_ray
+
+            connect_ray("local", num_cpus=2)
         par = run_cells(_cell, cells, ray_address="local")
     finally:
         if started:

@@ -211,7 +211,9 @@ def _without_budget(text: str) -> str:
     return "\n".join(ln for ln in text.splitlines() if "CPU-h" not in ln and "CPU time" not in ln)
 
 
-def test_killed_mid_evaluation_then_rerun_gives_the_same_report(tmp_path: Path, short_env: str, monkeypatch) -> None:
+def test_killed_mid_evaluation_then_rerun_gives_the_same_report(
+    tmp_path: Path, short_env: str, monkeypatch
+) -> None:
     """A benchmark (1 tiny PPO run, 9 agents on 2 held-out seeds of a one-minute scenario) dies after 4 of its
     9 evaluation cells; the same command again evaluates the other 5 only and writes the report and scores of an
     uninterrupted run (the CPU budget, a measurement, aside)."""
@@ -220,7 +222,9 @@ def test_killed_mid_evaluation_then_rerun_gives_the_same_report(tmp_path: Path, 
     import training.evaluate as ev
 
     hp = tmp_path / "ppo.yml"
-    hp.write_text(f"{short_env}:\n  n_envs: 2\n  policy: MlpPolicy\n  n_steps: 32\n  batch_size: 64\n  n_epochs: 1\n")
+    hp.write_text(
+        f"{short_env}:\n  n_envs: 2\n  policy: MlpPolicy\n  n_steps: 32\n  batch_size: 64\n  n_epochs: 1\n"
+    )
 
     def argv(out: Path) -> list[str]:
         return ["--algos", "ppo", "--seeds", "1", "--scenarios", "short", "--timesteps", "64", "--out", str(out),

@@ -143,5 +143,7 @@ def test_a_changed_model_file_changes_the_cell(tmp_path: Path) -> None:
     from drill_env.cellstore import cell_key
 
     cell = (a, None, "id", [1], "estimated", {}, True)
-    assert cell_key(describe_cell, describe_cell(cell)) != cell_key(describe_cell, describe_cell((b, *cell[1:])))
+    assert cell_key(describe_cell, describe_cell(cell)) != cell_key(
+        describe_cell, describe_cell((b, *cell[1:]))
+    )
     assert parse_agent("constant").source == "baseline constant"

@@ -52,7 +52,9 @@ def killed_run(local_ray, tmp_path_factory: pytest.TempPathFactory) -> tuple[Pat
             log["back_after_s"] = time.monotonic() - log["t_kill"]
             log["pids_after"] = _runner_pids(algo)
 
-    s = train("PPO", "drill_env/RopControl-v0", timesteps=512, out=out, extra_callbacks=[kill_and_watch], **RUN)
+    s = train(
+        "PPO", "drill_env/RopControl-v0", timesteps=512, out=out, extra_callbacks=[kill_and_watch], **RUN
+    )
     return out, s, log
 
 
@@ -60,7 +62,9 @@ def test_a_killed_env_runner_is_restarted_and_the_run_reaches_its_total(killed_r
     out, s, log = killed_run
     assert log["pids_before"][0] != os.getpid()
     assert log["healthy_after_kill"] == 1  # the second iteration ran on the other runner alone
-    assert len(log["pids_after"]) == 2 and log["killed"] not in log["pids_after"]  # a new process took its place
+    assert (
+        len(log["pids_after"]) == 2 and log["killed"] not in log["pids_after"]
+    )  # a new process took its place
     assert s["finished"] and s["interrupted"] is None
     assert s["timesteps"] == 512  # the same total as an uninterrupted run: no step lost, none extra
     assert s["env_runner_restarts_this_invocation"] >= 1
@@ -148,7 +152,9 @@ def test_a_killed_tune_trial_resumes_from_its_checkpoint(local_ray, tmp_path: Pa
     assert row["error"] == "" and row["timesteps"] == 1024 and not row["stopped_early"]
     run = Path(row["path"]) / "run"
     cfg = yaml.safe_load((run / "config.yml").read_text())
-    assert len(cfg["resumes"]) == 1 and cfg["resumes"][0]["from_timesteps"] >= 256  # from a reported checkpoint
+    assert (
+        len(cfg["resumes"]) == 1 and cfg["resumes"][0]["from_timesteps"] >= 256
+    )  # from a reported checkpoint
     import json
 
     assert json.loads((run / "summary.json").read_text())["timesteps"] == 1024
