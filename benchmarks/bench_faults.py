@@ -21,8 +21,8 @@ loss figures are exact, the times indicative.
 from __future__ import annotations
 
 import argparse
-import json
 import os
+import re
 import resource
 import shutil
 import signal
@@ -109,13 +109,13 @@ def sb3_faults(tmp: Path) -> list[list[Any]]:
     shutil.copytree(run, trunc)
     t = _resume_and_time(run, killed_at, killed_at + FREQ)
     rows.append(["`kill -9` of `python -m training.train` mid-interval, then `--resume`",
-                 f"{killed_at - newest:,} timesteps (of a {FREQ:,}-step checkpoint interval)", t])  # fmt: skip
+                 f"{_span(killed_at - newest)} timesteps (checkpoints every {FREQ:,})", t])  # fmt: skip
     ck = _ckpts(trunc)
     p = trunc / "checkpoints" / f"model_{ck[-1]}.zip"
     p.write_bytes(p.read_bytes()[: p.stat().st_size // 2])
     t = _resume_and_time(trunc, killed_at, killed_at + FREQ)
     rows.append(["newest SB3 checkpoint cut in half, then `--resume` (falls back to the previous one)",
-                 f"{killed_at - ck[-2]:,} timesteps (one interval more)", t])  # fmt: skip
+                 f"{_span(killed_at - ck[-2])} timesteps (one interval more)", t])  # fmt: skip
     full = tmp / "sb3_full"
 
     def limit() -> None:
@@ -123,13 +123,24 @@ def sb3_faults(tmp: Path) -> list[list[Any]]:
 
     r = subprocess.run([*TRAIN, "--timesteps", "4096", "--checkpoint-freq", "512", "--out", str(full)], cwd=ROOT,
                        capture_output=True, text=True, preexec_fn=limit)  # fmt: skip
-    failed_at = tb_last_step(full)
     assert r.returncode == 2 and "file too large" in r.stderr, r.stderr[-1000:]
+    failed_at = int(
+        re.findall(r"model_(\d+)\.zip: file too large", r.stderr)[0]
+    )  # the checkpoint it could not write
     whole = _ckpts(full)
     t = _resume_and_time_small(full, failed_at)
     rows.append(["full disk (`RLIMIT_FSIZE` 100 kB) while writing a checkpoint: rc 2, one line naming the file; "
                  "then `--resume`", f"{failed_at - (whole[-1] if whole else 0):,} timesteps; no partial file", t])  # fmt: skip
     return rows
+
+
+ROLLOUT = 128 * 4  # SB3 logs to TensorBoard after every rollout of n_steps x n_envs
+
+
+def _span(lost_logged: int) -> str:
+    """Lost timesteps: those past the checkpoint up to the last TensorBoard record, plus up to one rollout that was
+    being collected when the process died."""
+    return f"{lost_logged:,}–{lost_logged + ROLLOUT - 1:,}"
 
 
 def _resume_and_time_small(run: Path, failed_at: int) -> float:
@@ -157,11 +168,12 @@ def ray_faults(tmp: Path) -> list[list[Any]]:
             pid = algo.env_runner_group.foreach_env_runner(lambda r: os.getpid(), local_env_runner=False)[0]
             os.kill(pid, signal.SIGKILL)
             log["t_kill"] = time.monotonic()
-        elif (
-            "t_kill" in log
-            and "back_s" not in log
-            and algo.env_runner_group.num_healthy_remote_env_runners() == 2
-        ):
+        elif "t_kill" in log and "back_s" not in log:
+            group = algo.env_runner_group  # what RLlib does at each iteration's start, here until it is back
+            _wait(
+                lambda: bool(algo.restore_env_runners(group)) or group.num_healthy_remote_env_runners() == 2,
+                900,
+            )
             log["back_s"] = time.monotonic() - log["t_kill"]
 
     out = tmp / "rllib"
@@ -212,28 +224,35 @@ def tune_fault(tmp: Path) -> list[Any]:
         import psutil
 
         _wait(lambda: bool(list((out / "tune").glob("*/checkpoint_000000"))), 900)
-        trial = next((out / "tune").glob("*/checkpoint_000000")).parent
-        time.sleep(2.0)  # past the checkpoint: some steps to lose
+        run = next((out / "tune").glob("*/checkpoint_000000")).parent / "run"
+        _wait(lambda: tb_last_step(run) >= 512 + 256, 900)  # mid-way to the next report
         for p in psutil.process_iter(["cmdline"]):
             if any("ImplicitFunc" in c for c in (p.info["cmdline"] or [])):
-                log["killed_at"] = tb_last_step(trial / "run")
                 p.kill()
-                log["t_kill"], log["trial"] = time.time(), trial
+                log["t_kill"], log["run"], log["old"] = time.monotonic(), run, _event_files(run)
+                log["killed_at"] = tb_last_step(run)
                 break
+        if "run" in log:
+            r, old = log["run"], log["old"]
+
+            def back() -> bool:
+                new = _event_files(r) - old
+                return bool(new) and tb_last_step(r, new) >= log["killed_at"]
+
+            _wait(back, 900, 0.5)
+            log["back_s"] = time.monotonic() - log["t_kill"]
 
     th = threading.Thread(target=killer, daemon=True)
     th.start()
     (row,) = search(space, num_samples=1, out=out, figures=False, max_failures=2)
-    th.join(5)
-    trial = log["trial"]
-    results = [json.loads(ln) for ln in (trial / "result.json").read_text().splitlines() if ln.strip()]
+    th.join(60)
     resumed_from = int(
-        yaml.safe_load((trial / "run" / "config.yml").read_text())["resumes"][-1]["from_timesteps"]
+        yaml.safe_load((log["run"] / "config.yml").read_text())["resumes"][-1]["from_timesteps"]
     )
-    later = [float(r["timestamp"]) for r in results if r["timesteps"] > log["killed_at"]]
+    lost = log["killed_at"] - resumed_from
     return ["a Tune trial's process `SIGKILL`ed (Tune restarts it from its last report's checkpoint)",
-            f"{log['killed_at'] - resumed_from:,} timesteps (reports every 512); the trial ends at "
-            f"{row['timesteps']:,} of 2,048", (min(later) - log["t_kill"]) if later else None]  # fmt: skip
+            f"{lost:,}–{lost + 127:,} timesteps (reports every 512); the trial ends at {row['timesteps']:,} of 2,048",
+            log.get("back_s")]  # fmt: skip
 
 
 def grid_fault(tmp: Path) -> list[Any]:
@@ -267,9 +286,10 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("--no-ray", action="store_true", help="skip the RLlib and Tune faults")
     args = p.parse_args(argv)
     rows: list[list[Any]] = []
+    parts = (sb3_faults, grid_fault) + (() if args.no_ray else (ray_faults,))
     with tempfile.TemporaryDirectory(prefix="bench_faults_") as d:
         tmp = Path(d)
-        for part in (sb3_faults, grid_fault) + (() if args.no_ray else (ray_faults,)):
+        for part in parts:
             t0 = time.monotonic()
             got = part(tmp)
             rows += got if isinstance(got[0], list) else [got]

@@ -135,24 +135,55 @@ def is_startup_failure(exc: BaseException) -> bool:
 
 
 def start_with_retries(
-    start: Callable[[], R], cleanup: Callable[[], Any], attempts: int = START_ATTEMPTS, wait_s: float = 5.0
+    start: Callable[[], R], cleanup: Callable[[], Any], attempts: int | None = None, wait_s: float = 5.0
 ) -> R:
-    """``start()`` (a Ray start-up), retried up to ``attempts`` times (``DRILL_ENV_RAY_START_ATTEMPTS`` in the
-    environment overrides it) when it fails to start (:func:`is_startup_failure`), with ``cleanup()`` and a
+    """``start()`` (a Ray start-up), retried up to ``attempts`` times (default ``DRILL_ENV_RAY_START_ATTEMPTS``
+    from the environment, else :data:`START_ATTEMPTS`) when it fails to start (:func:`is_startup_failure`), with ``cleanup()`` and a
     growing pause between tries; any other error, and the last one, propagate. Only start-ups are retried, never
     the work that follows."""
-    attempts = int(os.environ.get("DRILL_ENV_RAY_START_ATTEMPTS", attempts))
+    if attempts is None:
+        attempts = int(os.environ.get("DRILL_ENV_RAY_START_ATTEMPTS", START_ATTEMPTS))
     for k in range(1, attempts + 1):
+        before = _child_pids()
         try:
             return start()
         except Exception as exc:
-            if k == attempts or not is_startup_failure(exc):
+            if not is_startup_failure(exc):
+                raise
+            cleanup()
+            _end_new_children(before)  # a failed start leaves Ray's GCS and helpers running: they would load the
+            # machine further (and keep this process from exiting)
+            if k == attempts:
                 raise
             first = (str(exc).strip().splitlines() or [""])[0]
             print(f"Ray start-up failed ({first}); retrying ({k + 1}/{attempts})", file=sys.stderr)
-            cleanup()
             time.sleep(wait_s * k)
     raise AssertionError("unreachable")  # pragma: no cover
+
+
+def _child_pids() -> set[int]:
+    try:
+        import psutil
+    except ImportError:  # pragma: no cover - psutil comes with ray
+        return set()
+    return {p.pid for p in psutil.Process().children(recursive=True)}
+
+
+def _end_new_children(before: set[int]) -> None:
+    """End the Ray processes this process started since ``before`` (the remains of a failed start-up)."""
+    try:
+        import psutil
+    except ImportError:  # pragma: no cover
+        return
+    new = []
+    for p in psutil.Process().children(recursive=True):
+        try:
+            if p.pid not in before and "ray" in " ".join(p.cmdline()):
+                p.kill()
+                new.append(p)
+        except psutil.Error:
+            continue
+    psutil.wait_procs(new, timeout=10)
 
 
 def run_cells(

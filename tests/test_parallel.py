@@ -70,3 +70,41 @@ def test_ray_equals_serial():
             ray.shutdown()
     assert [(r[0], r[2]) for r in par] == [(r[0], r[2]) for r in serial]
     assert os.getpid() not in {r[1] for r in par}
+
+
+def test_start_up_is_retried_and_its_remains_ended(capsys) -> None:
+    """A start-up that times out (Ray's raylet misses its agent under load) is retried, and the processes the
+    failed try left behind are ended; an error of another kind, and the last failure, propagate at once."""
+    import subprocess
+    import sys
+
+    pytest.importorskip("ray", reason="needs ray (extra `ray`): it brings psutil")
+    import ray  # noqa: F401  (puts Ray's bundled psutil on the path)
+
+    pytest.importorskip("psutil")
+    from drill_env.parallel import is_startup_failure, start_with_retries
+
+    left: list[subprocess.Popen] = []
+    tries: list[int] = []
+
+    def start() -> str:
+        tries.append(1)
+        if len(tries) < 3:  # a helper process started, then the start-up fails
+            left.append(subprocess.Popen([sys.executable, "-c", "import time; time.sleep(120)  # fake ray gcs"]))
+            raise Exception("The current node timed out during startup. This could happen because ...")
+        return "up"
+
+    assert start_with_retries(start, lambda: None, attempts=4, wait_s=0.0) == "up"
+    assert len(tries) == 3 and all(p.wait(timeout=10) is not None for p in left)  # both remains ended
+    assert capsys.readouterr().err.count("Ray start-up failed") == 2
+    with pytest.raises(ValueError, match="not a start-up"):
+        start_with_retries(lambda: (_ for _ in ()).throw(ValueError("not a start-up")), lambda: None, wait_s=0.0)
+    def never() -> str:
+        tries.append(1)
+        raise TimeoutError("timed out during startup")
+
+    tries.clear()
+    with pytest.raises(TimeoutError):
+        start_with_retries(never, lambda: None, attempts=2, wait_s=0.0)
+    assert len(tries) == 2
+    assert is_startup_failure(TimeoutError()) and not is_startup_failure(ValueError("bad cell"))

@@ -323,11 +323,24 @@ def evaluate(
     cfg = env_config(env_id, {**kw, "observation": observation})
     cfg_true = cfg.with_(observation="true")
     # one cell per (agent, observation mode): serial, or Ray tasks with ``ray`` (the same numbers either way)
-    from drill_env.parallel import run_cells
-
     cells = [(spec, cfg, env_id, seeds, observation, kw, True) for spec in specs]
     if regret:
         cells += [(spec, cfg_true, env_id, seeds, "true", kw, False) for spec in specs]
+    done = _run_cells(cells, out, ray, progress, reuse_cells)
+    rows, results = tabulate(specs, done, regret, n_seeds)
+    if out is not None:
+        write_outputs(
+            Path(out), rows, results, env_id=env_id, seeds=seeds, env_kwargs=env_kwargs, figures=figures
+        )
+    return rows
+
+
+def _run_cells(
+    cells: list[tuple], out: str | Path | None, ray: str | None, progress: bool, reuse: bool
+) -> list[tuple[AgentResult, float]]:
+    """The cells of :func:`evaluate` with a progress bar, stored in ``out/cells`` (taken from there when done)."""
+    from drill_env.parallel import run_cells
+
     bar = None
     if progress:
         from tqdm.auto import tqdm
@@ -337,7 +350,7 @@ def evaluate(
     if out is not None:
         from drill_env.cellstore import CellStore
 
-        store = CellStore(Path(out) / "cells", salt="evaluate", reuse=reuse_cells)
+        store = CellStore(Path(out) / "cells", salt="evaluate", reuse=reuse)
     try:
         done = run_cells(_episode_cell, cells, ray_address=ray, on_result=lambda i, r: bar and bar.update(1),
                          store=store, describe=describe_cell)  # fmt: skip
@@ -346,6 +359,15 @@ def evaluate(
             bar.close()
     if store is not None and store.reused:
         print(f"evaluate: {store.summary(len(cells))}", file=sys.stderr)
+    return done
+
+
+def tabulate(
+    specs: Sequence[AgentSpec], done: Sequence[tuple[AgentResult, float]], regret: bool, n_seeds: int
+) -> tuple[list[dict[str, Any]], list[AgentResult]]:
+    """One row per agent from the cells of :func:`evaluate` (``done``: the agents' cells, then with ``regret``
+    their truth-fed cells): the paired regret, the normalised score against this run's references, the
+    :data:`METRICS` with t-intervals, the seconds of both cells."""
     rows: list[dict[str, Any]] = []
     results: list[AgentResult] = []
     ref = {spec.name: done[k][0].per_episode["rop_true_m_per_h"].mean() for k, spec in enumerate(specs)}
@@ -373,11 +395,7 @@ def evaluate(
         row["seconds"] = round(seconds, 2)
         rows.append(row)
         results.append(res)
-    if out is not None:
-        write_outputs(
-            Path(out), rows, results, env_id=env_id, seeds=seeds, env_kwargs=env_kwargs, figures=figures
-        )
-    return rows
+    return rows, results
 
 
 def normalised_score(x: np.ndarray, random_ref: float, oracle_ref: float) -> np.ndarray:

@@ -63,6 +63,7 @@ from training.rllib_config import (  # re-exported: the public names of this mod
     register_envs,
     versions,
 )
+from training.zoo import describe as zoo_describe
 
 __all__ = [
     "ALGOS",
@@ -268,25 +269,11 @@ def train(
         hp=s["hp"], obs_filter=bool(s["obs_filter"]), fault_tolerance=ft,
     )  # fmt: skip
     ckpt_dir = out_dir / "checkpoints"
-    if resume:
-        algo_obj, ckpt, start_steps, skipped = restore_newest(cfg.build_algo, ckpt_dir)
-    else:
-        algo_obj, ckpt, start_steps, skipped = cfg.build_algo(), None, 0, []
-    for note in skipped:
-        print(f"resume: skipped {note}", file=sys.stderr)
-    if resume and ckpt is None:
-        print(f"no checkpoint in {ckpt_dir}: starting a new run", file=sys.stderr)
-    elif ckpt is not None and skipped:
-        print(f"resume: continuing from {ckpt.name} ({start_steps} env steps)", file=sys.stderr)
-    resumes = list(prev.get("resumes", []))
-    if ckpt is not None:
-        resumes.append({"from": ckpt.name, "time": time.ctime(), **({"skipped": skipped} if skipped else {})})
+    algo_obj, ckpt, start_steps, resumes = _build(cfg, ckpt_dir, resume, list(prev.get("resumes", [])))
     config = _run_config(s, cfg, ft, timesteps, eval_seed, n_eval_episodes, checkpoint_freq, eval_freq, address,
                          prev, resumes)  # fmt: skip
-    from training.zoo import describe  # YAML-safe (objects in env_kwargs by repr: such a run resumes only
-    # through the Python API with the same env_kwargs)
-
-    write_text(out_dir / "config.yml", yaml.safe_dump(describe(config), sort_keys=False))
+    # YAML-safe: objects in env_kwargs by repr (such a run resumes only through the API with the same env_kwargs)
+    write_text(out_dir / "config.yml", yaml.safe_dump(zoo_describe(config), sort_keys=False))
     loop = _Loop(out_dir, s["env_id"], s["env_kwargs"], config["eval_seeds"], timesteps, checkpoint_freq,
                  keep_checkpoints, eval_freq, verbose, extra_callbacks)  # fmt: skip
     steps, iters, stop, train_s = loop.run(algo_obj, start_steps, resumed=ckpt is not None)
@@ -308,6 +295,26 @@ def train(
     }
     write_json(out_dir / "summary.json", summary)
     return summary
+
+
+def _build(
+    cfg: Any, ckpt_dir: Path, resume: bool, resumes: list[Any]
+) -> tuple[Any, Path | None, int, list[Any]]:
+    """The algorithm: new, or with ``resume`` restored from the newest checkpoint that restores (what it skipped
+    said on stderr and added to ``resumes``). Returns (algorithm, checkpoint or None, its env steps, resumes)."""
+    if resume:
+        algo_obj, ckpt, start_steps, skipped = restore_newest(cfg.build_algo, ckpt_dir)
+    else:
+        algo_obj, ckpt, start_steps, skipped = cfg.build_algo(), None, 0, []
+    for note in skipped:
+        print(f"resume: skipped {note}", file=sys.stderr)
+    if resume and ckpt is None:
+        print(f"no checkpoint in {ckpt_dir}: starting a new run", file=sys.stderr)
+    elif ckpt is not None and skipped:
+        print(f"resume: continuing from {ckpt.name} ({start_steps} env steps)", file=sys.stderr)
+    if ckpt is not None:
+        resumes.append({"from": ckpt.name, "time": time.ctime(), **({"skipped": skipped} if skipped else {})})
+    return algo_obj, ckpt, start_steps, resumes
 
 
 def _previous_config(out_dir: Path, resume: bool) -> dict[str, Any]:

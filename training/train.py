@@ -196,14 +196,7 @@ def train(
     if ckpt is not None:
         resumes.append({"from_timesteps": int(ckpt["timesteps"]), "env_seed": run.env_seed, "time": time.ctime(),
                         **({"skipped": skipped} if skipped else {})})  # fmt: skip
-    config = {
-        "algo": algo, "env_id": env_id, "env_kwargs": env_kwargs or {}, "seed": seed,
-        "train_env_seeds": f"{seed}..{seed + res['n_envs'] - 1} (+{RESUME_SEED_STRIDE}*k on the k-th resume)",
-        "eval_seeds": run.eval_seeds, "total_timesteps": res["n_timesteps"], "checkpoint_freq": checkpoint_freq,
-        "eval_freq": eval_freq, "hyperparams_file": str(hp_path), "hyperparams": raw, "resolved": zoo.describe(res),
-        "device": device, "torch_threads": torch.get_num_threads(), "cpu_count": os.cpu_count(),
-        "versions": _versions(), "created": prev_cfg.get("created", time.ctime()), "resumes": resumes,
-    }  # fmt: skip
+    config = _config(run, raw, hp_path, checkpoint_freq, eval_freq, prev_cfg, resumes)
     write_text(out_dir / "config.yml", yaml.safe_dump(zoo.describe(config), sort_keys=False))
     stop, note = _learn(run, model, eval_env, ckpt is None, checkpoint_freq, keep_checkpoints, eval_freq,
                         progress, extra_callbacks)  # fmt: skip
@@ -223,6 +216,24 @@ def train(
     venv.close()
     eval_env.close()
     return TrainResult(model, out_dir, model_path, vn_path, int(model.num_timesteps), seconds, stop.requested)
+
+
+def _config(
+    run: _Run, raw: dict[str, Any], hp_path: Path, checkpoint_freq: int, eval_freq: int, prev_cfg: dict[str, Any],
+    resumes: list[Any],
+) -> dict[str, Any]:  # fmt: skip
+    """config.yml of a run: settings, hyperparameters (as given and resolved), seeds, versions, resumes."""
+    import torch
+
+    res, seed = run.res, run.seed
+    return {
+        "algo": run.algo, "env_id": run.env_id, "env_kwargs": run.env_kwargs or {}, "seed": seed,
+        "train_env_seeds": f"{seed}..{seed + res['n_envs'] - 1} (+{RESUME_SEED_STRIDE}*k on the k-th resume)",
+        "eval_seeds": run.eval_seeds, "total_timesteps": res["n_timesteps"], "checkpoint_freq": checkpoint_freq,
+        "eval_freq": eval_freq, "hyperparams_file": str(hp_path), "hyperparams": raw, "resolved": zoo.describe(res),
+        "device": run.device, "torch_threads": torch.get_num_threads(), "cpu_count": os.cpu_count(),
+        "versions": _versions(), "created": prev_cfg.get("created", time.ctime()), "resumes": resumes,
+    }  # fmt: skip
 
 
 def _previous_config(out_dir: Path, resume: bool) -> dict[str, Any]:

@@ -422,6 +422,31 @@ def run_closed_loop(
                      store=store, describe=describe_cell)  # fmt: skip
 
 
+def _run_stored(
+    cells: list[Cell], out: Any, workers: int | None, ray_address: str | None, progress: bool, reuse: bool
+) -> list[dict[str, Any]]:
+    """:func:`run_closed_loop` with a progress bar, every episode stored in ``out/cells`` as it finishes."""
+    from drill_env.cellstore import CellStore
+
+    bar = None
+    if progress:
+        from tqdm.auto import tqdm
+
+        bar = tqdm(total=len(cells), desc="closed-loop", unit="episode")
+    store = CellStore(out / "cells", salt="closed_loop", reuse=reuse)
+    try:
+        rows = run_closed_loop(
+            cells, workers=workers, ray_address=ray_address, on_result=lambda i, r: bar and bar.update(1),
+            store=store,
+        )  # fmt: skip
+    finally:
+        if bar is not None:
+            bar.close()
+    if store.reused:
+        print(f"closed-loop: {store.summary(len(cells))}", file=sys.stderr)
+    return rows
+
+
 QUICK_SEEDS, QUICK_DURATION_S = (
     3,
     240.0,
@@ -478,26 +503,9 @@ def benchmark_closed_loop(
     observers = list(dict.fromkeys(c.observer for c in cells))
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
-    bar = None
-    if progress:
-        from tqdm.auto import tqdm
-
-        bar = tqdm(total=len(cells), desc="closed-loop", unit="episode")
     t0 = time.perf_counter()
-    from drill_env.cellstore import CellStore
-
-    store = CellStore(out / "cells", salt="closed_loop", reuse=reuse_cells)
-    try:
-        rows = run_closed_loop(
-            cells, workers=workers, ray_address=ray_address, on_result=lambda i, r: bar and bar.update(1),
-            store=store,
-        )  # fmt: skip
-    finally:
-        if bar is not None:
-            bar.close()
+    rows = _run_stored(cells, out, workers, ray_address, progress, reuse_cells)
     elapsed = time.perf_counter() - t0
-    if store.reused:
-        print(f"closed-loop: {store.summary(len(cells))}", file=sys.stderr)
     agg = aggregate(rows)
     ov = overall(agg)
     durations = sorted({c.duration_s for c in cells})
