@@ -272,7 +272,11 @@ def main(argv: Sequence[str] | None = None) -> int:
     except KeyboardInterrupt:
         print(f"\ndrill-env {args.command}: interrupted", file=sys.stderr)
         return 130
-    except (ValueError, FileNotFoundError, AtomicWriteError) as exc:  # AtomicWriteError: a full disk, one line
+    except (
+        ValueError,
+        FileNotFoundError,
+        AtomicWriteError,
+    ) as exc:  # AtomicWriteError: a full disk, one line
         print(f"drill-env {args.command}: error: {exc}", file=sys.stderr)
         return 2
     except ModuleNotFoundError as exc:

@@ -151,7 +151,9 @@ def start_with_retries(
             if not is_startup_failure(exc):
                 raise
             cleanup()
-            _end_new_children(before)  # a failed start leaves Ray's GCS and helpers running: they would load the
+            _end_new_children(
+                before
+            )  # a failed start leaves Ray's GCS and helpers running: they would load the
             # machine further (and keep this process from exiting)
             if k == attempts:
                 raise

@@ -90,7 +90,9 @@ def test_start_up_is_retried_and_its_remains_ended(capsys) -> None:
     def start() -> str:
         tries.append(1)
         if len(tries) < 3:  # a helper process started, then the start-up fails
-            left.append(subprocess.Popen([sys.executable, "-c", "import time; time.sleep(120)  # fake ray gcs"]))
+            left.append(
+                subprocess.Popen([sys.executable, "-c", "import time; time.sleep(120)  # fake ray gcs"])
+            )
             raise Exception("The current node timed out during startup. This could happen because ...")
         return "up"
 
@@ -98,7 +100,10 @@ def test_start_up_is_retried_and_its_remains_ended(capsys) -> None:
     assert len(tries) == 3 and all(p.wait(timeout=10) is not None for p in left)  # both remains ended
     assert capsys.readouterr().err.count("Ray start-up failed") == 2
     with pytest.raises(ValueError, match="not a start-up"):
-        start_with_retries(lambda: (_ for _ in ()).throw(ValueError("not a start-up")), lambda: None, wait_s=0.0)
+        start_with_retries(
+            lambda: (_ for _ in ()).throw(ValueError("not a start-up")), lambda: None, wait_s=0.0
+        )
+
     def never() -> str:
         tries.append(1)
         raise TimeoutError("timed out during startup")
