@@ -106,6 +106,10 @@ def connect_ray(
         if env_vars:
             runtime_env["env_vars"] = dict(env_vars)
         if address in (None, "", LOCAL):
+            # Ray runs its workers at nice 15 (RAY_worker_niceness): on a shared machine every other job then
+            # starves them, and all the work here is in the workers. A local Ray started by this package runs
+            # them at the priority of the command that started it (set RAY_worker_niceness to keep Ray's).
+            os.environ.setdefault("RAY_worker_niceness", "0")
             start_with_retries(
                 lambda: ray.init(
                     num_cpus=num_cpus, include_dashboard=False, log_to_driver=False, runtime_env=runtime_env

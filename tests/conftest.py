@@ -28,6 +28,7 @@ for _key, _value in {
     "RAY_health_check_failure_threshold": "20",
     "RAY_gcs_rpc_server_reconnect_timeout_s": "300",
     "DRILL_ENV_RAY_START_ATTEMPTS": "8",  # a node's start-up, retried (Ray gives its agent a fixed 15 s)
+    "RAY_worker_niceness": "0",  # Ray's default 15 starves the workers behind any other job (the clusters too)
 }.items():
     os.environ.setdefault(_key, _value)
 

@@ -159,3 +159,37 @@ def test_a_killed_tune_trial_resumes_from_its_checkpoint(local_ray, tmp_path: Pa
 
     assert json.loads((run / "summary.json").read_text())["timesteps"] == 1024
     assert (run / "model.zip").is_file()
+
+
+@pytest.mark.slow  # ~3 min: two search commands, each starting its own Ray
+def test_a_search_whose_driver_is_killed_resumes_with_resume(tmp_path: Path) -> None:
+    """``kill -9`` of ``python -m training.tune`` after its trial's first checkpoint, then the same command with
+    ``--resume``: Tuner.restore continues the trial from that checkpoint and the search finishes."""
+    import subprocess
+    import sys
+
+    space = tmp_path / "space.yml"
+    space.write_text(
+        "algo: ppo\nenv: drill_env/RopControl-v0\ntimesteps: 1024\nn_envs: 2\neval_freq: 256\neval_episodes: 1\n"
+        "scheduler: {type: fifo}\nhyperparams: {n_steps: 64, batch_size: 64, n_epochs: 1}\n"
+    )
+    out = tmp_path / "tune"
+    cmd = [sys.executable, "-m", "training.tune", "--space", str(space), "--num-samples", "1", "--out", str(out),
+           "--no-figures"]  # fmt: skip
+    proc = subprocess.Popen(cmd, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL, start_new_session=True)
+    t0 = time.monotonic()
+    try:
+        while time.monotonic() - t0 < 900 and not list((out / "tune").glob("*/checkpoint_000000")):
+            time.sleep(0.2)
+    finally:
+        os.killpg(proc.pid, signal.SIGKILL)  # the driver and the Ray it started
+        proc.wait()
+    assert list((out / "tune").glob("*/checkpoint_000000")), "no checkpoint before the kill"
+    r = subprocess.run([*cmd, "--resume"], capture_output=True, text=True, timeout=1200)
+    assert r.returncode == 0, r.stderr[-3000:]
+    (run,) = list((out / "tune").glob("*/run"))
+    cfg = yaml.safe_load((run / "config.yml").read_text())
+    assert cfg["resumes"] and cfg["resumes"][-1]["from_timesteps"] >= 256
+    import json
+
+    assert json.loads((run / "summary.json").read_text())["timesteps"] == 1024
