@@ -19,6 +19,19 @@ import re
 
 import pytest
 
+# Generous Ray timeouts, read by every Ray process the tests start (their raylets and GCS inherit this
+# environment): on a loaded machine (load average 5-6 on 2 cores) workers and nodes start slowly, and a test must
+# wait for them instead of failing. The start of a node itself is retried (drill_env.parallel.start_with_retries).
+for _key, _value in {
+    "RAY_worker_register_timeout_seconds": "300",
+    "RAY_health_check_timeout_ms": "60000",
+    "RAY_health_check_failure_threshold": "20",
+    "RAY_gcs_rpc_server_reconnect_timeout_s": "300",
+    "DRILL_ENV_RAY_START_ATTEMPTS": "8",  # a node's start-up, retried (Ray gives its agent a fixed 15 s)
+    "RAY_worker_niceness": "0",  # Ray's default 15 starves the workers behind any other job (the clusters too)
+}.items():
+    os.environ.setdefault(_key, _value)
+
 # top-level import name -> extra that provides it
 OPTIONAL_MODULES = {
     "stable_baselines3": "train",
