@@ -36,6 +36,7 @@ MAX_MODULE_LINES = 500
 LAYERS: dict[str, int] = {
     "units": 0,
     "atomicio": 0,
+    "cellstore": 0,  # finished grid cells stored atomically (atomicio), keyed by what determines them
     "parallel": 0,
     "data": 0,
     "tables": 0,
