@@ -281,6 +281,21 @@ def test_replay_real_log(tmp_path: Path, rel: str, mapping: str, rig_source: str
     assert np.isfinite(est).mean() > 0.95 and 5 < np.nanmedian(est) < 80
     q = json.loads(res.files["quality_json"].read_text())
     assert q["n_rows_read"] > 1000 and "replay" in q and q["channels"]
+    # the table of docs/real-logs.md (python -m drill_env.replay.publish) is what this replay gives
+    from drill_env.published import load
+    from drill_env.replay.publish import LOGS
+
+    (key,) = [r.split("/")[0] for _, r, m in LOGS if r == rel]
+    pub = load("replay_logs")["values"]
+    got = {
+        "n_samples": s["n_samples"],
+        "on_bottom_pct": 100.0 * s["on_bottom_fraction"],
+        "n_segments_10min": a["n_segments"],
+        "ratio_est_to_progress": a["ratio_est_to_progress"],
+        "median_rel_diff_pct": 100.0 * a["median_rel_diff"],
+    }
+    for k, v in got.items():
+        assert pub[f"{key}_{k}"] == pytest.approx(v, rel=1e-9), k
 
 
 def test_replay_witsml_without_drilling(tmp_path: Path) -> None:
@@ -331,3 +346,16 @@ def test_cli_replay_real_pdc(tmp_path: Path) -> None:
     log = _real("pdc_sample1/SampleData1.csv")
     assert main(["replay", str(log), "--mapping", "pdc_sample1", "--out", str(tmp_path), "--no-figure"]) == 0
     assert json.loads((tmp_path / "summary.json").read_text())["n_segments"] > 10
+
+
+def test_published_replay_of_the_shipped_excerpt_is_what_the_code_computes() -> None:
+    """The shipped-excerpt row of docs/real-logs.md's replay table (python -m drill_env.replay.publish)."""
+    import drill_env.data
+    from drill_env.published import load
+    from drill_env.replay.publish import replay_row
+
+    pub = load("replay_logs")["values"]
+    got = replay_row(Path(drill_env.data.path("pdc_sample1")), "pdc_sample1")
+    for k, v in got.items():
+        if v is not None:
+            assert pub[f"shipped_pdc_sample1_{k}"] == pytest.approx(v, rel=1e-9), k
