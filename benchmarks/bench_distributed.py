@@ -67,7 +67,7 @@ def _models(case: str, element_length_m: float = 30.0):  # type: ignore[no-untyp
     return build_distributed(s, wellbore=Wellbore(friction_cased=0.25, friction_open=0.25), config=cfg)
 
 
-def _distributed_runner(case: str, b: int):  # type: ignore[no-untyped-def]
+def _distributed_runner(case: str, b: int, clock=time.perf_counter):  # type: ignore[no-untyped-def]
     m = _models(case)
     models = [m] * b
     params, grid = stack_models(models)
@@ -80,14 +80,14 @@ def _distributed_runner(case: str, b: int):  # type: ignore[no-untyped-def]
     step_batch_distributed(st, params, grid, n_steps=2000, **kw)  # compile and settle
 
     def run(n_steps: int) -> float:
-        t0 = time.perf_counter()
+        t0 = clock()
         step_batch_distributed(st, params, grid, n_steps=n_steps, **kw)
-        return time.perf_counter() - t0
+        return clock() - t0
 
     return run, m.n_elements
 
 
-def _lumped_runner(b: int):  # type: ignore[no-untyped-def]
+def _lumped_runner(b: int, clock=time.perf_counter):  # type: ignore[no-untyped-def]
     row = pack_params(paper_table2())
     st = LumpedState.zeros(b)
     for i in range(b):
@@ -99,9 +99,9 @@ def _lumped_runner(b: int):  # type: ignore[no-untyped-def]
     step_batch(st, params, n_steps=20_000, **kw)
 
     def run(n_steps: int) -> float:
-        t0 = time.perf_counter()
+        t0 = clock()
         step_batch(st, params, n_steps=n_steps, **kw)
-        return time.perf_counter() - t0
+        return clock() - t0
 
     return run
 

@@ -29,13 +29,13 @@ import gymnasium as gym
 from drill_env.envs import DrillingEnv, DrillingVectorEnv
 
 
-def timed(step, n_steps: int, repeats: int) -> float:
+def timed(step, n_steps: int, repeats: int, clock=time.perf_counter) -> float:  # type: ignore[no-untyped-def]
     times = []
     for _ in range(repeats):
-        t0 = time.perf_counter()
+        t0 = clock()
         for _ in range(n_steps):
             step()
-        times.append(time.perf_counter() - t0)
+        times.append(clock() - t0)
     return statistics.median(times)
 
 

@@ -18,6 +18,7 @@ import statistics
 import sys
 import time
 import types
+from collections.abc import Callable
 from pathlib import Path
 
 import numpy as np
@@ -45,16 +46,18 @@ def make_batch(b: int) -> tuple[LumpedState, np.ndarray]:
     return st, np.repeat(row[None], b, 0)
 
 
-def compiled_rate(b: int, n_steps: int, repeats: int) -> tuple[float, float]:
+def compiled_rate(
+    b: int, n_steps: int, repeats: int, clock: Callable[[], float] = time.perf_counter
+) -> tuple[float, float]:
     st, params = make_batch(b)
     kw = dict(rock_energy_pa=np.full(b, EPS), top_speed_m_per_s=np.full(b, V0),
               rotary_speed_rad_per_s=np.full(b, OM0), dt_s=DT)  # fmt: skip
     step_batch(st, params, n_steps=20_000, **kw)  # compile + enter the stick-slip limit cycle
     times = []
     for _ in range(repeats):
-        t0 = time.perf_counter()
+        t0 = clock()
         step_batch(st, params, n_steps=n_steps, **kw)
-        times.append(time.perf_counter() - t0)
+        times.append(clock() - t0)
     # regime check after the timing: fraction of time the bit is stuck (ω = 0), sampled every 10 substeps
     rec = step_batch(st, params, n_steps=20_000, record_every=10, **kw)
     stuck = float(np.mean(rec["omega"] <= 0.0))
@@ -77,18 +80,20 @@ def interpreted_run_batch() -> types.FunctionType:
     return types.FunctionType(lumped._run_batch.py_func.__code__, g)
 
 
-def interpreted_rate(b: int, n_steps: int) -> float:
+def interpreted_rate(b: int, n_steps: int, clock: Callable[[], float] = time.perf_counter) -> float:
     st, params = make_batch(b)
     fn = interpreted_run_batch()
     rec = np.empty((b, 0), lumped.REC_DTYPE).view(np.recarray)
-    args = (params.view(np.recarray), np.full(b, EPS), np.full(b, V0), np.full(b, OM0), np.zeros(b),
-            st.rec.view(np.recarray), st.surf, DT)  # fmt: skip
-    t0 = time.perf_counter()
-    fn(*args, n_steps, 0, rec)
-    return b * n_steps / (time.perf_counter() - t0)
+    inputs = np.empty((b, 4))
+    inputs[:, 0], inputs[:, 1], inputs[:, 2], inputs[:, 3] = EPS, V0, OM0, 0.0  # ε, V_top, Ω_top, W_0
+    t0 = clock()
+    fn(params.view(np.recarray), inputs, st.rec.view(np.recarray), st.surf, (DT, n_steps, 0), rec)
+    return b * n_steps / (clock() - t0)
 
 
-def simulate_vs_step_batch(duration_s: float, repeats: int) -> tuple[float, float]:
+def simulate_vs_step_batch(
+    duration_s: float, repeats: int, clock: Callable[[], float] = time.perf_counter
+) -> tuple[float, float]:
     """substeps/s of ``simulate_lumped`` (recording every substep) and of ``step_batch`` (no recording) on the
     same run (one string, from the same steady state plus kick)."""
     kw = dict(
@@ -98,28 +103,28 @@ def simulate_vs_step_batch(duration_s: float, repeats: int) -> tuple[float, floa
     n = round(duration_s / DT)
     t_sim, t_bat = [], []
     for _ in range(repeats):
-        t0 = time.perf_counter()
+        t0 = clock()
         lumped.simulate_lumped(duration_s=duration_s, record_every=1, **kw)
-        t_sim.append(time.perf_counter() - t0)
+        t_sim.append(clock() - t0)
         st, params = make_batch(1)
-        t0 = time.perf_counter()
+        t0 = clock()
         step_batch(st, params, rock_energy_pa=np.full(1, EPS), top_speed_m_per_s=np.full(1, V0),
                    rotary_speed_rad_per_s=np.full(1, OM0), dt_s=DT, n_steps=n)  # fmt: skip
-        t_bat.append(time.perf_counter() - t0)
+        t_bat.append(clock() - t0)
     return n / statistics.median(t_sim), n / statistics.median(t_bat)
 
 
-def case2_compute() -> dict[str, float]:
+def case2_compute(clock: Callable[[], float] = time.perf_counter) -> dict[str, float]:
     from drill_env.reproduce import case2
 
     case2.simulate(0, progress=False, duration_s=20.0)  # warm up / compile
     from drill_env.estimation import RopKalmanFilter
 
-    t0 = time.perf_counter()
+    t0 = clock()
     d = case2.simulate(0, progress=False)
-    t1 = time.perf_counter()
+    t1 = clock()
     RopKalmanFilter(dt_s=case2.SAMPLE_S).filter(d["y"])
-    t2 = time.perf_counter()
+    t2 = clock()
     return {"physics_s": t1 - t0, "kalman_s": t2 - t1, "total_s": t2 - t0, "kf_steps": float(d["y"].shape[0])}
 
 
