@@ -6,7 +6,8 @@ Each configuration runs in a fresh process (the OpenMP runtime reads its setting
 env of 64 envs (``gym.make_vec(..., vectorization_mode="vector_entry_point")``) stepped ``--steps`` times after a
 warm-up, timed in wall-clock time (threads exist to cut wall time). Configurations: ``num_threads=1``; the
 default (``num_threads`` not given, i.e. what a user gets); and two threads with numba's OpenMP layer waiting
-actively (``OMP_WAIT_POLICY=active``, OpenMP's own default before drill_env chose passive waiting). Each runs
+actively (``OMP_WAIT_POLICY=active``: what a user who opts into threads, ``num_threads="auto"`` or 2, gets from
+numba's OpenMP layer; drill_env sets no wait policy, it defaults to one thread instead). Each runs
 with the machine otherwise idle and with one CPU-bound process beside it (``python -c "while True: pass"``,
 started by this script), in interleaved rounds; printed: medians and the ratio of each to ``num_threads=1`` in the
 same condition.
