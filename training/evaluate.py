@@ -580,12 +580,20 @@ def add_arguments(p: argparse.ArgumentParser) -> argparse.ArgumentParser:
     p.add_argument("--no-figures", action="store_true", help="tables only")
     p.add_argument("--no-progress", action="store_true", help="no progress bar")
     p.add_argument("--fresh", action="store_true", help=FRESH_HELP)
+    p.add_argument("--results", default=None, metavar="FILE.json",
+                   help="also write the table as a published result (docs/results/evaluate_baselines.json)")  # fmt: skip
     p.add_argument(
         "--ray", nargs="?", const="local", default=None, metavar="ADDR",
         help="run the (agent, observation) cells as Ray tasks: a local Ray, or the cluster at ADDR (auto, "
         "host:6379); same numbers as the serial run",
     )  # fmt: skip
     return p
+
+
+def _argv() -> list[str]:
+    """This command's arguments (without ``evaluate`` when it came through ``drill-env evaluate``)."""
+    a = sys.argv[1:]
+    return a[1:] if a[:1] == ["evaluate"] else a
 
 
 def run_from_args(args: argparse.Namespace) -> int:
@@ -601,6 +609,11 @@ def run_from_args(args: argparse.Namespace) -> int:
     )  # fmt: skip
     print(markdown_table(rows), end="")
     print(f"written to {args.out}")
+    if args.results:
+        from training.evaluate_publish import publish
+
+        seeds = list(range(args.seed_base, args.seed_base + args.seeds))
+        print(f"results written to {publish(args.results, rows, _argv(), env_id=args.env, seeds=seeds)}")
     return 0
 
 
