@@ -271,6 +271,17 @@ def replay_schedule(
     )  # fmt: skip
 
 
+def _break_at_gaps(z: np.ndarray, *ys: np.ndarray, factor: float = 3.0) -> tuple[np.ndarray, list[np.ndarray]]:
+    """``z`` and ``ys`` with a NaN row inserted wherever the depth step exceeds ``factor`` × its median: a line
+    plot then shows a gap in the log (an interval without steady samples) instead of a straight line across it."""
+    z = np.asarray(z, dtype=float)
+    if z.size < 3:
+        return z, [np.asarray(y, dtype=float) for y in ys]
+    dz = np.diff(z)
+    cut = np.flatnonzero(dz > factor * max(float(np.median(dz)), 1e-9)) + 1
+    return np.insert(z, cut, np.nan), [np.insert(np.asarray(y, dtype=float), cut, np.nan) for y in ys]
+
+
 def plot_schedule_replay(
     rep: ScheduleReplay,
     path: str | Path,
@@ -308,14 +319,20 @@ def plot_schedule_replay(
     a2.plot(z, schedule["rpm"], ".", ms=3, color="C4", label="RPM (log, per layer)")
     a2.set_ylabel("RPM [rpm]", color="C4")
     ax[1].set_title("the log's WOB/RPM schedule, replayed by depth", fontsize=9)
-    zl = rep.layer_depth_m + depth0_m
-    ax[2].plot(zl, rep.rop_log_m_per_h, "-", lw=0.9, color="k", label="log ROP (layer median)")
-    ax[2].plot(zl, rep.rop_model_m_per_h, "-", lw=0.9, color="C1", label=f"env ROP (r = {rep.corr:.2f})")
-    ax[2].plot(zl, rep.rop_steady_m_per_h, ":", lw=0.9, color="C0",
+    rpm = np.asarray(schedule["rpm"], dtype=float)
+    if rpm.size and np.isfinite(rpm).any():  # an axis of at least 20 rpm: a constant RPM is not a 0.2 rpm swing
+        mid, half = float(np.nanmedian(rpm)), max(10.0, 0.55 * float(np.nanmax(rpm) - np.nanmin(rpm)))
+        a2.set_ylim(max(0.0, mid - half), mid + half)
+    zl, (rop_log, rop_env, rop_ss) = _break_at_gaps(
+        rep.layer_depth_m + depth0_m, rep.rop_log_m_per_h, rep.rop_model_m_per_h, rep.rop_steady_m_per_h
+    )
+    ax[2].plot(zl, rop_log, "-", lw=0.9, color="k", label="log ROP (layer median)")
+    ax[2].plot(zl, rop_env, "-", lw=0.9, color="C1", label=f"env ROP (r = {rep.corr:.2f})")
+    ax[2].plot(zl, rop_ss, ":", lw=0.9, color="C0",
                label=f"steady state at the setpoints (r = {rep.corr_steady:.2f})")  # fmt: skip
     ax[2].set_ylabel("ROP [m/h]")
     ax[2].set_xlabel("depth [m]" if depth0_m else "depth below the section start [m]")
-    ax[2].legend(loc="upper left", fontsize=8)
+    ax[2].legend(loc="lower left", bbox_to_anchor=(0.0, 1.0), ncol=3, fontsize=8, frameon=False)  # not on data
     hi = np.nanpercentile(np.r_[rep.rop_log_m_per_h, rep.rop_model_m_per_h], 99) if zl.size else 1.0
     ax[2].set_ylim(0, 1.15 * hi)
     if title:

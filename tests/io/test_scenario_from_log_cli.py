@@ -140,3 +140,17 @@ def test_replay_refuses_a_bad_schedule(tmp_path: Path) -> None:
         replay_schedule(sc, sch, stall_s=0.0)
     with pytest.raises(ValueError, match="control_period_s"):
         replay_schedule(sc, sch, control_period_s=0.015)
+
+
+def test_schedule_replay_figure_breaks_its_lines_at_depth_gaps() -> None:
+    """A depth interval without layers is a gap in the ROP lines, not a straight segment across it."""
+    import numpy as np
+
+    from drill_env.envs.log_schedule import _break_at_gaps
+
+    z = np.array([0.0, 1.0, 2.0, 3.0, 30.0, 31.0, 32.0])
+    zz, (y,) = _break_at_gaps(z, z * 2.0)
+    assert zz.size == z.size + 1 and np.isnan(zz[4]) and np.isnan(y[4])
+    assert np.array_equal(zz[np.isfinite(zz)], z) and np.array_equal(y[np.isfinite(y)], 2.0 * z)
+    zz, _ = _break_at_gaps(np.arange(6.0), np.arange(6.0))
+    assert np.isfinite(zz).all()  # evenly spaced: nothing inserted
