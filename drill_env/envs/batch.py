@@ -24,7 +24,7 @@ from drill_env.envs import step as _step
 from drill_env.envs.batch_reset import reset_env, sensor_reset
 from drill_env.envs.config import TD_SENSED_MAX_PERIOD_S, DrillingEnvConfig, Scenario, get_scenario
 from drill_env.envs.distributed import DistributedString
-from drill_env.envs.estimator import PaperKF, make_estimator
+from drill_env.envs.estimator import EnvMeasurements, PaperKF, env_sensor_spec, make_estimator
 from drill_env.envs.info import INFO_DTYPE, info_keys
 from drill_env.envs.observation import obs_bounds
 from drill_env.envs.post_step import POST_STEPS
@@ -136,6 +136,7 @@ class BatchDrillingSim:
         self.bank = SensorBank(cfg.sensors, n_envs)
         self.n_ch = self.bank.n_channels
         self._check_channels(self.bank.channel_names)
+        self.pump_m3_per_s = np.zeros(n_envs)  # [m³/s] each env's scenario pump rate while drilling
         self.ad_sensed = cfg.rig_feedback == "sensed"
         self.td_sensed = self.ad_sensed and cfg.sensors.sample_period_s <= TD_SENSED_MAX_PERIOD_S
         self._control_step = loop.control_step_for(self.bank.all_fast, self.num_threads > 1)
@@ -170,6 +171,12 @@ class BatchDrillingSim:
         self.obs_buf = np.zeros((n, low.size))
         self.out = np.zeros(n, STEP_OUT_DTYPE)
         self.info_keys = info_keys(self.n_ch > len(SURFACE_CHANNEL_NAMES))
+        self.sensor_spec = env_sensor_spec(self)
+        # an observer that cannot serve the sensors fails here, at gym.make
+        self.estimator.bind(self.sensor_spec)
+        self.measurements = (
+            None if isinstance(self.estimator, PaperKF) else EnvMeasurements(n, self.samples, self.n_ch)
+        )
 
     @staticmethod
     def _check_channels(names: tuple[str, ...]) -> None:
@@ -278,6 +285,7 @@ class BatchDrillingSim:
             rng_form, rng_dist, rng_sens = rngs[j].spawn(3)
             sensor_rngs.append(rng_sens)
             noise_scale[j] = reset_env(self, int(i), sc, rng_form, rng_dist)
+            self.pump_m3_per_s[i] = sc.pump_rate_m3_per_s
         true0 = np.empty((ids.size, N_TRUE))
         if self.distributed:
             self.dist.true_now(self.S, ids, true0)
@@ -343,7 +351,8 @@ class BatchDrillingSim:
             )
         else:
             _step.measure_step(c, S, meas, self.y_buf)
-            kf.run(self.y_buf, self.est)
+            assert self.measurements is not None
+            kf.run(self.y_buf, self.est, self.measurements.fill(self, meas, self.y_buf))
             _step.finish_step(c, S, meas, self.y_buf, self.layer_table, self.obs_buf, self.out)
         out = self.out if not copy else self.out.copy()
         return StepResult(

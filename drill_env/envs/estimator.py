@@ -9,11 +9,19 @@
   ``step(y)``, ``rop_m_per_s``, ``dz_bit_m``, ``x``, ``P``, optionally ``state_fields``): it is copied once per env
   (``copy.deepcopy``); or a zero-argument callable (a class) that builds one.
 
+Every observer but the compiled default is bound to the env's sensing before its first sample
+(:func:`env_sensor_spec`: the sensor period, the measurement fields of the env's sensors, the bit radius and the
+string's compliances; :func:`~drill_env.estimation.observers.base.bind_observer`): one that cannot serve it fails
+at ``gym.make`` with an error naming it. Each sample reaches it with the whole measurement
+(:class:`EnvMeasurements`: :data:`~drill_env.estimation.spec.MEASUREMENT_TABLE` from the sensed channels, the rig's
+corrected and naive WOB, the pump rate), in ``self.measurement`` during ``update``.
+
 Every estimator fills the same five estimate rows per env (:data:`ESTIMATE_FIELDS`): ROP [m/s], its standard
-deviation, Δz_bit [m], ΔL_dyn [m] and its standard deviation. Fill values, NaN-free: an observer without a
-covariance (``P is None``) reports standard deviations of 0 ("not reported"); an observer without a ΔL_dyn state
-(no ``"dl_dyn_m"`` in ``state_fields``) reports the step's mean of the sensed ΔL_dyn (y2, eq. 22) as its ΔL_dyn.
-An observer that returns a non-finite estimate fails at that step with a ``ValueError`` naming it.
+deviation, Δz_bit [m], ΔL_dyn [m] and its standard deviation. Fill values: an observer without a covariance
+(``P is None``; or without a ΔL_dyn state, for the ΔL_dyn row) reports the standard deviation :data:`NO_STD`
+(−1, "not reported": the observation shows −1, never a 0 that would read as "certain"); an observer without a
+ΔL_dyn state (no ``"dl_dyn_m"`` in ``state_fields``) reports the step's mean of the sensed ΔL_dyn (y2, eq. 22) as
+its ΔL_dyn. An observer that returns a non-finite estimate fails at that step with a ``ValueError`` naming it.
 """
 
 from __future__ import annotations
@@ -27,10 +35,21 @@ import numba as nb
 import numpy as np
 
 from drill_env.estimation.rop_kf import default_P0, q_at_rate, rop_kf_run, rop_model
+from drill_env.estimation.spec import (
+    DERIVED_TABLE,
+    DOWNHOLE_FIELDS,
+    SURFACE_FIELDS,
+    SensorSpec,
+    empty_measurements,
+)
+from drill_env.sensing.channels import CH, DOWNHOLE_TABLE, SURFACE_TABLE
+from drill_env.tables import names
+from drill_env.units import KN
 
 ESTIMATE_FIELDS = ("rop_m_per_s", "rop_std_m_per_s", "dz_bit_m", "dl_dyn_m", "dl_dyn_std_m")
 N_EST = len(ESTIMATE_FIELDS)
 DEFAULT_ESTIMATOR = "kf_paper"
+NO_STD = -1.0  # the standard-deviation rows of an observer that reports none (in any unit: negative = none)
 
 
 @functools.lru_cache(maxsize=1)
@@ -105,6 +124,13 @@ class PaperKF:
         self.P = np.repeat(self.P0[None], n_envs, 0)
         self._all = np.arange(n_envs)
 
+    def bind(self, spec: SensorSpec) -> None:
+        """Nothing to rebuild: the compiled filter is built at the sensor period (checked)."""
+        if not math.isclose(spec.dt_s, self.dt_s, rel_tol=1e-9):
+            raise ValueError(
+                f"estimator 'kf_paper' built for {self.dt_s:g} s, sensors sample every {spec.dt_s:g} s"
+            )
+
     def reset(self, ids: np.ndarray, est: np.ndarray) -> None:
         self.x[ids] = 0.0
         self.P[ids] = self.P0
@@ -120,22 +146,31 @@ class ObserverBank:
     """One observer object per env, stepped sample by sample (registry names other than the default, and user
     observers)."""
 
-    def __init__(self, n_envs: int, dt_s: float, spec: Any) -> None:
-        if isinstance(spec, str):
+    def __init__(self, n_envs: int, dt_s: float, estimator: Any) -> None:
+        if isinstance(estimator, str):
             from drill_env.estimation.observers import make_observer
 
-            self.name = spec
-            self.observers = [make_observer(spec, dt_s) for _ in range(n_envs)]
-        elif _is_factory(spec):
-            self.observers = [spec() for _ in range(n_envs)]
+            self.name = estimator
+            self.observers = [make_observer(estimator, dt_s) for _ in range(n_envs)]
+        elif _is_factory(estimator):
+            self.observers = [estimator() for _ in range(n_envs)]
             check_estimator(self.observers[0])
             self.name = getattr(self.observers[0], "name", type(self.observers[0]).__name__)
         else:
-            self.observers = [copy.deepcopy(spec) for _ in range(n_envs)]
-            self.name = getattr(spec, "name", type(spec).__name__)
+            self.observers = [copy.deepcopy(estimator) for _ in range(n_envs)]
+            self.name = getattr(estimator, "name", type(estimator).__name__)
         fields = tuple(getattr(self.observers[0], "state_fields", ()))
         self._dl = fields.index("dl_dyn_m") if "dl_dyn_m" in fields else -1
         self._dl_held = np.zeros(n_envs)
+        self.spec: SensorSpec | None = None
+
+    def bind(self, spec: SensorSpec) -> None:
+        """Bind every observer to the env's sensing (ValueError naming the observer when it cannot serve it)."""
+        from drill_env.estimation.observers.base import bind_observer
+
+        for o in self.observers:
+            bind_observer(o, spec, self.name)
+        self.spec = spec
 
     def _read(self, i: int, y_step: np.ndarray | None, est: np.ndarray) -> None:
         o = self.observers[i]
@@ -157,11 +192,11 @@ class ObserverBank:
                     self._dl_held[i] = float(v.mean())
             dl = float(self._dl_held[i])
         if P is None:
-            rop_std = dl_std = 0.0
+            rop_std = dl_std = NO_STD
         else:
             P = np.asarray(P, dtype=np.float64)
             rop_std = math.sqrt(max(float(P[0, 0]), 0.0))
-            dl_std = math.sqrt(max(float(P[self._dl, self._dl]), 0.0)) if self._dl >= 0 else 0.0
+            dl_std = math.sqrt(max(float(P[self._dl, self._dl]), 0.0)) if self._dl >= 0 else NO_STD
         row = (rop, rop_std, dz, dl, dl_std)
         if not all(math.isfinite(v) for v in row):
             raise ValueError(
@@ -176,15 +211,92 @@ class ObserverBank:
             self._dl_held[i] = 0.0
             self._read(int(i), None, est)
 
-    def run(self, y: np.ndarray, est: np.ndarray) -> None:
+    def run(self, y: np.ndarray, est: np.ndarray, rec: np.ndarray | None = None) -> None:
+        """Step every env's observer through its samples y (B, S, 2) with the measurement records ``rec`` (B, S)
+        (all NaN when None) and write the estimate rows."""
+        from drill_env.estimation.observers.base import feed
+
         missing = np.isnan(y).all(axis=2)
+        if rec is None:
+            rec = empty_measurements(y.shape[:2])
         for i, o in enumerate(self.observers):
             try:
                 for k in range(y.shape[1]):
-                    o.step(None if missing[i, k] else y[i, k])
+                    feed(o, None if missing[i, k] else y[i, k], rec[i, k])
             except Exception as exc:
                 raise ValueError(f"estimator {self.name!r} failed in step(y) for env {i}: {exc}") from exc
             self._read(i, y[i], est)
+
+
+_SURFACE = tuple(zip(SURFACE_FIELDS, (getattr(CH, n) for n in names(SURFACE_TABLE)),
+                     (f.reading_scale for f in SURFACE_TABLE), strict=True))  # fmt: skip
+_DOWNHOLE = tuple(zip(DOWNHOLE_FIELDS, (getattr(CH, n) for n in names(DOWNHOLE_TABLE)),
+                      (f.reading_scale for f in DOWNHOLE_TABLE), strict=True))  # fmt: skip
+
+
+def env_channels(has_downhole: bool) -> tuple[str, ...]:
+    """The measurement fields the env fills: the derived ones, the surface readings, the sub's with one."""
+    return names(DERIVED_TABLE) + SURFACE_FIELDS + (DOWNHOLE_FIELDS if has_downhole else ())
+
+
+def env_sensor_spec(sim: Any) -> SensorSpec:
+    """The :class:`~drill_env.estimation.spec.SensorSpec` of a :class:`~drill_env.envs.batch.BatchDrillingSim`:
+    its sensor period, the fields of its sensors, the bit radius and the (lumped view of the) string's axial and
+    torsional compliance 1/K_a, 1/K_t; the downhole sub's frame period."""
+    p = sim.S["params"][0]
+    has_dh = sim.n_ch > len(SURFACE_FIELDS)
+    periods = {}
+    if has_dh:
+        for ch, f in zip(sim.config.sensors.downhole, DOWNHOLE_FIELDS, strict=True):
+            if ch.sample_period_s is not None:
+                periods[f] = float(ch.sample_period_s)
+    return SensorSpec(
+        dt_s=float(sim.bank.sample_period_s), channels=env_channels(has_dh), bit_radius_m=float(p["bit"]["radius"]),
+        axial_compliance_m_per_n=1.0 / float(p["ka"]), torsional_compliance_rad_per_nm=1.0 / float(p["kt"]),
+        periods=periods, source="env",
+    )  # fmt: skip
+
+
+class EnvMeasurements:
+    """The measurement records (B, S) of one control step of the env, filled from its buffers (module docstring).
+
+    Fields (driller's units): time of each sample since reset, the period, the measured depth (y1 + MD_initial −
+    ΔL_static, heave compensated like y1), ΔL_dyn = y2, the readings of every sensed channel, the rig's corrected
+    WOB (W_s − hook load on the lumped string; on the distributed string the paper's correction of the step,
+    ``wob_corrected_n``, shifted by each sample's hook load about the step mean), the weight indicator's naive WOB
+    (its tare minus the hook load) and the scenario's pump rate while drilling (0 otherwise).
+    """
+
+    def __init__(self, n_envs: int, n_samples: int, n_channels: int) -> None:
+        self.rec = empty_measurements((n_envs, n_samples))
+        self.n_ch = n_channels
+        self.k = np.arange(1, n_samples + 1, dtype=np.float64)
+
+    def fill(self, sim: Any, meas: np.ndarray, y: np.ndarray) -> np.ndarray:
+        """The records of this step from the sensed samples ``meas`` (B, S, C) and y (B, S, 2); a view, reused."""
+        r, S = self.rec, sim.S
+        dt = float(sim.bank.sample_period_s)
+        r["t_s"] = S["time_s"][:, None] + self.k[None, :] * dt
+        r["dt_s"] = dt
+        r["md_m"] = y[:, :, 0] + (sim.hole_depth0_m - sim.dl_static_m)
+        r["dl_dyn_m"] = y[:, :, 1]
+        for field, ch, scale in _SURFACE + (_DOWNHOLE if self.n_ch > len(_SURFACE) else ()):
+            r[field] = meas[:, :, ch] * scale
+        hl = meas[:, :, CH.hookload_n]
+        r["wob_naive_kn"] = (S["hl_tare_n"][:, None] - hl) / KN
+        if sim.distributed:  # the step's corrected WOB, each sample's hook load about the step mean
+            ok = np.isfinite(hl)
+            n = np.maximum(ok.sum(axis=1), 1)
+            mean = np.where(ok.any(axis=1), np.where(ok, hl, 0.0).sum(axis=1) / n, np.nan)
+            tare = S["wob_corrected_n"] + mean
+        else:  # vertical and drag-free: the correction is W_s − hook load
+            tare = S["params"]["ws"]
+        r["wob_kn"] = (tare[:, None] - hl) / KN
+        from drill_env.envs.state import PHASE_DRILLING  # (state imports this module)
+
+        drilling = S["phase"] == PHASE_DRILLING
+        r["pump_m3_per_s"] = np.where(drilling, sim.pump_m3_per_s, 0.0)[:, None]
+        return r
 
 
 def make_estimator(

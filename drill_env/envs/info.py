@@ -15,6 +15,7 @@ import math
 from typing import NamedTuple
 
 import numba as nb
+import numpy as np
 from numba import literal_unroll
 
 from drill_env.envs.rewards import COST_KEYS, COST_TABLE, REWARD_KEYS, REWARD_TABLE, total
@@ -40,7 +41,11 @@ INFO_TABLE: tuple[Field, ...] = (
     Field("rop_measured_m_per_h", "m/h", "raw ROP: measured-depth difference over the step", _VIEW),
     Field("rop_est_error_m_per_h", "m/h", "estimated minus true ROP", _EST),
     Field(
-        "rop_est_std_m_per_h", "m/h", "the estimator's ROP standard deviation", _EST, "0 when not reported"
+        "rop_est_std_m_per_h",
+        "m/h",
+        "the estimator's ROP standard deviation",
+        _EST,
+        "NaN when the estimator reports none (no covariance)",
     ),
     Field("bit_depth_true_m", "m", "true bit depth", _TRUTH),
     Field("md_measured_m", "m", "measured depth (tally + block travel)", _VIEW, "held through a full outage"),
@@ -189,7 +194,7 @@ def write_info(f, cfg, es, view, truth, out):
     f.rop_est_m_per_h = ex[0] * M_PER_H
     f.rop_measured_m_per_h = view.rop_meas * M_PER_H
     f.rop_est_error_m_per_h = (ex[0] - truth.rop) * M_PER_H
-    f.rop_est_std_m_per_h = ex[1] * M_PER_H
+    f.rop_est_std_m_per_h = ex[1] * M_PER_H if ex[1] >= 0.0 else np.nan  # negative: not reported
     f.bit_depth_true_m = hole0 + truth.depth
     md_corr = corrected_md_c(view.md_end, cfg.dl_static_m, ex[3])
     f.md_measured_m = view.md_end

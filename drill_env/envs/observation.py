@@ -2,7 +2,8 @@
 
 Declared once in :data:`OBS_TABLE` (and :data:`OBS_TABLE_DOWNHOLE`): name, unit, meaning, the stage that writes
 it, NaN policy and bounds. Rows 0–4 come from the source chosen by ``DrillingEnvConfig.observation`` (the
-estimator, raw measurements or the truth), rows 5–11 are the rig's surface channels and the last setpoints, rows
+estimator, raw measurements or the truth; an estimator without a covariance has its standard-deviation rows 1
+and 4 at :data:`NO_STD` = −1, "not reported", never 0), rows 5–11 are the rig's surface channels and the last setpoints, rows
 12–14 the downhole sub when the sensors have one. Values are in driller's units, NaN/inf become 0 and every row is
 clipped to its bounds. Compiled code writes rows by name (``OBS.rop_m_per_h``). A new row: a line in the table and
 one in :func:`write_observation`.
@@ -44,6 +45,8 @@ _RIG = "finish_step: the rig's view (step means of the sensed channels)"
 _SET = "pre_step: the slew-limited setpoints"
 _DH = "finish_step: step means of the telemetered readings (the last reading held between frames)"
 _NAN = "NaN/inf → 0; clipped to [low, high]"
+_NAN_STD = "−1 (NO_STD) when not reported; NaN/inf → 0; clipped to [low, high]"
+NO_STD = -1.0  # the standard-deviation rows of an estimator without a covariance: "not reported", never 0
 # rows 0–4 from the source chosen by DrillingEnvConfig.observation: the estimator, raw measurements or the truth
 OBS_TABLE: tuple[ObsField, ...] = (
     ObsField(
@@ -58,16 +61,23 @@ OBS_TABLE: tuple[ObsField, ...] = (
     ObsField(
         "rop_std_m_per_h",
         "m/h",
-        "the estimator's ROP standard deviation (0 otherwise)",
+        "the estimator's ROP standard deviation; −1 when it reports none (no covariance); 0 in modes measured and "
+        "true",
         _SRC,
-        _NAN,
-        0.0,
+        _NAN_STD,
+        -1.0,
         3600.0,
     ),
     ObsField("depth_drilled_m", "m", "depth drilled since reset", _SRC, _NAN, -1e4, 1e4),
     ObsField("dl_dyn_m", "m", "dynamic elongation ΔL_dyn (eq. 22)", _SRC, _NAN, -10.0, 10.0),
     ObsField(
-        "dl_dyn_std_m", "m", "the estimator's ΔL_dyn standard deviation (0 otherwise)", _SRC, _NAN, 0.0, 10.0
+        "dl_dyn_std_m",
+        "m",
+        "the estimator's ΔL_dyn standard deviation; −1 when it reports none; 0 in modes measured and true",
+        _SRC,
+        _NAN_STD,
+        -1.0,
+        10.0,
     ),
     ObsField(
         "wob_surface_kn",
@@ -156,6 +166,15 @@ def _put(o, j, v, low, high):
 
 
 @nb.njit(cache=True, inline="always")
+def _put_std(o, j, v, scale, low, high):
+    """A standard-deviation row: :data:`NO_STD` for a negative value (the estimator reports none)."""
+    if v < 0.0:
+        o[j] = NO_STD
+    else:
+        _put(o, j, v * scale, low, high)
+
+
+@nb.njit(cache=True, inline="always")
 def write_observation(o, src, surf, setpoints, downhole, low, high):
     """Fill one observation row ``o`` in driller's units (:data:`OBS_TABLE`): NaN/inf become 0, every row is clipped
     to its bounds ``low``/``high``.
@@ -167,10 +186,10 @@ def write_observation(o, src, surf, setpoints, downhole, low, high):
             for it.
     """
     _put(o, OBS.rop_m_per_h, src.rop * M_PER_H, low, high)
-    _put(o, OBS.rop_std_m_per_h, src.rop_std * M_PER_H, low, high)
+    _put_std(o, OBS.rop_std_m_per_h, src.rop_std, M_PER_H, low, high)
     _put(o, OBS.depth_drilled_m, src.depth, low, high)
     _put(o, OBS.dl_dyn_m, src.dl_dyn, low, high)
-    _put(o, OBS.dl_dyn_std_m, src.dl_dyn_std, low, high)
+    _put_std(o, OBS.dl_dyn_std_m, src.dl_dyn_std, 1.0, low, high)
     _put(o, OBS.wob_surface_kn, surf.wob / KN, low, high)
     _put(o, OBS.hookload_kn, surf.hookload / KN, low, high)
     _put(o, OBS.surface_torque_knm, surf.torque / KNM, low, high)

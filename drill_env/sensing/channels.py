@@ -63,10 +63,11 @@ from __future__ import annotations
 import math
 import numbers
 from dataclasses import dataclass
-from typing import Any
+from typing import Any, NamedTuple
 
 from drill_env.params._validate import check_range, non_negative
-from drill_env.tables import Field, index, names
+from drill_env.tables import index, names
+from drill_env.units import KN, KNM, RPM
 
 BLOCK_POSITION = "block_position_m"
 HOOKLOAD = "hookload_n"
@@ -80,32 +81,70 @@ BIT_POSITION = "bit_position_m"
 
 _SENSED = "rig loop: write_true (its reading: sense_sample)"
 _NAN = "reading NaN when missing (dropout, gap, between readings); true value never"
+
+
+class ChannelField(NamedTuple):
+    """One channel: :class:`~drill_env.tables.Field`'s columns and the name an observer reads it under.
+
+    ``reading`` is the channel's field in an observer's measurement (:data:`drill_env.estimation.spec.MEASUREMENT_TABLE`
+    is generated from these rows), in ``reading_unit``: reading = SI value × ``reading_scale``. Empty for the truth
+    that is not sensed.
+    """
+
+    name: str
+    unit: str
+    meaning: str
+    stage: str
+    nan: str = "never NaN"
+    dtype: str = "f8"
+    reading: str = ""
+    reading_unit: str = ""
+    reading_scale: float = 1.0
+
+
 # The channels of the env's true-value rows (B, S, N_TRUE), declared once: the sensed ones in the sensors' order
 # (surface, then the downhole sub), then the truth that is not sensed. Index constants: CH.<name>.
-SURFACE_TABLE: tuple[Field, ...] = (
-    Field(
-        BLOCK_POSITION, "m", "block position U_top, downward (moves with a floater's heave)", _SENSED, _NAN
+SURFACE_TABLE: tuple[ChannelField, ...] = (
+    ChannelField(
+        BLOCK_POSITION, "m", "block position U_top, downward (moves with a floater's heave)", _SENSED, _NAN,
+        reading="block_position_m", reading_unit="m",
     ),
-    Field(
-        HOOKLOAD, "N", "hook load K_a (X − U_top) + C_a (Ẋ − V_top) (the string's top element)", _SENSED, _NAN
+    ChannelField(
+        HOOKLOAD, "N", "hook load K_a (X − U_top) + C_a (Ẋ − V_top) (the string's top element)", _SENSED, _NAN,
+        reading="hookload_kn", reading_unit="kN", reading_scale=1.0 / KN,
     ),
-    Field(SURFACE_TORQUE, "N·m", "torque the string applies at the top drive", _SENSED, _NAN),
-    Field(TOPDRIVE_SPEED, "rad/s", "top-drive speed Ω_top", _SENSED, _NAN),
-)
-DOWNHOLE_TABLE: tuple[Field, ...] = (
-    Field(WOB_DOWNHOLE, "N", "downhole sub: weight on bit W", _SENSED, _NAN),
-    Field(TOB_DOWNHOLE, "N·m", "downhole sub: torque on bit T", _SENSED, _NAN),
-    Field(BIT_SPEED_DOWNHOLE, "rad/s", "downhole sub: bit speed Φ̇", _SENSED, _NAN),
-)
-TRUTH_TABLE: tuple[Field, ...] = (
-    Field(
+    ChannelField(
+        SURFACE_TORQUE, "N·m", "torque the string applies at the top drive", _SENSED, _NAN,
+        reading="torque_knm", reading_unit="kN·m", reading_scale=1.0 / KNM,
+    ),
+    ChannelField(
+        TOPDRIVE_SPEED, "rad/s", "top-drive speed Ω_top", _SENSED, _NAN,
+        reading="rpm", reading_unit="rpm", reading_scale=1.0 / RPM,
+    ),
+)  # fmt: skip
+DOWNHOLE_TABLE: tuple[ChannelField, ...] = (
+    ChannelField(
+        WOB_DOWNHOLE, "N", "downhole sub: weight on bit W", _SENSED, _NAN,
+        reading="wob_dh_kn", reading_unit="kN", reading_scale=1.0 / KN,
+    ),
+    ChannelField(
+        TOB_DOWNHOLE, "N·m", "downhole sub: torque on bit T", _SENSED, _NAN,
+        reading="tob_dh_knm", reading_unit="kN·m", reading_scale=1.0 / KNM,
+    ),
+    ChannelField(
+        BIT_SPEED_DOWNHOLE, "rad/s", "downhole sub: bit speed Φ̇", _SENSED, _NAN,
+        reading="bit_rpm_dh", reading_unit="rpm", reading_scale=1.0 / RPM,
+    ),
+)  # fmt: skip
+TRUTH_TABLE: tuple[ChannelField, ...] = (
+    ChannelField(
         BIT_POSITION,
         "m",
         "bit position X (not sensed: the truth beside the readings)",
         "rig loop: write_true",
     ),
 )
-CHANNEL_TABLE: tuple[Field, ...] = SURFACE_TABLE + DOWNHOLE_TABLE + TRUTH_TABLE
+CHANNEL_TABLE: tuple[ChannelField, ...] = SURFACE_TABLE + DOWNHOLE_TABLE + TRUTH_TABLE
 # column of each channel in the true rows and (the sensed ones) in the readings
 CH = index(CHANNEL_TABLE, "Channels")
 N_TRUE = len(CHANNEL_TABLE)

@@ -75,6 +75,7 @@ class ConstantObserver:
     """A user observer with a known output: ROP 36 m/h, no covariance; counts its steps."""
 
     state_fields = ("rop_m_per_s", "dz_bit_m")
+    dt_s = 0.01  # the sample period it steps with (checked against the sensors': it has no bind method)
 
     def __init__(self, rop_m_per_s: float = 0.01) -> None:
         self.rop = rop_m_per_s
@@ -103,7 +104,9 @@ def test_a_user_observer_is_called_at_the_sensor_rate_and_fills_the_observation(
     env = DrillingEnv(estimator=ConstantObserver())
     obs, infos = _run(env, 3)
     assert obs[-1, 0] == pytest.approx(36.0) and infos[-1]["rop_est_m_per_h"] == pytest.approx(36.0)
-    assert obs[-1, 1] == 0.0 and obs[-1, 4] == 0.0  # no covariance: standard deviations 0 (documented fill)
+    # no covariance: the documented sentinel, never a std of 0
+    assert obs[-1, 1] == -1.0 and obs[-1, 4] == -1.0
+    assert np.isnan(infos[-1]["rop_est_std_m_per_h"])
     assert obs[-1, 2] == pytest.approx(3 * 100 * 0.01 * 0.01)  # Δz_bit after 3 s of 100 Hz steps
     bank = env.sim.estimator
     assert bank.observers[0].n_steps == 3 * env.config.samples_per_step  # once per sensor sample

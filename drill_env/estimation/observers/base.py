@@ -25,6 +25,24 @@ is ``None``, ``rop_depth_cov()`` is ``None``, ``has_covariance`` is False, ``nis
 It never fills in a zero or NaN matrix. A consumer that shows a standard deviation (the env's observation rows)
 must test ``P is None`` and use a fill value of its own, documented where it is used.
 
+Binding and the whole measurement
+---------------------------------
+Before its first sample every observer is bound to the sensing it will see: ``bind(spec)`` with a
+:class:`~drill_env.estimation.spec.SensorSpec` (sample period ``dt_s``, the measurement fields present, bit
+radius, string compliance). The env (single and vector), the replay and the benchmarks call it (through
+:func:`bind_observer`). :meth:`Observer.bind` rebuilds an observer built for another period with the spec's
+(its constructor is called again with ``dt_s`` replaced and its other arguments kept), so that after binding
+``observer.dt_s`` is the sensor period; it refuses, naming the observer, what it cannot serve: a period the
+constructor does not take, or measurement fields in ``requires`` that the source lacks. A subclass may extend
+``bind`` (call ``super().bind(spec)``) to read configuration values or to refuse more. An object without a
+``bind`` method is accepted only with a ``dt_s`` equal to the spec's.
+
+During ``update(y, ok)`` (and ``predict()``) ``self.measurement`` is the current sample as named fields
+(:data:`~drill_env.estimation.spec.MEASUREMENT_TABLE`: ``t_s``, ``dt_s``, ``md_m``, ``dl_dyn_m``, ``wob_kn``,
+``wob_naive_kn``, ``pump_m3_per_s``, ``hookload_kn``, ``torque_knm``, ``rpm``, the downhole ``wob_dh_kn``,
+``tob_dh_knm``, ``bit_rpm_dh``, …), NaN where the source lacks a channel. A source passes it with
+``step(y, measurement)`` (:func:`feed` for any observer object); without one it stays all NaN.
+
 Optional members, which :class:`Observer` provides: ``name`` (registry name), ``description``, ``dt_s``,
 ``rop_m_per_h``, ``rop_depth_cov()`` (2×2 covariance of (ROP, Δz_bit) for NEES, or None), ``nis`` / ``nis_dof``
 (normalised innovation squared eᵀ S⁻¹ e of the last update and its degrees of freedom; NaN / 0 without an
@@ -60,6 +78,7 @@ from typing import Any, ClassVar, Protocol, cast, runtime_checkable
 
 import numpy as np
 
+from drill_env.estimation.spec import SensorSpec, no_measurement
 from drill_env.params._validate import check_int, check_real
 from drill_env.physics.depth import corrected_md_c
 from drill_env.units import M_PER_H
@@ -68,9 +87,11 @@ __all__ = [
     "DepthSignal",
     "Observer",
     "ObserverLike",
+    "bind_observer",
     "check_int",
     "check_real",
     "check_state",
+    "feed",
     "parse_measurement",
 ]
 
@@ -193,6 +214,12 @@ class Observer:
     ] = {}  # registry name -> keyword arguments that name fixes
     offline: ClassVar[bool] = False
     state_fields: tuple[str, ...] = ("rop_m_per_s", "dz_bit_m")
+    requires: ClassVar[tuple[str, ...]] = ()  # measurement fields the observer cannot work without
+
+    def __new__(cls, *args: Any, **kwargs: Any) -> Observer:
+        obj = super().__new__(cls)
+        obj._init_args = (args, kwargs)  # what bind() calls the constructor with again at another period
+        return obj
 
     def __init__(self, dt_s: float, *, track_nis: bool = False) -> None:
         cls = type(self)
@@ -215,6 +242,8 @@ class Observer:
         self._P0: np.ndarray | None = None
         self._x = self._x0.copy()
         self._P: np.ndarray | None = None
+        self.measurement: Any = no_measurement()
+        self.spec: SensorSpec | None = None
 
     @classmethod
     def describe(cls, name: str) -> str:
@@ -233,8 +262,57 @@ class Observer:
         self._P = None if self._P0 is None else self._P0.copy()
         self.start()
 
-    def step(self, y: object | None) -> np.ndarray:
-        """Advance one sample period with ``y`` = [MD̃, ΔL_dyn] (None / NaN = missing); returns a copy of ``x``."""
+    def bind(self, spec: SensorSpec) -> None:
+        """Bind to the sensing of ``spec`` before the first sample (module docstring): rebuild at its period
+        when it differs, check ``requires``, keep ``spec`` and reset.
+
+        Raises:
+            ValueError: naming the observer, for a period its constructor does not take or missing fields.
+        """
+        if not isinstance(spec, SensorSpec):
+            raise ValueError(f"{self.owner}.bind: spec must be a SensorSpec, got {type(spec).__name__}")
+        label = getattr(self, "name", self.owner)
+        if not math.isclose(spec.dt_s, self.dt_s, rel_tol=1e-9, abs_tol=0.0):
+            self._rebuild(spec.dt_s, label)
+        missing = spec.missing(self.requires)
+        if missing:
+            raise ValueError(
+                f"observer {label!r} needs the measurement field(s) {missing}, which this source "
+                f"({spec.source or 'unnamed'}) does not provide (it has {list(spec.channels)})"
+            )
+        self.spec = spec
+        self.reset()
+
+    def _rebuild(self, dt_s: float, label: str) -> None:
+        """Call the constructor again with ``dt_s`` and the other arguments it was given."""
+        import inspect
+
+        init = type(self).__init__
+        args, kwargs = getattr(self, "_init_args", ((), {}))
+        try:
+            sig = inspect.signature(init)
+            ba = sig.bind(self, *args, **kwargs)
+        except (TypeError, ValueError):
+            ba = None
+        if ba is None or "dt_s" not in sig.parameters:
+            raise ValueError(
+                f"observer {label!r} was built for a sample period of {self.dt_s:g} s but the sensors sample "
+                f"every {dt_s:g} s, and its constructor takes no dt_s to rebuild it: take dt_s in __init__ "
+                "or override bind(spec)"
+            )
+        ba.arguments["dt_s"] = dt_s
+        name = self.__dict__.get("name")
+        init(*ba.args, **ba.kwargs)
+        self._init_args = (tuple(ba.args[1:]), dict(ba.kwargs))
+        if name is not None:
+            self.name = name
+
+    def step(self, y: object | None, measurement: Any = None) -> np.ndarray:
+        """Advance one sample period with ``y`` = [MD̃, ΔL_dyn] (None / NaN = missing) and, when given, the
+        whole sample ``measurement`` (a :data:`~drill_env.estimation.spec.MEASUREMENT_DTYPE` record, kept in
+        ``self.measurement``); returns a copy of ``x``."""
+        if measurement is not None:
+            self.measurement = measurement
         y1, y2 = parse_measurement(self.owner, y)
         has1, has2 = y1 == y1, y2 == y2
         yv, ok = self._y, self._ok
@@ -308,3 +386,46 @@ class Observer:
 
     def __repr__(self) -> str:
         return f"{type(self).__name__}(name={self.name!r}, dt_s={self.dt_s:g})"
+
+
+def bind_observer(obs: Any, spec: SensorSpec, label: str | None = None) -> None:
+    """Bind any observer object to ``spec``: its ``bind(spec)`` when it has one; otherwise it must have a ``dt_s``
+    equal to the spec's period (an object without either cannot be checked and is refused).
+
+    Raises:
+        ValueError: naming the observer (``label``, else its ``name`` or class) and the mismatch.
+    """
+    who = label or getattr(obs, "name", None) or type(obs).__name__
+    bind = getattr(obs, "bind", None)
+    if callable(bind):
+        try:
+            bind(spec)
+        except ValueError as exc:
+            text = str(exc)
+            raise ValueError(text if repr(who) in text else f"observer {who!r}: {text}") from None
+        return
+    dt = getattr(obs, "dt_s", None)
+    if dt is None:
+        raise ValueError(
+            f"observer {who!r} has neither bind(spec) nor dt_s, so its sample period cannot be checked against the "
+            f"sensors' {spec.dt_s:g} s: subclass drill_env.estimation.observers.Observer or add bind(spec)"
+        )
+    if not math.isclose(float(dt), spec.dt_s, rel_tol=1e-9, abs_tol=0.0):
+        raise ValueError(
+            f"observer {who!r} steps with dt_s = {float(dt):g} s but the sensors sample every {spec.dt_s:g} s: "
+            "give it the sensors' period or a bind(spec) method that adopts it"
+        )
+
+
+def feed(obs: Any, y: object | None, measurement: Any) -> None:
+    """One sample into any observer: ``step(y, measurement)`` for an :class:`Observer` with the base class's
+    ``step``; for another object the record goes into its ``measurement`` attribute (when it can hold one) and
+    ``step(y)`` is called."""
+    if type(obs).step is Observer.step:
+        obs.step(y, measurement)
+        return
+    try:
+        obs.measurement = measurement
+    except AttributeError:
+        pass
+    obs.step(y)
