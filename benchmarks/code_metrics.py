@@ -41,6 +41,7 @@ LAYERS: dict[str, int] = {
     "tables": 0,
     "cliargs": 0,
     "cache": 0,
+    "plugins": 0,  # module:Class and entry points (imports nothing of drill_env)
     "drill_env": 0,  # drill_env/__init__.py: registers the env ids (by name) and runs the cache guard only
     "params": 1,
     "render": 1,
@@ -78,6 +79,7 @@ COVERED = (
     "drill_env/tables.py",
     "drill_env/docgen.py",
     "drill_env/units.py",
+    "drill_env/plugins.py",
 )
 NOT_YET_COVERED = ("drill_env/io", "drill_env/replay", "drill_env/observer_bench", "training", "agents")
 SCANNED = ("drill_env", "agents", "training")

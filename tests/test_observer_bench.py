@@ -116,7 +116,8 @@ def test_input_sensors_hold_dropouts_outages_drift_through_sensing() -> None:
     cfg = sensors.input_config(
         noise_scale=0.0, hold_prob=0.3, dropout_prob=0.1, outages_per_run=2.0, duration_s=200.0
     )
-    out = sensors.measure(cfg, np.random.default_rng(2), y_true=y, raw_true=y, reference=ref)
+    out, raw = sensors.measure(cfg, np.random.default_rng(2), y_true=y, raw_true=y, reference=ref)
+    assert raw is None  # the input layout senses y itself
     nan = np.isnan(out[:, 0])
     assert 0.1 < nan.mean() < 0.3
     both = np.all(np.isnan(out), axis=1)
@@ -129,7 +130,7 @@ def test_input_sensors_hold_dropouts_outages_drift_through_sensing() -> None:
     again = sense_record(cfg, y, np.random.default_rng(2))
     np.testing.assert_array_equal(out, again)
     # drift: an exact per-sample random walk of σ √Δt
-    d = sensors.measure(
+    d, _ = sensors.measure(
         sensors.input_config(noise_scale=1.0, drift_std_per_sqrt_s=(1e-2, 0.0))
         .with_channel(sensors.MD_TILDE, noise_std=0.0)
         .with_channel(sensors.DL_DYN, noise_std=0.0),
@@ -151,7 +152,10 @@ def test_rig_layout_derives_y_with_the_depth_equations() -> None:
     hl = 5e5 + 1e3 * rng.standard_normal(n)
     raw = np.stack([block, hl, np.full(n, 1e4), np.full(n, 10.0)], axis=1)
     ref = sensors.DepthReference(0.2, 5.2e5, 3e4, 1.0 / 7e5)
-    y = sensors.measure(SensorConfig.noiseless(), rng, y_true=np.zeros((n, 2)), raw_true=raw, reference=ref)
+    y, sensed = sensors.measure(
+        SensorConfig.noiseless(), rng, y_true=np.zeros((n, 2)), raw_true=raw, reference=ref
+    )
+    np.testing.assert_array_equal(sensed, raw)  # noiseless: the sensed raw channels are the truth
     np.testing.assert_allclose(y[:, 0], block - 0.2, rtol=0, atol=1e-15)
     np.testing.assert_allclose(y[:, 1], (hl - (5.2e5 - 3e4)) / 7e5, rtol=1e-12)
     with pytest.raises(ValueError, match="channels must be"):
@@ -164,6 +168,24 @@ def test_rig_layout_derives_y_with_the_depth_equations() -> None:
         )
     with pytest.raises(ValueError, match=r"sense_record: true must have shape \(T >= 1, 4\)"):
         sense_record(SensorConfig.noiseless(), raw[:, :2], rng)
+    # the measurement records: block, hook load, WOB = W_s - hook load, torque and speed in driller's units
+    rec = sensors.measurements(np.arange(n) * 0.01, 0.01, y, sensed, raw, ref, rng)
+    np.testing.assert_allclose(rec["hookload_kn"], hl / 1e3)
+    np.testing.assert_allclose(rec["wob_kn"], (5.2e5 - hl) / 1e3)
+    assert np.allclose(rec["torque_knm"], 10.0) and np.allclose(rec["rpm"], 10.0 * 60 / (2 * np.pi))
+    assert np.all(np.isnan(rec["pump_m3_per_s"])) and np.all(np.isnan(rec["wob_dh_kn"]))
+
+
+def test_input_layout_measurements_carry_the_errors_of_y() -> None:
+    """The input layout's hook load and block position are eqs. (22) and (35) inverted on the sensed y."""
+    d = simulate_scenario("hold_dropouts", 0, quick=True)
+    rec = d.measurements()
+    assert rec.shape == d.t.shape and set(sensors.BENCH_FIELDS) == set(d.spec.channels)
+    np.testing.assert_array_equal(np.isnan(rec["hookload_kn"]), np.isnan(d.y[:, 1]))  # its dropouts and holds
+    np.testing.assert_array_equal(rec["md_m"], d.y[:, 0])
+    ok = np.isfinite(rec["wob_kn"])
+    assert 5.0 < np.median(rec["wob_kn"][ok]) < 200.0  # drilling WOB [kN] (ROP 15-40 m/h here)
+    assert np.all(np.isfinite(rec["rpm"])) and 150.0 < np.median(rec["rpm"]) < 200.0  # 17-20 rad/s
 
 
 def test_scenario_truth_is_consistent_and_sensors_are_sensing_configs(monkeypatch) -> None:

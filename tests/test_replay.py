@@ -176,7 +176,8 @@ def test_replay_options_and_errors(tmp_path: Path) -> None:
 
 
 def test_replay_uses_observer_registry_when_present(tmp_path: Path, monkeypatch) -> None:
-    """A stand-in registry (pure Python: depth difference over one step) is found and stepped slot by slot."""
+    """An outside observer given as module:Class (pure Python: depth difference over one step) is built at the
+    replay's step, bound and stepped slot by slot; its rows carry the class's name."""
     from drill_env.estimation.observers.base import Observer
     from drill_env.replay import available_observers
 
@@ -207,27 +208,28 @@ def test_replay_uses_observer_registry_when_present(tmp_path: Path, monkeypatch)
 
     calls = []
 
-    def make_observer(name: str, dt_s: float):
-        calls.append(name)
-        if name != "differ":
-            raise ValueError(f"unknown observer {name!r}")
-        return Differ(dt_s)
+    class Counting(Differ):
+        def __init__(self, dt_s: float) -> None:
+            calls.append(dt_s)
+            super().__init__(dt_s)
 
-    fake = types.ModuleType("drill_env.estimation.observers")
-    fake.make_observer = make_observer
-    fake.OBSERVERS = ("differ",)
-    monkeypatch.setitem(sys.modules, "drill_env.estimation.observers", fake)
-    assert available_observers() == ["kf", "differ"]
+    fake = types.ModuleType("differ_mod")
+    fake.Differ = Counting
+    monkeypatch.setitem(sys.modules, "differ_mod", fake)
+    assert available_observers()[0] == "kf" and "kf_paper" in available_observers()
     p, m = _synthetic_csv(tmp_path)
-    res = replay(p, m, tmp_path / "reg", observer="differ", dyn_elongation="zero", figure=False)
-    assert "differ" in calls and res.summary["observer"] == "differ"
+    res = replay(p, m, tmp_path / "reg", observer="differ_mod:Differ", dyn_elongation="zero", figure=False)
+    assert calls and all(c == pytest.approx(5.0, rel=0.01) for c in calls)  # built at the log's median step
+    assert res.summary["observer"] == "differ_mod:Differ"
     segs = [s for s in res.segments if s["duration_s"] > 600]
     for s, true in zip(segs, ROPS_M_PER_H):
         assert s["rop_est_mean_m_per_h"] == pytest.approx(true, rel=0.1)  # noisy (5 mm / 5 s) but unbiased
     _, rows = _read(res.files["replay_csv"])
     assert np.isnan(_col(rows, "rop_est_std_m_per_h")).all()  # no covariance → no σ
-    with pytest.raises(ValueError, match="differ"):
+    with pytest.raises(ValueError, match=r"observer 'other' not available .*available: kf, .*module:Class"):
         replay(p, m, tmp_path / "bad", observer="other")
+    with pytest.raises(ValueError, match=r"observer 'differ_mod:Nope' not available .*cannot import it"):
+        replay(p, m, tmp_path / "bad", observer="differ_mod:Nope")
 
 
 def test_replay_with_installed_observer_registry(tmp_path: Path) -> None:

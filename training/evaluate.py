@@ -95,13 +95,18 @@ def parse_agent(spec: str, vecnormalize: bool = True) -> AgentSpec:
     import agents
 
     label, _, target = spec.partition("=") if "=" in spec else ("", "", spec)
-    if target in agents.BASELINES or target in agents.REFERENCES:
+    if (
+        agents.is_controller_name(target) and not Path(target).exists()
+    ):  # a baseline, module:Class, entry point
         probe = agents.make_baseline(target)
 
         def baseline_factory(cfg: Any, t: str = target) -> Any:
             return agents.make_baseline(t, cfg)
 
-        return AgentSpec(label or target, baseline_factory, probe.uses_observation, target)
+        return AgentSpec(
+            label or agents.controller_label(target), baseline_factory, getattr(probe, "uses_observation", True),
+            target,
+        )  # fmt: skip
     p = Path(target)
     from agents.rllib_agent import is_rllib_checkpoint
 
@@ -121,7 +126,8 @@ def parse_agent(spec: str, vecnormalize: bool = True) -> AgentSpec:
         return AgentSpec(label, sb3_factory, True)
     raise ValueError(
         f"agent {spec!r}: neither a baseline ({sorted(agents.BASELINES)}), the oracle "
-        f"({sorted(agents.REFERENCES)}) nor an existing model path"
+        f"({sorted(agents.REFERENCES)}), module:Class, an entry point of drill_env.controllers nor an existing "
+        "model path"
     )
 
 
@@ -487,7 +493,7 @@ def _figures(out: Path, rows: Sequence[dict[str, Any]], results: Sequence[AgentR
 def add_arguments(p: argparse.ArgumentParser) -> argparse.ArgumentParser:
     p.add_argument(
         "--agents", nargs="+", default=None, metavar="AGENT",
-        help="baseline names, SB3 model paths or label=path (comma-separated also accepted; default: all "
+        help="baseline names, module:Class, entry points of drill_env.controllers, SB3 model paths or label=path (comma-separated also accepted; default: all "
         "baselines). Model files are pickles: load only files you trust",
     )  # fmt: skip
     p.add_argument("--env", default="drill_env/RopControl-v0", help="registered env id")

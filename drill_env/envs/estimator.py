@@ -4,7 +4,9 @@
 
 * ``"kf_paper"`` (default): the paper's Kalman filter (eqs. 30–47) as a compiled batch kernel — the fast path;
 * any other causal name of :data:`drill_env.estimation.observers.OBSERVERS` (``kf_tuned``, ``ukf``, ``pf``,
-  ``alpha_beta``, ``raw_diff_md``, …): one observer object per env, stepped from Python at the sensor rate;
+  ``alpha_beta``, ``raw_diff_md``, …), ``module:Class`` or the name of an installed entry point of the group
+  ``drill_env.observers`` (:func:`~drill_env.estimation.observers.registry.resolve_observer`): one observer object
+  per env, stepped from Python at the sensor rate;
 * a user object with the observer interface (:mod:`drill_env.estimation.observers.base`: ``reset()``,
   ``step(y)``, ``rop_m_per_s``, ``dz_bit_m``, ``x``, ``P``, optionally ``state_fields``): it is copied once per env
   (``copy.deepcopy``); or a zero-argument callable (a class) that builds one.
@@ -61,11 +63,24 @@ def causal_observers() -> tuple[str, ...]:
 
 
 def check_estimator(value: Any, owner: str = "DrillingEnvConfig") -> None:
-    """Raise ``ValueError`` unless ``value`` is a causal registry name, an observer object or a factory."""
+    """Raise ``ValueError`` unless ``value`` is a causal observer name (registry, ``module:Class``, entry point),
+    an observer object or a factory."""
     if isinstance(value, str):
+        from drill_env.estimation.observers.registry import resolve_observer
+
         names = causal_observers()
-        if value not in names:
-            raise ValueError(f"{owner}.estimator must be one of {names} or an observer object, got {value!r}")
+        try:
+            entry = resolve_observer(value)
+        except ValueError as exc:
+            raise ValueError(
+                f"{owner}.estimator must be one of {names}, module:Class, an entry point of drill_env.observers "
+                f"or an observer object, got {value!r} ({exc})"
+            ) from None
+        if entry.offline:
+            raise ValueError(
+                f"{owner}.estimator must be one of {names} (causal observers), module:Class or an observer "
+                f"object, got the offline {value!r}"
+            )
         return
     obj = value
     if _is_factory(value):
@@ -148,10 +163,11 @@ class ObserverBank:
 
     def __init__(self, n_envs: int, dt_s: float, estimator: Any) -> None:
         if isinstance(estimator, str):
-            from drill_env.estimation.observers import make_observer
+            from drill_env.estimation.observers.registry import resolve_observer
 
-            self.name = estimator
-            self.observers = [make_observer(estimator, dt_s) for _ in range(n_envs)]
+            entry = resolve_observer(estimator)
+            self.name = entry.label
+            self.observers = [entry.build(dt_s) for _ in range(n_envs)]
         elif _is_factory(estimator):
             self.observers = [estimator() for _ in range(n_envs)]
             check_estimator(self.observers[0])
@@ -304,6 +320,9 @@ def make_estimator(
 ) -> PaperKF | ObserverBank:
     """The estimator of a config: :class:`PaperKF` for ``"kf_paper"``, else an :class:`ObserverBank`."""
     check_estimator(spec)
-    if isinstance(spec, str) and spec == DEFAULT_ESTIMATOR:
-        return PaperKF(n_envs, dt_s, q, r)
+    if isinstance(spec, str):
+        from drill_env.estimation.observers.registry import ALIASES
+
+        if ALIASES.get(spec, spec) == DEFAULT_ESTIMATOR:
+            return PaperKF(n_envs, dt_s, q, r)
     return ObserverBank(n_envs, dt_s, spec)

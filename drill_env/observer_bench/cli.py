@@ -66,7 +66,11 @@ def add_cli(subparsers: argparse._SubParsersAction) -> None:
     )
     p.add_argument("--seeds", type=positive_int, default=None, help="number of seeds (default 3, --quick 1)")
     p.add_argument("--scenarios", default=None, help="comma-separated subset of the scenarios")
-    p.add_argument("--observers", default=None, help="comma-separated subset of the observers")
+    p.add_argument(
+        "--observers",
+        default=None,
+        help="comma-separated observers: registry names, module:Class or entry points of drill_env.observers",
+    )
     p.add_argument("--no-figures", action="store_true", help="tables only")
     p.add_argument(
         "--results", default=None, metavar="FILE.json", help="also write the published tables (JSON)"

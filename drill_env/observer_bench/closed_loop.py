@@ -19,7 +19,11 @@ Observers (:func:`observer_setting`):
 * ``measured``: the env's ``observation="measured"`` rows, the measured-depth difference over one control period
   (the ROP a rig's depth tracker shows);
 * every causal name of :data:`drill_env.estimation.observers.OBSERVERS` (``kf_paper``, the compiled default, and
-  ``kf_tuned``, ``kf_no_dyn``, ``ukf``, ``alpha_beta``, …).
+  ``kf_tuned``, ``kf_no_dyn``, ``ukf``, ``alpha_beta``, …), ``module:Class`` or an installed entry point of the
+  group ``drill_env.observers``.
+
+Controllers are the baselines, ``module:Class`` or an entry point of ``drill_env.controllers``
+(:func:`agents.make_baseline`). Rows use each entry's name (:func:`observer_label`, :func:`agents.controller_label`).
 
 Per cell (one episode; :func:`run_cell`):
 
@@ -93,10 +97,20 @@ METRICS = (
 
 def available_observers() -> tuple[str, ...]:
     """Names :func:`observer_setting` accepts: ``truth``, ``true_obs``, ``raw``, ``measured`` and the causal
-    registry names."""
+    registry names (``module:Class`` and entry points of ``drill_env.observers`` also work)."""
     from drill_env.envs.estimator import causal_observers
 
     return (TRUTH, TRUE_OBS, RAW, MEASURED, *causal_observers())
+
+
+def observer_label(name: str) -> str:
+    """The row label of an observer name: the name itself, or for ``module:Class`` / an entry point the entry's
+    name (:func:`~drill_env.estimation.observers.registry.resolve_observer`)."""
+    if name in available_observers():
+        return name
+    from drill_env.estimation.observers.registry import resolve_observer
+
+    return resolve_observer(name).label
 
 
 class ObserverSetting(NamedTuple):
@@ -124,7 +138,14 @@ def observer_setting(name: str) -> ObserverSetting:
         return ObserverSetting(REFERENCE, "measured", "rop_measured_m_per_h", False)
     names = available_observers()
     if name not in names:
-        raise ValueError(f"observer must be one of {names}, got {name!r}")
+        from drill_env.envs.estimator import check_estimator
+
+        try:
+            check_estimator(name)
+        except ValueError as exc:
+            raise ValueError(
+                f"observer must be one of {names}, module:Class or an entry point, got {name!r}{_reason(exc)}"
+            ) from None
     return ObserverSetting(name, "estimated", "rop_est_m_per_h", False)
 
 
@@ -147,17 +168,49 @@ def inject_truth(obs: np.ndarray, info: dict[str, np.ndarray], hole_depth0_m: fl
     return out
 
 
-def _check_names(kind: str, given: Sequence[str], allowed: Sequence[str]) -> list[str]:
+def _reason(exc: ValueError) -> str:
+    """The part of an error worth repeating after "unknown name": not a second list of names."""
+    text = str(exc)
+    return (
+        "" if text.startswith(("unknown", "DrillingEnvConfig")) or "must be one of" in text else f" ({text})"
+    )
+
+
+def _check_names(
+    kind: str, given: Sequence[str], allowed: Sequence[str], check: Callable[[str], str] | None = None
+) -> list[str]:
+    """``given`` checked against ``allowed`` or, with ``check`` (a name -> its row label, ValueError when it is
+    not usable), by it; ValueError listing the unknown names, or two names with one label."""
     given = list(given)
     if not given:
         raise ValueError(f"{kind}: at least one name is needed; choose from {sorted(allowed)}")
-    bad = [g for g in given if g not in allowed]
+    bad, why, labels = [], [], []
+    for g in given:
+        if g in allowed:
+            labels.append(g)
+            continue
+        try:
+            if check is None:
+                raise ValueError("unknown")
+            labels.append(check(g))
+        except ValueError as exc:
+            bad.append(g)
+            why.append(_reason(exc))
     if bad:
-        raise ValueError(f"{kind}: unknown name(s) {bad}; choose from {sorted(allowed)}")
-    dup = sorted({g for g in given if given.count(g) > 1})
+        outside = ", module:Class or an entry point" if check is not None else ""
+        raise ValueError(
+            f"{kind}: unknown name(s) {bad}; choose from {sorted(allowed)}{outside}{''.join(why)}"
+        )
+    dup = sorted({g for g in labels if labels.count(g) > 1})
     if dup:
         raise ValueError(f"{kind}: name(s) {dup} given more than once")
     return given
+
+
+def _observer_check(name: str) -> str:
+    label = observer_label(name)  # an outside observer that does not import fails here, saying why
+    observer_setting(name)  # an offline one here, before any episode
+    return label
 
 
 @dataclass(frozen=True)
@@ -187,8 +240,8 @@ def make_cells(
     from drill_env.envs.config import SCENARIOS
 
     scenarios = _check_names("scenarios", scenarios, list(SCENARIOS))
-    controllers = _check_names("controllers", controllers, list(agents.BASELINES))
-    observers = _check_names("observers", observers, available_observers())
+    controllers = _check_names("controllers", controllers, list(agents.BASELINES), agents.controller_label)
+    observers = _check_names("observers", observers, available_observers(), _observer_check)
     if TRUTH not in observers:
         observers = [TRUTH, *observers]
     if not seeds:
@@ -259,8 +312,8 @@ def run_cell(cell: Cell) -> dict[str, Any]:
     env.close()
     return {
         "scenario": cell.scenario,
-        "controller": cell.controller,
-        "observer": cell.observer,
+        "controller": agents.controller_label(cell.controller),
+        "observer": observer_label(cell.observer),
         "seed": cell.seed,
         "footage_rate_m_per_h": metres / (cell.duration_s / 3600.0),
         "rop_rmse_m_per_h": math.sqrt(sq / n_sq) if n_sq else math.nan,
@@ -293,10 +346,13 @@ def paired_t_interval(d: Sequence[float], level: float = 0.95) -> tuple[float, f
     return m, m - half, m + half
 
 
-def aggregate(rows: Sequence[dict[str, Any]]) -> list[dict[str, Any]]:
+def aggregate(rows: Sequence[dict[str, Any]], intervals: bool = True) -> list[dict[str, Any]]:
     """The leaderboard: one row per (scenario, controller, observer), means over seeds, the regret against
     ``truth`` and the regret difference against ``kf_paper`` with paired 95 % t-intervals, ranked within each
-    (scenario, controller) by footage rate (best first; rank 1 = most metres; ties share the mean rank)."""
+    (scenario, controller) by footage rate (best first; rank 1 = most metres; ties share the mean rank).
+
+    ``intervals`` False (``--quick``, a smoke test): the means only, every interval NaN and no significance tag.
+    """
     by: dict[tuple[str, str, str], dict[int, dict[str, Any]]] = defaultdict(dict)
     for r in rows:
         by[(r["scenario"], r["controller"], r["observer"])][int(r["seed"])] = r
@@ -323,6 +379,14 @@ def aggregate(rows: Sequence[dict[str, Any]]) -> list[dict[str, Any]]:
             row[key], row[f"{key}_ci_low"], row[f"{key}_ci_high"] = (
                 paired_t_interval(d2) if len(d2) == len(seeds) else (math.nan,) * 3
             )
+            if not intervals:
+                for k in (
+                    "regret_ci_low_m_per_h",
+                    "regret_ci_high_m_per_h",
+                    f"{key}_ci_low",
+                    f"{key}_ci_high",
+                ):
+                    row[k] = math.nan
             lo, hi = row[f"{key}_ci_low"], row[f"{key}_ci_high"]
             row["vs_kf_paper"] = (
                 "" if not (math.isfinite(lo) and math.isfinite(hi)) else
@@ -338,7 +402,21 @@ def aggregate(rows: Sequence[dict[str, Any]]) -> list[dict[str, Any]]:
     return out
 
 
-def overall(agg: Sequence[dict[str, Any]]) -> list[dict[str, Any]]:
+def driven_controllers(
+    agg: Sequence[dict[str, Any]], config: dict[str, Any] | None = None
+) -> dict[str, bool]:
+    """Whether each controller label of ``agg`` acts on the observation: from ``config["controller_uses_observation"]``
+    when present (outside controllers), else its baseline's ``uses_observation``."""
+    import agents
+
+    known = dict((config or {}).get("controller_uses_observation", {}))
+    out = {}
+    for c in dict.fromkeys(r["controller"] for r in agg):
+        out[c] = bool(known[c]) if c in known else bool(agents.make_baseline(c).uses_observation)
+    return out
+
+
+def overall(agg: Sequence[dict[str, Any]], config: dict[str, Any] | None = None) -> list[dict[str, Any]]:
     """Per observer (``truth`` not ranked), sorted by mean footage rank:
 
     * over the (scenario, controller) groups of observation-driven controllers: the mean rank by closed-loop
@@ -347,9 +425,7 @@ def overall(agg: Sequence[dict[str, Any]]) -> list[dict[str, Any]]:
     * over the groups of open-loop controllers (``constant_best``: the trajectory does not depend on the
       observer), the mean rank by ROP RMSE: the open-loop accuracy ranking on the same scenarios and seeds.
     """
-    import agents
-
-    driven = {c: bool(agents.make_baseline(c).uses_observation) for c in {r["controller"] for r in agg}}
+    driven = driven_controllers(agg, config)
     groups: dict[tuple[str, str], list[dict[str, Any]]] = defaultdict(list)
     for r in agg:
         if r["observer"] not in ORACLES:
@@ -459,7 +535,14 @@ def benchmark_closed_loop(
     controllers = list(controllers or DEFAULT_CONTROLLERS)
     observers = list(observers or (QUICK_OBSERVERS if quick else DEFAULT_OBSERVERS))
     cells = make_cells(scenarios, controllers, observers, seeds, dur)  # checks every name
-    observers = list(dict.fromkeys(c.observer for c in cells))
+    import agents
+
+    uses_obs = {
+        agents.controller_label(c): bool(getattr(agents.make_baseline(c), "uses_observation", True))
+        for c in controllers
+    }
+    names = list(dict.fromkeys(c.observer for c in cells))
+    observers = [observer_label(o) for o in names]
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
     bar = None
@@ -476,19 +559,24 @@ def benchmark_closed_loop(
         if bar is not None:
             bar.close()
     elapsed = time.perf_counter() - t0
-    agg = aggregate(rows)
-    ov = overall(agg)
+    agg = aggregate(rows, intervals=not quick)  # --quick is a smoke test: no intervals
+    ov = overall(agg, {"controller_uses_observation": uses_obs})
     durations = sorted({c.duration_s for c in cells})
     config: dict[str, Any] = {
         "quick": bool(quick),
         "seeds": seeds,
         "scenarios": scenarios,
-        "controllers": controllers,
+        "controllers": list(uses_obs),
+        "controller_uses_observation": uses_obs,
         "observers": observers,
-        "observer_settings": {o: observer_setting(o)._asdict() for o in observers},
+        "observer_settings": {lb: observer_setting(o)._asdict() for lb, o in zip(observers, names)},
         "duration_s": durations[0] if len(durations) == 1 else durations,
         "duration_desc": (f"{durations[0]:g} s" if len(durations) == 1 else "each scenario's duration"),
-        "interval": "paired 95 % Student-t over seeds (n - 1 degrees of freedom)",
+        "interval": (
+            "none: a quick run is a smoke test, not for inference"
+            if quick
+            else "paired 95 % Student-t over seeds (n - 1 degrees of freedom)"
+        ),
         "ssi_threshold": SSI_THRESHOLD,
         "rmse_settle_s": RMSE_SETTLE_S,
         "workers": workers,

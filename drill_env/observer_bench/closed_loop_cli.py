@@ -39,6 +39,8 @@ def _run(args: argparse.Namespace) -> int:
     print(
         f"closed-loop benchmark ({res['n_cells']} episodes) written to {args.out} in {res['elapsed_s']:.1f} s"
     )
+    if res["quick"]:
+        print(f"  quick run: a smoke test (n = {len(res['seeds'])} seeds), not for inference; means only")
     for r in res["overall"]:
         print(
             f"  {r['observer']:<12s} footage rank {r['mean_footage_rank']:.2f}  RMSE rank "
@@ -79,11 +81,13 @@ def add_cli(subparsers: argparse._SubParsersAction) -> None:
                    "rig_1hz,hookload_drift)")  # fmt: skip
     p.add_argument(
         "--controllers", default=None,
-        help="comma-separated baselines (default: rop_seeker,extremum_seeking,constant_best)",
+        help="comma-separated baselines, module:Class or entry points of drill_env.controllers "
+        "(default: rop_seeker,extremum_seeking,constant_best)",
     )  # fmt: skip
     p.add_argument(
         "--observers", default=None,
-        help="comma-separated: truth, true_obs, raw (raw_diff_md), measured, or causal registry names "
+        help="comma-separated: truth, true_obs, raw (raw_diff_md), measured, causal registry names, module:Class "
+        "or entry points of drill_env.observers "
         "(default: truth,true_obs,kf_paper,kf_tuned,kf_no_dyn,ukf,alpha_beta,measured,raw); truth is always added",
     )  # fmt: skip
     p.add_argument(

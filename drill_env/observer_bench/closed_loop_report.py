@@ -10,7 +10,7 @@ from typing import Any
 
 import numpy as np
 
-from drill_env.observer_bench.closed_loop import METRICS, ORACLES, RAW, REFERENCE
+from drill_env.observer_bench.closed_loop import METRICS, ORACLES, RAW, REFERENCE, driven_controllers
 
 __all__ = ["LEADERBOARD_COLUMNS", "summary_paragraph", "write_figures", "write_tables"]
 
@@ -100,6 +100,7 @@ def write_tables(
     md = [
         "# Closed-loop observer benchmark",
         "",
+        *([SMOKE_TEST.format(n=n), ""] if config["quick"] else []),
         f"{len(config['scenarios'])} scenarios × {len(config['controllers'])} controllers × "
         f"{len(config['observers'])} observers × {n} seeds ({'quick' if config['quick'] else 'full'} run, "
         f"seeds {config['seeds'][0]}–{config['seeds'][-1]}, episodes of {config['duration_desc']}). "
@@ -170,6 +171,13 @@ def write_tables(
     (out / "leaderboard.md").write_text("\n".join(md))
 
 
+#: the first line of every output of a --quick run
+SMOKE_TEST = (
+    "**Quick run: a smoke test of the pipeline (n = {n} seeds of short episodes), not for inference.** Means "
+    "only: no confidence intervals, significance tags or rank correlations; run without --quick for those."
+)
+
+
 def _find(agg: Sequence[dict[str, Any]], s: str, c: str, o: str) -> dict[str, Any] | None:
     return next((r for r in agg if (r["scenario"], r["controller"], r["observer"]) == (s, c, o)), None)
 
@@ -187,14 +195,12 @@ def summary_paragraph(
 ) -> str:
     """What the run says, from its numbers: where acting on raw ROP costs significantly more than acting on the
     paper's KF, and how the closed-loop ranking compares with the RMSE ranking."""
-    import agents
 
-    parts = []
+    quick = bool(config.get("quick"))
+    parts = [SMOKE_TEST.format(n=len(config["seeds"]))] if quick else []
     scen = list(dict.fromkeys(r["scenario"] for r in agg))
-    ctrl = [
-        c for c in dict.fromkeys(r["controller"] for r in agg) if agents.make_baseline(c).uses_observation
-    ]
-    if any(r["observer"] == RAW for r in agg) and any(r["observer"] == REFERENCE for r in agg):
+    ctrl = [c for c, driven in driven_controllers(agg, config).items() if driven]
+    if not quick and any(r["observer"] == RAW for r in agg) and any(r["observer"] == REFERENCE for r in agg):
         found: dict[str, list[str]] = {"worse": [], "better": [], "same": []}
         for s in scen:
             for c in ctrl:
@@ -223,13 +229,20 @@ def summary_paragraph(
             f"Ranked by closed-loop footage rate (mean rank over the observation-driven groups): "
             f"{', '.join(by_fr)}; by the ROP RMSE of those closed loops: {', '.join(by_rmse)}"
         )
-        rho = _spearman([r["mean_footage_rank"] for r in ov], [r["mean_rmse_rank"] for r in ov])
+        rho = (
+            math.nan
+            if quick
+            else _spearman([r["mean_footage_rank"] for r in ov], [r["mean_rmse_rank"] for r in ov])
+        )
         if math.isfinite(rho):
             text += f" (Spearman ρ {rho:.2f})"
         ol = [r for r in ov if math.isfinite(r["open_loop_rmse_rank"])]
         if ol:
             by_ol = [r["observer"] for r in sorted(ol, key=lambda r: r["open_loop_rmse_rank"])]
-            rho_ol = _spearman([r["mean_footage_rank"] for r in ol], [r["open_loop_rmse_rank"] for r in ol])
+            rho_ol = (
+                math.nan if quick
+                else _spearman([r["mean_footage_rank"] for r in ol], [r["open_loop_rmse_rank"] for r in ol])
+            )  # fmt: skip
             text += f"; by open-loop RMSE (under constant_best): {', '.join(by_ol)}"
             if math.isfinite(rho_ol):
                 text += f" (Spearman ρ with the footage ranking {rho_ol:.2f})"
@@ -257,13 +270,10 @@ def write_figures(
 ) -> list[str]:
     """``<prefix>regret.png`` (regret per observer with its paired 95 % interval, one panel per scenario ×
     observation-driven controller) and ``<prefix>regret_vs_rmse.png``; returns the file names."""
-    import agents
     from drill_env.render.figures import plt_close, plt_figure
 
     scen = list(dict.fromkeys(r["scenario"] for r in agg))
-    ctrl = [
-        c for c in dict.fromkeys(r["controller"] for r in agg) if agents.make_baseline(c).uses_observation
-    ]
+    ctrl = [c for c, driven in driven_controllers(agg, config).items() if driven]
     observers = [o for o in config["observers"] if o not in ORACLES]
     written: list[str] = []
     if not ctrl or not observers:
@@ -303,7 +313,8 @@ def write_figures(
         fontsize=11,
     )
     fig.text(
-        0.5, 0.005, "whiskers: paired 95 % t-interval over seeds; hatched: regret significantly larger than the "
+        0.5, 0.005, "quick run: a smoke test, means only, not for inference" if config["quick"] else
+        "whiskers: paired 95 % t-interval over seeds; hatched: regret significantly larger than the "
         "paper's KF (kf_paper) on the same seeds", ha="center", fontsize=8,
     )  # fmt: skip
     fig.tight_layout(rect=(0.0, 0.03, 1.0, 0.97))

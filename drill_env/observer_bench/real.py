@@ -80,10 +80,18 @@ MAX_LAG_S = 300.0  # [s]
 
 
 def causal_observers() -> list[str]:
-    """``"kf"`` and every registry observer that can run causally (not ``offline``)."""
-    from drill_env.estimation.observers import OBSERVERS, make_observer
+    """``"kf"`` and every registry observer and installed entry point of ``drill_env.observers`` that can run
+    causally (not ``offline``)."""
+    from drill_env.estimation.observers.registry import available_observers, resolve_observer
 
-    return ["kf", *(n for n in OBSERVERS if not make_observer(n, 1.0).offline)]
+    return ["kf", *(n for n in available_observers() if not resolve_observer(n).offline)]
+
+
+def _label(name: str) -> str:
+    """The row label of an observer name: ``kf`` itself, else the entry's (``module:Class`` -> its name)."""
+    from drill_env.estimation.observers.registry import resolve_observer
+
+    return name if name == "kf" else resolve_observer(name).label
 
 
 def _truth_depth(log: DrillingLog, md: np.ndarray) -> np.ndarray:
@@ -184,7 +192,8 @@ def benchmark_real(
     Args:
         logs: (data file, mapping or None) pairs.
         out_dir: output folder (created).
-        observers: names (default :func:`causal_observers`).
+        observers: names (default :func:`causal_observers`): ``kf``, registry names, ``module:Class`` or entry
+            points; rows use the entry's name.
         min_segment_s: on-bottom segments at least this long are scored. # [s]
         figure: draw ``leaderboard_real.png``.
         progress: print one line per replay.
@@ -195,6 +204,7 @@ def benchmark_real(
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
     names = list(observers) if observers is not None else causal_observers()
+    labels = {n: _label(n) for n in names}  # unknown names fail here, before any replay
     board: list[dict[str, Any]] = []
     seg_rows: list[dict[str, Any]] = []
     for path, mapping in logs:
@@ -205,11 +215,13 @@ def benchmark_real(
             with tempfile.TemporaryDirectory() as tmp:
                 res = replay_log(log, tmp, observer=name, figure=False, compare_min_s=min_segment_s)
             m, segs = log_metrics(log, dict(res.columns), res.segments, min_segment_s)
-            m.update(observer=name, log=lname, runtime_s=time.perf_counter() - t0)
+            m.update(observer=labels[name], log=lname, runtime_s=time.perf_counter() - t0)
             board.append(m)
-            seg_rows += [{"observer": name, "log": lname, **s} for s in segs]
+            seg_rows += [{"observer": labels[name], "log": lname, **s} for s in segs]
             if progress:
-                print(f"  {lname:28s} {name:20s} MAE {m['mae_m_per_h']:.2f} m/h  {m['runtime_s']:.1f} s")
+                print(
+                    f"  {lname:28s} {labels[name]:20s} MAE {m['mae_m_per_h']:.2f} m/h  {m['runtime_s']:.1f} s"
+                )
     for lname in dict.fromkeys(r["log"] for r in board):
         ranked = sorted(
             (r for r in board if r["log"] == lname), key=lambda r: np.nan_to_num(r["mae_m_per_h"], nan=np.inf)

@@ -198,6 +198,7 @@ def summary_paragraph(agg: Sequence[dict], ov: Sequence[dict], config: dict) -> 
         f"observer is **{best['observer']}**: its ROP RMSE is {best['rmse_ratio_geomean']:.2f}× the "
         f"per-scenario best (geometric mean), median lag {best['median_lag_s']:.1f} s, "
         f"{best['median_cost_us_per_step']:.0f} µs/step."
+        + (" Quick run: a smoke test (short scenarios), not for inference." if config["quick"] else "")
     ]
     close = [
         r["observer"] for r in causal[1:] if r["rmse_ratio_geomean"] <= 1.05 * best["rmse_ratio_geomean"]

@@ -1,8 +1,11 @@
 """Run observers on scenarios and score them; the (scenario × seed × observer) matrix, optionally in parallel.
 
 One task = one observer on one (scenario, seed) data set. A worker process simulates each data set once
-(cached per process) and runs the observers given to it. Observers see the samples one at a time through
-``step`` (None when both channels are missing); the offline RTS smoother is scored on its smoothed trajectory.
+(cached per process) and runs the observers given to it. An observer is a registry name, ``module:Class`` or an
+installed entry point (:func:`~drill_env.estimation.observers.registry.resolve_observer`; rows use the entry's
+name), bound to the data set's :class:`~drill_env.estimation.spec.SensorSpec` before its first sample. Observers
+see the samples one at a time through ``step`` (None when both channels are missing) with the whole measurement
+(``self.measurement``); an offline observer (the RTS smoother) is scored on its smoothed trajectory.
 Cost is timed separately: a fresh observer without NIS tracking over the first ``COST_STEPS`` samples, median
 of ``COST_REPEATS`` runs, divided by the number of steps (for the smoother the backward pass is included).
 """
@@ -21,8 +24,8 @@ from typing import Any
 
 import numpy as np
 
-from drill_env.estimation.observers import OBSERVERS, make_observer
-from drill_env.estimation.observers.smoother import RTSSmoother
+from drill_env.estimation.observers.base import bind_observer, feed
+from drill_env.estimation.observers.registry import OBSERVERS, resolve_observer
 from drill_env.observer_bench import metrics
 from drill_env.observer_bench.scenarios import ScenarioData, scenario_names, simulate_scenario
 from drill_env.parallel import process_pool
@@ -51,41 +54,62 @@ def observer_kwargs(name: str, data: ScenarioData) -> dict:
     return {"seed": data.seed} if name == "pf" else {}
 
 
-def _feed(obs, y: np.ndarray, record: bool):
-    """Step ``obs`` through y (T, 2); returns (rop, dz, cov (T,2,2) or None, nis, dof) when ``record``."""
+def make_bound(name: str, data: ScenarioData, **kw: Any) -> tuple[Any, str]:
+    """Observer ``name`` built at the data set's period and bound to its spec; (observer, row label)."""
+    entry = resolve_observer(name)
+    kw = {**observer_kwargs(name, data), **kw}
+    if entry.origin != "registry":
+        kw.pop("track_nis", None)  # an outside observer takes its own parameters only
+    obs = entry.build(data.dt_s, **kw)
+    bind_observer(obs, data.spec, entry.label)
+    return obs, entry.label
+
+
+def _cov2(obs: Any) -> np.ndarray | None:
+    """The (ROP, Δz_bit) covariance of an observer, or None without one."""
+    f = getattr(obs, "rop_depth_cov", None)
+    if callable(f):
+        return f()
+    P = getattr(obs, "P", None)
+    return None if P is None else np.asarray(P, dtype=np.float64)[:2, :2].copy()
+
+
+def _feed(obs, y: np.ndarray, rec: np.ndarray, record: bool):
+    """Step ``obs`` through y (T, 2) with the measurement records ``rec`` (T,); returns (rop, dz, cov (T,2,2) or
+    None, nis, dof) when ``record``."""
     n = y.shape[0]
     missing = np.all(np.isnan(y), axis=1)
     rows = [None if missing[k] else y[k] for k in range(n)]
     if not record:
-        for r in rows:
-            obs.step(r)
+        for k, r in enumerate(rows):
+            feed(obs, r, rec[k])
         return None
     rop = np.empty(n)
     dz = np.empty(n)
     nis = np.full(n, np.nan)
     dof = np.zeros(n)
-    has_cov = obs.P is not None
+    has_cov = _cov2(obs) is not None
     cov = np.empty((n, 2, 2)) if has_cov else None
     for k, r in enumerate(rows):
-        obs.step(r)
+        feed(obs, r, rec[k])
         rop[k] = obs.rop_m_per_s
         dz[k] = obs.dz_bit_m
-        nis[k] = obs.nis
-        dof[k] = obs.nis_dof
+        nis[k] = getattr(obs, "nis", math.nan)
+        dof[k] = getattr(obs, "nis_dof", 0)
         if cov is not None:
-            cov[k] = obs.rop_depth_cov()
+            cov[k] = _cov2(obs)
     return rop, dz, cov, nis, dof
 
 
 def _cost_us(name: str, data: ScenarioData) -> float:
     y = data.y[:COST_STEPS]
+    rec = data.measurements()[:COST_STEPS]
     times = []
     for _ in range(COST_REPEATS):
-        obs = make_observer(name, data.dt_s, **observer_kwargs(name, data))
+        obs, _ = make_bound(name, data)
         t0 = time.perf_counter()
-        _feed(obs, y, record=False)
-        if obs.offline:
-            assert isinstance(obs, RTSSmoother)  # the only offline observer
+        _feed(obs, y, rec, record=False)
+        if getattr(obs, "offline", False):
             obs.smoothed()
         times.append(time.perf_counter() - t0)
     return statistics.median(times) / y.shape[0] * 1e6
@@ -94,10 +118,9 @@ def _cost_us(name: str, data: ScenarioData) -> float:
 def run_observer(name: str, data: ScenarioData, *, trace: bool = False, cost: bool = True) -> dict:
     """Run observer ``name`` over ``data``; returns the metrics (:data:`METRICS`) and, with ``trace``, the ROP
     trace at :data:`TRACE_HZ` [m/h]."""
-    obs = make_observer(name, data.dt_s, track_nis=True, **observer_kwargs(name, data))
-    rop, dz, cov, nis, dof = _feed(obs, data.y, record=True)
-    if obs.offline:
-        assert isinstance(obs, RTSSmoother)  # the only offline observer
+    obs, _ = make_bound(name, data, track_nis=True)
+    rop, dz, cov, nis, dof = _feed(obs, data.y, data.measurements(), record=True)
+    if getattr(obs, "offline", False):  # scored on its smoothed trajectory (the RTS smoother)
         xs, Ps = obs.smoothed()
         rop, dz, cov = xs[:, 0].copy(), xs[:, 1].copy(), Ps[:, :2, :2].copy()
     m = data.scored
@@ -143,7 +166,7 @@ def _task(scenario: str, seed: int, observers: tuple[str, ...], quick: bool, tra
     rows = []
     for name in observers:
         res = run_observer(name, data, trace=trace)
-        rows.append({"scenario": scenario, "seed": seed, "observer": name, **res})
+        rows.append({"scenario": scenario, "seed": seed, "observer": resolve_observer(name).label, **res})
     return rows
 
 
@@ -157,6 +180,26 @@ def _check_names(kind: str, names: Iterable[str], allowed: Sequence[str]) -> tup
     if bad or not names:
         raise ValueError(f"{kind} must be a non-empty subset of {tuple(allowed)}, got {list(names)}")
     return names
+
+
+def check_observers(names: Iterable[str]) -> tuple[tuple[str, ...], dict[str, str]]:
+    """The observer names as given and each one's row label; ValueError for an unknown name, an empty list or
+    two names with one label."""
+    names = tuple(names)
+    if not names:
+        raise ValueError(f"observers must be a non-empty list of {OBSERVERS}, module:Class or entry points")
+    labels = {}
+    for n in names:
+        try:
+            labels[n] = resolve_observer(n).label
+        except ValueError as exc:
+            raise ValueError(f"observers: {exc}") from None
+    dup = sorted({v for v in labels.values() if list(labels.values()).count(v) > 1})
+    if dup or len(set(names)) != len(names):
+        raise ValueError(
+            f"observers: label(s) {dup or sorted(set(names))} given more than once ({list(names)})"
+        )
+    return names, labels
 
 
 def run_matrix(
@@ -175,7 +218,8 @@ def run_matrix(
 
     Args:
         scenarios: subset of :data:`~drill_env.observer_bench.scenarios.SCENARIOS` (default all).
-        observers: subset of :data:`~drill_env.estimation.observers.OBSERVERS` (default all).
+        observers: names of :data:`~drill_env.estimation.observers.OBSERVERS`, ``module:Class`` or entry points
+            (default: the registry's).
         seeds: data-set seeds (scenario programme and sensor noise); disjoint from the tuning seeds.
         quick: the scenarios' quick durations.
         workers: processes (default: the CPU count); 1 runs in this process.
@@ -185,7 +229,7 @@ def run_matrix(
             the process pool (:func:`drill_env.parallel.run_cells`); the same rows (timings aside).
     """
     scen = _check_names("scenarios", scenario_names() if scenarios is None else scenarios, scenario_names())
-    obs = _check_names("observers", OBSERVERS if observers is None else observers, OBSERVERS)
+    obs, labels = check_observers(OBSERVERS if observers is None else observers)
     seeds = tuple(int(s) for s in seeds)
     if not seeds or any(s < 0 for s in seeds):
         raise ValueError(f"seeds must be a non-empty list of integers >= 0, got {list(seeds)}")
@@ -237,7 +281,8 @@ def run_matrix(
         if bar is not None:
             bar.close()
     order = {
-        (s, sd, o): i for i, (s, sd, o) in enumerate((s, sd, o) for sd in seeds for s in scen for o in obs)
+        (s, sd, labels[o]): i
+        for i, (s, sd, o) in enumerate((s, sd, o) for sd in seeds for s in scen for o in obs)
     }
     rows.sort(key=lambda r: order[(r["scenario"], r["seed"], r["observer"])])
     return rows

@@ -23,6 +23,7 @@ from typing import Any
 
 import numpy as np
 
+from drill_env.estimation.spec import SensorSpec, empty_measurements
 from drill_env.observer_bench import sensors
 from drill_env.params import paper_table2
 from drill_env.physics.depth import dynamic_elongation_lumped, md_tilde
@@ -81,6 +82,22 @@ class ScenarioData:
     on_bottom: np.ndarray  # (T,) bool, programme phase drilling
     settle_s: float
     meta: dict = field(default_factory=dict)
+    meas: np.ndarray | None = None  # (T,) measurement records (drill_env.estimation.spec), NaN where absent
+
+    @property
+    def spec(self) -> SensorSpec:
+        """What the observers are bound to: the run's sample period, the fields it fills, Table 2's bit radius
+        and compliances."""
+        p = paper_table2()
+        return SensorSpec(
+            dt_s=self.dt_s, channels=sensors.BENCH_FIELDS, bit_radius_m=p.bit.radius_m,
+            axial_compliance_m_per_n=1.0 / p.string.axial_stiffness_n_per_m,
+            torsional_compliance_rad_per_nm=1.0 / p.string.torsional_stiffness_nm_per_rad, source="benchmark",
+        )  # fmt: skip
+
+    def measurements(self) -> np.ndarray:
+        """The measurement records (T,) (all NaN for data built without them)."""
+        return self.meas if self.meas is not None else empty_measurements(self.t.shape[0])
 
     @property
     def scored(self) -> np.ndarray:
@@ -343,18 +360,20 @@ def simulate_scenario(
     if not 20.0 <= dur <= 1e5:
         raise ValueError(f"duration_s must be in [20, 1e5] s, got {duration_s!r}")
     index = scenario_names().index(name)
-    prog_rng, sens_rng = (
-        np.random.default_rng(s) for s in np.random.SeedSequence([int(seed), index]).spawn(2)
+    # a third stream for the torque and speed sensors: the first two (and so y) are those of spawn(2)
+    prog_rng, sens_rng, meas_rng = (
+        np.random.default_rng(s) for s in np.random.SeedSequence([int(seed), index]).spawn(3)
     )
     n = round(dur / SAMPLE_S)
     t = np.arange(1, n + 1) * SAMPLE_S
     prog = sc.programme(prog_rng, t)
     truth = _physics(prog, n)
-    y = sensors.measure(
+    y, raw_sensed = sensors.measure(
         sc.sensors(dur), sens_rng, y_true=truth["y"], raw_true=truth["raw"], reference=truth["reference"]
     )
     k = max(1, round(sc.sample_s / SAMPLE_S))
     sl = slice(k - 1, None, k)
+    meas = sensors.measurements(t, sc.sample_s, y, raw_sensed, truth["raw"], truth["reference"], meas_rng)
     phase = prog.phase if prog.phase is not None else np.ones(n)
     return ScenarioData(
         name=name,
@@ -367,6 +386,7 @@ def simulate_scenario(
         dl_true=truth["dl"][sl].copy(),
         on_bottom=phase[sl] > 0.5,
         settle_s=sc.settle_s,
+        meas=meas[sl].copy(),
         meta={
             "duration_s": dur,
             "description": sc.description,

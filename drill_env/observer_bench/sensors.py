@@ -14,6 +14,13 @@ layouts:
 
 The builders take the run's duration (feed outages are set per run). All draws come from the generator passed
 to :func:`measure`.
+
+Besides y, an observer sees the whole sample (:func:`measurements`, the fields of
+:data:`drill_env.estimation.spec.MEASUREMENT_TABLE`): with the rig layout the sensed raw channels themselves; with
+the input layout the block position and hook load that give the sensed y (the inverse of eqs. 35 and 22, so they
+carry y's errors), with surface torque and top-drive speed sensed with the paper's white noise
+(:data:`TORQUE_SPEED_CHANNELS`, from a stream of their own so that y is the same draw as before). The rig's WOB is
+W_s − hook load (the lumped string is vertical and drag-free, and the indicator is zeroed on W_s).
 """
 
 from __future__ import annotations
@@ -23,8 +30,11 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from drill_env.estimation.spec import empty_measurements
 from drill_env.physics.depth import dynamic_elongation_hookload_c, md_tilde
 from drill_env.sensing import BLOCK_POSITION, HOOKLOAD, PAPER_R_DIAG, ChannelSpec, SensorConfig, sense_record
+from drill_env.sensing.channels import paper_surface_channels
+from drill_env.units import KN, KNM, RPM
 
 __all__ = [
     "DL_DYN",
@@ -36,6 +46,7 @@ __all__ = [
     "hold_dropout_inputs",
     "input_config",
     "measure",
+    "measurements",
     "paper_inputs",
     "rig_channels",
 ]
@@ -123,6 +134,10 @@ class DepthReference:
     wob_ref_n: float  # [N] bit force already in ΔL_static (the start's steady state)
     compliance_m_per_n: float  # [m/N] Σ L/(E A) (1/K_a for the lumped string)
 
+    def hookload_n(self, dl_dyn_m: np.ndarray) -> np.ndarray:
+        """The hook load that eq. (22) turns into ``dl_dyn_m`` (its inverse). # [N]"""
+        return dl_dyn_m / self.compliance_m_per_n + (self.hookload_ref_n - self.wob_ref_n)
+
     def inputs(self, block_m: np.ndarray, hookload_n: np.ndarray) -> np.ndarray:
         """y (T, 2) from block position and hook load: MD̃ (eq. 35, ΔL_static = 0) and ΔL_dyn (eq. 22)."""
         y = np.empty((np.shape(block_m)[0], 2))
@@ -143,8 +158,9 @@ def measure(
     y_true: np.ndarray,
     raw_true: np.ndarray,
     reference: DepthReference,
-) -> np.ndarray:
-    """The observers' y (T, 2), NaN where missing, through ``config`` (either layout of the module docstring).
+) -> tuple[np.ndarray, np.ndarray | None]:
+    """The observers' y (T, 2), NaN where missing, through ``config`` (either layout of the module docstring),
+    and the sensed raw channels (T, C) of the rig layout (None for the input layout).
 
     Args:
         config: sensors on :data:`INPUT_CHANNELS`, or a rig suite whose first channels are block position and
@@ -159,10 +175,48 @@ def measure(
     """
     names = config.channel_names
     if names == INPUT_CHANNELS:
-        return sense_record(config, y_true, rng)
+        return sense_record(config, y_true, rng), None
     if names[:2] == (BLOCK_POSITION, HOOKLOAD):
         meas = sense_record(config, raw_true[:, : config.n_channels], rng)
-        return reference.inputs(meas[:, 0], meas[:, 1])
+        return reference.inputs(meas[:, 0], meas[:, 1]), meas
     raise ValueError(
         f"sensor config channels must be {INPUT_CHANNELS} or start with {(BLOCK_POSITION, HOOKLOAD)}, got {names}"
     )
+
+
+#: surface torque and top-drive speed of the input layout: the paper's white noise (σ 50 N·m, 0.05 rad/s)
+TORQUE_SPEED_CHANNELS = SensorConfig(
+    sample_rate_hz=SAMPLE_RATE_HZ, surface=paper_surface_channels()[2:], downhole=(), drift_knot_s=0.01
+)
+#: the measurement fields the benchmark fills (no pump rate, no downhole sub)
+BENCH_FIELDS = (
+    "t_s", "dt_s", "md_m", "dl_dyn_m", "wob_kn", "wob_naive_kn", "block_position_m", "hookload_kn", "torque_knm",
+    "rpm",
+)  # fmt: skip
+
+
+def measurements(
+    t: np.ndarray,
+    dt_s: float,
+    y: np.ndarray,
+    raw_sensed: np.ndarray | None,
+    raw_true: np.ndarray,
+    reference: DepthReference,
+    rng: np.random.Generator,
+) -> np.ndarray:
+    """The measurement records (T,) of a run on the truth grid (module docstring): ``raw_sensed`` (T, ≥ 4) of the
+    rig layout, else block position and hook load from y and torque and speed sensed here with ``rng``."""
+    rec = empty_measurements(t.shape[0])
+    rec["t_s"], rec["dt_s"], rec["md_m"], rec["dl_dyn_m"] = t, dt_s, y[:, 0], y[:, 1]
+    if raw_sensed is None:
+        block = y[:, 0] + reference.md_initial_m  # eq. (35) with ΔL_static = 0, inverted
+        hookload = reference.hookload_n(y[:, 1])
+        tq_speed = sense_record(TORQUE_SPEED_CHANNELS, raw_true[:, 2:4], rng)
+    else:
+        block, hookload, tq_speed = raw_sensed[:, 0], raw_sensed[:, 1], raw_sensed[:, 2:4]
+    rec["block_position_m"] = block
+    rec["hookload_kn"] = hookload / KN
+    rec["wob_kn"] = rec["wob_naive_kn"] = (reference.hookload_ref_n - hookload) / KN
+    rec["torque_knm"] = tq_speed[:, 0] / KNM
+    rec["rpm"] = tq_speed[:, 1] / RPM
+    return rec

@@ -84,7 +84,8 @@ def add_cli(subparsers: argparse._SubParsersAction) -> argparse.ArgumentParser:
     p.add_argument(
         "--observer",
         default="kf",
-        help="observer: kf (the paper's filter, default) or a name of drill_env.estimation.observers",
+        help="observer: kf (the paper's filter, default), a name of drill_env.estimation.observers, module:Class "
+        "or an installed entry point of drill_env.observers",
     )
     p.add_argument("--rig-state", default="auto", choices=RIG_SOURCES, help="rig-state source")
     p.add_argument("--dyn-elongation", default="auto", choices=DYN_MODES, help="how y2 = ΔL_dyn is built")

@@ -38,9 +38,16 @@ class _GridStats:
 
 
 def _run_chunk(
-    t: np.ndarray, ys: np.ndarray, dt_s: float, opts: ReplayOptions, st: _GridStats
+    t: np.ndarray,
+    ys: np.ndarray,
+    dt_s: float,
+    opts: ReplayOptions,
+    st: _GridStats,
+    meas: np.ndarray,
+    spec: Any,
 ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """Bin one chunk onto the regular grid of step ``dt_s``, run the observer, read it back per sample."""
+    """Bin one chunk onto the regular grid of step ``dt_s``, run the observer (bound to ``spec``, fed the
+    samples' measurement records ``meas``, NaN in empty slots), read it back per sample."""
     slot = np.rint((t - t[0]) / dt_s).astype(np.int64)
     n_slots = int(slot[-1]) + 1
     if n_slots > _MAX_SLOTS:
@@ -49,6 +56,9 @@ def _run_chunk(
     grid[slot] = ys  # later samples in one slot replace earlier ones ...
     fin = np.isfinite(ys[:, 0])
     grid[slot[fin]] = ys[fin]  # ... but a sample with a depth is never replaced by one without
+    mgrid = _obs.empty_measurements(n_slots)
+    mgrid[slot] = meas
+    mgrid[slot[fin]] = meas[fin]
     st.n_chunks += 1
     st.n_slots += n_slots
     st.n_empty_slots += n_slots - np.unique(slot).size
@@ -56,7 +66,7 @@ def _run_chunk(
     if opts.observer == _obs.KF_ALIAS:
         rop, std, dl = _obs.run_kf(grid, dt_s, opts.q, opts.r, opts.scale_q_with_dt)
     else:
-        rop, std, dl = _obs.run_registry(opts.observer, grid, dt_s)
+        rop, std, dl = _obs.run_registry(opts.observer, grid, dt_s, mgrid, spec)
     return rop[slot], std[slot], dl[slot]
 
 
@@ -162,6 +172,8 @@ def replay_log(
 
     spikes = depth_spikes(md, dt, rules.trip_speed_m_per_s)
     rop, std, dl_dyn_est = (np.full(log.n_samples, np.nan) for _ in range(3))
+    meas = _obs.log_measurements(log, md, y2, dt)  # what an observer sees in self.measurement
+    spec = _obs.log_spec(meas, dt)
     st = _GridStats()
     n_spikes = 0
     if opts.gating == "segments":
@@ -185,7 +197,7 @@ def replay_log(
             continue
         if opts.gating == "segments":
             ys[:, 0] -= ys[ok1[0], 0]  # MD̃ re-zeroed at the segment start (the restart of the observer)
-        rop[a:b], std[a:b], dl_dyn_est[a:b] = _run_chunk(log.time_s[a:b], ys, dt, opts, st)
+        rop[a:b], std[a:b], dl_dyn_est[a:b] = _run_chunk(log.time_s[a:b], ys, dt, opts, st, meas[a:b], spec)
     if n_spikes:
         notes.append(
             f"{n_spikes} depth spikes (more than {1.0 + 2.0 * rules.trip_speed_m_per_s * dt:.1f} m from the median "

@@ -269,9 +269,10 @@ class Observer:
         Raises:
             ValueError: naming the observer, for a period its constructor does not take or missing fields.
         """
+        owner = getattr(self, "owner", type(self).__name__)  # a subclass may skip Observer.__init__
         if not isinstance(spec, SensorSpec):
-            raise ValueError(f"{self.owner}.bind: spec must be a SensorSpec, got {type(spec).__name__}")
-        label = getattr(self, "name", self.owner)
+            raise ValueError(f"{owner}.bind: spec must be a SensorSpec, got {type(spec).__name__}")
+        label = getattr(self, "name", owner)
         if not math.isclose(spec.dt_s, self.dt_s, rel_tol=1e-9, abs_tol=0.0):
             self._rebuild(spec.dt_s, label)
         missing = spec.missing(self.requires)
