@@ -12,7 +12,7 @@ If the batch size changes between calls the state is re-allocated and every row 
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from typing import Any, ClassVar
 
 import numpy as np
@@ -65,7 +65,11 @@ class DrillerGuards:
     * stick-slip: when the within-step surface-torque standard deviation exceeds ``stick_slip_std_knm`` (the noise
       floor is ≈ 0.05 kN·m; torsional oscillations give 0.4–3 kN·m) back WOB off by ``backoff_wob_kn`` and raise
       RPM by ``backoff_rpm`` (the standard stick-slip mitigation), at most once per ``cooldown_steps``;
-    * torque: above ``torque_guard_knm`` (the rig limit is 18 kN·m) WOB is backed off the same way;
+    * torque: above ``torque_guard_knm`` WOB is backed off the same way. None (the default): read from the
+      config, :data:`TORQUE_GUARD_FRACTION` of the lower of the driller's torque limit
+      (``RigParams.torque_limit_nm``) and the top drive's rating (``TopDriveParams.max_torque_nm``) — 15 kN·m on
+      the default rig (18 kN·m limit), 25 kN·m on the deviated well's (30 kN·m; wellbore friction alone takes
+      18–20 kN·m there). :func:`guards_for` resolves it;
     * autodriller tracking: when surface WOB lags the WOB setpoint by more than ``tracking_margin_kn`` the
       autodriller is at its feed-rate limit, so the WOB setpoint is not raised further (and is pulled down to
       surface WOB + margin) — extra setpoint would only be released at once into the next hard layer;
@@ -79,7 +83,7 @@ class DrillerGuards:
     """
 
     stick_slip_std_knm: float = 1.0  # [kN·m]
-    torque_guard_knm: float = 15.0  # [kN·m]
+    torque_guard_knm: float | None = None  # [kN·m] None: TORQUE_GUARD_FRACTION of the config's torque limit
     backoff_wob_kn: float = 10.0  # [kN]
     backoff_rpm: float = 20.0  # [rpm]
     cooldown_steps: int = 8
@@ -87,6 +91,25 @@ class DrillerGuards:
     envelope_rpm0: float = 100.0  # [rpm]
     envelope_slope_rpm_per_kn: float = 0.5  # [rpm/kN]
     min_wob_kn: float = 30.0  # [kN]
+
+
+#: the torque guard as a fraction of the config's torque limit (15 kN·m of the default rig's 18 kN·m)
+TORQUE_GUARD_FRACTION = 5.0 / 6.0
+
+
+def torque_limit_knm(config: DrillingEnvConfig) -> float:
+    """The lower of the driller's surface torque limit and the top drive's motor rating of ``config``. # [kN·m]"""
+    rig = config.rig
+    return min(float(rig.torque_limit_nm), float(rig.top_drive.max_torque_nm)) / 1e3
+
+
+def guards_for(guards: DrillerGuards | None, config: DrillingEnvConfig) -> DrillerGuards:
+    """``guards`` (default :class:`DrillerGuards`) with a torque guard of None read from ``config``."""
+    g = guards if guards is not None else DrillerGuards()
+    if g.torque_guard_knm is None:
+        # limit * 5 / 6 rather than limit * TORQUE_GUARD_FRACTION: 18 * 5 / 6 is exactly 15.0 (the former default)
+        g = replace(g, torque_guard_knm=torque_limit_knm(config) * 5.0 / 6.0)
+    return g
 
 
 class BaselineAgent:
@@ -193,6 +216,10 @@ def apply_guards(
     cooldown -= 1
     np.maximum(cooldown, 0, out=cooldown)
     ss = obs[:, I_TQ_STD] > g.stick_slip_std_knm
+    if g.torque_guard_knm is None:
+        raise ValueError(
+            "apply_guards: torque_guard_knm is None: resolve the guards with guards_for(guards, config)"
+        )
     tq = obs[:, I_TQ] > g.torque_guard_knm
     fire = (ss | tq) & (cooldown == 0)
     wob_n[fire] -= g.backoff_wob_kn * 1e3

@@ -26,7 +26,7 @@ import math
 
 import numpy as np
 
-from agents.base import I_ROP, I_TQ_STD, BaselineAgent, DrillerGuards, apply_guards, mse_from_obs
+from agents.base import I_ROP, I_TQ_STD, BaselineAgent, DrillerGuards, apply_guards, guards_for, mse_from_obs
 from drill_env.envs.config import DrillingEnvConfig
 from drill_env.envs.spaces import setpoints_to_action
 
@@ -93,7 +93,7 @@ class ExtremumSeekingAgent(BaselineAgent):
         self.penalty_weight, self.penalty_threshold = float(penalty_weight), float(penalty_threshold)
         self.tau_mse = float(mse_floor_time_constant_s)
         self.max_rpm = float(max_rpm)
-        self.guards = guards if guards is not None else DrillerGuards()
+        self.guards = guards_for(guards, self.config)  # the torque guard from the config's limits
         self.dt = float(self.config.control_period_s)
         self._theta_max_rpm = float(setpoints_to_action(self.wob_range_n[0], self.max_rpm, self.config)[1])
 

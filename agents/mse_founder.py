@@ -26,7 +26,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from agents.base import I_ROP, BaselineAgent, DrillerGuards, apply_guards, mse_from_obs
+from agents.base import I_ROP, BaselineAgent, DrillerGuards, apply_guards, guards_for, mse_from_obs
 from drill_env.envs.config import DrillingEnvConfig
 
 
@@ -76,7 +76,7 @@ class MseFounderAgent(BaselineAgent):
         self.hold_windows = int(hold_windows)
         self.max_rpm = float(max_rpm)
         self.bit_radius_m = float(self.config.model.bit.radius_m if bit_radius_m is None else bit_radius_m)
-        self.guards = guards if guards is not None else DrillerGuards()
+        self.guards = guards_for(guards, self.config)  # the torque guard from the config's limits
 
     def _new_state(self, n: int) -> dict[str, np.ndarray]:
         return {

@@ -22,7 +22,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from agents.base import I_ROP, BaselineAgent, DrillerGuards, apply_guards
+from agents.base import I_ROP, BaselineAgent, DrillerGuards, apply_guards, guards_for
 from drill_env.envs.config import DrillingEnvConfig
 
 
@@ -68,7 +68,7 @@ class RopSeekerAgent(BaselineAgent):
         self.settle_steps, self.measure_steps = int(settle_steps), int(measure_steps)
         self.rel_tol = float(rel_tol)
         self.max_rpm = float(max_rpm)
-        self.guards = guards if guards is not None else DrillerGuards()
+        self.guards = guards_for(guards, self.config)  # the torque guard from the config's limits
 
     def _new_state(self, n: int) -> dict[str, np.ndarray]:
         return {
