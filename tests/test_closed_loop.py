@@ -6,6 +6,7 @@ from __future__ import annotations
 import csv
 import json
 import math
+import re
 
 import pytest
 from scipy import stats
@@ -62,11 +63,13 @@ def test_tiny_run_writes_the_leaderboard_with_the_named_columns(tiny_run: tuple)
         assert fr == sorted(fr, reverse=True)
     with (out / "runs.csv").open() as fh:
         runs = list(csv.DictReader(fh))
-    assert len(runs) == 8 * 2 and {int(r["seed"]) for r in runs} == set(SEEDS)
+    # 8 (controller, observer) pairs and the oracle reference, per seed
+    assert len(runs) == 9 * 2 and {int(r["seed"]) for r in runs} == set(SEEDS)
+    assert sum(r["controller"] == "oracle" for r in runs) == 2
     md = (out / "leaderboard.md").read_text()
     assert "## `default`" in md and "paired 95 % Student-t" in md
     cfg = json.loads((out / "config.json").read_text())
-    assert cfg["seeds"] == SEEDS and cfg["observers"][0] == "truth" and cfg["n_cells"] == 16
+    assert cfg["seeds"] == SEEDS and cfg["observers"][0] == "truth" and cfg["n_cells"] == 18
     for name in cfg["figures"]:
         assert (out / name).stat().st_size > 10_000
     assert (out / "summary.md").read_text().strip() == res["summary"]
@@ -76,17 +79,25 @@ def test_regret_of_the_truth_against_itself_is_exactly_zero(tiny_run: tuple) -> 
     _, res = tiny_run
     truth = [r for r in res["leaderboard"] if r["observer"] == "truth"]
     assert len(truth) == 2
+    vpe = "value_of_perfect_estimation_m_per_h"
     for r in truth:
-        assert (r["regret_m_per_h"], r["regret_ci_low_m_per_h"], r["regret_ci_high_m_per_h"]) == (
-            0.0,
-            0.0,
-            0.0,
-        )
+        assert (r[vpe], r[f"{vpe}_ci_low"], r[f"{vpe}_ci_high"]) == (0.0, 0.0, 0.0)
         assert r["rop_rmse_m_per_h"] == 0.0
-    # an open-loop controller drills the same whatever the estimator: the estimator never reaches the rig
+    # the reference bounds: the best of the oracle and the truth-fed run, never below any row on any seed
     for r in res["leaderboard"]:
-        if r["controller"] == "constant_best":
-            assert r["regret_m_per_h"] == 0.0 and r["regret_vs_kf_paper_m_per_h"] == 0.0
+        assert r["reference"] in ("oracle", "truth", "max(oracle, truth)") and r["reference_bounds"] == 1.0
+        assert r["regret_m_per_h"] >= 0.0
+        assert r["regret_m_per_h"] == pytest.approx(
+            r["reference_footage_m_per_h"] - r["footage_rate_m_per_h"]
+        )
+    # an open-loop controller drills the same whatever the estimator: the estimator never reaches the rig
+    cb = [r for r in res["leaderboard"] if r["controller"] == "constant_best"]
+    for r in cb:
+        assert (
+            r[vpe] == 0.0
+            and r["regret_vs_kf_paper_m_per_h"] == 0.0
+            and r["regret_m_per_h"] == cb[0]["regret_m_per_h"]
+        )
     rmse = {
         r["observer"]: r["rop_rmse_m_per_h"] for r in res["leaderboard"] if r["controller"] == "constant_best"
     }
@@ -122,6 +133,24 @@ def test_aggregate_pairs_by_seed() -> None:
     assert agg["raw"]["regret_vs_kf_paper_m_per_h"] == pytest.approx(sum(d) / 3 - 1.0)
     assert agg["raw"]["vs_kf_paper"] == "worse" and agg["kf_paper"]["vs_kf_paper"] == "same"
     assert [agg[o]["footage_rank"] for o in ("truth", "kf_paper", "raw")] == [1.0, 2.0, 3.0]
+    assert agg["raw"]["reference"] == "truth" and agg["raw"][
+        "value_of_perfect_estimation_m_per_h"
+    ] == pytest.approx(8.0)
+    # with oracle episodes the reference per seed is the best of oracle and truth-fed run
+    oracle = [{**row("truth", k, fr), "controller": "oracle"} for k, fr in ((1, 12.0), (2, 15.0), (3, 31.0))]
+    agg = {r["observer"]: r for r in cl.aggregate(rows + oracle)}
+    assert set(agg) == {"truth", "kf_paper", "raw"}  # the oracle episodes are the reference, not rows
+    assert agg["raw"]["reference"] == "max(oracle, truth)"
+    assert agg["raw"]["regret_m_per_h"] == pytest.approx(((12 - 4) + (20 - 12) + (31 - 20)) / 3)
+    assert agg["raw"]["value_of_perfect_estimation_m_per_h"] == pytest.approx(8.0)  # unchanged
+    assert (
+        agg["truth"]["regret_m_per_h"] == pytest.approx((2 + 0 + 1) / 3)
+        and agg["truth"]["reference_bounds"] == 1
+    )
+    assert (
+        cl.aggregate(rows + oracle, intervals=False)[0]["regret_ci_low_m_per_h"]
+        != cl.aggregate(rows + oracle, intervals=False)[0]["regret_ci_low_m_per_h"]
+    )  # NaN: quick mode prints no intervals
 
 
 def test_paired_t_interval() -> None:
@@ -198,3 +227,39 @@ def test_cli_parses_and_reports_bad_names(tmp_path, capsys) -> None:  # type: ig
     assert args.quick and args.observers == "kf_paper,x"
     with pytest.raises(ValueError, match=r"observers: unknown name\(s\) \['x'\]"):
         args.func(args)
+
+
+def test_quick_output_is_a_smoke_test_without_intervals_or_rank_correlations(tmp_path) -> None:  # type: ignore[no-untyped-def]
+    from drill_env.observer_bench.closed_loop_report import summary_paragraph, write_tables
+
+    def row(o: str, c: str, seed: int, fr: float, rmse: float) -> dict:
+        return {"scenario": "s", "controller": c, "observer": o, "seed": seed, "footage_rate_m_per_h": fr,
+                **{m: 1.0 for m in cl.METRICS if m not in ("footage_rate_m_per_h", "rop_rmse_m_per_h")},
+                "rop_rmse_m_per_h": rmse}  # fmt: skip
+
+    rows = [
+        row(o, c, k, fr + k + (c == "rop_seeker"), rmse)
+        for c in ("rop_seeker", "constant_best")
+        for k in (1, 2, 3)
+        for o, fr, rmse in (
+            ("truth", 30.0, 0.0),
+            ("kf_paper", 28.0, 2.0),
+            ("raw", 20.0, 50.0),
+            ("ukf", 25.0, 3.0),
+        )
+    ]
+    for quick in (True, False):
+        agg = cl.aggregate(rows, intervals=not quick)
+        ov = cl.overall(agg)
+        config = {"quick": quick, "seeds": [1, 2, 3], "scenarios": ["s"], "controllers": ["rop_seeker", "constant_best"],
+                  "observers": ["truth", "kf_paper", "raw", "ukf"], "duration_desc": "240 s"}  # fmt: skip
+        text = summary_paragraph(agg, ov, config)
+        write_tables(tmp_path, rows, agg, ov, config, text)
+        md = (tmp_path / "leaderboard.md").read_text()
+        if quick:
+            assert "not for inference" in text and "not for inference" in md.splitlines()[2]
+            assert (
+                "Spearman" not in text and "significantly" not in text and not re.search(r"\d \[[-+]?\d", md)
+            )
+        else:
+            assert "Spearman" in text and re.search(r"\d \[[-+]?\d", md) and "not for inference" not in md

@@ -35,8 +35,18 @@ Per cell (one episode; :func:`run_cell`):
 * ``cost``: mean of ``info["cost"]`` per step (stick-slip, torque-limit and off-bottom indicators);
 * ``env_steps_per_s``: env steps per wall second of the episode (timed inside the worker, under its load).
 
-Aggregated (:func:`aggregate`): means over seeds; the regret ``footage(truth) − footage(observer)`` per seed,
-its mean and its paired 95 % Student-t interval over seeds; and the same paired interval for the difference of
+The reference (:func:`make_cells` with ``reference=True``, the default): per (scenario, seed) one episode of the
+``oracle`` controller (:class:`agents.OracleAgent`: a per-layer setpoint schedule planned on the true formation and
+bit wear of that very episode), which does not depend on the observer. A (scenario, controller, seed)'s reference
+footage is the best of the oracle's and of the same controller fed the truth: an upper bound of what any observer
+can make that controller drill, up to the sensor noise of the run. Without oracle episodes the truth-fed run is the
+reference (as before; it is no upper bound: a noisy estimate can make a seeker drill more).
+
+Aggregated (:func:`aggregate`): means over seeds; ``regret_m_per_h`` = reference footage − footage(observer) per
+seed, its mean and its paired 95 % Student-t interval over seeds, with ``reference`` naming the reference
+(``oracle``, ``truth`` or ``max(oracle, truth)`` when it differs between seeds) and ``reference_bounds`` the
+fraction of seeds where it does bound; ``value_of_perfect_estimation_m_per_h`` = footage(truth) −
+footage(observer), the former regret, with its interval; and the same paired interval for the difference of
 regret against the paper's KF (``regret − regret(kf_paper)`` = ``footage(kf_paper) − footage(observer)``).
 """
 
@@ -70,6 +80,7 @@ __all__ = [
 ]
 
 TRUTH, TRUE_OBS, RAW, MEASURED, REFERENCE = "truth", "true_obs", "raw", "measured", "kf_paper"
+ORACLE = "oracle"  # the reference controller: planned on the true formation, run once per (scenario, seed)
 ORACLES = (TRUTH, TRUE_OBS)  # not estimators: not ranked
 RAW_ESTIMATOR = "raw_diff_md"
 DEFAULT_SCENARIOS = ("default", "heave", "rig_1hz", "hookload_drift")
@@ -230,11 +241,12 @@ def make_cells(
     observers: Sequence[str],
     seeds: Sequence[int],
     duration_s: float | None = None,
+    reference: bool = True,
 ) -> list[Cell]:
     """The full, paired matrix (every observer of a (scenario, controller) on the same seeds); names checked.
 
     ``duration_s`` None keeps each scenario's own duration. ``truth`` is added to the observers if absent (the
-    regret needs it).
+    value of perfect estimation needs it); ``reference``: one ``oracle`` episode per (scenario, seed) as well.
     """
     import agents
     from drill_env.envs.config import SCENARIOS
@@ -251,6 +263,8 @@ def make_cells(
     cells: list[Cell] = []
     for s in scenarios:
         dur = float(SCENARIOS[s].duration_s if duration_s is None else duration_s)
+        if reference:
+            cells.extend(Cell(s, ORACLE, TRUTH, int(seed), dur) for seed in seeds)
         for c in controllers:
             for o in observers:
                 cells.extend(Cell(s, c, o, int(seed), dur) for seed in seeds)
@@ -283,6 +297,8 @@ def run_cell(cell: Cell) -> dict[str, Any]:
     settle = int(round(RMSE_SETTLE_S / dt))
     t0 = time.perf_counter()
     obs, info = env.reset(seed=[cell.seed])
+    if hasattr(agent, "attach_env"):  # the oracle reads the truth of the simulator
+        agent.attach_env(env)
     hole0 = cfg.string.length_m
     start = np.ones(1, dtype=bool)
     metres = ss = cost = sq = wob = rpm = 0.0
@@ -346,21 +362,52 @@ def paired_t_interval(d: Sequence[float], level: float = 0.95) -> tuple[float, f
     return m, m - half, m + half
 
 
+def _reference(
+    oracle: dict[int, dict[str, Any]], truth: dict[int, dict[str, Any]], seeds: Sequence[int]
+) -> tuple[dict[int, float], str]:
+    """The reference footage per seed (the best of the oracle's and the truth-fed run's) and its name."""
+    key = "footage_rate_m_per_h"
+    ref, which = {}, set()
+    for k in seeds:
+        o = oracle[k][key] if k in oracle else -math.inf
+        t = truth[k][key] if k in truth else -math.inf
+        if math.isfinite(max(o, t)):
+            ref[k] = max(o, t)
+            which.add(ORACLE if o >= t else TRUTH)
+    name = "" if not which else which.pop() if len(which) == 1 else f"max({ORACLE}, {TRUTH})"
+    return ref, name
+
+
+def _paired(d: Sequence[float], n: int, intervals: bool) -> tuple[float, float, float]:
+    """Mean and paired interval of ``d`` when it has one value per seed (``n``), else NaNs; intervals NaN when
+    not ``intervals``."""
+    if len(d) != n:
+        return (math.nan,) * 3
+    m, lo, hi = paired_t_interval(d)
+    return (m, lo, hi) if intervals else (m, math.nan, math.nan)
+
+
 def aggregate(rows: Sequence[dict[str, Any]], intervals: bool = True) -> list[dict[str, Any]]:
-    """The leaderboard: one row per (scenario, controller, observer), means over seeds, the regret against
-    ``truth`` and the regret difference against ``kf_paper`` with paired 95 % t-intervals, ranked within each
+    """The leaderboard: one row per (scenario, controller, observer) (the ``oracle`` reference episodes are not
+    rows), means over seeds, the regret against the reference, the value of perfect estimation and the regret
+    difference against ``kf_paper`` with paired 95 % t-intervals (module docstring), ranked within each
     (scenario, controller) by footage rate (best first; rank 1 = most metres; ties share the mean rank).
 
     ``intervals`` False (``--quick``, a smoke test): the means only, every interval NaN and no significance tag.
     """
     by: dict[tuple[str, str, str], dict[int, dict[str, Any]]] = defaultdict(dict)
+    oracle: dict[str, dict[int, dict[str, Any]]] = defaultdict(dict)
     for r in rows:
-        by[(r["scenario"], r["controller"], r["observer"])][int(r["seed"])] = r
+        if r["controller"] == ORACLE:
+            oracle[r["scenario"]][int(r["seed"])] = r
+        else:
+            by[(r["scenario"], r["controller"], r["observer"])][int(r["seed"])] = r
     out: list[dict[str, Any]] = []
     groups = list(dict.fromkeys((s, c) for s, c, _ in by))
+    fkey, key = "footage_rate_m_per_h", "regret_vs_kf_paper_m_per_h"
     for s, c in groups:
         truth = by.get((s, c, TRUTH), {})
-        ref = by.get((s, c, REFERENCE), {})
+        kf = by.get((s, c, REFERENCE), {})
         group = []
         for (s2, c2, o), per in by.items():
             if (s2, c2) != (s, c):
@@ -369,34 +416,29 @@ def aggregate(rows: Sequence[dict[str, Any]], intervals: bool = True) -> list[di
             row: dict[str, Any] = {"scenario": s, "controller": c, "observer": o, "n_seeds": len(seeds)}
             for m in METRICS:
                 row[m] = float(np.mean([per[k][m] for k in seeds]))
-            fr = {k: per[k]["footage_rate_m_per_h"] for k in seeds}
-            d = [truth[k]["footage_rate_m_per_h"] - fr[k] for k in seeds if k in truth]
-            row["regret_m_per_h"], row["regret_ci_low_m_per_h"], row["regret_ci_high_m_per_h"] = (
-                paired_t_interval(d) if len(d) == len(seeds) else (math.nan,) * 3
+            fr = {k: per[k][fkey] for k in seeds}
+            ref, row["reference"] = _reference(oracle.get(s, {}), truth, seeds)
+            row["reference_footage_m_per_h"] = float(np.mean(list(ref.values()))) if ref else math.nan
+            d = [ref[k] - fr[k] for k in seeds if k in ref]
+            row["regret_m_per_h"], row["regret_ci_low_m_per_h"], row["regret_ci_high_m_per_h"] = _paired(
+                d, len(seeds), intervals
             )
-            d2 = [ref[k]["footage_rate_m_per_h"] - fr[k] for k in seeds if k in ref]
-            key = "regret_vs_kf_paper_m_per_h"
-            row[key], row[f"{key}_ci_low"], row[f"{key}_ci_high"] = (
-                paired_t_interval(d2) if len(d2) == len(seeds) else (math.nan,) * 3
-            )
-            if not intervals:
-                for k in (
-                    "regret_ci_low_m_per_h",
-                    "regret_ci_high_m_per_h",
-                    f"{key}_ci_low",
-                    f"{key}_ci_high",
-                ):
-                    row[k] = math.nan
+            row["reference_bounds"] = float(np.mean([v >= 0.0 for v in d])) if d else math.nan
+            d_t = [truth[k][fkey] - fr[k] for k in seeds if k in truth]
+            vpe = "value_of_perfect_estimation_m_per_h"
+            row[vpe], row[f"{vpe}_ci_low"], row[f"{vpe}_ci_high"] = _paired(d_t, len(seeds), intervals)
+            d2 = [kf[k][fkey] - fr[k] for k in seeds if k in kf]
+            row[key], row[f"{key}_ci_low"], row[f"{key}_ci_high"] = _paired(d2, len(seeds), intervals)
             lo, hi = row[f"{key}_ci_low"], row[f"{key}_ci_high"]
             row["vs_kf_paper"] = (
                 "" if not (math.isfinite(lo) and math.isfinite(hi)) else
                 "worse" if lo > 0 else "better" if hi < 0 else "same"
             )  # fmt: skip
             group.append(row)
-        group.sort(key=lambda r: -r["footage_rate_m_per_h"])
-        fr_sorted = [r["footage_rate_m_per_h"] for r in group]
+        group.sort(key=lambda r: -r[fkey])
+        fr_sorted = [r[fkey] for r in group]
         for r in group:
-            ties = [i + 1 for i, v in enumerate(fr_sorted) if v == r["footage_rate_m_per_h"]]
+            ties = [i + 1 for i, v in enumerate(fr_sorted) if v == r[fkey]]
             r["footage_rank"] = float(np.mean(ties))
         out.extend(group)
     return out
@@ -509,6 +551,7 @@ def benchmark_closed_loop(
     ray_address: str | None = None,
     figures: bool = True,
     progress: bool = True,
+    reference: bool = True,
 ) -> dict[str, Any]:
     """Run the matrix and write ``runs.csv``, ``leaderboard.{csv,md}``, ``overall.csv``, ``summary.md``,
     ``config.json`` and the figures (``closed_loop_regret.png``, ``closed_loop_regret_vs_rmse.png``) into
@@ -534,14 +577,16 @@ def benchmark_closed_loop(
     scenarios = list(scenarios or (QUICK_SCENARIOS if quick else DEFAULT_SCENARIOS))
     controllers = list(controllers or DEFAULT_CONTROLLERS)
     observers = list(observers or (QUICK_OBSERVERS if quick else DEFAULT_OBSERVERS))
-    cells = make_cells(scenarios, controllers, observers, seeds, dur)  # checks every name
+    cells = make_cells(
+        scenarios, controllers, observers, seeds, dur, reference=reference
+    )  # checks every name
     import agents
 
     uses_obs = {
         agents.controller_label(c): bool(getattr(agents.make_baseline(c), "uses_observation", True))
         for c in controllers
     }
-    names = list(dict.fromkeys(c.observer for c in cells))
+    names = list(dict.fromkeys(c.observer for c in cells if c.controller != ORACLE))
     observers = [observer_label(o) for o in names]
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
@@ -581,6 +626,9 @@ def benchmark_closed_loop(
         "rmse_settle_s": RMSE_SETTLE_S,
         "workers": workers,
         "ray_address": ray_address,
+        "reference": "best of the oracle (planned on the true formation) and the truth-fed run"
+        if reference
+        else "the truth-fed run",
         "n_cells": len(cells),
         "elapsed_s": elapsed,
     }

@@ -35,6 +35,7 @@ def _run(args: argparse.Namespace) -> int:
         ray_address=args.ray,
         figures=not args.no_figures,
         progress=not args.no_progress,
+        reference=not args.no_oracle,
     )
     print(
         f"closed-loop benchmark ({res['n_cells']} episodes) written to {args.out} in {res['elapsed_s']:.1f} s"
@@ -89,6 +90,10 @@ def add_cli(subparsers: argparse._SubParsersAction) -> None:
         help="comma-separated: truth, true_obs, raw (raw_diff_md), measured, causal registry names, module:Class "
         "or entry points of drill_env.observers "
         "(default: truth,true_obs,kf_paper,kf_tuned,kf_no_dyn,ukf,alpha_beta,measured,raw); truth is always added",
+    )  # fmt: skip
+    p.add_argument(
+        "--no-oracle", action="store_true",
+        help="no oracle episodes: the truth-fed run is the reference (no upper bound: regret can be negative)",
     )  # fmt: skip
     p.add_argument(
         "--ray", nargs="?", const="local", default=None, metavar="ADDR",

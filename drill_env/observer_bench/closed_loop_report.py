@@ -20,9 +20,15 @@ LEADERBOARD_COLUMNS = (
     "observer",
     "footage_rank",
     "footage_rate_m_per_h",
+    "reference",
+    "reference_footage_m_per_h",
+    "reference_bounds",
     "regret_m_per_h",
     "regret_ci_low_m_per_h",
     "regret_ci_high_m_per_h",
+    "value_of_perfect_estimation_m_per_h",
+    "value_of_perfect_estimation_m_per_h_ci_low",
+    "value_of_perfect_estimation_m_per_h_ci_high",
     "regret_vs_kf_paper_m_per_h",
     "regret_vs_kf_paper_m_per_h_ci_low",
     "regret_vs_kf_paper_m_per_h_ci_high",
@@ -77,6 +83,24 @@ def _ci(m: float, lo: float, hi: float, digits: int = 1) -> str:
     return f"{_f(m, digits)} [{_f(lo, digits)}, {_f(hi, digits)}]"
 
 
+def _reference_cell(r: dict[str, Any]) -> str:
+    """The reference's name, with ``✗ k/n`` where it does not bound on k of the n seeds."""
+    b, n = r.get("reference_bounds", math.nan), int(r["n_seeds"])
+    if not math.isfinite(b) or b >= 1.0:
+        return str(r.get("reference", ""))
+    return f"{r.get('reference', '')} ✗ {round((1.0 - b) * n)}/{n}"
+
+
+def negative_regrets(agg: Sequence[dict[str, Any]]) -> list[str]:
+    """The rows whose regret is significantly negative (95 % interval below zero): where the reference fails."""
+    return [
+        f"`{r['scenario']}`/{r['controller']}/{r['observer']} {r['regret_m_per_h']:+.1f} "
+        f"[{r['regret_ci_low_m_per_h']:+.1f}, {r['regret_ci_high_m_per_h']:+.1f}] m/h"
+        for r in agg
+        if math.isfinite(r["regret_ci_high_m_per_h"]) and r["regret_ci_high_m_per_h"] < 0.0
+    ]
+
+
 def _rmse(v: float) -> str:
     if not math.isfinite(v):
         return "–"
@@ -105,10 +129,14 @@ def write_tables(
         f"{len(config['observers'])} observers × {n} seeds ({'quick' if config['quick'] else 'full'} run, "
         f"seeds {config['seeds'][0]}–{config['seeds'][-1]}, episodes of {config['duration_desc']}). "
         "The controller acts on the observer's ROP estimate; the rig acts on its sensed signals. "
-        "Footage rate = metres drilled / episode time [m/h]. Regret = footage rate of the same controller and "
-        "seed acting on the truth (`truth`: the observation's estimate rows replaced by the true ROP, depth and "
-        "ΔL_dyn, every sensed row unchanged) minus acting on the observer, mean and "
-        f"paired 95 % Student-t interval over the {n} seeds (n − 1 degrees of freedom). "
+        "Footage rate = metres drilled / episode time [m/h]. Regret = the reference's footage rate minus the "
+        "controller's acting on the observer, same seed; the reference (column `reference`) is the best of the "
+        "oracle (a per-layer setpoint schedule planned on the true formation and bit wear of that episode) and "
+        "the same controller acting on the truth (`truth`: the observation's estimate rows replaced by the true "
+        "ROP, depth and ΔL_dyn, every sensed row unchanged); `✗ k/n` marks a row where the reference does not "
+        "bound on k of n seeds. Value of perfect estimation (VPE) = acting on the truth minus acting on the "
+        f"observer (the former regret). Means and paired 95 % Student-t intervals over the {n} seeds (n − 1 "
+        "degrees of freedom). "
         "`Δ vs kf_paper` = regret − regret of the paper's KF (= footage of kf_paper − footage of the observer), "
         "paired the same way: `worse` / `better` where its interval excludes zero. ROP RMSE against the true ROP "
         "of each 1 s control step, after the first 30 s. Stick-slip time: steps with severity > 0.5. "
@@ -147,9 +175,9 @@ def write_tables(
         md += [
             f"## `{s}`",
             "",
-            "| controller | rank | observer | footage [m/h] | regret [m/h] (95 % CI) | Δ vs kf_paper [m/h] "
-            "(95 % CI) | ROP RMSE [m/h] | stick-slip [%] | cost |",
-            "|---|---|---|---|---|---|---|---|---|",
+            "| controller | rank | observer | footage [m/h] | reference | regret [m/h] (95 % CI) | VPE [m/h] "
+            "(95 % CI) | Δ vs kf_paper [m/h] (95 % CI) | ROP RMSE [m/h] | stick-slip [%] | cost |",
+            "|---|---|---|---|---|---|---|---|---|---|---|",
         ]
         for r in agg:
             if r["scenario"] != s:
@@ -160,11 +188,12 @@ def write_tables(
                 r["regret_vs_kf_paper_m_per_h_ci_high"],
             )
             tag = f" **{r['vs_kf_paper']}**" if r["vs_kf_paper"] in ("worse", "better") else ""
+            vpe = "value_of_perfect_estimation_m_per_h"
             md.append(
                 f"| {r['controller']} | {r['footage_rank']:g} | {r['observer']} | "
-                f"{_f(r['footage_rate_m_per_h'])} | "
+                f"{_f(r['footage_rate_m_per_h'])} | {_reference_cell(r)} | "
                 f"{_ci(r['regret_m_per_h'], r['regret_ci_low_m_per_h'], r['regret_ci_high_m_per_h'])} | "
-                f"{d}{tag} | {_rmse(r['rop_rmse_m_per_h'])} | {_f(100 * r['stick_slip_time_frac'])} | "
+                f"{_ci(r[vpe], r[vpe + '_ci_low'], r[vpe + '_ci_high'])} | {d}{tag} | {_rmse(r['rop_rmse_m_per_h'])} | {_f(100 * r['stick_slip_time_frac'])} | "
                 f"{r['cost']:.3f} |"
             )
         md.append("")
@@ -200,6 +229,14 @@ def summary_paragraph(
     parts = [SMOKE_TEST.format(n=len(config["seeds"]))] if quick else []
     scen = list(dict.fromkeys(r["scenario"] for r in agg))
     ctrl = [c for c, driven in driven_controllers(agg, config).items() if driven]
+    if not quick:
+        neg = negative_regrets(agg)
+        refs = sorted({str(r.get("reference", "")) for r in agg} - {""})
+        parts.append(
+            f"Reference ({', '.join(refs) or 'none'}): "
+            + ("no row has a significantly negative regret." if not neg else
+               f"significantly negative regret (the reference does not bound) in {len(neg)} rows: {'; '.join(neg)}.")
+        )  # fmt: skip
     if not quick and any(r["observer"] == RAW for r in agg) and any(r["observer"] == REFERENCE for r in agg):
         found: dict[str, list[str]] = {"worse": [], "better": [], "same": []}
         for s in scen:
@@ -309,7 +346,7 @@ def write_figures(
                 ax.set_xlabel("regret [m/h]", fontsize=9)
             ax.tick_params(axis="x", labelsize=8)
     fig.suptitle(
-        f"Estimator regret: footage rate acting on the truth − acting on the observer (n = {n} seeds)",
+        f"Regret: footage rate of the reference (best of oracle and truth-fed) − acting on the observer (n = {n} seeds)",
         fontsize=11,
     )
     fig.text(
