@@ -171,7 +171,12 @@ def test_closed_loop_cells_take_outside_observers_and_controllers(site: Path) ->
     from drill_env.observer_bench.closed_loop import aggregate, make_cells, overall, run_cell
 
     cells = make_cells(
-        ["default"], ["ep_ctl"], ["kf_paper", "throwaway_plugin:SlowObs"], [1], duration_s=20.0, reference=False
+        ["default"],
+        ["ep_ctl"],
+        ["kf_paper", "throwaway_plugin:SlowObs"],
+        [1],
+        duration_s=20.0,
+        reference=False,
     )
     assert {c.observer for c in cells} == {"truth", "kf_paper", "throwaway_plugin:SlowObs"}
     rows = [run_cell(c) for c in cells]

@@ -213,7 +213,15 @@ def benchmark_real(
         for name in names:
             t0 = time.perf_counter()
             with tempfile.TemporaryDirectory() as tmp:
-                res = replay_log(log, tmp, observer=name, figure=False, compare_min_s=min_segment_s)
+                try:
+                    res = replay_log(log, tmp, observer=name, figure=False, compare_min_s=min_segment_s)
+                except (
+                    ValueError
+                ) as exc:  # by default, an observer the log cannot serve is left out, saying so
+                    if observers is not None or "needs the measurement field" not in str(exc):
+                        raise
+                    print(f"  {lname:28s} {labels[name]:20s} left out: {exc}")
+                    continue
             m, segs = log_metrics(log, dict(res.columns), res.segments, min_segment_s)
             m.update(observer=labels[name], log=lname, runtime_s=time.perf_counter() - t0)
             board.append(m)

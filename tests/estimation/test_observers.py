@@ -40,13 +40,21 @@ def model_data(seed: int, n: int, q=tuned_mod.TUNED_Q_DIAG, r=(1e-4, 1e-3)) -> t
 
 
 def run(obs: Observer, ys) -> np.ndarray:
-    return np.array([obs.step(y) for y in ys])
+    """Step ``obs`` through ``ys``; an observer that requires measurement fields (the drilling-response law's
+    WOB and RPM) sees a constant 50 kN, 100 rpm sample (kept in ``self.measurement`` for later steps)."""
+    if not getattr(obs, "requires", ()):
+        return np.array([obs.step(y) for y in ys])
+    from drill_env.estimation.spec import no_measurement
+
+    m = no_measurement()
+    m["wob_kn"], m["rpm"] = 50.0, 100.0
+    return np.array([obs.step(y, m) for y in ys])
 
 
 def test_registry_lists_every_observer() -> None:
     expected = {
         "raw_diff_md", "raw_diff_corrected", "moving_average", "savgol", "alpha_beta", "kf_paper", "kf_tuned",
-        "kf_no_dyn", "kf_steady", "kf_adaptive", "ukf", "pf", "rts",
+        "kf_no_dyn", "kf_steady", "kf_adaptive", "ukf", "pf", "rts", "response_rls",
     }  # fmt: skip
     assert set(OBSERVERS) == expected and isinstance(OBSERVERS, tuple)
     for name in OBSERVERS:

@@ -31,7 +31,12 @@ def test_a_new_observer_class_of_the_package_is_found(monkeypatch: pytest.Monkey
 
     Hold.__module__ = "drill_env.estimation.observers.hold_test"
     found = registry._discover()
-    assert list(found)[-2:] == ["hold_test", "hold_test_md"]  # after the known ones, alphabetically
+    new = [n for n in found if n not in registry._ORDER]  # after the known ones, alphabetically
+    assert (
+        new == sorted(new)
+        and {"hold_test", "hold_test_md"} <= set(new)
+        and list(found)[: len(registry._ORDER)] == list(registry._ORDER)
+    )
     assert found["hold_test_md"][0] is Hold and dict(found["hold_test_md"][1]) == {"corrected": False}
 
     class Elsewhere(Observer):  # outside the package: not registered
