@@ -4,7 +4,7 @@
   registered env id of :data:`drill_env.ENV_IDS` (``gym.make(env_id)``). A versioned task suite
   (``drill_env.suite.tasks("v1")``) adds its task names here.
 * :func:`resolve_observer` — a causal name of :data:`drill_env.estimation.observers.OBSERVERS` (the env's
-  ``estimator=``). ``module:Class`` specs add a branch here.
+  ``estimator=``), ``module:Class`` or an installed entry point of ``drill_env.observers``.
 * :func:`resolve_agent` — a baseline or reference by name (:func:`agents.make_baseline`), an RLlib checkpoint or
   run folder (:meth:`agents.RLlibAgent.load`) or an SB3 model zip / run folder (:meth:`agents.SB3Agent.load`); all
   with SB3's ``predict``.
@@ -75,11 +75,20 @@ def observer_names() -> tuple[str, ...]:
 
 
 def resolve_observer(spec: str) -> str:
-    """The env's ``estimator=`` value for an observer spec (today: a causal registry name)."""
+    """The env's ``estimator=`` value for an observer spec: a causal registry name, ``module:Class`` or an entry
+    point of ``drill_env.observers`` (:mod:`drill_env.plugins`)."""
     names = observer_names()
     if spec in names:
         return spec
-    raise ValueError(f"observer {spec!r}: unknown; choose one of {', '.join(names)}")
+    from drill_env.estimation.observers.registry import resolve_observer as resolve
+
+    try:
+        entry = resolve(spec)
+    except ValueError:
+        entry = None
+    if entry is not None and entry.origin != "registry" and not entry.offline:  # module:Class, an entry point
+        return spec
+    raise ValueError(f"observer {spec!r}: unknown; choose one of {', '.join(names)}, or module:Class")
 
 
 def agent_names() -> tuple[str, ...]:
@@ -100,8 +109,10 @@ def resolve_agent(spec: str, env: Any) -> Any:
 
     config = getattr(env.unwrapped, "config", None)
     agent: Any
-    if spec in agent_names():
-        agent = agents.make_baseline(spec, config)
+    if spec in agent_names() or (agents.is_controller_name(spec) and not Path(spec).expanduser().exists()):
+        agent = agents.make_baseline(
+            spec, config
+        )  # a baseline, module:Class or a drill_env.controllers entry
     else:
         p = Path(spec).expanduser()
         if p.is_dir() and is_rllib_checkpoint(p):

@@ -188,3 +188,13 @@ def test_replay_of_the_shipped_log_plays_its_rows():
         assert s.state()["source"] == "sim"
     finally:
         s.close()
+
+
+def test_outside_observers_and_agents_by_import_path() -> None:
+    """``module:Class`` works in the console as everywhere else (drill_env.plugins)."""
+    path = "drill_env.estimation.observers.response:ResponseRLS"
+    assert resolve_observer(path) == path
+    with pytest.raises(ValueError, match=r"observer 'no_such_mod:X': unknown; .*module:Class"):
+        resolve_observer("no_such_mod:X")
+    agent = resolve_agent("agents.simple:ConstantSetpointAgent", resolve_task("default").make("kf_paper"))
+    assert agent.label == "ConstantSetpointAgent" and hasattr(agent, "predict")
