@@ -258,7 +258,7 @@ def tune_fault(tmp: Path) -> list[Any]:
 def grid_fault(tmp: Path) -> list[Any]:
     args = [PY, "-m", "drill_env.cli", "benchmark-closed-loop", "--scenarios", "heave", "--controllers",
             "rop_seeker,extremum_seeking", "--observers", "kf_paper,alpha_beta,raw", "--seeds", "3", "--duration",
-            "120", "--workers", "1", "--no-figures", "--no-progress"]  # fmt: skip
+            "120", "--workers", "1", "--no-figures", "--no-progress", "--no-oracle"]  # fmt: skip
     t0 = time.monotonic()
     subprocess.run([*args, "--out", str(tmp / "grid_ref")], cwd=ROOT, check=True, capture_output=True)
     t_full = time.monotonic() - t0

@@ -19,7 +19,11 @@ Observers (:func:`observer_setting`):
 * ``measured``: the env's ``observation="measured"`` rows, the measured-depth difference over one control period
   (the ROP a rig's depth tracker shows);
 * every causal name of :data:`drill_env.estimation.observers.OBSERVERS` (``kf_paper``, the compiled default, and
-  ``kf_tuned``, ``kf_no_dyn``, ``ukf``, ``alpha_beta``, …).
+  ``kf_tuned``, ``kf_no_dyn``, ``ukf``, ``alpha_beta``, …), ``module:Class`` or an installed entry point of the
+  group ``drill_env.observers``.
+
+Controllers are the baselines, ``module:Class`` or an entry point of ``drill_env.controllers``
+(:func:`agents.make_baseline`). Rows use each entry's name (:func:`observer_label`, :func:`agents.controller_label`).
 
 Per cell (one episode; :func:`run_cell`):
 
@@ -31,8 +35,18 @@ Per cell (one episode; :func:`run_cell`):
 * ``cost``: mean of ``info["cost"]`` per step (stick-slip, torque-limit and off-bottom indicators);
 * ``env_steps_per_s``: env steps per wall second of the episode (timed inside the worker, under its load).
 
-Aggregated (:func:`aggregate`): means over seeds; the regret ``footage(truth) − footage(observer)`` per seed,
-its mean and its paired 95 % Student-t interval over seeds; and the same paired interval for the difference of
+The reference (:func:`make_cells` with ``reference=True``, the default): per (scenario, seed) one episode of the
+``oracle`` controller (:class:`agents.OracleAgent`: a per-layer setpoint schedule planned on the true formation and
+bit wear of that very episode), which does not depend on the observer. A (scenario, controller, seed)'s reference
+footage is the best of the oracle's and of the same controller fed the truth: an upper bound of what any observer
+can make that controller drill, up to the sensor noise of the run. Without oracle episodes the truth-fed run is the
+reference (as before; it is no upper bound: a noisy estimate can make a seeker drill more).
+
+Aggregated (:func:`aggregate`): means over seeds; ``regret_m_per_h`` = reference footage − footage(observer) per
+seed, its mean and its paired 95 % Student-t interval over seeds, with ``reference`` naming the reference
+(``oracle``, ``truth`` or ``max(oracle, truth)`` when it differs between seeds) and ``reference_bounds`` the
+fraction of seeds where it does bound; ``value_of_perfect_estimation_m_per_h`` = footage(truth) −
+footage(observer), the former regret, with its interval; and the same paired interval for the difference of
 regret against the paper's KF (``regret − regret(kf_paper)`` = ``footage(kf_paper) − footage(observer)``).
 """
 
@@ -67,6 +81,7 @@ __all__ = [
 ]
 
 TRUTH, TRUE_OBS, RAW, MEASURED, REFERENCE = "truth", "true_obs", "raw", "measured", "kf_paper"
+ORACLE = "oracle"  # the reference controller: planned on the true formation, run once per (scenario, seed)
 ORACLES = (TRUTH, TRUE_OBS)  # not estimators: not ranked
 RAW_ESTIMATOR = "raw_diff_md"
 DEFAULT_SCENARIOS = ("default", "heave", "rig_1hz", "hookload_drift")
@@ -94,10 +109,20 @@ METRICS = (
 
 def available_observers() -> tuple[str, ...]:
     """Names :func:`observer_setting` accepts: ``truth``, ``true_obs``, ``raw``, ``measured`` and the causal
-    registry names."""
+    registry names (``module:Class`` and entry points of ``drill_env.observers`` also work)."""
     from drill_env.envs.estimator import causal_observers
 
     return (TRUTH, TRUE_OBS, RAW, MEASURED, *causal_observers())
+
+
+def observer_label(name: str) -> str:
+    """The row label of an observer name: the name itself, or for ``module:Class`` / an entry point the entry's
+    name (:func:`~drill_env.estimation.observers.registry.resolve_observer`)."""
+    if name in available_observers():
+        return name
+    from drill_env.estimation.observers.registry import resolve_observer
+
+    return resolve_observer(name).label
 
 
 class ObserverSetting(NamedTuple):
@@ -125,7 +150,14 @@ def observer_setting(name: str) -> ObserverSetting:
         return ObserverSetting(REFERENCE, "measured", "rop_measured_m_per_h", False)
     names = available_observers()
     if name not in names:
-        raise ValueError(f"observer must be one of {names}, got {name!r}")
+        from drill_env.envs.estimator import check_estimator
+
+        try:
+            check_estimator(name)
+        except ValueError as exc:
+            raise ValueError(
+                f"observer must be one of {names}, module:Class or an entry point, got {name!r}{_reason(exc)}"
+            ) from None
     return ObserverSetting(name, "estimated", "rop_est_m_per_h", False)
 
 
@@ -148,17 +180,49 @@ def inject_truth(obs: np.ndarray, info: dict[str, np.ndarray], hole_depth0_m: fl
     return out
 
 
-def _check_names(kind: str, given: Sequence[str], allowed: Sequence[str]) -> list[str]:
+def _reason(exc: ValueError) -> str:
+    """The part of an error worth repeating after "unknown name": not a second list of names."""
+    text = str(exc)
+    return (
+        "" if text.startswith(("unknown", "DrillingEnvConfig")) or "must be one of" in text else f" ({text})"
+    )
+
+
+def _check_names(
+    kind: str, given: Sequence[str], allowed: Sequence[str], check: Callable[[str], str] | None = None
+) -> list[str]:
+    """``given`` checked against ``allowed`` or, with ``check`` (a name -> its row label, ValueError when it is
+    not usable), by it; ValueError listing the unknown names, or two names with one label."""
     given = list(given)
     if not given:
         raise ValueError(f"{kind}: at least one name is needed; choose from {sorted(allowed)}")
-    bad = [g for g in given if g not in allowed]
+    bad, why, labels = [], [], []
+    for g in given:
+        if g in allowed:
+            labels.append(g)
+            continue
+        try:
+            if check is None:
+                raise ValueError("unknown")
+            labels.append(check(g))
+        except ValueError as exc:
+            bad.append(g)
+            why.append(_reason(exc))
     if bad:
-        raise ValueError(f"{kind}: unknown name(s) {bad}; choose from {sorted(allowed)}")
-    dup = sorted({g for g in given if given.count(g) > 1})
+        outside = ", module:Class or an entry point" if check is not None else ""
+        raise ValueError(
+            f"{kind}: unknown name(s) {bad}; choose from {sorted(allowed)}{outside}{''.join(why)}"
+        )
+    dup = sorted({g for g in labels if labels.count(g) > 1})
     if dup:
         raise ValueError(f"{kind}: name(s) {dup} given more than once")
     return given
+
+
+def _observer_check(name: str) -> str:
+    label = observer_label(name)  # an outside observer that does not import fails here, saying why
+    observer_setting(name)  # an offline one here, before any episode
+    return label
 
 
 @dataclass(frozen=True)
@@ -178,18 +242,19 @@ def make_cells(
     observers: Sequence[str],
     seeds: Sequence[int],
     duration_s: float | None = None,
+    reference: bool = True,
 ) -> list[Cell]:
     """The full, paired matrix (every observer of a (scenario, controller) on the same seeds); names checked.
 
     ``duration_s`` None keeps each scenario's own duration. ``truth`` is added to the observers if absent (the
-    regret needs it).
+    value of perfect estimation needs it); ``reference``: one ``oracle`` episode per (scenario, seed) as well.
     """
     import agents
     from drill_env.envs.config import SCENARIOS
 
     scenarios = _check_names("scenarios", scenarios, list(SCENARIOS))
-    controllers = _check_names("controllers", controllers, list(agents.BASELINES))
-    observers = _check_names("observers", observers, available_observers())
+    controllers = _check_names("controllers", controllers, list(agents.BASELINES), agents.controller_label)
+    observers = _check_names("observers", observers, available_observers(), _observer_check)
     if TRUTH not in observers:
         observers = [TRUTH, *observers]
     if not seeds:
@@ -199,6 +264,8 @@ def make_cells(
     cells: list[Cell] = []
     for s in scenarios:
         dur = float(SCENARIOS[s].duration_s if duration_s is None else duration_s)
+        if reference:
+            cells.extend(Cell(s, ORACLE, TRUTH, int(seed), dur) for seed in seeds)
         for c in controllers:
             for o in observers:
                 cells.extend(Cell(s, c, o, int(seed), dur) for seed in seeds)
@@ -231,6 +298,8 @@ def run_cell(cell: Cell) -> dict[str, Any]:
     settle = int(round(RMSE_SETTLE_S / dt))
     t0 = time.perf_counter()
     obs, info = env.reset(seed=[cell.seed])
+    if hasattr(agent, "attach_env"):  # the oracle reads the truth of the simulator
+        agent.attach_env(env)
     hole0 = cfg.string.length_m
     start = np.ones(1, dtype=bool)
     metres = ss = cost = sq = wob = rpm = 0.0
@@ -260,8 +329,8 @@ def run_cell(cell: Cell) -> dict[str, Any]:
     env.close()
     return {
         "scenario": cell.scenario,
-        "controller": cell.controller,
-        "observer": cell.observer,
+        "controller": agents.controller_label(cell.controller),
+        "observer": observer_label(cell.observer),
         "seed": cell.seed,
         "footage_rate_m_per_h": metres / (cell.duration_s / 3600.0),
         "rop_rmse_m_per_h": math.sqrt(sq / n_sq) if n_sq else math.nan,
@@ -294,18 +363,52 @@ def paired_t_interval(d: Sequence[float], level: float = 0.95) -> tuple[float, f
     return m, m - half, m + half
 
 
-def aggregate(rows: Sequence[dict[str, Any]]) -> list[dict[str, Any]]:
-    """The leaderboard: one row per (scenario, controller, observer), means over seeds, the regret against
-    ``truth`` and the regret difference against ``kf_paper`` with paired 95 % t-intervals, ranked within each
-    (scenario, controller) by footage rate (best first; rank 1 = most metres; ties share the mean rank)."""
+def _reference(
+    oracle: dict[int, dict[str, Any]], truth: dict[int, dict[str, Any]], seeds: Sequence[int]
+) -> tuple[dict[int, float], str]:
+    """The reference footage per seed (the best of the oracle's and the truth-fed run's) and its name."""
+    key = "footage_rate_m_per_h"
+    ref, which = {}, set()
+    for k in seeds:
+        o = oracle[k][key] if k in oracle else -math.inf
+        t = truth[k][key] if k in truth else -math.inf
+        if math.isfinite(max(o, t)):
+            ref[k] = max(o, t)
+            which.add(ORACLE if o >= t else TRUTH)
+    name = "" if not which else which.pop() if len(which) == 1 else f"max({ORACLE}, {TRUTH})"
+    return ref, name
+
+
+def _paired(d: Sequence[float], n: int, intervals: bool) -> tuple[float, float, float]:
+    """Mean and paired interval of ``d`` when it has one value per seed (``n``), else NaNs; intervals NaN when
+    not ``intervals``."""
+    if len(d) != n:
+        return (math.nan,) * 3
+    m, lo, hi = paired_t_interval(d)
+    return (m, lo, hi) if intervals else (m, math.nan, math.nan)
+
+
+def aggregate(rows: Sequence[dict[str, Any]], intervals: bool = True) -> list[dict[str, Any]]:
+    """The leaderboard: one row per (scenario, controller, observer) (the ``oracle`` reference episodes are not
+    rows), means over seeds, the regret against the reference, the value of perfect estimation and the regret
+    difference against ``kf_paper`` with paired 95 % t-intervals (module docstring), ranked within each
+    (scenario, controller) by footage rate (best first; rank 1 = most metres; ties share the mean rank).
+
+    ``intervals`` False (``--quick``, a smoke test): the means only, every interval NaN and no significance tag.
+    """
     by: dict[tuple[str, str, str], dict[int, dict[str, Any]]] = defaultdict(dict)
+    oracle: dict[str, dict[int, dict[str, Any]]] = defaultdict(dict)
     for r in rows:
-        by[(r["scenario"], r["controller"], r["observer"])][int(r["seed"])] = r
+        if r["controller"] == ORACLE:
+            oracle[r["scenario"]][int(r["seed"])] = r
+        else:
+            by[(r["scenario"], r["controller"], r["observer"])][int(r["seed"])] = r
     out: list[dict[str, Any]] = []
     groups = list(dict.fromkeys((s, c) for s, c, _ in by))
+    fkey, key = "footage_rate_m_per_h", "regret_vs_kf_paper_m_per_h"
     for s, c in groups:
         truth = by.get((s, c, TRUTH), {})
-        ref = by.get((s, c, REFERENCE), {})
+        kf = by.get((s, c, REFERENCE), {})
         group = []
         for (s2, c2, o), per in by.items():
             if (s2, c2) != (s, c):
@@ -314,32 +417,49 @@ def aggregate(rows: Sequence[dict[str, Any]]) -> list[dict[str, Any]]:
             row: dict[str, Any] = {"scenario": s, "controller": c, "observer": o, "n_seeds": len(seeds)}
             for m in METRICS:
                 row[m] = float(np.mean([per[k][m] for k in seeds]))
-            fr = {k: per[k]["footage_rate_m_per_h"] for k in seeds}
-            d = [truth[k]["footage_rate_m_per_h"] - fr[k] for k in seeds if k in truth]
-            row["regret_m_per_h"], row["regret_ci_low_m_per_h"], row["regret_ci_high_m_per_h"] = (
-                paired_t_interval(d) if len(d) == len(seeds) else (math.nan,) * 3
+            fr = {k: per[k][fkey] for k in seeds}
+            ref, row["reference"] = _reference(oracle.get(s, {}), truth, seeds)
+            row["reference_footage_m_per_h"] = float(np.mean(list(ref.values()))) if ref else math.nan
+            d = [ref[k] - fr[k] for k in seeds if k in ref]
+            row["regret_m_per_h"], row["regret_ci_low_m_per_h"], row["regret_ci_high_m_per_h"] = _paired(
+                d, len(seeds), intervals
             )
-            d2 = [ref[k]["footage_rate_m_per_h"] - fr[k] for k in seeds if k in ref]
-            key = "regret_vs_kf_paper_m_per_h"
-            row[key], row[f"{key}_ci_low"], row[f"{key}_ci_high"] = (
-                paired_t_interval(d2) if len(d2) == len(seeds) else (math.nan,) * 3
-            )
+            row["reference_bounds"] = float(np.mean([v >= 0.0 for v in d])) if d else math.nan
+            d_t = [truth[k][fkey] - fr[k] for k in seeds if k in truth]
+            vpe = "value_of_perfect_estimation_m_per_h"
+            row[vpe], row[f"{vpe}_ci_low"], row[f"{vpe}_ci_high"] = _paired(d_t, len(seeds), intervals)
+            d2 = [kf[k][fkey] - fr[k] for k in seeds if k in kf]
+            row[key], row[f"{key}_ci_low"], row[f"{key}_ci_high"] = _paired(d2, len(seeds), intervals)
             lo, hi = row[f"{key}_ci_low"], row[f"{key}_ci_high"]
             row["vs_kf_paper"] = (
                 "" if not (math.isfinite(lo) and math.isfinite(hi)) else
                 "worse" if lo > 0 else "better" if hi < 0 else "same"
             )  # fmt: skip
             group.append(row)
-        group.sort(key=lambda r: -r["footage_rate_m_per_h"])
-        fr_sorted = [r["footage_rate_m_per_h"] for r in group]
+        group.sort(key=lambda r: -r[fkey])
+        fr_sorted = [r[fkey] for r in group]
         for r in group:
-            ties = [i + 1 for i, v in enumerate(fr_sorted) if v == r["footage_rate_m_per_h"]]
+            ties = [i + 1 for i, v in enumerate(fr_sorted) if v == r[fkey]]
             r["footage_rank"] = float(np.mean(ties))
         out.extend(group)
     return out
 
 
-def overall(agg: Sequence[dict[str, Any]]) -> list[dict[str, Any]]:
+def driven_controllers(
+    agg: Sequence[dict[str, Any]], config: dict[str, Any] | None = None
+) -> dict[str, bool]:
+    """Whether each controller label of ``agg`` acts on the observation: from ``config["controller_uses_observation"]``
+    when present (outside controllers), else its baseline's ``uses_observation``."""
+    import agents
+
+    known = dict((config or {}).get("controller_uses_observation", {}))
+    out = {}
+    for c in dict.fromkeys(r["controller"] for r in agg):
+        out[c] = bool(known[c]) if c in known else bool(agents.make_baseline(c).uses_observation)
+    return out
+
+
+def overall(agg: Sequence[dict[str, Any]], config: dict[str, Any] | None = None) -> list[dict[str, Any]]:
     """Per observer (``truth`` not ranked), sorted by mean footage rank:
 
     * over the (scenario, controller) groups of observation-driven controllers: the mean rank by closed-loop
@@ -348,9 +468,7 @@ def overall(agg: Sequence[dict[str, Any]]) -> list[dict[str, Any]]:
     * over the groups of open-loop controllers (``constant_best``: the trajectory does not depend on the
       observer), the mean rank by ROP RMSE: the open-loop accuracy ranking on the same scenarios and seeds.
     """
-    import agents
-
-    driven = {c: bool(agents.make_baseline(c).uses_observation) for c in {r["controller"] for r in agg}}
+    driven = driven_controllers(agg, config)
     groups: dict[tuple[str, str], list[dict[str, Any]]] = defaultdict(list)
     for r in agg:
         if r["observer"] not in ORACLES:
@@ -469,6 +587,7 @@ def benchmark_closed_loop(
     figures: bool = True,
     progress: bool = True,
     reuse_cells: bool = True,
+    reference: bool = True,
 ) -> dict[str, Any]:
     """Run the matrix and write ``runs.csv``, ``leaderboard.{csv,md}``, ``overall.csv``, ``summary.md``,
     ``config.json`` and the figures (``closed_loop_regret.png``, ``closed_loop_regret_vs_rmse.png``) into
@@ -499,30 +618,47 @@ def benchmark_closed_loop(
     scenarios = list(scenarios or (QUICK_SCENARIOS if quick else DEFAULT_SCENARIOS))
     controllers = list(controllers or DEFAULT_CONTROLLERS)
     observers = list(observers or (QUICK_OBSERVERS if quick else DEFAULT_OBSERVERS))
-    cells = make_cells(scenarios, controllers, observers, seeds, dur)  # checks every name
-    observers = list(dict.fromkeys(c.observer for c in cells))
+    cells = make_cells(
+        scenarios, controllers, observers, seeds, dur, reference=reference
+    )  # checks every name
+    import agents
+
+    uses_obs = {
+        agents.controller_label(c): bool(getattr(agents.make_baseline(c), "uses_observation", True))
+        for c in controllers
+    }
+    names = list(dict.fromkeys(c.observer for c in cells if c.controller != ORACLE))
+    observers = [observer_label(o) for o in names]
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
     t0 = time.perf_counter()
     rows = _run_stored(cells, out, workers, ray_address, progress, reuse_cells)
     elapsed = time.perf_counter() - t0
-    agg = aggregate(rows)
-    ov = overall(agg)
+    agg = aggregate(rows, intervals=not quick)  # --quick is a smoke test: no intervals
+    ov = overall(agg, {"controller_uses_observation": uses_obs})
     durations = sorted({c.duration_s for c in cells})
     config: dict[str, Any] = {
         "quick": bool(quick),
         "seeds": seeds,
         "scenarios": scenarios,
-        "controllers": controllers,
+        "controllers": list(uses_obs),
+        "controller_uses_observation": uses_obs,
         "observers": observers,
-        "observer_settings": {o: observer_setting(o)._asdict() for o in observers},
+        "observer_settings": {lb: observer_setting(o)._asdict() for lb, o in zip(observers, names)},
         "duration_s": durations[0] if len(durations) == 1 else durations,
         "duration_desc": (f"{durations[0]:g} s" if len(durations) == 1 else "each scenario's duration"),
-        "interval": "paired 95 % Student-t over seeds (n - 1 degrees of freedom)",
+        "interval": (
+            "none: a quick run is a smoke test, not for inference"
+            if quick
+            else "paired 95 % Student-t over seeds (n - 1 degrees of freedom)"
+        ),
         "ssi_threshold": SSI_THRESHOLD,
         "rmse_settle_s": RMSE_SETTLE_S,
         "workers": workers,
         "ray_address": ray_address,
+        "reference": "best of the oracle (planned on the true formation) and the truth-fed run"
+        if reference
+        else "the truth-fed run",
         "n_cells": len(cells),
         "elapsed_s": elapsed,
     }

@@ -11,7 +11,7 @@ from typing import Any
 import numpy as np
 
 from drill_env.atomicio import atomic_open, savefig, write_text
-from drill_env.observer_bench.closed_loop import METRICS, ORACLES, RAW, REFERENCE
+from drill_env.observer_bench.closed_loop import METRICS, ORACLES, RAW, REFERENCE, driven_controllers
 
 __all__ = ["LEADERBOARD_COLUMNS", "summary_paragraph", "write_figures", "write_tables"]
 
@@ -21,9 +21,15 @@ LEADERBOARD_COLUMNS = (
     "observer",
     "footage_rank",
     "footage_rate_m_per_h",
+    "reference",
+    "reference_footage_m_per_h",
+    "reference_bounds",
     "regret_m_per_h",
     "regret_ci_low_m_per_h",
     "regret_ci_high_m_per_h",
+    "value_of_perfect_estimation_m_per_h",
+    "value_of_perfect_estimation_m_per_h_ci_low",
+    "value_of_perfect_estimation_m_per_h_ci_high",
     "regret_vs_kf_paper_m_per_h",
     "regret_vs_kf_paper_m_per_h_ci_low",
     "regret_vs_kf_paper_m_per_h_ci_high",
@@ -78,6 +84,24 @@ def _ci(m: float, lo: float, hi: float, digits: int = 1) -> str:
     return f"{_f(m, digits)} [{_f(lo, digits)}, {_f(hi, digits)}]"
 
 
+def _reference_cell(r: dict[str, Any]) -> str:
+    """The reference's name, with ``✗ k/n`` where it does not bound on k of the n seeds."""
+    b, n = r.get("reference_bounds", math.nan), int(r["n_seeds"])
+    if not math.isfinite(b) or b >= 1.0:
+        return str(r.get("reference", ""))
+    return f"{r.get('reference', '')} ✗ {round((1.0 - b) * n)}/{n}"
+
+
+def negative_regrets(agg: Sequence[dict[str, Any]]) -> list[str]:
+    """The rows whose regret is significantly negative (95 % interval below zero): where the reference fails."""
+    return [
+        f"`{r['scenario']}`/{r['controller']}/{r['observer']} {r['regret_m_per_h']:+.1f} "
+        f"[{r['regret_ci_low_m_per_h']:+.1f}, {r['regret_ci_high_m_per_h']:+.1f}] m/h"
+        for r in agg
+        if math.isfinite(r["regret_ci_high_m_per_h"]) and r["regret_ci_high_m_per_h"] < 0.0
+    ]
+
+
 def _rmse(v: float) -> str:
     if not math.isfinite(v):
         return "–"
@@ -101,14 +125,19 @@ def write_tables(
     md = [
         "# Closed-loop observer benchmark",
         "",
+        *([SMOKE_TEST.format(n=n), ""] if config["quick"] else []),
         f"{len(config['scenarios'])} scenarios × {len(config['controllers'])} controllers × "
         f"{len(config['observers'])} observers × {n} seeds ({'quick' if config['quick'] else 'full'} run, "
         f"seeds {config['seeds'][0]}–{config['seeds'][-1]}, episodes of {config['duration_desc']}). "
         "The controller acts on the observer's ROP estimate; the rig acts on its sensed signals. "
-        "Footage rate = metres drilled / episode time [m/h]. Regret = footage rate of the same controller and "
-        "seed acting on the truth (`truth`: the observation's estimate rows replaced by the true ROP, depth and "
-        "ΔL_dyn, every sensed row unchanged) minus acting on the observer, mean and "
-        f"paired 95 % Student-t interval over the {n} seeds (n − 1 degrees of freedom). "
+        "Footage rate = metres drilled / episode time [m/h]. Regret = the reference's footage rate minus the "
+        "controller's acting on the observer, same seed; the reference (column `reference`) is the best of the "
+        "oracle (a per-layer setpoint schedule planned on the true formation and bit wear of that episode) and "
+        "the same controller acting on the truth (`truth`: the observation's estimate rows replaced by the true "
+        "ROP, depth and ΔL_dyn, every sensed row unchanged); `✗ k/n` marks a row where the reference does not "
+        "bound on k of n seeds. Value of perfect estimation (VPE) = acting on the truth minus acting on the "
+        f"observer (the former regret). Means and paired 95 % Student-t intervals over the {n} seeds (n − 1 "
+        "degrees of freedom). "
         "`Δ vs kf_paper` = regret − regret of the paper's KF (= footage of kf_paper − footage of the observer), "
         "paired the same way: `worse` / `better` where its interval excludes zero. ROP RMSE against the true ROP "
         "of each 1 s control step, after the first 30 s. Stick-slip time: steps with severity > 0.5. "
@@ -147,9 +176,9 @@ def write_tables(
         md += [
             f"## `{s}`",
             "",
-            "| controller | rank | observer | footage [m/h] | regret [m/h] (95 % CI) | Δ vs kf_paper [m/h] "
-            "(95 % CI) | ROP RMSE [m/h] | stick-slip [%] | cost |",
-            "|---|---|---|---|---|---|---|---|---|",
+            "| controller | rank | observer | footage [m/h] | reference | regret [m/h] (95 % CI) | VPE [m/h] "
+            "(95 % CI) | Δ vs kf_paper [m/h] (95 % CI) | ROP RMSE [m/h] | stick-slip [%] | cost |",
+            "|---|---|---|---|---|---|---|---|---|---|---|",
         ]
         for r in agg:
             if r["scenario"] != s:
@@ -160,15 +189,23 @@ def write_tables(
                 r["regret_vs_kf_paper_m_per_h_ci_high"],
             )
             tag = f" **{r['vs_kf_paper']}**" if r["vs_kf_paper"] in ("worse", "better") else ""
+            vpe = "value_of_perfect_estimation_m_per_h"
             md.append(
                 f"| {r['controller']} | {r['footage_rank']:g} | {r['observer']} | "
-                f"{_f(r['footage_rate_m_per_h'])} | "
+                f"{_f(r['footage_rate_m_per_h'])} | {_reference_cell(r)} | "
                 f"{_ci(r['regret_m_per_h'], r['regret_ci_low_m_per_h'], r['regret_ci_high_m_per_h'])} | "
-                f"{d}{tag} | {_rmse(r['rop_rmse_m_per_h'])} | {_f(100 * r['stick_slip_time_frac'])} | "
+                f"{_ci(r[vpe], r[vpe + '_ci_low'], r[vpe + '_ci_high'])} | {d}{tag} | {_rmse(r['rop_rmse_m_per_h'])} | {_f(100 * r['stick_slip_time_frac'])} | "
                 f"{r['cost']:.3f} |"
             )
         md.append("")
     write_text(out / "leaderboard.md", "\n".join(md))
+
+
+#: the first line of every output of a --quick run
+SMOKE_TEST = (
+    "**Quick run: a smoke test of the pipeline (n = {n} seeds of short episodes), not for inference.** Means "
+    "only: no confidence intervals, significance tags or rank correlations; run without --quick for those."
+)
 
 
 def _find(agg: Sequence[dict[str, Any]], s: str, c: str, o: str) -> dict[str, Any] | None:
@@ -188,14 +225,20 @@ def summary_paragraph(
 ) -> str:
     """What the run says, from its numbers: where acting on raw ROP costs significantly more than acting on the
     paper's KF, and how the closed-loop ranking compares with the RMSE ranking."""
-    import agents
 
-    parts = []
+    quick = bool(config.get("quick"))
+    parts = [SMOKE_TEST.format(n=len(config["seeds"]))] if quick else []
     scen = list(dict.fromkeys(r["scenario"] for r in agg))
-    ctrl = [
-        c for c in dict.fromkeys(r["controller"] for r in agg) if agents.make_baseline(c).uses_observation
-    ]
-    if any(r["observer"] == RAW for r in agg) and any(r["observer"] == REFERENCE for r in agg):
+    ctrl = [c for c, driven in driven_controllers(agg, config).items() if driven]
+    if not quick:
+        neg = negative_regrets(agg)
+        refs = sorted({str(r.get("reference", "")) for r in agg} - {""})
+        parts.append(
+            f"Reference ({', '.join(refs) or 'none'}): "
+            + ("no row has a significantly negative regret." if not neg else
+               f"significantly negative regret (the reference does not bound) in {len(neg)} rows: {'; '.join(neg)}.")
+        )  # fmt: skip
+    if not quick and any(r["observer"] == RAW for r in agg) and any(r["observer"] == REFERENCE for r in agg):
         found: dict[str, list[str]] = {"worse": [], "better": [], "same": []}
         for s in scen:
             for c in ctrl:
@@ -224,13 +267,20 @@ def summary_paragraph(
             f"Ranked by closed-loop footage rate (mean rank over the observation-driven groups): "
             f"{', '.join(by_fr)}; by the ROP RMSE of those closed loops: {', '.join(by_rmse)}"
         )
-        rho = _spearman([r["mean_footage_rank"] for r in ov], [r["mean_rmse_rank"] for r in ov])
+        rho = (
+            math.nan
+            if quick
+            else _spearman([r["mean_footage_rank"] for r in ov], [r["mean_rmse_rank"] for r in ov])
+        )
         if math.isfinite(rho):
             text += f" (Spearman ρ {rho:.2f})"
         ol = [r for r in ov if math.isfinite(r["open_loop_rmse_rank"])]
         if ol:
             by_ol = [r["observer"] for r in sorted(ol, key=lambda r: r["open_loop_rmse_rank"])]
-            rho_ol = _spearman([r["mean_footage_rank"] for r in ol], [r["open_loop_rmse_rank"] for r in ol])
+            rho_ol = (
+                math.nan if quick
+                else _spearman([r["mean_footage_rank"] for r in ol], [r["open_loop_rmse_rank"] for r in ol])
+            )  # fmt: skip
             text += f"; by open-loop RMSE (under constant_best): {', '.join(by_ol)}"
             if math.isfinite(rho_ol):
                 text += f" (Spearman ρ with the footage ranking {rho_ol:.2f})"
@@ -258,13 +308,10 @@ def write_figures(
 ) -> list[str]:
     """``<prefix>regret.png`` (regret per observer with its paired 95 % interval, one panel per scenario ×
     observation-driven controller) and ``<prefix>regret_vs_rmse.png``; returns the file names."""
-    import agents
     from drill_env.render.figures import plt_close, plt_figure
 
     scen = list(dict.fromkeys(r["scenario"] for r in agg))
-    ctrl = [
-        c for c in dict.fromkeys(r["controller"] for r in agg) if agents.make_baseline(c).uses_observation
-    ]
+    ctrl = [c for c, driven in driven_controllers(agg, config).items() if driven]
     observers = [o for o in config["observers"] if o not in ORACLES]
     written: list[str] = []
     if not ctrl or not observers:
@@ -300,11 +347,12 @@ def write_figures(
                 ax.set_xlabel("regret [m/h]", fontsize=9)
             ax.tick_params(axis="x", labelsize=8)
     fig.suptitle(
-        f"Estimator regret: footage rate acting on the truth − acting on the observer (n = {n} seeds)",
+        f"Regret: footage rate of the reference (best of oracle and truth-fed) − acting on the observer (n = {n} seeds)",
         fontsize=11,
     )
     fig.text(
-        0.5, 0.005, "whiskers: paired 95 % t-interval over seeds; hatched: regret significantly larger than the "
+        0.5, 0.005, "quick run: a smoke test, means only, not for inference" if config["quick"] else
+        "whiskers: paired 95 % t-interval over seeds; hatched: regret significantly larger than the "
         "paper's KF (kf_paper) on the same seeds", ha="center", fontsize=8,
     )  # fmt: skip
     fig.tight_layout(rect=(0.0, 0.03, 1.0, 0.97))
