@@ -302,6 +302,8 @@ def test_a_full_disk_stops_the_grid_with_one_line_naming_the_file(tmp_path) -> N
     assert err.startswith("drill-env benchmark-closed-loop: error: cannot write ") and "file too large" in err
     assert str(out / "cells") in err
     assert [p.name for p in out.rglob("*") if p.is_file()] == []  # nothing partial, nothing half-written
+
+
 def test_quick_output_is_a_smoke_test_without_intervals_or_rank_correlations(tmp_path) -> None:  # type: ignore[no-untyped-def]
     from drill_env.observer_bench.closed_loop_report import summary_paragraph, write_tables
 

@@ -40,7 +40,9 @@ def test_published_cells_equal_a_recompute(published, k):
     cells = published["tables"]["cells"]["rows"]
     rng = np.random.default_rng(k)
     # a cheap observer on a random data set; the expensive (pf, ukf) are covered by the golden quick table
-    cheap = [c for c in cells if c[2] in ("kf_paper", "kf_tuned", "alpha_beta", "raw_diff_md") and c[3] is not None]
+    cheap = [
+        c for c in cells if c[2] in ("kf_paper", "kf_tuned", "alpha_beta", "raw_diff_md") and c[3] is not None
+    ]
     scenario, seed, observer, want = cheap[int(rng.integers(len(cheap)))]
     got = _task(scenario, int(seed), (observer,), False, False)[0]["rop_rmse_m_per_h"]
     assert not math.isnan(got)

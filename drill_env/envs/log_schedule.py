@@ -271,7 +271,9 @@ def replay_schedule(
     )  # fmt: skip
 
 
-def _break_at_gaps(z: np.ndarray, *ys: np.ndarray, factor: float = 3.0) -> tuple[np.ndarray, list[np.ndarray]]:
+def _break_at_gaps(
+    z: np.ndarray, *ys: np.ndarray, factor: float = 3.0
+) -> tuple[np.ndarray, list[np.ndarray]]:
     """``z`` and ``ys`` with a NaN row inserted wherever the depth step exceeds ``factor`` × its median: a line
     plot then shows a gap in the log (an interval without steady samples) instead of a straight line across it."""
     z = np.asarray(z, dtype=float)
@@ -320,7 +322,9 @@ def plot_schedule_replay(
     a2.set_ylabel("RPM [rpm]", color="C4")
     ax[1].set_title("the log's WOB/RPM schedule, replayed by depth", fontsize=9)
     rpm = np.asarray(schedule["rpm"], dtype=float)
-    if rpm.size and np.isfinite(rpm).any():  # an axis of at least 20 rpm: a constant RPM is not a 0.2 rpm swing
+    if (
+        rpm.size and np.isfinite(rpm).any()
+    ):  # an axis of at least 20 rpm: a constant RPM is not a 0.2 rpm swing
         mid, half = float(np.nanmedian(rpm)), max(10.0, 0.55 * float(np.nanmax(rpm) - np.nanmin(rpm)))
         a2.set_ylim(max(0.0, mid - half), mid + half)
     zl, (rop_log, rop_env, rop_ss) = _break_at_gaps(
@@ -332,7 +336,9 @@ def plot_schedule_replay(
                label=f"steady state at the setpoints (r = {rep.corr_steady:.2f})")  # fmt: skip
     ax[2].set_ylabel("ROP [m/h]")
     ax[2].set_xlabel("depth [m]" if depth0_m else "depth below the section start [m]")
-    ax[2].legend(loc="lower left", bbox_to_anchor=(0.0, 1.0), ncol=3, fontsize=8, frameon=False)  # not on data
+    ax[2].legend(
+        loc="lower left", bbox_to_anchor=(0.0, 1.0), ncol=3, fontsize=8, frameon=False
+    )  # not on data
     hi = np.nanpercentile(np.r_[rep.rop_log_m_per_h, rep.rop_model_m_per_h], 99) if zl.size else 1.0
     ax[2].set_ylim(0, 1.15 * hi)
     if title:

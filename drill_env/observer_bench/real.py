@@ -243,7 +243,9 @@ def benchmark_real(
                 except EmptyReplayError as exc:  # nothing on bottom (a frozen log, no drilling): not scored
                     res = None
                     why = str(exc).split(" (outputs written to")[0]
-                except ValueError as exc:  # by default, an observer the log cannot serve is left out, saying so
+                except (
+                    ValueError
+                ) as exc:  # by default, an observer the log cannot serve is left out, saying so
                     if observers is not None or "needs the measurement field" not in str(exc):
                         raise
                     print(f"  {lname:28s} {labels[name]:20s} left out: {exc}")

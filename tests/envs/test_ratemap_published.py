@@ -31,7 +31,9 @@ def test_published_rate_map_equals_a_recompute():
     sc = get_scenario("default")
     seeds = tuple(int(s) for s in v["seeds"].split())
     n_rpm = len(rpm)
-    assert _cell(cfg, sc, wob[i], rpm[j], i * n_rpm + j, seeds) == pytest.approx(v["best_footage_m_per_h"], rel=1e-9)
+    assert _cell(cfg, sc, wob[i], rpm[j], i * n_rpm + j, seeds) == pytest.approx(
+        v["best_footage_m_per_h"], rel=1e-9
+    )
     ci, cj = wob.index(v["corner_wob_kn"]), rpm.index(v["corner_rpm"])
     assert _cell(cfg, sc, wob[ci], rpm[cj], ci * n_rpm + cj, seeds) == pytest.approx(
         v["corner_footage_m_per_h"], rel=1e-9
