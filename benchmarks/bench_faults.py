@@ -181,7 +181,7 @@ def ray_faults(tmp: Path) -> list[list[Any]]:
     back = log.get("back_s")
     rows: list[list[Any]] = [[
         "one RLlib env runner `SIGKILL`ed mid-training (restarted by Ray)",
-        f"{1280 - s['timesteps']:,} timesteps (run ends at {s['timesteps']:,} of 1,280)",
+        f"{max(0, 1280 - s['timesteps']):,} timesteps (run ends at {s['timesteps']:,} of 1,280)",  # may overshoot
         back if back is not None else None,
     ]]  # fmt: skip
     folders = checkpoint_folders(out / "checkpoints")

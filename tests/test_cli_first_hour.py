@@ -129,21 +129,31 @@ def test_out_under_a_file_is_refused_before_any_work(tmp_path, capsys):
 
 
 def test_ctrl_c_ends_quietly_with_status_130(tmp_path):
+    """Ctrl-C in the middle of the full observer benchmark (about half an hour of work on 2 cores): one line,
+    status 130, and the pool's workers stopped at once, not waited for. No wall-clock race: the interrupt is sent
+    once the first cells are stored, and the bound on the exit is a small fraction of the remaining work."""
+    out = tmp_path / "bo"
     p = subprocess.Popen(
-        [sys.executable, "-m", "drill_env.cli", "benchmark-observers", "--quick", "--workers", "2", "--out",
-         str(tmp_path / "bo")],
+        [sys.executable, "-m", "drill_env.cli", "benchmark-observers", "--workers", "2", "--no-progress", "--out",
+         str(out)],
         stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, cwd=ROOT,
         preexec_fn=lambda: signal.signal(signal.SIGINT, signal.SIG_DFL),
     )  # fmt: skip
-    time.sleep(8.0)  # imports done, the pool started
-    t0 = time.perf_counter()
-    p.send_signal(signal.SIGINT)
-    _, err = p.communicate(timeout=120)
-    if p.returncode == 0:
-        pytest.skip("the quick benchmark finished before the interrupt")
+    try:
+        t_wait = time.monotonic()
+        while not list((out / "cells").glob("*")) and p.poll() is None and time.monotonic() - t_wait < 600:
+            time.sleep(0.2)  # the pool is running once cells are being stored
+        assert p.poll() is None, p.communicate()[1][-2000:]
+        t0 = time.monotonic()
+        p.send_signal(signal.SIGINT)
+        _, err = p.communicate(timeout=300)
+    finally:
+        if p.poll() is None:
+            p.kill()
     assert p.returncode == 130, err[-2000:]
     assert "Traceback" not in err and "interrupted" in err
-    assert time.perf_counter() - t0 < 30.0  # the workers were stopped, not waited for
+    assert time.monotonic() - t0 < 120.0  # the workers were stopped, not waited for (the rest takes ~30 min)
+    assert not (out / "leaderboard.csv").exists()  # nothing that looks complete
 
 
 def test_first_run_notice_when_no_kernels_are_cached(monkeypatch, capsys, tmp_path):
