@@ -12,6 +12,9 @@ from drill_env import cache as _cache
 
 _cache.guard()  # a stale numba cache after an edit of a compiled callee is cleared before any kernel loads
 
+MAX_EPISODE_STEPS = (
+    1800  # the scenarios' 1800 s at the 1 s control period: the TimeLimit of every registered id
+)
 ENV_IDS = (
     "drill_env/RopControl-v0",
     "drill_env/RopControlRandom-v0",
@@ -33,6 +36,7 @@ def _register() -> None:
             entry_point="drill_env.envs.drilling:DrillingEnv",
             vector_entry_point="drill_env.envs.vector:DrillingVectorEnv",
             kwargs={"scenario": scenario},
+            max_episode_steps=MAX_EPISODE_STEPS,
         )
 
 
