@@ -159,7 +159,9 @@ class BatchDrillingSim:
         self.loop_settings = self.settings["loop"]  # (1,) LOOP_DTYPE view
         self.S = np.zeros(n, ENV_STATE_DTYPE)  # the per-env records (gymnax's EnvState)
         self.S["params"] = pack_params(model)
-        self.S["rig"] = pack_rig(cfg.rig)
+        self.rig_nominal = pack_rig(cfg.rig)
+        self.rig_randomized = False  # a reset has drawn the rig's parameters (DomainRandomization)
+        self.S["rig"] = self.rig_nominal
         self.state = LumpedState(self.S["string"], np.zeros((n, N_CELLS_DEFAULT)))
         self.layer_table = np.zeros((n, MAX_LAYERS), LAYER_DTYPE)
         self.layer_table["top_m"] = np.inf  # formation layers per env (top, ε, μ), padded with +inf tops
@@ -279,12 +281,11 @@ class BatchDrillingSim:
         sc = get_scenario(scenario)
         self.config.check_scenario(sc)
         ids = np.asarray(env_ids, dtype=np.int64)
-        sensor_rngs = []
-        noise_scale = np.ones(ids.size)
+        sensor_rngs, draws = [], []
         for j, i in enumerate(ids):
             rng_form, rng_dist, rng_sens = rngs[j].spawn(3)
             sensor_rngs.append(rng_sens)
-            noise_scale[j] = reset_env(self, int(i), sc, rng_form, rng_dist)
+            draws.append(reset_env(self, int(i), sc, rng_form, rng_dist))
             self.pump_m3_per_s[i] = sc.pump_rate_m3_per_s
         true0 = np.empty((ids.size, N_TRUE))
         if self.distributed:
@@ -298,7 +299,7 @@ class BatchDrillingSim:
                 self.S["heave_phase"][ids]
             )
         self.estimator.reset(ids, self.est)
-        sensor_reset(self, ids, sensor_rngs, true0[:, : self.n_ch], noise_scale)
+        sensor_reset(self, ids, sensor_rngs, true0[:, : self.n_ch], draws)
 
     def observe_reset(self, env_ids: np.ndarray | list[int] | None = None) -> StepResult:
         """Observation and ``info`` right after :meth:`reset` for ``env_ids`` (default all), without stepping."""

@@ -6,6 +6,7 @@ import math
 from dataclasses import dataclass, field, replace
 from typing import Any
 
+from drill_env.envs.randomization import DomainRandomization
 from drill_env.io import scenario_from_log as _from_log  # noqa: F401 (registers Scenario.from_log)
 from drill_env.io import scenario_toml as _from_toml  # noqa: F401 (registers Scenario.from_toml)
 from drill_env.params import DrillString, LumpedModel, paper_table2, reference_rgd_string
@@ -73,20 +74,32 @@ class CostLimits:
 
 @dataclass(frozen=True)
 class DrillingEconomics:
-    """Rates of the drilling-cost equation (Bourgoyne et al., *Applied Drilling Engineering*, 1986, eq. 1.16)
-    used by ``reward_mode="cost_per_metre"``:
+    """What a rig pays, for ``reward_mode="cost_per_metre"`` (docs/envs.md, "The economic objective").
 
-        C/m = (C_rig · (t_rotating + t_trip) + C_bit · wear used / wear at pull) / metres drilled
+    An episode is one bit run (Bourgoyne et al., *Applied Drilling Engineering*, 1986, eq. 1.16). Its cost so far,
+    at time t with m metres drilled and the wear flat grown by Δw from its value at reset:
 
-    with t_trip a round trip at ``trip_speed_m_per_h`` when the bit is worn out (else 0) and the bit cost charged
-    for the fraction of its life used in the episode. Defaults: a land rig at 40,000 USD/day and a 15,000 USD PDC
-    bit, tripping at 300 m/h.
+        C(t) = R · (t + n_stall · t_free + s(t) · t_trip) + C_bit · Δw / w_max
+
+    with R the rig rate [USD/s]; t_free the rig time to pick up and free the string after a torque trip (a stall,
+    n_stall ∈ {0, 1}); t_trip = 2 · bit depth / trip speed the run's round trip, accrued with time while the
+    episode runs (s = t / duration) and charged whole (s = 1) when it ends, whatever ends it — a worn-out bit, a
+    stall or truncation with the bit in the hole all pay the same trip; C_bit the bit's price, charged by the wear
+    the run took over the bit's life 0 … w_max. Every second is rig time, on or off bottom (connections, bounce).
+    The objective is the cost per metre Φ(t) = C(t) / max(m, ``min_footage_m``); a step's reward is
+    −(Φ(t) − Φ(t − Δt)) / ``cost_scale_usd_per_m`` (Φ(0) = 0), so an episode's return is exactly −Φ(T) / scale:
+    per-step and terminal terms on one scale. Defaults: a land rig at 40,000 USD/day, a 15,000 USD PDC bit,
+    tripping at 300 m/h, an hour to free a stalled string.
     """
 
     rig_day_rate_usd: float = 40_000.0  # [USD/day]
     bit_cost_usd: float = 15_000.0  # [USD]
     trip_speed_m_per_h: float = 300.0  # [m/h]
-    cost_scale_usd_per_m: float = 100.0  # [USD/m] the terminal reward is −(C/m) / scale
+    cost_scale_usd_per_m: float = 100.0  # [USD/m] the return is −Φ(T) / scale
+    stall_recovery_h: float = (
+        1.0  # [h] rig time to pick up off bottom, free the string and resume after a stall
+    )
+    min_footage_m: float = 1.0  # [m] Φ divides by at least this footage (an idle bit is not free)
 
     def __post_init__(self) -> None:
         o = type(self).__name__
@@ -94,6 +107,8 @@ class DrillingEconomics:
         non_negative(o, "bit_cost_usd", self.bit_cost_usd, "USD")
         check_range(o, "trip_speed_m_per_h", self.trip_speed_m_per_h, 1.0, 5000.0, unit="m/h")
         positive(o, "cost_scale_usd_per_m", self.cost_scale_usd_per_m, "USD/m")
+        check_range(o, "stall_recovery_h", self.stall_recovery_h, 0.0, 240.0, unit="h")
+        check_range(o, "min_footage_m", self.min_footage_m, 0.01, 100.0, unit="m")
 
 
 REWARD_MODES = ("rop", "cost_per_metre")
@@ -211,9 +226,9 @@ class DrillingEnvConfig:
             own encoder); ``"true"``: both act on the true values (ablation).
         heave: vessel heave of a floating rig (:class:`~drill_env.rig.heave.HeaveParams`); None: a fixed rig.
         reward_mode: ``"rop"`` (default: estimated ROP and the penalty terms) or ``"cost_per_metre"`` (the
-            drilling-cost equation of :class:`DrillingEconomics` as a terminal reward, ``reward_cost_per_metre``,
-            replacing ``reward_rop``; the penalty terms stay).
-        economics: rig rate, bit cost and trip speed for ``reward_mode="cost_per_metre"``.
+            economic objective of :class:`DrillingEconomics` alone: ``reward_cost_per_metre`` = −ΔΦ / scale each
+            step, so the return is −Φ(T) / scale; the other terms are 0, what they stand for priced in Φ).
+        economics: rig rate, bit cost, trip speed, stall recovery for ``reward_mode="cost_per_metre"``.
         costs: thresholds of the constraint channel ``info["cost"]``.
         estimator: the observer in the loop: ``"kf_paper"`` (the compiled paper's KF, uses ``kf_q``/``kf_r``), any
             causal name of ``drill_env.estimation.observers.OBSERVERS``, an observer object (copied per env) or a
@@ -232,6 +247,9 @@ class DrillingEnvConfig:
             3–9: torque & drag of ``string`` in its well, with the hydraulic force at the current pump rate) instead
             of the naive off-bottom minus on-bottom hook load (weight indicator tared rotating off bottom with the
             pumps on, :mod:`drill_env.envs.wob`). In a vertical drag-free string the two agree.
+        randomization: what every reset draws (:class:`~drill_env.envs.randomization.DomainRandomization`);
+            ``None``: the scenario's (``DomainRandomization()`` for a scenario with ``randomize=True``, else
+            nothing).
     """
 
     model: LumpedModel = field(default_factory=paper_table2)
@@ -260,6 +278,7 @@ class DrillingEnvConfig:
     wellbore: Wellbore = field(default_factory=Wellbore)
     rheology: MudRheology = field(default_factory=MudRheology)
     wob_correction: bool = False
+    randomization: DomainRandomization | None = None
 
     def __post_init__(self) -> None:
         o = type(self).__name__
@@ -328,6 +347,19 @@ class DrillingEnvConfig:
         from drill_env.envs.estimator import check_estimator
 
         check_estimator(self.estimator, o)
+        self._check_randomization(o)
+
+    def _check_randomization(self, o: str) -> None:
+        dr = self.randomization
+        if dr is None:
+            return
+        if not isinstance(dr, DomainRandomization):
+            raise ValueError(
+                f"{o}.randomization must be a DomainRandomization or None, got {type(dr).__name__}"
+            )
+        need = dr.needs_distributed_string
+        if need and self.string_model != "distributed":
+            raise ValueError(f"{o}.randomization: {', '.join(need)} need string_model='distributed'")
 
     @property
     def well_string(self) -> DrillString:

@@ -19,8 +19,15 @@ import numpy as np
 
 from drill_env.envs.wob import WobIndicator
 from drill_env.params import LumpedModel, lumped_from_geometry
+from drill_env.params.trajectory import Trajectory
 from drill_env.physics.distributed_check import check_dt
-from drill_env.physics.distributed_params import build_distributed
+from drill_env.physics.distributed_params import (
+    ELEMENT_FIELDS,
+    HYD_FIELDS,
+    NODE_FIELDS,
+    DistributedModel,
+    build_distributed,
+)
 from drill_env.physics.distributed_state import DistributedState, set_steady_state, stack_models
 from drill_env.rig import loop_distributed
 from drill_env.units import RPM
@@ -34,6 +41,7 @@ class DistributedString:
         string = cfg.well_string
         if abs(string.mud_density_kg_per_m3 - cfg.mud_density_kg_per_m3) > 1e-9:
             string = dataclasses.replace(string, mud_density_kg_per_m3=cfg.mud_density_kg_per_m3)
+        self._build = (string, cfg)
         self.model = build_distributed(
             string, cfg.model.bit, wellbore=cfg.wellbore, rheology=cfg.rheology, config=cfg.distributed
         )
@@ -51,19 +59,54 @@ class DistributedString:
             bit=cfg.model.bit,
             axial_mode="spring",
         )
+        self.env_models: list[DistributedModel] = [self.model] * n_envs  # each env's geometry (randomisation)
         self.elong_ref = np.zeros(n_envs)  # [m] integrated strain at the reference state (the reset's)
         self.pump_drilling = np.zeros(n_envs)  # [m³/s] each env's scenario pump rate while drilling
         self.pump = np.zeros(n_envs)  # [m³/s] this step's
 
-    def free_rotating_hookload_n(self, rotary_speed_rad_per_s: float, pump_rate_m3_per_s: float) -> float:
-        """Hook load rotating off bottom (no axial motion) at a pump rate: the kernel's exact equilibrium. # [N]"""
+    def free_rotating_hookload_n(
+        self, rotary_speed_rad_per_s: float, pump_rate_m3_per_s: float, model: DistributedModel | None = None
+    ) -> float:
+        """Hook load rotating off bottom (no axial motion) at a pump rate: the kernel's exact equilibrium, of the
+        nominal string or of ``model`` (an env's randomised geometry). # [N]"""
+        m = self.model if model is None else model
         key = (float(rotary_speed_rad_per_s), float(pump_rate_m3_per_s))
-        if key not in self._free_cache:
-            scratch = DistributedState.for_models([self.model])
-            ss = set_steady_state(scratch, 0, self.model, top_speed_m_per_s=0.0, rotary_speed_rad_per_s=key[0],
-                                  rock_energy_pa=None, pump_rate_m3_per_s=key[1])  # fmt: skip
+        if m is self.model and key in self._free_cache:
+            return self._free_cache[key]
+        scratch = DistributedState.for_models([m])
+        ss = set_steady_state(scratch, 0, m, top_speed_m_per_s=0.0, rotary_speed_rad_per_s=key[0],
+                              rock_energy_pa=None, pump_rate_m3_per_s=key[1])  # fmt: skip
+        if m is self.model:
             self._free_cache[key] = ss["hookload_n"]
-        return self._free_cache[key]
+        return float(ss["hookload_n"])
+
+    def set_geometry(self, i: int, friction_factor: float, inclination_factor: float) -> None:
+        """String ``i``'s geometry for its next episode: the nominal one, or with its along-string friction
+        factors and its survey inclinations scaled (DomainRandomization; same MD, so the same elements)."""
+        if friction_factor == 1.0 and inclination_factor == 1.0 and self.env_models[i] is self.model:
+            return
+        m = self.model
+        if inclination_factor != 1.0:
+            string, cfg = self._build
+            t = string.trajectory
+            steeper = Trajectory(
+                t.md_m, np.minimum(t.inclination_deg * inclination_factor, 179.0), t.azimuth_deg
+            )
+            m = build_distributed(dataclasses.replace(string, trajectory=steeper), cfg.model.bit,
+                                  wellbore=cfg.wellbore, rheology=cfg.rheology, config=cfg.distributed)  # fmt: skip
+            if m.n_elements != self.n_elements:  # pragma: no cover - the MD is unchanged
+                raise RuntimeError("DistributedString.set_geometry: the element count changed")
+        if friction_factor != 1.0:
+            m = dataclasses.replace(m, node={**m.node, "mu": m.node["mu"] * friction_factor})
+        self.env_models[i] = m
+        n, g = self.n_elements, self.grid
+        for f in ELEMENT_FIELDS:
+            getattr(g, f)[i, :n] = m.element[f]
+        for f in NODE_FIELDS:
+            getattr(g, f)[i, : n + 1] = m.node[f]
+        nh = m.hyd["h_len"].size
+        for f in (*HYD_FIELDS, "h_top", "h_bot"):
+            getattr(g, f)[i, :nh] = m.hyd[f]
 
     def reset_string(
         self,
@@ -79,11 +122,12 @@ class DistributedString:
         """Put string ``i`` in steady drilling at (V0, Ω0) on ε0 with the bit friction of ``param_row`` (the lumped
         record refreshed for the layer and the wear), mirror it into the lumped ``state_rec`` and return the steady
         state (``set_steady_state``'s dict)."""
-        prow = self.model.params.copy()
+        model = self.env_models[i]
+        prow = model.params.copy()
         for f in ("wf", "tf", "body_torque_per_n"):
             prow["bit"][f] = param_row["bit"][f]
         self.params[i] = prow
-        m = dataclasses.replace(self.model, params=prow)
+        m = dataclasses.replace(model, params=prow)
         ss = set_steady_state(self.state, i, m, top_speed_m_per_s=v0, rotary_speed_rad_per_s=om0,
                               rock_energy_pa=eps0, pump_rate_m3_per_s=pump)  # fmt: skip
         n = self.n_elements

@@ -35,7 +35,26 @@ INFO_TABLE: tuple[Field, ...] = (
     *(Field(f"reward_{r.name}", r.unit, f"reward term: {r.meaning}", _R) for r in REWARD_TABLE),
     Field("cost", "-", "constraint channel: " + " + ".join(COST_KEYS), _C),
     *(Field(f"cost_{r.name}", r.unit, r.meaning, _C) for r in COST_TABLE),
-    Field("cost_per_metre_usd", "USD/m", "drilling cost per metre so far (drilling-cost equation)", _C),
+    Field(
+        "cost_per_metre_usd",
+        "USD/m",
+        "Bourgoyne's eq. 1.16 so far: rig time, bit by wear, a trip once worn out (no stall or expected-trip "
+        "charge; the objective is drilling_cost_per_metre_usd)",
+        _C,
+    ),
+    Field(
+        "drilling_cost_usd",
+        "USD",
+        "the bit run's cost so far C(t): rig time with stall recovery, bit by wear, the run's trip accrued with "
+        "time and whole at the end (DrillingEconomics)",
+        _C,
+    ),
+    Field(
+        "drilling_cost_per_metre_usd",
+        "USD/m",
+        "the economic objective Φ(t) = C(t) / max(metres, min_footage_m) (reward_mode cost_per_metre)",
+        _C,
+    ),
     Field("rop_true_m_per_h", "m/h", "true ROP: bit advance over the step", _TRUTH),
     Field("rop_est_m_per_h", "m/h", "the estimator's ROP", _EST),
     Field("rop_measured_m_per_h", "m/h", "raw ROP: measured-depth difference over the step", _VIEW),
@@ -163,7 +182,9 @@ class Outcome(NamedTuple):
 
     rewards: tuple[float, ...]  # REWARD_TABLE order
     costs: tuple[float, ...]  # COST_TABLE order
-    cpm: float  # [USD/m]
+    cpm: float  # [USD/m] Bourgoyne's eq. 1.16 so far
+    cost_usd: float  # [USD] the bit run's cost C(t)
+    objective: float  # [USD/m] Φ(t)
     worn: bool
     trip: bool
 
@@ -181,6 +202,8 @@ def write_terms(f, out):
         j += 1
     f.cost = total(out.costs)
     f.cost_per_metre_usd = out.cpm
+    f.drilling_cost_usd = out.cost_usd
+    f.drilling_cost_per_metre_usd = out.objective
     f.worn_out, f.torque_trip = out.worn, out.trip
 
 

@@ -75,5 +75,5 @@ def reset_outputs(settings, state, layers, ids, true_buf, obs, out):
             es.wob_corrected_n = p.ws - hl
         truth = Truth(s.v, depth, true_dynamic_elongation(cfg, es, s), 0.0, layer_of(layers[i], depth).eps_pa)
         view = RigView(es.md_prev_m, es.md_raw_prev_m, 0.0, 0.0, hl, dh)
-        nothing = Outcome(NO_REWARD, NO_COST, 0.0, False, False)
+        nothing = Outcome(NO_REWARD, NO_COST, 0.0, 0.0, 0.0, False, False)
         write_info(out[j].info, cfg, es, view, truth, nothing)

@@ -7,12 +7,19 @@ of the terms in table order:
 
     reward = reward_rop + reward_vibration + reward_torque + reward_bounce + reward_cost_per_metre
 
-* ``reward_rop = rop · clip(ROP_obs, ±3600 m/h) / rop_scale`` while drilling (ROP_obs from the observation source;
-  0 with ``reward_mode="cost_per_metre"``);
+With ``reward_mode="rop"`` (the default):
+
+* ``reward_rop = rop · clip(ROP_obs, ±3600 m/h) / rop_scale`` while drilling (ROP_obs from the observation source);
 * ``reward_vibration = −vibration · SSI`` while drilling, SSI = (ω_max − ω_min)/(2 ω_mean) of the bit, capped;
 * ``reward_torque = −torque · (T̄ − T_lim)⁺ / T_lim``;
 * ``reward_bounce = −bounce · off-contact fraction`` while drilling;
-* ``reward_cost_per_metre = −(C/m) / cost_scale`` at the episode's end with ``reward_mode="cost_per_metre"``.
+* ``reward_cost_per_metre = 0``.
+
+With ``reward_mode="cost_per_metre"`` the reward is the economic objective alone
+(:class:`~drill_env.envs.config.DrillingEconomics`): ``reward_cost_per_metre = −(Φ(t) − Φ(t − Δt)) / cost_scale``
+with Φ the bit run's cost per metre so far (:func:`section_cost`: rig time, stalls, bit wear, the run's trip),
+Φ(0) = 0, so the return is −Φ(T) / cost_scale; the other four terms are 0 (what vibration, torque and bounce cost
+a rig — wear, stalls, time — is in Φ).
 
 Termination: the bit is worn out (wear flat ≥ max) or the step-mean torque exceeds trip factor × limit; truncation
 at the scenario's duration. A new term: a row in :data:`REWARD_TABLE` and its line in :func:`reward_terms` (this
@@ -31,10 +38,15 @@ from drill_env.units import M_PER_H
 _STAGE = "finish_step: reward_terms"
 REWARD_TABLE: tuple[Field, ...] = (
     Field("rop", "-", "estimated ROP / rop_scale while drilling (0 with reward_mode cost_per_metre)", _STAGE),
-    Field("vibration", "-", "−weight · stick-slip severity while drilling", _STAGE),
-    Field("torque", "-", "−weight · relative torque over the limit", _STAGE),
-    Field("bounce", "-", "−weight · off-contact fraction while drilling", _STAGE),
-    Field("cost_per_metre", "-", "−(C/m)/scale at episode end (reward_mode cost_per_metre), else 0", _STAGE),
+    Field("vibration", "-", "−weight · stick-slip severity while drilling (0 with cost_per_metre)", _STAGE),
+    Field("torque", "-", "−weight · relative torque over the limit (0 with cost_per_metre)", _STAGE),
+    Field("bounce", "-", "−weight · off-contact fraction while drilling (0 with cost_per_metre)", _STAGE),
+    Field(
+        "cost_per_metre",
+        "-",
+        "−(Φ(t) − Φ(t − Δt))/scale, Φ the bit run's cost per metre (reward_mode cost_per_metre), else 0",
+        _STAGE,
+    ),
 )
 COST_TABLE: tuple[Field, ...] = (
     Field(
@@ -73,8 +85,7 @@ class RewardInputs(NamedTuple):
     tq_mean: float  # [N·m] step-mean surface torque
     off_contact: float  # [-] fraction of the step without bit–rock contact
     drilling: bool  # the rig is drilling (not in a connection)
-    cpm: float  # [USD/m] drilling cost per metre so far
-    done: bool  # the episode ends with this step
+    d_objective: float  # [USD/m] Φ(t) − Φ(t − Δt): the step's change of the run's cost per metre
 
 
 @nb.njit(cache=True, inline="always")
@@ -97,9 +108,8 @@ def reward_terms(cfg, x):
     r_b = -w.bounce * x.off_contact * d
     r_cpm = 0.0
     if cfg.reward_mode == MODE_COST_PER_METRE:
-        r_rop = 0.0
-        if x.done:
-            r_cpm = -x.cpm / cfg.cost_scale_usd_per_m
+        r_rop, r_vib, r_tq, r_b = 0.0, 0.0, 0.0, 0.0
+        r_cpm = -x.d_objective / cfg.cost_scale_usd_per_m
     return r_rop, r_vib, r_tq, r_b, r_cpm
 
 
@@ -122,8 +132,23 @@ def total(terms):
 
 
 @nb.njit(cache=True, inline="always")
+def section_cost(cfg, time_s, duration_s, ended, stalled, wear_used_m, bit_depth_m):
+    """The bit run's cost so far C(t) [USD] (DrillingEconomics): rig time with ``stall_recovery`` after a torque
+    trip, the bit by wear over its life, and one round trip from ``bit_depth_m`` per run, accrued with time
+    (t / duration) while the episode runs and charged whole when it ends (whatever ends it)."""
+    share = 1.0 if ended else min(time_s / duration_s, 1.0)
+    t_trip = 2.0 * bit_depth_m / cfg.trip_speed_m_per_s
+    t_rig = time_s + (cfg.stall_recovery_s if stalled else 0.0) + t_trip * share
+    return (
+        cfg.rig_rate_usd_per_s * t_rig + cfg.bit_cost_usd * max(wear_used_m, 0.0) / cfg.wear.max_wear_flat_m
+    )
+
+
+@nb.njit(cache=True, inline="always")
 def cost_per_metre(cfg, time_s, metres, wear_used_m, bit_depth_m, worn):
-    """Drilling cost per metre so far (DrillingEconomics): (C_rig (t + t_trip) + C_bit · wear fraction) / metres."""
+    """Bourgoyne's eq. 1.16 so far, as ``info["cost_per_metre_usd"]`` has always reported it: (C_rig (t + t_trip)
+    + C_bit · wear fraction) / metres, with a round trip only once the bit is worn out and no stall charge (not
+    the objective: :func:`section_cost`)."""
     t_trip = 2.0 * bit_depth_m / cfg.trip_speed_m_per_s if worn else 0.0
     cost = (
         cfg.rig_rate_usd_per_s * (time_s + t_trip) + cfg.bit_cost_usd * wear_used_m / cfg.wear.max_wear_flat_m

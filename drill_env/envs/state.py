@@ -57,6 +57,8 @@ SETTINGS_DTYPE = np.dtype(
         ("bit_cost_usd", "f8"),
         ("trip_speed_m_per_s", "f8"),
         ("cost_scale_usd_per_m", "f8"),
+        ("stall_recovery_s", "f8"),  # [s] rig time charged per torque trip
+        ("min_footage_m", "f8"),  # [m] the objective's footage floor
         ("heave_gain", "f8"),  # [-] 1 − residual of the heave compensation
         ("heave_phase_error", "f8"),  # [rad]
         ("string_model", "i8"),  # STRING_LUMPED | STRING_DISTRIBUTED
@@ -88,6 +90,11 @@ ENV_FIELDS = [
     ("md_raw_prev_m", "f8"),  # [m] uncompensated measured depth at the end of the last step
     ("hl_tare_n", "f8"),  # [N] hook load the weight indicator was zeroed on (naive surface WOB)
     ("wob_corrected_n", "f8"),  # [N] WOB from the WOB correction of the sensed hook load (eqs. 3–9)
+    (
+        "objective_prev_usd_per_m",
+        "f8",
+    ),  # [USD/m] Φ at the end of the last step (0 at reset; DrillingEconomics)
+    ("wear_rate_factor", "f8"),  # [-] this episode's factor on the wear coefficient (domain randomisation; 1)
     ("est", "f8", (N_EST,)),  # the estimator's rows (drill_env.envs.estimator.ESTIMATE_FIELDS)
     (
         "last_meas",
@@ -138,6 +145,8 @@ def make_settings(
     r["bit_cost_usd"] = eco.bit_cost_usd
     r["trip_speed_m_per_s"] = eco.trip_speed_m_per_h / M_PER_H
     r["cost_scale_usd_per_m"] = eco.cost_scale_usd_per_m
+    r["stall_recovery_s"] = eco.stall_recovery_h * 3600.0
+    r["min_footage_m"] = eco.min_footage_m
     r["string_model"] = STRING_DISTRIBUTED if cfg.string_model == "distributed" else STRING_LUMPED
     r["wob_correction"] = cfg.wob_correction
     if cfg.heave is not None:

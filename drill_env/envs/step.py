@@ -37,6 +37,7 @@ from drill_env.envs.rewards import (
     cost_terms,
     episode_end,
     reward_terms,
+    section_cost,
     stick_slip_index,
     total,
 )
@@ -247,15 +248,19 @@ def _outcome(cfg, es, src, truth, o):
     """7.–8. reward and cost terms and the episode's end into the step's out record ``o``: the :class:`Outcome`."""
     st = es.stats
     worn, trip, term, trunc = episode_end(cfg, es.wear_flat_m, st.tq_mean, es.time_s, es.duration_s)
-    cpm = cost_per_metre(cfg, es.time_s, truth.depth, es.wear_flat_m - es.wear0_m, cfg.hole_depth0_m + truth.depth,
-                         worn)  # fmt: skip
-    x = RewardInputs(
-        src.rop, truth.ssi, st.tq_mean, st.no_contact, es.phase == PHASE_DRILLING, cpm, term or trunc
+    bit_depth = cfg.hole_depth0_m + truth.depth
+    cpm = cost_per_metre(cfg, es.time_s, truth.depth, es.wear_flat_m - es.wear0_m, bit_depth, worn)
+    cost = section_cost(
+        cfg, es.time_s, es.duration_s, term or trunc, trip, es.wear_flat_m - es.wear0_m, bit_depth
     )
+    phi = cost / max(truth.depth, cfg.min_footage_m)
+    d_phi = phi - es.objective_prev_usd_per_m
+    es.objective_prev_usd_per_m = phi
+    x = RewardInputs(src.rop, truth.ssi, st.tq_mean, st.no_contact, es.phase == PHASE_DRILLING, d_phi)
     rw = reward_terms(cfg, x)
     o.reward = total(rw)
     o.terminated, o.truncated = term, trunc
-    return Outcome(rw, cost_terms(cfg, x), cpm, worn, trip)
+    return Outcome(rw, cost_terms(cfg, x), cpm, cost, phi, worn, trip)
 
 
 @nb.njit(cache=True)
@@ -270,7 +275,7 @@ def finish_step(settings, state, meas, y, layers, obs, out):
         st, s = es.stats, load_state(es.string)
         smp = meas[i]
         # 3. bit wear and time
-        es.wear_flat_m += wear_increment(
+        es.wear_flat_m += es.wear_rate_factor * wear_increment(
             st.wear_work, st.om_mean, es.params.bit.radius, cfg.wear.wear_coeff_m_per_n_m,
             cfg.wear.critical_speed_m_per_s,
         )  # fmt: skip

@@ -162,6 +162,7 @@ class SensorBank:
         *,
         env_ids: Sequence[int] | np.ndarray | None = None,
         noise_scale: float | Sequence[float] | np.ndarray | None = None,
+        extra_offset: np.ndarray | None = None,
     ) -> None:
         """Start new episodes.
 
@@ -172,6 +173,7 @@ class SensorBank:
                 and the first "last reported value".
             env_ids: the envs to reset (default: all, in order); the others are untouched.
             noise_scale: per-env factor (scalar or (n,)) on top of ``config.noise_scale``, for domain randomisation.
+            extra_offset: (n, C) calibration offsets added to the drawn ones (domain randomisation; None: none).
 
         Draws, per env: one standard normal per channel with ``bias_std > 0`` (calibration offset), then one per
         channel with drift (its first knot value), each in channel order.
@@ -184,10 +186,18 @@ class SensorBank:
                 f"SensorBank.reset: rngs must be {n} numpy.random.Generator objects, got {len(rngs)}"
             )
         init, factor = self._reset_inputs(initial_true, noise_scale, n)
+        if extra_offset is not None:
+            extra_offset = np.asarray(extra_offset, dtype=np.float64)
+            if extra_offset.shape != (n, self.n_channels) or not np.all(np.isfinite(extra_offset)):
+                raise ValueError(
+                    f"SensorBank.reset: extra_offset must be finite with shape ({n}, {self.n_channels}), "
+                    f"got {extra_offset.shape}"
+                )
         self._ptrs = None
         for j, b in enumerate(ids):
             self._rngs[b] = rngs[j]
-            self._reset_env(int(b), rngs[j], init[j], self.config.noise_scale * float(factor[j]))
+            extra = None if extra_offset is None else extra_offset[j]
+            self._reset_env(int(b), rngs[j], init[j], self.config.noise_scale * float(factor[j]), extra)
 
     def _reset_ids(self, env_ids: Sequence[int] | np.ndarray | None) -> np.ndarray:
         if env_ids is None:
@@ -228,7 +238,14 @@ class SensorBank:
             raise ValueError(f"SensorBank.reset: noise_scale must be in [0, inf), got {noise_scale!r}")
         return init, factor
 
-    def _reset_env(self, b: int, rng: np.random.Generator, init: np.ndarray, scale: float) -> None:
+    def _reset_env(
+        self,
+        b: int,
+        rng: np.random.Generator,
+        init: np.ndarray,
+        scale: float,
+        extra: np.ndarray | None = None,
+    ) -> None:
         """Env ``b``'s state at reset: calibration offsets and first drift knots drawn from ``rng``, delay lines
         and backlash at the true values ``init`` (C,), the first "last reported value" through quantum and clip."""
         chp = self._chp
@@ -238,6 +255,8 @@ class SensorBank:
         if self._bias_idx.size:
             zb = rng.standard_normal(self._bias_idx.size)
             chs["offset"][self._bias_idx] = self._bias_std[self._bias_idx] * scale * zb
+        if extra is not None:
+            chs["offset"] += extra
         sen["k"] = 0
         chs["drift_prev"] = 0.0
         chs["drift_next"] = 0.0

@@ -111,7 +111,7 @@ def test_cost_channel_sums_its_indicators_and_flags_stick_slip() -> None:
     assert "stick_slip" in seen
 
 
-def test_cost_per_metre_reward_is_terminal_and_follows_the_drilling_cost_equation() -> None:
+def test_cost_per_metre_reward_telescopes_to_the_bit_runs_cost_per_metre() -> None:
     from drill_env.envs.rewards import REWARD_TERMS
 
     sc = Scenario(name="short", duration_s=60.0)
@@ -122,15 +122,26 @@ def test_cost_per_metre_reward_is_terminal_and_follows_the_drilling_cost_equatio
     for _ in range(60):
         _, r, te, tr, info = env.step(ACT)
         assert r == pytest.approx(sum(info[f"reward_{k}"] for k in REWARD_TERMS), abs=1e-12)
-        assert info["reward_rop"] == 0.0
+        assert (
+            info["reward_rop"]
+            == info["reward_vibration"]
+            == info["reward_torque"]
+            == info["reward_bounce"]
+            == 0
+        )
         total += r
-        if not (te or tr):
-            assert info["reward_cost_per_metre"] == 0.0
     assert tr and not te
     metres = info["bit_depth_true_m"] - env.sim.hole_depth0_m
     wear_used = (info["wear_flat_mm"] / 1e3) - float(env.sim.env["wear0_m"][0])
-    expect = (eco.rig_day_rate_usd / 86400.0 * 60.0 + eco.bit_cost_usd * wear_used / 8e-3) / metres
-    assert info["cost_per_metre_usd"] == pytest.approx(expect, rel=1e-9)
-    assert info["reward_cost_per_metre"] == pytest.approx(-expect / eco.cost_scale_usd_per_m, rel=1e-9)
+    rate = eco.rig_day_rate_usd / 86400.0
+    # Bourgoyne's eq. 1.16 as info["cost_per_metre_usd"] always reported it: no trip while the bit is usable
+    legacy = (rate * 60.0 + eco.bit_cost_usd * wear_used / 8e-3) / metres
+    assert info["cost_per_metre_usd"] == pytest.approx(legacy, rel=1e-9)
+    # the run's cost: 60 s of rig time, the bit by wear and the round trip (charged whole at the end)
+    t_trip = 2.0 * info["bit_depth_true_m"] / (eco.trip_speed_m_per_h / 3600.0)
+    cost = rate * (60.0 + t_trip) + eco.bit_cost_usd * wear_used / 8e-3
+    assert info["drilling_cost_usd"] == pytest.approx(cost, rel=1e-9)
+    assert info["drilling_cost_per_metre_usd"] == pytest.approx(cost / metres, rel=1e-9)
+    assert total == pytest.approx(-cost / metres / eco.cost_scale_usd_per_m, rel=1e-9)
     with pytest.raises(ValueError, match="reward_mode must be one of"):
         DrillingEnv(reward_mode="profit")
