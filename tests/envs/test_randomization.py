@@ -51,8 +51,8 @@ def test_the_random_scenario_is_the_default_instance_draw_for_draw() -> None:
     a = gym.make("drill_env/RopControlRandom-v0").unwrapped
     b = gym.make("drill_env/RopControl-v0", randomization=DomainRandomization()).unwrapped
     for seed in (0, 1, 2):
-        oa, ia = a.reset(seed=seed)
-        ob, ib = b.reset(seed=seed)
+        oa, _ = a.reset(seed=seed)
+        ob, _ = b.reset(seed=seed)
         np.testing.assert_array_equal(oa, ob)
         assert a.sim.formations[0] == b.sim.formations[0]
         assert float(a.sim.env["wear0_m"][0]) == float(b.sim.env["wear0_m"][0])
