@@ -31,6 +31,7 @@ reset (any env whose ``unwrapped`` has a ``sim``: the single env, the native vec
 
 from __future__ import annotations
 
+import dataclasses
 import hashlib
 import json
 from pathlib import Path
@@ -41,7 +42,9 @@ import numpy as np
 from agents.base import BaselineAgent
 from drill_env.atomicio import write_text
 from drill_env.envs.config import DrillingEnvConfig, Scenario, get_scenario
+from drill_env.envs.spaces import applied_setpoints
 
+OBJECTIVES = ("footage", "return")  # what a plan maximises: the footage rate, or the episode's return
 _PLANS: dict[str, np.ndarray] = {}  # in-memory plan cache: key -> (n_layers, 2) WOB [N], RPM [rpm]
 
 
@@ -58,9 +61,11 @@ def simulate_schedules(
     schedule: np.ndarray,
     seed: int = 0,
     replicas: list[tuple[Scenario, np.random.SeedSequence] | None] | None = None,
+    objective: str = "footage",
 ) -> tuple[np.ndarray, np.ndarray]:
-    """Footage rate [m/h] of each env e holding ``schedule[e, layer]`` (WOB [N], RPM [rpm]) on formation
-    ``scenarios[group[e]]`` for one whole episode; also the true depth reached [m] per env.
+    """Footage rate [m/h] (``objective="footage"``) or the episode's return (``"return"``: the config's reward,
+    e.g. the cost-per-metre objective) of each env e holding ``schedule[e, layer]`` (WOB [N], RPM [rpm]) on
+    formation ``scenarios[group[e]]`` for one whole episode; also the true depth reached [m] per env.
 
     ``replicas[g]`` = (the episode's own scenario, its seed sequence) replays that very episode instead (the
     same draws of formation, wear, sensor noise level and calibration errors); otherwise each env draws its own
@@ -82,19 +87,27 @@ def simulate_schedules(
             sim.reset(ids, [np.random.Generator(np.random.PCG64(f)) for f in fresh], rep[0])
     tops = sim.layers[0]
     n_layers = schedule.shape[1]
+    # the setpoints as the env applies them when an agent sends them as (float32) actions: a plan's simulated
+    # episode is then the episode the agent drives (a replay is exact, also where the dynamics are chaotic)
+    wob, rpm = applied_setpoints(schedule[..., 0].ravel(), schedule[..., 1].ravel(), config)
+    wob, rpm = wob.reshape(schedule.shape[:2]), rpm.reshape(schedule.shape[:2])
     dt = config.control_period_s
     duration = scenarios[0].duration_s
     alive = np.ones(n, dtype=bool)
     metres = np.zeros(n)
+    ret = np.zeros(n)
     rows = np.arange(n)
     for _ in range(int(round(duration / dt))):
         depth = sim.state.x - sim.env["x0_m"]
         k = np.minimum(layer_index(tops, depth), n_layers - 1)
-        r = sim.step(schedule[rows, k, 0], schedule[rows, k, 1])
+        r = sim.step(wob[rows, k], rpm[rows, k])
         metres += np.where(alive, r.info["rop_true_m_per_h"], 0.0) * dt / 3600.0
+        ret += np.where(alive, r.reward, 0.0)
         alive &= ~r.terminated
         if not alive.any():
             break
+    if objective == "return":
+        return ret, metres
     return metres / (duration / 3600.0), metres
 
 
@@ -108,9 +121,12 @@ def plan_schedules(
     passes: int = 2,
     seed: int = 0,
     replicas: list[tuple[Scenario, np.random.SeedSequence] | None] | None = None,
+    objective: str = "footage",
 ) -> list[np.ndarray]:
     """One per-layer schedule ((n_layers, 2): WOB [N], RPM [rpm]) per scenario (module docstring); ``replicas``
-    as in :func:`simulate_schedules`."""
+    and ``objective`` as in :func:`simulate_schedules`."""
+    if objective not in OBJECTIVES:
+        raise ValueError(f"objective must be one of {OBJECTIVES}, got {objective!r}")
     if n_wob < 2 or n_rpm < 2:
         raise ValueError(f"n_wob and n_rpm must be >= 2, got {n_wob}, {n_rpm}")
     if coarse_stride < 1 or passes < 0:
@@ -127,7 +143,7 @@ def plan_schedules(
     group = np.repeat(np.arange(n_f), len(coarse))
     idx = np.array([coarse] * n_f).reshape(-1, 2)
     sched = np.stack([wob[idx[:, 0]], rpm[idx[:, 1]]], axis=-1)[:, None, :].repeat(L, 1)
-    score, depth = simulate_schedules(config, scenarios, group, sched, seed, replicas)
+    score, depth = simulate_schedules(config, scenarios, group, sched, seed, replicas, objective)
     cur = np.zeros((n_f, L, 2), dtype=np.int64)  # grid indices of the current schedule
     cur_score = np.zeros(n_f)
     cur_depth = np.zeros(n_f)
@@ -160,7 +176,7 @@ def plan_schedules(
         ci = np.array(cands)
         grp = np.array([o[0] for o in owner])
         sched = np.stack([wob[ci[..., 0]], rpm[ci[..., 1]]], axis=-1)
-        score, depth = simulate_schedules(config, scenarios, grp, sched, seed, replicas)
+        score, depth = simulate_schedules(config, scenarios, grp, sched, seed, replicas, objective)
         for f in range(n_f):
             e = np.flatnonzero(grp == f)
             b = e[int(np.argmax(score[e]))]
@@ -190,6 +206,8 @@ class OracleAgent(BaselineAgent):
         coarse_stride: stage-0 subgrid stride (1: the whole grid).
         passes: local-search rounds.
         cache_dir: folder for plans on disk (JSON), reused across runs; None: memory only.
+        objective: ``"footage"`` (the footage rate) or ``"return"`` (the env's own return, e.g. the cost per
+            metre of ``reward_mode="cost_per_metre"``: the task suite's oracle).
     """
 
     name = "oracle"
@@ -204,10 +222,17 @@ class OracleAgent(BaselineAgent):
         coarse_stride: int = 2,
         passes: int = 2,
         cache_dir: str | Path | None = None,
+        objective: str = "footage",
     ) -> None:
         super().__init__(config)
-        self.plan_kw = {"n_wob": int(n_wob), "n_rpm": int(n_rpm), "coarse_stride": int(coarse_stride),
-                        "passes": int(passes)}  # fmt: skip
+        if objective not in OBJECTIVES:
+            raise ValueError(f"OracleAgent: objective must be one of {OBJECTIVES}, got {objective!r}")
+        self.plan_kw: dict[str, Any] = {"n_wob": int(n_wob), "n_rpm": int(n_rpm),
+                                        "coarse_stride": int(coarse_stride), "passes": int(passes)}  # fmt: skip
+        if (
+            objective != "footage"
+        ):  # (absent for the footage rate: the plan caches made before keep their keys)
+            self.plan_kw["objective"] = objective
         self.cache_dir = None if cache_dir is None else Path(cache_dir)
         self.sim: Any = None
         self._keys: list[str] = []
@@ -239,17 +264,18 @@ class OracleAgent(BaselineAgent):
         ss = getattr(getattr(g, "bit_generator", None), "seed_seq", None)
         return ss if isinstance(ss, np.random.SeedSequence) else None
 
+    def _replays(self, base: Scenario) -> bool:
+        """A plan replays its very episode when resets draw (a randomised scenario or a config's randomisation)."""
+        return bool(base.randomize or getattr(self.sim.config, "randomization", None) is not None)
+
     def _scenario_of(self, i: int) -> tuple[str, Scenario]:
         sim = self.sim
         name, cs = sim.scenario_names[i], sim.config.scenario
         base = cs if isinstance(cs, Scenario) and cs.name == name else get_scenario(name or cs)
         form = sim.formations[i]
         wear0 = float(sim.env["wear0_m"][i])
-        sc = Scenario(
-            name=base.name, formation=form, randomize=False, connection_interval_s=base.connection_interval_s,
-            connection_duration_s=base.connection_duration_s, duration_s=base.duration_s, initial_wear_flat_m=wear0,
-        )  # fmt: skip
-        ss = self._seed_sequence(i) if base.randomize else None
+        sc = dataclasses.replace(base, formation=form, randomize=False, initial_wear_flat_m=wear0)
+        ss = self._seed_sequence(i) if self._replays(base) else None
         replay = None if ss is None else [repr(ss.entropy), list(ss.spawn_key)]
         text = json.dumps(
             {"cfg": repr(sim.config), "sc": repr(sc), "plan": self.plan_kw, "replay": replay},
@@ -282,7 +308,7 @@ class OracleAgent(BaselineAgent):
             i = need[k][1][0]
             name, cs = sim.scenario_names[i], sim.config.scenario
             base = cs if isinstance(cs, Scenario) and cs.name == name else get_scenario(name or cs)
-            ss = self._seed_sequence(i) if base.randomize else None
+            ss = self._seed_sequence(i) if self._replays(base) else None
             replicas.append(None if ss is None else (base, ss))
         plans = plan_schedules(sim.config, [need[k][0] for k in keys], replicas=replicas, **self.plan_kw)
         for key, plan in zip(keys, plans):

@@ -96,6 +96,14 @@ def setpoints_to_action(wob_n: Any, rpm: Any, config: DrillingEnvConfig) -> np.n
     return np.stack([aw, ar], axis=-1).astype(np.float32)
 
 
+def applied_setpoints(wob_n: Any, rpm: Any, config: DrillingEnvConfig) -> tuple[np.ndarray, np.ndarray]:
+    """The setpoints the env applies when these are sent as actions (through float32 :func:`setpoints_to_action`
+    and :func:`rescale`): what a batch simulation must hold to reproduce an agent's episode bit for bit."""
+    a = np.clip(setpoints_to_action(np.atleast_1d(wob_n), np.atleast_1d(rpm), config), -1.0, 1.0)
+    wob, r, _ = rescale(a.astype(np.float64), config)
+    return wob, r
+
+
 def info_arrays(table: np.ndarray, keys: tuple[str, ...]) -> dict[str, np.ndarray]:
     """``info`` of a batch: one array per key from the (B,) info records (floats, bool flags, int counts)."""
     return {k: table[k].copy() for k in keys}

@@ -79,3 +79,26 @@ def test_economics_validation_names_the_field_and_range() -> None:
         DrillingEconomics(stall_recovery_h=-1.0)
     with pytest.raises(ValueError, match=r"DrillingEconomics\.min_footage_m must be in"):
         DrillingEconomics(min_footage_m=0.0)
+
+
+def test_published_before_and_after_are_what_the_code_computes() -> None:
+    """docs/results/economics.json (docs/envs.md) against a fresh run; "before" is the issue's −22.9 / −29.4 (stall)
+    and −39.0 / −39.8 (122 kN / 160 rpm), recomputed from the same episodes."""
+    import json
+    from pathlib import Path
+
+    from drill_env.envs.economics import SEEDS, SETPOINTS, compare
+
+    c = compare()
+    np.testing.assert_allclose(c["before"][0], [-22.89, -29.37], atol=0.01)
+    np.testing.assert_allclose(c["before"][2], [-38.96, -39.79], atol=0.01)
+    assert np.all(c["after"][:2] < c["after"][2][None, :])
+    pub = json.loads((Path(__file__).resolve().parents[2] / "docs/results/economics.json").read_text())
+    rows = pub["tables"]["named"]["rows"]
+    assert len(rows) == len(SETPOINTS) * len(SEEDS)
+    for row in rows:
+        j = [f"{w:g} kN / {r:g} rpm" for w, r, _ in SETPOINTS].index(row[0])
+        k = SEEDS.index(row[2])
+        assert row[6] == pytest.approx(c["before"][j, k], rel=1e-9)
+        assert row[7] == pytest.approx(c["after"][j, k], rel=1e-9)
+        assert row[8] == pytest.approx(c["cpm"][j, k], rel=1e-9)
