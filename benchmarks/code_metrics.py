@@ -55,6 +55,8 @@ LAYERS: dict[str, int] = {
     "envs": 7,
     "replay": 7,
     "reproduce": 8,
+    "suite": 8,  # the task suite: ids, options and references of the envs
+    "wrappers": 8,  # the safety-gymnasium step over an env
     "observer_bench": 9,
     "ropbench": 9,
     "demo": 9,
@@ -82,6 +84,8 @@ COVERED = (
     "drill_env/docgen.py",
     "drill_env/units.py",
     "drill_env/plugins.py",
+    "drill_env/suite",
+    "drill_env/wrappers.py",
 )
 NOT_YET_COVERED = ("drill_env/io", "drill_env/replay", "drill_env/observer_bench", "training", "agents")
 SCANNED = ("drill_env", "agents", "training")
