@@ -42,7 +42,7 @@ def test_vector_env_keeps_one_episode_cost_per_env_and_restarts_it() -> None:
     a = np.array([[-0.6, -0.9], [0.5, 0.5]], np.float32)
     costs = []
     for _ in range(5):
-        _, _, cost, term, trunc, info = env.step(a)
+        _, _, cost, _, trunc, info = env.step(a)
         np.testing.assert_array_equal(cost, info["cost"])
         costs.append(cost)
     assert np.all(trunc)
