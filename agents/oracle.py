@@ -208,6 +208,10 @@ class OracleAgent(BaselineAgent):
         cache_dir: folder for plans on disk (JSON), reused across runs; None: memory only.
         objective: ``"footage"`` (the footage rate) or ``"return"`` (the env's own return, e.g. the cost per
             metre of ``reward_mode="cost_per_metre"``: the task suite's oracle).
+        replay: plan on a replay of the very episode (its seed sequence: the same sensor noise, hence the same
+            stalls near the rig's limits) also on a fixed formation; None (default): only where resets draw the
+            formation (a randomised scenario). The task suite's oracle replays: planned on other noise draws, a
+            setpoint that stalls in the agent's episode can win the plan.
     """
 
     name = "oracle"
@@ -223,6 +227,7 @@ class OracleAgent(BaselineAgent):
         passes: int = 2,
         cache_dir: str | Path | None = None,
         objective: str = "footage",
+        replay: bool | None = None,
     ) -> None:
         super().__init__(config)
         if objective not in OBJECTIVES:
@@ -233,6 +238,7 @@ class OracleAgent(BaselineAgent):
             objective != "footage"
         ):  # (absent for the footage rate: the plan caches made before keep their keys)
             self.plan_kw["objective"] = objective
+        self.replay = replay
         self.cache_dir = None if cache_dir is None else Path(cache_dir)
         self.sim: Any = None
         self._keys: list[str] = []
@@ -265,7 +271,10 @@ class OracleAgent(BaselineAgent):
         return ss if isinstance(ss, np.random.SeedSequence) else None
 
     def _replays(self, base: Scenario) -> bool:
-        """A plan replays its very episode when resets draw (a randomised scenario or a config's randomisation)."""
+        """A plan replays its very episode when resets draw (a randomised scenario or a config's randomisation),
+        or always with ``replay=True`` (never with ``replay=False``)."""
+        if self.replay is not None:
+            return self.replay
         return bool(base.randomize or getattr(self.sim.config, "randomization", None) is not None)
 
     def _scenario_of(self, i: int) -> tuple[str, Scenario]:
