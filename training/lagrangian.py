@@ -113,15 +113,32 @@ def train_one(
     return rec
 
 
-def evaluate_run(task: Any, model: Path) -> dict[str, float]:
-    """Footage, cost and return of a trained model on the task's evaluation seeds (means, per-episode lists)."""
+def evaluate_run(task: Any, model: Path, seeds: Sequence[int] | None = None) -> dict[str, list[float]]:
+    """Footage [m], episode cost (Σ ``info["cost"]``, through :class:`~drill_env.wrappers.SafetyGymnasiumWrapper`)
+    and return of a trained model, one episode per evaluation seed of the task (per-episode lists)."""
     import agents
-    from training.evaluate import run_episodes
+    from drill_env.wrappers import SafetyGymnasiumWrapper
 
     agent = agents.SB3Agent.load(model)
-    per = run_episodes(agent, task.env_id, list(task.eval_seeds), env_kwargs=dict(task.kwargs),
-                       record=False).per_episode  # fmt: skip
-    return {k: [float(x) for x in per[k]] for k in ("metres_drilled", "cost", "return") if k in per}
+    seeds = list(task.eval_seeds if seeds is None else seeds)
+    n = len(seeds)
+    env = SafetyGymnasiumWrapper(task.make_vec(n), cost_budget=task.cost_budget)
+    obs, _ = env.reset(seed=seeds)
+    dt = task.config().control_period_s
+    alive = np.ones(n, dtype=bool)
+    metres, cost, ret = np.zeros(n), np.zeros(n), np.zeros(n)
+    for _ in range(task.max_episode_steps + 1):
+        action, _ = agent.predict(obs, deterministic=True)
+        obs, reward, c, term, trunc, info = env.step(np.asarray(action, dtype=np.float32).reshape(n, 2))
+        a = alive.astype(np.float64)
+        metres += a * np.asarray(info["rop_true_m_per_h"]) * dt / 3600.0
+        cost += a * np.asarray(c)
+        ret += a * np.asarray(reward)
+        alive &= ~(np.asarray(term) | np.asarray(trunc))
+        if not alive.any():
+            break
+    env.close()
+    return {"metres_drilled": metres.tolist(), "cost": cost.tolist(), "return": ret.tolist()}
 
 
 def run(task_name: str, seeds: int, timesteps: int, out: Path, log: Any = print) -> dict[str, Any]:
@@ -143,18 +160,56 @@ def run(task_name: str, seeds: int, timesteps: int, out: Path, log: Any = print)
     return res
 
 
+def publish(res: dict[str, Any], path: Path, command: str) -> Path:
+    """The constrained baseline's result table (docs/results/safe_rl.json, shown in docs/rl.md)."""
+    from drill_env.published import record, table
+
+    rows = []
+    for name in ("ppo", "ppo_lagrangian"):
+        runs = [r for r in res["runs"].values() if r["algo"] == name]
+        if not runs:
+            continue
+        cost = np.array([r["cost"] for r in runs])
+        rows.append([
+            "PPO-Lagrangian" if name == "ppo_lagrangian" else "PPO (unconstrained)", len(runs),
+            float(np.mean([r["metres_drilled"] for r in runs])), float(np.mean(cost)),
+            float(np.mean(cost > res["cost_budget"])), float(np.mean([r["return"] for r in runs])),
+            float(np.mean([r["lambda"] for r in runs])),
+        ])  # fmt: skip
+    cols = ["agent", "training seeds", "footage [m]", "episode cost", "episodes over budget",
+            "return", "final λ"]  # fmt: skip
+    return record(
+        path, name="safe_rl", command=command, method="deterministic",
+        values={"task": res["task"], "cost_budget": res["cost_budget"], "timesteps": res["timesteps"],
+                "n_eval_seeds": int(np.asarray(next(iter(res["runs"].values()))["cost"]).size)},
+        formats={"cost_budget": ".0f", "timesteps": ",.0f"},
+        tables={"agents": table(cols, rows, [None, ".0f", ".1f", ".1f", ".2f", ".2f", ".2f"])},
+        notes="means over training seeds and the task's evaluation seeds; cost = steps with stick-slip above the "
+        "limit, torque over the limit or the bit off bottom (info['cost'])",
+    )  # fmt: skip
+
+
 def main(argv: Sequence[str] | None = None) -> int:
     p = argparse.ArgumentParser(prog="python -m training.lagrangian", description=__doc__.split("\n")[0])
     p.add_argument("--task", default="default", help="suite v1 task (default: default)")
     p.add_argument("--seeds", type=int, default=3, help="training seeds per algorithm")
     p.add_argument("--timesteps", type=int, default=200_000, help="training budget per run")
     p.add_argument("--out", required=True, help="folder for the runs and safe_rl.json")
+    p.add_argument("--results", default=None, help="also write the table here (docs/results/safe_rl.json)")
     args = p.parse_args(argv)
+    if args.seeds < 1 or args.timesteps < 1:
+        print("python -m training.lagrangian: error: --seeds and --timesteps must be >= 1", file=sys.stderr)
+        return 2
     try:
-        run(args.task, args.seeds, args.timesteps, Path(args.out))
+        res = run(args.task, args.seeds, args.timesteps, Path(args.out))
     except ValueError as exc:
         print(f"python -m training.lagrangian: error: {exc}", file=sys.stderr)
         return 2
+    if args.results:
+        import shlex
+
+        cmd = shlex.join(["python", "-m", "training.lagrangian", *(sys.argv[1:] if argv is None else argv)])
+        print(f"published: {publish(res, Path(args.results), cmd)}")
     return 0
 
 

@@ -1,0 +1,65 @@
+"""PPO-Lagrangian's callback: the penalty enters the rollout's rewards, the multiplier rises over budget and
+falls back to 0 under it; the evaluation counts the cost through the safety wrapper."""
+
+from __future__ import annotations
+
+from types import SimpleNamespace
+
+import numpy as np
+import pytest
+
+pytest.importorskip("stable_baselines3", reason="needs stable-baselines3 and torch (extra `train`)")
+
+from training.lagrangian import LagrangianCallback
+
+
+class _Logger:
+    def __init__(self) -> None:
+        self.values: dict[str, float] = {}
+
+    def record(self, key: str, value: float) -> None:
+        self.values[key] = value
+
+
+def _callback(**kw):  # type: ignore[no-untyped-def]
+    cb = LagrangianCallback(cost_budget=10.0, reference_return=-5.0, lr=0.5, **kw)
+    cb.model = SimpleNamespace(get_vec_normalize_env=lambda: None, logger=_Logger())
+    cb.num_timesteps = 0
+    return cb
+
+
+def _episode(cb, cost_per_step: float, steps: int = 4):  # type: ignore[no-untyped-def]
+    """Two envs for ``steps`` steps, the episodes ending at the last one; returns the rewards seen."""
+    seen = []
+    for k in range(steps):
+        rewards = np.ones(2, dtype=np.float32)
+        cb.locals = {"infos": [{"cost": cost_per_step}] * 2, "rewards": rewards,
+                     "dones": np.full(2, k == steps - 1)}  # fmt: skip
+        cb._on_step()
+        seen.append(rewards.copy())
+    cb._on_rollout_end()
+    return np.array(seen)
+
+
+def test_lambda_rises_over_budget_penalises_and_falls_back() -> None:
+    cb = _callback()
+    assert cb.kappa == pytest.approx(0.5)  # |J_ref| / d
+    r = _episode(cb, 5.0)  # episode cost 20 > 10
+    assert np.all(r == 1.0)  # lambda was 0 during this rollout
+    assert cb.lam == pytest.approx(0.5 * (20 - 10) / 10)
+    r = _episode(cb, 5.0)
+    np.testing.assert_allclose(r, 1.0 - 0.5 * 0.5 * 5.0)  # r - lambda * kappa * c
+    assert cb.lam == pytest.approx(1.0)
+    for _ in range(5):
+        _episode(cb, 0.0)  # under budget: lambda decreases to 0, never below
+    assert cb.lam == 0.0
+    assert cb.model.logger.values["lagrangian/lambda"] == 0.0
+
+
+def test_fixed_lambda_is_unconstrained_ppo_and_bad_budget_refused() -> None:
+    cb = _callback(learn_lambda=False)
+    r = _episode(cb, 5.0)
+    assert cb.lam == 0.0 and np.all(r == 1.0)
+    assert cb.history[-1]["episode_cost"] == pytest.approx(20.0)
+    with pytest.raises(ValueError, match="cost_budget must be > 0"):
+        LagrangianCallback(cost_budget=0.0, reference_return=-1.0)
