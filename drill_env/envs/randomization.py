@@ -16,7 +16,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass, fields
-from typing import NamedTuple
+from typing import Any, NamedTuple
 
 import numpy as np
 
@@ -156,6 +156,8 @@ def _check_range(name: str, value: object, lo: float, hi: float, unit: str, inte
     kind = "integers" if integer else "numbers"
     allowed = f"{lo:g} <= lo <= hi <= {hi:g}" + (f" {unit}" if unit not in ("-", "layers") else "")
     msg = f"DomainRandomization.{name} must be a range (lo, hi) of {kind} with {allowed}, or None; got {value!r}"
+    a: Any
+    b: Any
     try:
         a, b = value  # type: ignore[misc]
     except (TypeError, ValueError):
@@ -177,7 +179,7 @@ def randomization_of(config: object, scenario: object) -> DomainRandomization | 
     scenario with ``randomize=True``, else nothing."""
     dr = getattr(config, "randomization", None)
     if dr is not None:
-        return dr  # type: ignore[no-any-return]
+        return dr
     return DEFAULT if getattr(scenario, "randomize", False) else None
 
 
