@@ -55,11 +55,12 @@ def _recompute(t, names, seeds):  # type: ignore[no-untyped-def]
 
 
 def test_references_recomputed_on_a_subset_of_seeds() -> None:
-    """random and constant_best on three evaluation seeds, the oracle on one, of the default task (the oracle's
-    planning is the expensive part: every task and seed under -m slow)."""
+    """random and constant_best on every evaluation seed (random's actions depend on the batch: one stream for
+    all envs), the oracle on one, of the default task (the oracle's planning is the expensive part: every task
+    and seed under -m slow)."""
     t = task("default")
     idx = {s: j for j, s in enumerate(t.eval_seeds)}
-    for names, seeds in ((("random", "constant_best"), t.eval_seeds[:3]), (("oracle",), t.eval_seeds[5:6])):
+    for names, seeds in ((("random", "constant_best"), t.eval_seeds), (("oracle",), t.eval_seeds[5:6])):
         got = _recompute(t, names, seeds)
         for n in names:
             want = [t.per_seed[n][idx[s]] for s in seeds]

@@ -19,7 +19,8 @@ same return statistics as the reward) and updates λ at the end of each rollout.
 
 ``python -m training.lagrangian --task default --seeds 3 --timesteps 200000 --out DIR`` trains PPO-Lagrangian and
 unconstrained PPO (the same code with λ fixed at 0) and evaluates both on the task's evaluation seeds: footage,
-cost, return (``DIR/safe_rl.json``, ``--results`` for the docs).
+cost, return (``DIR/safe_rl.json``; ``--results`` for the docs, ``--cost-budget B`` for another budget than the
+task's).
 """
 
 from __future__ import annotations
@@ -104,9 +105,13 @@ def train_one(
     done = out / "lagrangian.json"
     if done.is_file() and (out / "model.zip").is_file():
         return json.loads(done.read_text())  # type: ignore[no-any-return]
-    train("ppo", task.env_id, seed=seed, timesteps=timesteps, out=out, env_kwargs=dict(task.kwargs),
-          eval_freq=max(timesteps // 4, 1), progress=False, extra_callbacks=[cb],
-          resume=(out / "config.yml").exists(), **kw)  # fmt: skip
+    res = train("ppo", task.env_id, seed=seed, timesteps=timesteps, out=out, env_kwargs=dict(task.kwargs),
+                eval_freq=max(timesteps // 4, 1), progress=False, extra_callbacks=[cb],
+                resume=(out / "config.yml").exists(), **kw)  # fmt: skip
+    if res.interrupted:  # not a finished run: nothing recorded, so the next call resumes it
+        raise SystemExit(
+            f"training.lagrangian: {out.name} interrupted ({res.interrupted}); run again to resume"
+        )
     rec = {"constrained": constrained, "cost_budget": task.cost_budget, "kappa": cb.kappa, "lambda": cb.lam,
            "history": cb.history}  # fmt: skip
     write_json(done, rec, indent=1)
@@ -141,12 +146,21 @@ def evaluate_run(task: Any, model: Path, seeds: Sequence[int] | None = None) -> 
     return {"metres_drilled": metres.tolist(), "cost": cost.tolist(), "return": ret.tolist()}
 
 
-def run(task_name: str, seeds: int, timesteps: int, out: Path, log: Any = print) -> dict[str, Any]:
-    """PPO and PPO-Lagrangian, ``seeds`` training seeds each, on one task (module docstring)."""
+def run(
+    task_name: str, seeds: int, timesteps: int, out: Path, log: Any = print, cost_budget: float | None = None
+) -> dict[str, Any]:
+    """PPO and PPO-Lagrangian, ``seeds`` training seeds each, on one task (module docstring); ``cost_budget``
+    replaces the task's budget."""
+    import dataclasses
+
     from drill_env.atomicio import write_json
     from drill_env.suite import task
 
     t = task(task_name)
+    if cost_budget is not None:
+        if not cost_budget > 0:
+            raise ValueError(f"--cost-budget must be > 0, got {cost_budget}")
+        t = dataclasses.replace(t, cost_budget=float(cost_budget))
     res: dict[str, Any] = {"task": t.name, "cost_budget": t.cost_budget, "timesteps": timesteps, "runs": {}}
     for k in range(seeds):
         for name, constrained in (("ppo", False), ("ppo_lagrangian", True)):
@@ -178,12 +192,16 @@ def publish(res: dict[str, Any], path: Path, command: str) -> Path:
         ])  # fmt: skip
     cols = ["agent", "training seeds", "footage [m]", "episode cost", "episodes over budget",
             "return", "final λ"]  # fmt: skip
+    per_run = [[r["algo"], r["seed"], float(np.mean(r["metres_drilled"])), float(np.mean(r["cost"])),
+                float(np.mean(r["return"])), float(r["lambda"])] for r in res["runs"].values()]  # fmt: skip
     return record(
         path, name="safe_rl", command=command, method="deterministic",
         values={"task": res["task"], "cost_budget": res["cost_budget"], "timesteps": res["timesteps"],
                 "n_eval_seeds": int(np.asarray(next(iter(res["runs"].values()))["cost"]).size)},
         formats={"cost_budget": ".0f", "timesteps": ",.0f"},
-        tables={"agents": table(cols, rows, [None, ".0f", ".1f", ".1f", ".2f", ".2f", ".2f"])},
+        tables={"agents": table(cols, rows, [None, ".0f", ".1f", ".1f", ".2f", ".2f", ".2f"]),
+                "runs": table(["algo", "seed", "footage [m]", "episode cost", "return", "final λ"], per_run,
+                              [None, ".0f", ".2f", ".2f", ".3f", ".3f"])},
         notes="means over training seeds and the task's evaluation seeds; cost = steps with stick-slip above the "
         "limit, torque over the limit or the bit off bottom (info['cost'])",
     )  # fmt: skip
@@ -196,12 +214,15 @@ def main(argv: Sequence[str] | None = None) -> int:
     p.add_argument("--timesteps", type=int, default=200_000, help="training budget per run")
     p.add_argument("--out", required=True, help="folder for the runs and safe_rl.json")
     p.add_argument("--results", default=None, help="also write the table here (docs/results/safe_rl.json)")
+    p.add_argument(
+        "--cost-budget", type=float, default=None, help="per-episode cost budget (default: the task's)"
+    )
     args = p.parse_args(argv)
     if args.seeds < 1 or args.timesteps < 1:
         print("python -m training.lagrangian: error: --seeds and --timesteps must be >= 1", file=sys.stderr)
         return 2
     try:
-        res = run(args.task, args.seeds, args.timesteps, Path(args.out))
+        res = run(args.task, args.seeds, args.timesteps, Path(args.out), cost_budget=args.cost_budget)
     except ValueError as exc:
         print(f"python -m training.lagrangian: error: {exc}", file=sys.stderr)
         return 2
