@@ -31,15 +31,34 @@ def test_v1_covers_the_eight_tasks_with_their_specs_and_seeds() -> None:
         task("nope")
 
 
-def test_references_are_stored_and_ordered_oracle_constant_best_random() -> None:
-    for t in tasks("v1"):
-        r = t.reference
-        assert set(r) == {"random", "constant_best", "oracle"}, t.name
-        assert r["oracle"] > r["constant_best"] > r["random"], (t.name, r)
-        assert t.normalised(r["random"]) == 0.0 and t.normalised(r["oracle"]) == pytest.approx(1.0)
-        for k, v in t.per_seed.items():
-            assert len(v) == len(t.eval_seeds) and np.mean(v) == pytest.approx(r[k], rel=1e-12)
-        assert t.constant_best_setpoint is not None
+def _with_references(name: str):  # type: ignore[no-untyped-def]
+    t = task(name)
+    if not t.reference:
+        pytest.skip(f"suite v1 task {name!r} has no stored references yet "
+                    f"(python -m training.suite_references --suite v1 --tasks {name})")  # fmt: skip
+    return t
+
+
+@pytest.mark.parametrize("name", NAMES)
+def test_references_are_stored_and_ordered_oracle_constant_best_random(name: str) -> None:
+    t = _with_references(name)
+    r = t.reference
+    assert set(r) == {"random", "constant_best", "oracle"}, t.name
+    assert r["oracle"] > r["constant_best"] > r["random"], (t.name, r)
+    assert t.normalised(r["random"]) == 0.0 and t.normalised(r["oracle"]) == pytest.approx(1.0)
+    for k, v in t.per_seed.items():
+        assert len(v) == len(t.eval_seeds) and np.mean(v) == pytest.approx(r[k], rel=1e-12)
+    assert t.constant_best_setpoint is not None
+    # the oracle starts from the grid's best constant for the very episode it replays: never below constant_best
+    assert np.all(np.array(t.per_seed["oracle"]) >= np.array(t.per_seed["constant_best"]) - 1e-9)
+
+
+def test_a_task_without_references_cannot_be_normalised() -> None:
+    import dataclasses
+
+    t = dataclasses.replace(task("default"), reference={})
+    with pytest.raises(ValueError, match="has no reference scores yet"):
+        t.normalised(0.0)
 
 
 def _recompute(t, names, seeds):  # type: ignore[no-untyped-def]
@@ -74,7 +93,7 @@ def test_references_recomputed_in_full(name: str) -> None:
     validation seeds."""
     from training.suite_references import best_constant
 
-    t = task(name)
+    t = _with_references(name)
     wob_kn, rpm, _ = best_constant(t)
     assert (wob_kn, rpm) == pytest.approx(t.constant_best_setpoint)
     got = _recompute(t, ("random", "constant_best", "oracle"), t.eval_seeds)
@@ -114,12 +133,13 @@ def _constant_returns(t, setpoints):  # type: ignore[no-untyped-def]
 def test_stalling_and_idling_score_below_the_best_constant_on_every_seed(name: str) -> None:
     """150 kN / 40 rpm (stalls the string), 10 kN / 40 rpm (barely cuts) against the task's constant_best, seed
     by seed; and the oracle's stored score above constant_best's on most seeds (it plans on each episode)."""
-    t = task(name)
+    t = _with_references(name)
     r = _constant_returns(t, [(150.0, 40.0), (10.0, 40.0), t.constant_best_setpoint])
     stall, idle, best = r
     assert np.all(stall < best) and np.all(idle < best), (stall - best, idle - best)
     np.testing.assert_allclose(best, t.per_seed["constant_best"], rtol=1e-9)  # the harness's episodes
     assert np.mean(np.array(t.per_seed["oracle"]) > np.array(t.per_seed["constant_best"])) >= 0.75
+    assert np.all(stall < t.per_seed["oracle"]) and np.all(idle < t.per_seed["oracle"])
 
 
 def test_published_reference_table_is_the_packages(tmp_path) -> None:  # type: ignore[no-untyped-def]

@@ -1001,17 +1001,21 @@ def add_arguments(p: argparse.ArgumentParser) -> argparse.ArgumentParser:
         "--eval-scenarios", nargs="+", default=None, metavar="SCENARIO", help="override --scenarios"
     )
     p.add_argument(
-        "--timesteps", nargs="+", required=True, metavar="N|ALGO=N",
-        help="training budget: one N for every algorithm, or algo=N items",
+        "--timesteps", nargs="+", default=None, metavar="N|ALGO=N",
+        help="training budget: one N for every algorithm, or algo=N items (required without --suite)",
     )  # fmt: skip
     p.add_argument("--out", required=True, help="benchmark folder")
+    p.add_argument("--suite", default=None, metavar="VERSION",
+                   help="benchmark a task suite (drill_env.suite, e.g. v1): training/suite_benchmark.py")  # fmt: skip
+    p.add_argument("--tasks", nargs="+", default=None, metavar="TASK", help="with --suite: these tasks only")
     p.add_argument(
         "--phase", nargs="+", default=list(PHASES), choices=PHASES, help="phases to run (default all)"
     )
     p.add_argument("--jobs", type=positive_int, default=1, help="training runs at once (default 1)")
     p.add_argument(
-        "--eval-seeds", type=positive_int, default=16, help="held-out seeds per evaluation scenario"
-    )
+        "--eval-seeds", type=positive_int, default=None,
+        help="held-out seeds per evaluation scenario (default 16; with --suite: the task's, or its first N)",
+    )  # fmt: skip
     p.add_argument(
         "--eval-points", type=positive_int, default=6, help="validation evaluations per run (learning curves)"
     )
@@ -1051,6 +1055,16 @@ def parse_hp(items: Sequence[str] | None) -> dict[str, dict[str, Any]]:
 
 
 def run_from_args(args: argparse.Namespace, argv: Sequence[str] | None = None) -> int:
+    if args.suite is not None:
+        from training.suite_benchmark import run_suite
+
+        return run_suite(args, argv)
+    if args.tasks:
+        raise ValueError("--tasks needs --suite (without it: --scenarios)")
+    if not args.timesteps:
+        raise ValueError("--timesteps is required (without --suite)")
+    if args.eval_seeds is None:
+        args.eval_seeds = 16
     scen = args.scenarios or ["default", "random"]
     train_sc = args.train_scenarios or scen
     eval_sc = args.eval_scenarios or scen
