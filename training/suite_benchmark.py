@@ -231,6 +231,9 @@ def run_suite(args: Any, argv: Sequence[str] | None = None) -> int:
     version = args.suite
     if version not in VERSIONS:
         raise ValueError(f"--suite must be one of {VERSIONS}, got {version!r}")
+    for a in args.algos:
+        if a not in SUITE_ALGOS:
+            raise ValueError(f"--algos for a suite must be among {SUITE_ALGOS}, got {a!r}")
     all_names = [t.name for t in tasks(version)]
     names = args.tasks or all_names
     for n in names:

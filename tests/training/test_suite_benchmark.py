@@ -17,19 +17,20 @@ from drill_env.suite import task
 from training import benchmark
 from training.bench_stats import iqm
 
-ARGS = ["--suite", "v1", "--algos", "ppo", "sac", "--seeds", "2", "--tasks", "default", "heave",
+ARGS = ["--suite", "v1", "--algos", "ppo", "sac", "--seeds", "2", "--tasks", "default", "random",
         "--timesteps", "ppo=2048", "sac=256", "--hp", "ppo:n_steps=32", "ppo:batch_size=256",
         "sac:learning_starts=64", "sac:gradient_steps=1", "--eval-seeds", "3", "--eval-points", "1",
         "--bootstrap-reps", "200"]  # fmt: skip
 
 
+@pytest.mark.slow  # ~1.5 CPU min (8 runs, each with its validation evaluations); the report alone is tested below
 def test_suite_benchmark_tiny_budget_whole_path(tmp_path: Path) -> None:
     md = tmp_path / "RESULTS.md"
     argv = [*ARGS, "--out", str(tmp_path / "bench"), "--results-md", str(md)]
     assert benchmark.main(argv) == 0
     runs = sorted((tmp_path / "bench" / "runs").glob("*/suite_eval.json"))
     assert [p.parent.name for p in runs] == sorted(
-        f"{a}_{t}_s{s}" for a in ("ppo", "sac") for t in ("default", "heave") for s in (0, 1000)
+        f"{a}_{t}_s{s}" for a in ("ppo", "sac") for t in ("default", "random") for s in (0, 1000)
     )
     recs = [json.loads(p.read_text()) for p in runs]
     for r in recs:
@@ -41,7 +42,7 @@ def test_suite_benchmark_tiny_budget_whole_path(tmp_path: Path) -> None:
         assert r["train_cpu_s"] > 0 and len(r["return"]) == 3
     scores = json.loads((tmp_path / "bench" / "suite_scores.json").read_text())
     for a in ("ppo", "sac"):
-        for name in ("default", "heave"):
+        for name in ("default", "random"):
             t = task(name)
             mat = np.array(
                 [t.normalised(np.array(r["return"])) for r in recs if r["algo"] == a and r["task"] == name]
@@ -52,7 +53,7 @@ def test_suite_benchmark_tiny_budget_whole_path(tmp_path: Path) -> None:
         assert len(scores["overall"][a]["iqm"]) == 3
     text = md.read_text()
     assert "python -m training.benchmark --suite v1" in text and "CPU-hours in all" in text
-    assert "| `default` |" in text and "| `heave` (estimation-hard) |" in text and "## Closing note" in text
+    assert "| `default` |" in text and "| `random` |" in text and "## Closing note" in text
     assert scores["budget"]["runs"] == 8 and scores["budget"]["total_cpu_h"] > 0
     before = {p: p.stat().st_mtime_ns for p in runs}
     assert benchmark.main(argv) == 0  # reuses every run
@@ -64,7 +65,38 @@ def test_suite_benchmark_refuses_bad_input(tmp_path: Path, capsys: pytest.Captur
     assert "--suite must be one of" in capsys.readouterr().err
     assert benchmark.main(["--suite", "v1", "--tasks", "nope", "--out", str(tmp_path)]) == 2
     assert "has no task 'nope'" in capsys.readouterr().err
-    assert benchmark.main(["--suite", "v1", "--algos", "td3", "--out", str(tmp_path)]) == 2
+    assert (
+        benchmark.main(["--suite", "v1", "--algos", "td3", "--tasks", "default", "--out", str(tmp_path)]) == 2
+    )
     assert "--algos for a suite" in capsys.readouterr().err
     assert benchmark.main(["--out", str(tmp_path)]) == 2
     assert "--timesteps is required" in capsys.readouterr().err
+
+
+def test_suite_report_from_records() -> None:
+    """summarise + markdown on made-up records of two tasks: the normalised matrices, the intervals, the budget."""
+    from training.suite_benchmark import markdown, summarise
+
+    recs = []
+    for name in ("default", "random"):
+        t = task(name)
+        ref = t.reference
+        for a, frac in (("ppo", 0.5), ("sac", 0.8)):
+            for k in range(3):
+                ret = ref["random"] + (frac + 0.05 * k) * (ref["oracle"] - ref["random"]) + np.zeros(8)
+                recs.append({"algo": a, "task": name, "seed": 1000 * k, "timesteps": 100, "eval_seeds":
+                             list(t.eval_seeds), "return": ret.tolist(), "train_cpu_s": 10.0 + k,
+                             "eval_cpu_s": 1.0})  # fmt: skip
+    s = summarise(recs, "v1", reps=200)
+    for name in ("default", "random"):
+        assert s["per_task"]["ppo"][name]["iqm"][0] == pytest.approx(0.55)
+        assert s["per_task"]["sac"][name]["iqm"][0] == pytest.approx(0.85)
+        lo, hi = s["per_task"]["sac"][name]["iqm"][1:]
+        assert 0.8 - 1e-9 <= lo <= 0.85 <= hi <= 0.9 + 1e-9  # only the training seeds differ
+        cb = task(name).normalised(np.asarray(task(name).per_seed["constant_best"]))
+        assert s["references"][name]["constant_best"] == pytest.approx(np.mean(cb))
+    assert s["overall"]["sac"]["iqm"][0] == pytest.approx(0.85)
+    assert s["budget"]["train_cpu_s_per_run"] == {"ppo": 11.0, "sac": 11.0}
+    assert s["budget"]["total_cpu_h"] == pytest.approx((12 * 11.0 + 12 * 1.0) / 3600)
+    text = markdown(s, "v1", "python -m training.benchmark --suite v1 …", 3)
+    assert "| `default` | 0.55 [" in text and "CPU-hours in all" in text and "## Closing note" in text
