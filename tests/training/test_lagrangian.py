@@ -63,3 +63,40 @@ def test_fixed_lambda_is_unconstrained_ppo_and_bad_budget_refused() -> None:
     assert cb.history[-1]["episode_cost"] == pytest.approx(20.0)
     with pytest.raises(ValueError, match="cost_budget must be > 0"):
         LagrangianCallback(cost_budget=0.0, reference_return=-1.0)
+
+
+def _published():  # type: ignore[no-untyped-def]
+    import json
+    from pathlib import Path
+
+    return json.loads((Path(__file__).resolve().parents[2] / "docs/results/safe_rl.json").read_text())
+
+
+def test_published_table_is_the_mean_of_its_runs() -> None:
+    pub = _published()
+    runs = pub["tables"]["runs"]["rows"]
+    for row in pub["tables"]["agents"]["rows"]:
+        algo = "ppo_lagrangian" if row[0] == "PPO-Lagrangian" else "ppo"
+        mine = [r for r in runs if r[0] == algo]
+        assert row[1] == len(mine) == 3
+        for j, k in ((2, 2), (3, 3), (5, 4), (6, 5)):  # footage, cost, return, final lambda
+            assert row[j] == pytest.approx(np.mean([r[k] for r in mine]), rel=1e-12)
+        assert (row[6] > 0) == (algo == "ppo_lagrangian")  # lambda moves only when it is learned
+
+
+@pytest.mark.slow
+def test_published_runs_are_what_the_code_computes(tmp_path) -> None:  # type: ignore[no-untyped-def]
+    """Seed 0 of both agents retrained at the published budget and evaluated: the same footage, cost and λ."""
+    import dataclasses
+
+    from drill_env.suite import task
+    from training.lagrangian import evaluate_run, train_one
+
+    pub = _published()
+    t = dataclasses.replace(task(pub["values"]["task"]), cost_budget=pub["values"]["cost_budget"])
+    for algo, constrained in (("ppo", False), ("ppo_lagrangian", True)):
+        rec = train_one(t, 0, pub["values"]["timesteps"], tmp_path / algo, constrained)
+        ev = evaluate_run(t, tmp_path / algo / "model.zip")
+        want = next(r for r in pub["tables"]["runs"]["rows"] if r[0] == algo and r[1] == 0)
+        got = [np.mean(ev["metres_drilled"]), np.mean(ev["cost"]), np.mean(ev["return"]), rec["lambda"]]
+        np.testing.assert_allclose(got, want[2:], rtol=1e-6, err_msg=algo)
