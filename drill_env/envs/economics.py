@@ -61,7 +61,10 @@ def _episodes(reward_mode: str, setpoints: Sequence[tuple[float, float]], seeds:
     return {k: v.reshape(len(setpoints), len(seeds)) for k, v in acc.items()}
 
 
-def compare(setpoints: Sequence[tuple[float, float]] = tuple(s[:2] for s in SETPOINTS),
+NAMED_SETPOINTS: tuple[tuple[float, float], ...] = tuple((sp[0], sp[1]) for sp in SETPOINTS)
+
+
+def compare(setpoints: Sequence[tuple[float, float]] = NAMED_SETPOINTS,
             seeds: Sequence[int] = SEEDS) -> dict[str, np.ndarray]:  # fmt: skip
     """``before`` and ``after`` scores (setpoints × seeds) and the episodes' facts (module docstring)."""
     old = _episodes("rop", setpoints, seeds)  # the penalties as they were (they are 0 in today's mode)
