@@ -62,7 +62,7 @@ V1_MAX_EPISODE_STEPS = (
     1800  # 1800 s at the 1 s control period (the registered ids' spec: tests/test_suite.py)
 )
 # disjoint from training (0 …) and validation; 8, the issue's minimum: the oracle plans every episode on its own
-# replay (~12 CPU s a lumped episode, ~15x that on the distributed string)
+# replay (~12 CPU s a lumped episode, several times that on the distributed string)
 V1_EVAL_SEEDS = tuple(range(100_000, 100_008))
 V1_EVAL_SEEDS_OF: dict[str, tuple[int, ...]] = {}  # per-task overrides (none in v1)
 V1_VALIDATION_SEEDS = tuple(range(10_000, 10_008))  # model selection (EvalCallback's default seeds)
