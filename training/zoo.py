@@ -226,6 +226,8 @@ _PLAIN_WRAPPERS = ("Monitor", "OrderEnforcing", "PassiveEnvChecker", "TimeLimit"
 
 def _native_reason(env: Any) -> str | None:
     """Why ``env`` (a zoo factory's product) cannot be replaced by the native batch env; None if it can."""
+    import gymnasium as gym
+
     from drill_env.envs.config import get_scenario
     from drill_env.envs.drilling import DrillingEnv
 
@@ -234,9 +236,11 @@ def _native_reason(env: Any) -> str | None:
     e = env
     while e is not env.unwrapped:
         name = type(e).__name__
-        if name not in _PLAIN_WRAPPERS:
+        # any TimeLimit, also rl_zoo3's PatchedTimeLimit (gym.make adds one: the ids carry max_episode_steps)
+        time_limit = isinstance(e, gym.wrappers.TimeLimit)
+        if name not in _PLAIN_WRAPPERS and not time_limit:
             return f"wrapper {name} (an env_wrapper) cannot be applied inside the batch"
-        if name == "TimeLimit":
+        if time_limit:
             cfg = env.unwrapped.config
             steps = int(round(get_scenario(cfg.scenario).duration_s / cfg.control_period_s))
             if e._max_episode_steps < steps:
