@@ -29,7 +29,7 @@ from typing import Any
 
 import numpy as np
 
-from drill_env.atomicio import write_bytes
+from drill_env.atomicio import remove_stale_temporaries, write_bytes
 
 __all__ = ["CellStore", "Uncacheable", "canonical", "cell_key", "file_digest"]
 
@@ -128,6 +128,8 @@ class CellStore:
         self.reused = 0
         self.computed = 0
         self.unreadable: list[str] = []
+        # a killed run's half-written cell (its writer's PID-tagged temporary) is removed, never read
+        self.stale_removed = [p.name for p in remove_stale_temporaries(self.folder)]
 
     def key(self, fn: Callable[..., Any], description: Any) -> str | None:
         return cell_key(fn, description, self.salt)

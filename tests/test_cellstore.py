@@ -119,3 +119,27 @@ def test_file_digest_follows_the_content(tmp_path: Path) -> None:
     assert file_digest(f, tmp_path / "absent.pkl") != d1
     (tmp_path / "absent.pkl").write_bytes(b"")
     assert file_digest(f, tmp_path / "absent.pkl") != file_digest(f, tmp_path / "nothing.pkl")
+
+
+def test_a_killed_writers_half_written_cell_is_removed_when_the_store_opens(tmp_path) -> None:  # type: ignore[no-untyped-def]
+    """kill -9 mid-write leaves the writer's PID-tagged temporary; the next run's store removes it (a live
+    writer's temporary is left alone) and never reads it as a cell."""
+    import os
+    import subprocess
+    import sys
+
+    from drill_env.cellstore import CellStore
+
+    dead = subprocess.run(
+        [sys.executable, "-c", "import os; print(os.getpid())"], capture_output=True, text=True
+    )
+    pid = int(dead.stdout)
+    folder = tmp_path / "cells"
+    folder.mkdir()
+    stale = folder / f".abc.pkl.{pid}.xyz12345.tmp"
+    stale.write_bytes(b"half a pickle")
+    live = folder / f".def.pkl.{os.getpid()}.xyz12345.tmp"
+    live.write_bytes(b"being written")
+    store = CellStore(folder)
+    assert not stale.exists() and live.exists()
+    assert store.stale_removed == [stale.name]
