@@ -24,7 +24,7 @@ def test_docs_have_python_examples():
 
 
 @pytest.mark.parametrize(("page", "index", "code"), BLOCKS, ids=[f"{p}[{i}]" for p, i, _ in BLOCKS])
-def test_docs_python_block_runs(page, index, code, tmp_path, monkeypatch):
+def test_docs_python_block_runs(page, index, code, tmp_path, monkeypatch, capsys):
     monkeypatch.chdir(tmp_path)
     for mod in OPTIONAL_MODULES:
         if re.search(rf"^\s*(import|from) {mod}\b", code, flags=re.M):
@@ -32,4 +32,8 @@ def test_docs_python_block_runs(page, index, code, tmp_path, monkeypatch):
     if "drill_env.io" in code:
         pytest.importorskip("pint", reason=skip_reason("pint"))
     ns: dict = {"__name__": "__docs__"}
-    exec(compile(code, f"docs/{page}[python block {index}]", "exec"), ns)
+    exec(compile(code + "\n__block_finished__ = True\n", f"docs/{page}[python block {index}]", "exec"), ns)
+    assert ns.get("__block_finished__") is True  # ran to its last line
+    names = {k for k in ns if not k.startswith("__")}
+    printed = capsys.readouterr().out
+    assert names or printed.strip(), f"docs/{page} block {index} neither binds a name nor prints: what does it show?"
