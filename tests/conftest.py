@@ -16,6 +16,7 @@ import os
 os.environ.setdefault("RAY_ENABLE_UV_RUN_RUNTIME_ENV", "0")
 
 import re
+from pathlib import Path
 
 import pytest
 
@@ -46,6 +47,30 @@ OPTIONAL_MODULES = {
     "jax": "offline",
 }
 _MISSING = re.compile(r"No module named '([A-Za-z0-9_]+)")
+
+
+# the public real drilling data: repo_root/../shared/data, or $DRILL_ENV_DATA (tests/io, tests/ropbench)
+_DEFAULT_DATA = Path(__file__).resolve().parents[1] / ".." / "shared" / "data"
+
+
+def data_dir() -> Path | None:
+    """The real-data folder, or None when it is absent."""
+    env = os.environ.get("DRILL_ENV_DATA")
+    p = Path(env).expanduser() if env else _DEFAULT_DATA
+    return p.resolve() if p.is_dir() else None
+
+
+def real_file(rel: str) -> Path:
+    """A file of the shared real data, or skip the test with the reason."""
+    d = data_dir()
+    if d is None:
+        env = os.environ.get("DRILL_ENV_DATA")
+        where = f"DRILL_ENV_DATA={env}" if env else f"{_DEFAULT_DATA.resolve()} (or set DRILL_ENV_DATA)"
+        pytest.skip(f"real drilling data folder not found: {where}")
+    p = d / rel
+    if not p.is_file():
+        pytest.skip(f"real drilling data file {p} absent")
+    return p
 
 
 def skip_reason(module: str) -> str:
