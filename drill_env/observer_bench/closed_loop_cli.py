@@ -43,6 +43,11 @@ def _run(args: argparse.Namespace) -> int:
     )
     if res["quick"]:
         print(f"  quick run: a smoke test (n = {len(res['seeds'])} seeds), not for inference; means only")
+    if args.results is not None:
+        from drill_env.observer_bench.closed_loop_publish import publish_closed_loop
+
+        cmd = f"drill-env benchmark-closed-loop{' --quick' if args.quick else ''} --out DIR --results {args.results}"
+        print(f"results written to {publish_closed_loop(out, args.results, cmd)}")
     for r in res["overall"]:
         print(
             f"  {r['observer']:<12s} footage rank {r['mean_footage_rank']:.2f}  RMSE rank "
@@ -101,6 +106,10 @@ def add_cli(subparsers: argparse._SubParsersAction) -> None:
         help="run the episodes as Ray tasks (a local Ray, or the cluster at ADDR); same numbers",
     )  # fmt: skip
     p.add_argument("--no-figures", action="store_true", help="tables only")
+    p.add_argument(
+        "--results", default=None, metavar="FILE.json",
+        help="also write the published tables (JSON; docs/results/closed_loop.json for the docs)",
+    )  # fmt: skip
     p.add_argument("--no-progress", action="store_true", help="no progress bar")
     p.add_argument(
         "--fresh", action="store_true",
