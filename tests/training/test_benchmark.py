@@ -59,6 +59,31 @@ def test_timesteps_and_plan() -> None:
         bm.plan_runs(["dqn"], ["default"], 1, {"dqn": 1})
 
 
+def test_every_agent_has_its_own_colour_and_line_style_in_every_figure() -> None:
+    """The styles of a full benchmark's agents (5 algorithms x 3 training scenarios, frame stacking, the
+    baselines, the oracle) are pairwise distinct in colour and in (colour, line style), and an agent's style
+    does not depend on which other agents are drawn (the same in every panel and in both figures)."""
+    learned = [f"{a}@{s}" for a in bm.BENCH_ALGOS for s in bm.SCENARIO_ENV_IDS] + ["ppo+fs4@default"]
+    names = ["oracle", *learned, *bm.CLASSICAL, "random", "ppo@short"]
+    styles = bm.agent_styles(names)
+    colours = [styles[n]["color"] for n in names]
+    from matplotlib.colors import to_hex
+
+    assert len({to_hex(c) for c in colours}) == len(names)
+    assert len({(to_hex(styles[n]["color"]), str(styles[n]["ls"])) for n in names}) == len(names)
+    subset = bm.agent_styles(["sac@random", "oracle", "mse_founder"])
+    for n, style in subset.items():
+        assert style == styles[n]
+
+
+def test_the_profile_axis_spans_every_score() -> None:
+    tables = {"a": np.array([[0.2, 0.5, 1.7]]), "b": np.array([[0.1, 0.9, 1.0], [0.3, 0.4, 0.2]])}
+    taus = bm.score_axis(tables, ["a", "b"])
+    assert taus[0] < 0.0 and taus[-1] > 1.7  # 0 (random) and the highest score, above the oracle's 1
+    taus = bm.score_axis({"c": np.array([[-0.6, 0.5]])}, ["c"])
+    assert taus[0] < -0.6 and taus[-1] > 1.0
+
+
 @pytest.fixture()
 def short_env(monkeypatch: pytest.MonkeyPatch) -> str:
     """A registered one-minute version of the default scenario, known to the benchmark as ``short``."""
