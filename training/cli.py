@@ -1,11 +1,44 @@
 """``drill-env train …`` and ``drill-env evaluate …``: the sub-commands :mod:`drill_env.cli` picks up.
 
-Both take the same options as ``python -m training.train`` and ``python -m training.evaluate``.
+Both take the same options as ``python -m training.train`` and ``python -m training.evaluate``. :func:`run_main`
+is the ``main`` of every ``python -m training.…`` command: parse, run, and a one-line error for bad input.
 """
 
 from __future__ import annotations
 
 import argparse
+import sys
+from collections.abc import Callable, Sequence
+
+USER_ERRORS: tuple[type[Exception], ...] = (
+    ValueError,
+    FileNotFoundError,
+)  # and AtomicWriteError (a full disk)
+
+
+def run_main(
+    prog: str,
+    doc: str | None,
+    add_arguments: Callable[[argparse.ArgumentParser], argparse.ArgumentParser],
+    run: Callable[[argparse.Namespace], int],
+    argv: Sequence[str] | None = None,
+    *,
+    epilog: str | None = None,
+) -> int:
+    """Parse ``argv`` with ``add_arguments`` (description: the first line of ``doc``) and return ``run(args)``; a
+    ValueError, FileNotFoundError or :class:`~drill_env.atomicio.AtomicWriteError` becomes one line on stderr,
+    ``<prog>: error: …``, and exit status 2."""
+    from drill_env.atomicio import AtomicWriteError
+
+    p = add_arguments(
+        argparse.ArgumentParser(prog=prog, description=(doc or "").split("\n")[0], epilog=epilog)
+    )
+    args = p.parse_args(argv)
+    try:
+        return run(args)
+    except (*USER_ERRORS, AtomicWriteError) as exc:
+        print(f"{prog}: error: {exc}", file=sys.stderr)
+        return 2
 
 
 def _train(args: argparse.Namespace) -> int:

@@ -32,21 +32,34 @@ Means over seeds with 95 % Student-t intervals. Writes ``results.csv``, ``result
 from __future__ import annotations
 
 import argparse
-import csv
-import json
 import math
 import sys
 import time
 from collections.abc import Callable, Sequence
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 
-from drill_env.atomicio import AtomicWriteError, atomic_open, savefig, write_text
 from drill_env.cellstore import file_digest
 from drill_env.cliargs import positive_int, seed
+from training.episodes import (  # re-exported: the harness's public names live here too
+    SSI_THRESHOLD,
+    AgentResult,
+    bootstrap_interval,
+    normalised_score,
+    run_episodes,
+    t_interval,
+)
+from training.evaluate_outputs import markdown_table, write_outputs
+
+__all__ = [
+    "DEFAULT_SEED_BASE", "FRESH_HELP", "METRICS", "NORMALISE_REFERENCES", "OBSERVATION_MODES",
+    "RESERVED_ENV_KWARGS", "SSI_THRESHOLD", "TRUST_NOTE", "AgentResult", "AgentSpec", "add_arguments",
+    "bootstrap_interval", "describe_cell", "evaluate", "main", "markdown_table", "normalised_score",
+    "parse_agent", "run_episodes", "run_from_args", "sb3_source", "t_interval", "tabulate", "write_outputs",
+]  # fmt: skip
 
 METRICS = (
     "rop_true_m_per_h",
@@ -62,7 +75,6 @@ METRICS = (
     "normalised_score",
 )
 NORMALISE_REFERENCES = ("random", "oracle")  # baseline names whose mean true ROP are the 0 and the 1
-SSI_THRESHOLD = 0.5
 DEFAULT_SEED_BASE = 100_000
 
 
@@ -78,13 +90,6 @@ class AgentSpec:
         ""  # what the factory builds from (baseline name, model files' digest): part of a cell's key;
     )
     # "" means unknown, and such an agent's cells are always recomputed
-
-
-@dataclass
-class AgentResult:
-    label: str
-    per_episode: dict[str, np.ndarray]
-    trajectory: dict[str, np.ndarray] = field(default_factory=dict)
 
 
 OBSERVATION_MODES = ("estimated", "measured", "true")
@@ -151,126 +156,6 @@ def sb3_source(path: str | Path, vecnormalize: bool = True) -> str:
     if vecnormalize:
         files.append(stats_path_for(model))
     return f"sb3 {model.resolve()} vecnormalize={vecnormalize} {file_digest(*files)}"
-
-
-def t_interval(x: np.ndarray, level: float = 0.95) -> tuple[float, float]:
-    """Mean and half-width of the Student-t confidence interval (NaN half-width for fewer than 2 values)."""
-    x = np.asarray(x, dtype=np.float64)
-    x = x[np.isfinite(x)]
-    if x.size == 0:
-        return math.nan, math.nan
-    m = float(x.mean())
-    if x.size < 2:
-        return m, math.nan
-    from scipy import stats
-
-    half = float(stats.t.ppf(0.5 + level / 2.0, x.size - 1) * x.std(ddof=1) / math.sqrt(x.size))
-    return m, half
-
-
-def bootstrap_interval(
-    x: np.ndarray, level: float = 0.95, n_boot: int = 2000, seed: int = 0
-) -> tuple[float, float, float]:
-    """Mean and the percentile-bootstrap interval (lo, hi) of the mean over seeds.
-
-    Used for the figures: unlike the t-interval it stays inside the range of the data (so inside the physical
-    range: no negative ROP or stick-slip time), which matters with few seeds (t = 12.7 at n = 2).
-    """
-    x = np.asarray(x, dtype=np.float64)
-    x = x[np.isfinite(x)]
-    if x.size == 0:
-        return math.nan, math.nan, math.nan
-    m = float(x.mean())
-    if x.size < 2:
-        return m, m, m
-    rng = np.random.default_rng(seed)
-    means = x[rng.integers(0, x.size, size=(n_boot, x.size))].mean(axis=1)
-    lo, hi = np.quantile(means, [0.5 - level / 2.0, 0.5 + level / 2.0])
-    return m, float(lo), float(hi)
-
-
-def run_episodes(
-    agent: Any,
-    env_id: str,
-    seeds: Sequence[int],
-    observation: str = "estimated",
-    env_kwargs: dict[str, Any] | None = None,
-    record: bool = True,
-) -> AgentResult:
-    """One episode per seed in a vector env; returns the per-episode metrics (and env 0's trajectory)."""
-    import gymnasium as gym
-
-    import drill_env  # noqa: F401
-    from drill_env.envs.config import get_scenario
-
-    n = len(seeds)
-    # the native DrillingVectorEnv: has ``config`` and takes a list of seeds, which VectorEnv's stubs do not know
-    env: Any = gym.make_vec(
-        env_id,
-        num_envs=n,
-        vectorization_mode="vector_entry_point",
-        observation=observation,
-        **(env_kwargs or {}),
-    )
-    cfg = env.unwrapped.config if hasattr(env, "unwrapped") else env.config
-    duration_s = get_scenario(cfg.scenario).duration_s
-    dt = cfg.control_period_s
-    obs, _ = env.reset(seed=[int(s) for s in seeds])
-    if hasattr(agent, "attach_env"):  # the oracle reads the truth from the simulator
-        agent.attach_env(env)
-    alive = np.ones(n, dtype=bool)
-    start = np.ones(n, dtype=bool)
-    acc = {k: np.zeros(n) for k in ("rop_true", "rop_est", "ss", "tq", "steps", "ret", "trip", "worn")}
-    traj: dict[str, list[float]] = {
-        k: [] for k in ("time_s", "depth_m", "wob_kn", "rpm", "rop_true", "rop_est")
-    }
-    depth0 = None
-    state = None
-    for _ in range(int(round(duration_s / dt)) + 1):
-        if hasattr(agent, "set_active"):  # the oracle plans only for episodes still counted
-            agent.set_active(alive)
-        action, state = agent.predict(obs, state=state, episode_start=start, deterministic=True)
-        start[:] = False
-        obs, reward, term, trunc, info = env.step(np.asarray(action, dtype=np.float32).reshape(n, 2))
-        a = alive.astype(np.float64)
-        acc["rop_true"] += a * info["rop_true_m_per_h"]
-        acc["rop_est"] += a * info["rop_est_m_per_h"]
-        acc["ss"] += a * (info["stick_slip_index"] > SSI_THRESHOLD)
-        acc["tq"] += a * info["torque_over_limit"]
-        acc["steps"] += a
-        acc["ret"] += a * reward
-        acc["trip"] += a * info["torque_trip"]
-        acc["worn"] += a * info["worn_out"]
-        if record and alive[0]:
-            if depth0 is None:
-                depth0 = float(info["bit_depth_true_m"][0] - info["rop_true_m_per_h"][0] * dt / 3600.0)
-            traj["time_s"].append(float(info["time_s"][0]))
-            traj["depth_m"].append(float(info["bit_depth_true_m"][0]) - depth0)
-            traj["wob_kn"].append(float(info["wob_setpoint_kn"][0]))
-            traj["rpm"].append(float(info["rpm_setpoint"][0]))
-            traj["rop_true"].append(float(info["rop_true_m_per_h"][0]))
-            traj["rop_est"].append(float(info["rop_est_m_per_h"][0]))
-        alive &= ~(term | trunc)
-        if not alive.any():
-            break
-    env.close()
-    dur_h = duration_s / 3600.0
-    steps = np.maximum(acc["steps"], 1.0)
-    per = {
-        "seed": np.asarray(seeds, dtype=np.int64),
-        "rop_true_m_per_h": acc["rop_true"] * dt / 3600.0 / dur_h,
-        "rop_est_m_per_h": acc["rop_est"] * dt / 3600.0 / dur_h,
-        "stick_slip_fraction": acc["ss"] / steps,
-        "torque_violation_steps": acc["tq"],
-        "torque_trip": (acc["trip"] > 0).astype(np.float64),
-        "worn_out": (acc["worn"] > 0).astype(np.float64),
-        "metres_drilled": acc["rop_true"] * dt / 3600.0,
-        "episode_s": acc["steps"] * dt,
-        "return": acc["ret"],
-    }
-    return AgentResult(
-        getattr(agent, "label", type(agent).__name__), per, {k: np.asarray(v) for k, v in traj.items()}
-    )
 
 
 def evaluate(
@@ -402,15 +287,6 @@ def tabulate(
     return rows, results
 
 
-def normalised_score(x: np.ndarray, random_ref: float, oracle_ref: float) -> np.ndarray:
-    """``(x − random_ref) / (oracle_ref − random_ref)`` (NaN when a reference is missing or they coincide)."""
-    x = np.asarray(x, dtype=np.float64)
-    span = oracle_ref - random_ref
-    if not (math.isfinite(span) and span != 0.0):
-        return np.full(x.shape, np.nan)
-    return (x - random_ref) / span
-
-
 def describe_cell(cell: tuple) -> tuple:
     """What a cell's result depends on (the key of its stored result): the agent by its source (an agent with
     no source, e.g. a user's own factory, is described by the factory: never reused), the env config, env id,
@@ -426,128 +302,6 @@ def _episode_cell(cell: tuple) -> tuple[AgentResult, float]:
     t0 = time.perf_counter()
     res = run_episodes(spec.factory(cfg), env_id, seeds, observation, kw, record=record)
     return res, time.perf_counter() - t0
-
-
-# ---------------------------------------------------------------------- outputs
-def _fmt(m: float, h: float, digits: int = 1) -> str:
-    if not math.isfinite(m):
-        return "—"
-    return f"{m:.{digits}f} ± {h:.{digits}f}" if math.isfinite(h) else f"{m:.{digits}f}"
-
-
-def markdown_table(rows: Sequence[dict[str, Any]]) -> str:
-    head = (
-        "| agent | true ROP [m/h] | est. ROP [m/h] | estimator regret [m/h] | stick-slip time [%] | "
-        "torque-limit steps | metres drilled | torque trips / bit worn out [%] | normalised score |\n"
-        "|---|---|---|---|---|---|---|---|---|\n"
-    )
-    lines = []
-    for r in rows:
-        ss = _fmt(100 * r["stick_slip_fraction"], 100 * r["stick_slip_fraction_ci95"])
-        ended = f"{100 * r['torque_trip']:.0f} / {100 * r['worn_out']:.0f}"
-        lines.append(
-            f"| {r['agent']} | {_fmt(r['rop_true_m_per_h'], r['rop_true_m_per_h_ci95'])} | "
-            f"{_fmt(r['rop_est_m_per_h'], r['rop_est_m_per_h_ci95'])} | "
-            f"{_fmt(r['regret_m_per_h'], r['regret_m_per_h_ci95'])} | {ss} | "
-            f"{_fmt(r['torque_violation_steps'], r['torque_violation_steps_ci95'], 0)} | "
-            f"{_fmt(r['metres_drilled'], r['metres_drilled_ci95'])} | {ended} | "
-            f"{_fmt(r['normalised_score'], r['normalised_score_ci95'], 2)} |"
-        )
-    return head + "\n".join(lines) + "\n"
-
-
-def write_outputs(
-    out: Path,
-    rows: Sequence[dict[str, Any]],
-    results: Sequence[AgentResult],
-    *,
-    env_id: str,
-    seeds: Sequence[int],
-    env_kwargs: dict[str, Any] | None,
-    figures: bool = True,
-) -> None:
-    out.mkdir(parents=True, exist_ok=True)
-    keys = list(rows[0])
-    with atomic_open(out / "results.csv", "w", newline="") as fh:
-        w = csv.DictWriter(fh, fieldnames=keys)
-        w.writeheader()
-        for r in rows:
-            w.writerow({k: (f"{v:.6g}" if isinstance(v, float) else v) for k, v in r.items()})
-    with atomic_open(out / "per_episode.csv", "w", newline="") as fh:
-        cols = ["agent", *results[0].per_episode.keys()]
-        w2 = csv.writer(fh)
-        w2.writerow(cols)
-        for res in results:
-            per = res.per_episode
-            for i in range(len(per["seed"])):
-                w2.writerow([res.label, *(f"{per[k][i]:.6g}" for k in cols[1:])])
-    kw_text = json.dumps(env_kwargs or {}, default=repr)
-    header = (
-        f"Environment `{env_id}` {kw_text}, {len(seeds)} held-out seeds "
-        f"{seeds[0]}–{seeds[-1]}, mean ± 95 % t-interval over seeds.\n\n"
-    )
-    if any(math.isfinite(r["normalised_score"]) for r in rows):
-        header += "Normalised score: (agent − random) / (oracle − random) in true ROP, per episode.\n\n"
-    write_text(out / "results.md", header + markdown_table(rows))
-    summary = {"env_id": env_id, "env_kwargs": env_kwargs or {}, "seeds": list(seeds), "rows": rows}
-    text = json.dumps(
-        summary, indent=2, default=lambda v: float(v) if isinstance(v, (int, float, np.number)) else repr(v)
-    )
-    write_text(out / "summary.json", text)
-    if figures:
-        _figures(out, rows, results)
-
-
-def _figures(out: Path, rows: Sequence[dict[str, Any]], results: Sequence[AgentResult]) -> None:
-    from drill_env.render.figures import plt_close, plt_figure
-
-    labels = [r["agent"] for r in rows]
-    x = np.arange(len(rows))
-    n = len(results[0].per_episode["seed"]) if results else 0
-
-    def bars(key: str, scale: float = 1.0) -> tuple[list[float], np.ndarray]:
-        ci = [bootstrap_interval(scale * res.per_episode[key]) for res in results]
-        means = [c[0] for c in ci]
-        err = np.array([[c[0] - c[1] for c in ci], [c[2] - c[0] for c in ci]])
-        return means, err
-
-    fig, axes = plt_figure(1, 2, figsize=(13, 4.8))
-    ax = axes[0, 0]
-    for off, key, name in ((-0.2, "rop_true_m_per_h", "true"), (0.2, "rop_est_m_per_h", "estimated")):
-        means, err = bars(key)
-        ax.bar(x + off, means, 0.4, yerr=err, capsize=3, label=name)
-    ax.set(ylabel="footage rate [m/h]", title=f"mean ROP over the episode, n = {n} seeds")
-    ax.set_xticks(x, labels, rotation=30, ha="right")
-    ax.legend()
-    ax = axes[0, 1]
-    means, err = bars("stick_slip_fraction", 100.0)
-    ax.bar(x, means, yerr=err, capsize=3, color="C3")
-    ax.set(
-        ylabel="stick-slip time [%]", title=f"steps with stick-slip severity > {SSI_THRESHOLD}, n = {n} seeds"
-    )
-    ax.set_xticks(x, labels, rotation=30, ha="right")
-    fig.text(0.5, 0.005, f"bars: mean over {n} held-out seeds; whiskers: 95 % percentile-bootstrap interval of "
-             "the mean (stays in the physical range; the tables give t-intervals)", ha="center", fontsize=8)  # fmt: skip
-    fig.tight_layout(rect=(0.0, 0.04, 1.0, 1.0))
-    savefig(fig, out / "rop_bars.png", dpi=110)
-    plt_close(fig)
-
-    seeds0 = int(results[0].per_episode["seed"][0]) if results else "?"
-    fig, axes = plt_figure(3, 1, figsize=(11, 9), sharex=True)
-    for res in results:
-        tr = res.trajectory
-        if not tr or len(tr.get("time_s", [])) == 0:
-            continue
-        axes[0, 0].plot(tr["time_s"], tr["depth_m"], label=res.label)
-        axes[1, 0].plot(tr["time_s"], tr["wob_kn"], lw=0.8)
-        axes[2, 0].plot(tr["time_s"], tr["rpm"], lw=0.8)
-    axes[0, 0].set(ylabel="metres drilled [m]", title=f"first held-out seed (seed {seeds0}) of every agent")
-    axes[0, 0].legend(fontsize=8, ncol=2)
-    axes[1, 0].set(ylabel="WOB setpoint [kN]")
-    axes[2, 0].set(ylabel="RPM setpoint [rpm]", xlabel="time [s]")
-    fig.tight_layout()
-    savefig(fig, out / "trajectories.png", dpi=110)
-    plt_close(fig)
 
 
 # ---------------------------------------------------------------------- command line
@@ -628,17 +382,11 @@ TRUST_NOTE = (
 
 
 def main(argv: Sequence[str] | None = None) -> int:
-    p = add_arguments(
-        argparse.ArgumentParser(
-            prog="python -m training.evaluate", description=__doc__.split("\n")[0], epilog=TRUST_NOTE
-        )
+    from training.cli import run_main
+
+    return run_main(
+        "python -m training.evaluate", __doc__, add_arguments, run_from_args, argv, epilog=TRUST_NOTE
     )
-    args = p.parse_args(argv)
-    try:
-        return run_from_args(args)
-    except (ValueError, FileNotFoundError, AtomicWriteError) as exc:
-        print(f"python -m training.evaluate: error: {exc}", file=sys.stderr)
-        return 2
 
 
 if __name__ == "__main__":  # pragma: no cover
