@@ -37,10 +37,7 @@ from __future__ import annotations
 
 import argparse
 import csv
-import json
 import os
-import shlex
-import shutil
 import sys
 import time
 from collections.abc import Callable, Sequence
@@ -51,8 +48,16 @@ from typing import Any
 import numpy as np
 import yaml
 
-from drill_env.atomicio import atomic_dir, atomic_open, write_json, write_text
+from drill_env.atomicio import atomic_open, write_json, write_text
 from drill_env.cliargs import positive_int, seed
+from training.rllib_checkpoints import (  # re-exported
+    CKPT_PREFIX,
+    checkpoint_folders,
+    latest_checkpoint,
+    restore_newest,
+    save_checkpoint,
+)
+from training.rllib_checkpoints import copy_dir as _copy_dir
 from training.rllib_config import (  # re-exported: the public names of this module
     ALGOS,
     DEFAULT_HP,
@@ -63,17 +68,24 @@ from training.rllib_config import (  # re-exported: the public names of this mod
     register_envs,
     versions,
 )
+from training.run_folder import prepare_folder, previous_config
 from training.zoo import describe as zoo_describe
 
 __all__ = [
     "ALGOS",
+    "CKPT_PREFIX",
     "DEFAULT_HP",
     "FAULT_TOLERANCE",
     "build_config",
+    "checkpoint_folders",
+    "latest_checkpoint",
     "main",
     "make_env",
     "on_episode_end",
     "register_envs",
+    "restore_newest",
+    "run_from_args",
+    "save_checkpoint",
     "train",
     "versions",
 ]
@@ -84,88 +96,6 @@ def init_ray(address: str | None = None, num_cpus: int | None = None) -> None:
     from drill_env.parallel import LOCAL, connect_ray
 
     connect_ray(address or LOCAL, num_cpus=num_cpus)  # workers import drill_env at start (setup hook)
-
-
-# ---------------------------------------------------------------------- checkpoints
-CKPT_PREFIX = "ckpt_"
-
-
-def _ckpt_steps(p: Path) -> int | None:
-    name = p.name
-    if not name.startswith(CKPT_PREFIX) or not name[len(CKPT_PREFIX) :].isdigit():
-        return None
-    return int(name[len(CKPT_PREFIX) :])
-
-
-def checkpoint_folders(directory: Path) -> list[Path]:
-    """The ``ckpt_<steps>`` folders of ``directory``, oldest first (temporaries of an interrupted save are never
-    under that name: :func:`save_checkpoint` writes them whole, then renames)."""
-    if not directory.is_dir():
-        return []
-    found = [p for p in directory.iterdir() if p.is_dir() and _ckpt_steps(p) is not None]
-    return sorted(found, key=lambda p: _ckpt_steps(p) or 0)
-
-
-def save_checkpoint(algo: Any, directory: Path, steps: int, keep: int = 3) -> Path:
-    """``algo.save_to_path`` into a temporary folder renamed to ``ckpt_<steps>`` when complete
-    (:func:`drill_env.atomicio.atomic_dir`); ``latest.json`` points at it; older checkpoints beyond ``keep`` are
-    removed. A checkpoint of the same steps already there is kept (the algorithm has not changed since)."""
-    directory.mkdir(parents=True, exist_ok=True)
-    final = directory / f"{CKPT_PREFIX}{steps:012d}"
-    if not (final / "rllib_checkpoint.json").is_file():
-        with atomic_dir(final) as tmp:
-            algo.save_to_path(str(tmp.resolve()))
-    write_json(directory / "latest.json", {"timesteps": steps, "path": final.name})
-    if keep > 0:
-        for old in checkpoint_folders(directory)[:-keep]:
-            shutil.rmtree(old, ignore_errors=True)
-    return final
-
-
-def latest_checkpoint(directory: Path) -> Path | None:
-    """The newest checkpoint folder with its ``rllib_checkpoint.json`` (for loading with validation, see
-    :func:`restore_newest`)."""
-    done = [p for p in checkpoint_folders(directory) if (p / "rllib_checkpoint.json").is_file()]
-    return done[-1] if done else None
-
-
-def restore_newest(build: Any, directory: Path) -> tuple[Any, Path | None, int, list[str]]:
-    """Build an algorithm with ``build()`` and restore the newest checkpoint of ``directory`` that restores:
-    returns ``(algo, checkpoint or None, its env steps, skipped)``, ``skipped`` naming each newer checkpoint that
-    did not restore and why (an algorithm whose restore failed is stopped and a fresh one built). No checkpoint
-    at all: a fresh algorithm, ``(algo, None, 0, [])``.
-
-    Raises:
-        training.callbacks.CheckpointError: checkpoints exist but none restores (the message names each).
-    """
-    from training.callbacks import CheckpointError
-
-    algo = build()
-    skipped: list[str] = []
-    for ckpt in reversed(checkpoint_folders(directory)):
-        try:
-            meta = json.loads((ckpt / "rllib_checkpoint.json").read_text())
-            if not isinstance(meta, dict):
-                raise ValueError("rllib_checkpoint.json is not a mapping")
-            algo.restore_from_path(str(ckpt.resolve()))
-            return algo, ckpt, int(_ckpt_steps(ckpt) or 0), skipped
-        except Exception as exc:  # any failure to restore means: try the previous one on a fresh algorithm
-            first = (str(exc).strip().splitlines() or [""])[0]
-            skipped.append(f"{ckpt.name}: {type(exc).__name__}: {first}"[:300])
-            algo.stop()
-            algo = build()
-    if skipped:
-        algo.stop()
-        raise CheckpointError(
-            f"none of the {len(skipped)} checkpoints in {directory} restores: " + "; ".join(skipped)
-        )
-    return algo, None, 0, []
-
-
-def _copy_dir(src: Path, dst: Path) -> None:
-    """Copy the folder ``src`` to ``dst`` whole (written beside it, then renamed; the old ``dst`` replaced)."""
-    with atomic_dir(dst) as tmp:
-        shutil.copytree(src, tmp, dirs_exist_ok=True)
 
 
 def scalars(result: dict[str, Any], prefix: str = "") -> dict[str, float]:
@@ -249,7 +179,7 @@ def train(
         raise ValueError(f"timesteps must be >= 1, got {timesteps}")
     t0 = time.perf_counter()
     out_dir = Path(out) if out is not None else default_out(algo, env_id, seed)
-    prev = _previous_config(out_dir, resume)
+    prev = previous_config(out_dir, resume)
     s: dict[str, Any] = {
         "algo": algo.upper(), "env_id": env_id, "env_kwargs": dict(env_kwargs or {}), "seed": seed,
         "num_env_runners": num_env_runners, "num_envs_per_env_runner": num_envs_per_env_runner,
@@ -261,7 +191,7 @@ def train(
             "env_kwargs": dict(env_kwargs) if env_kwargs else prev["settings"]["env_kwargs"],
         }
     ft = {**FAULT_TOLERANCE, **(prev.get("fault_tolerance") or {}), **(fault_tolerance or {})}
-    _prepare_folder(out_dir, command)
+    prepare_folder(out_dir, command, "training.rllib")
     init_ray(address)
     cfg = build_config(
         s["algo"], s["env_id"], num_env_runners=int(s["num_env_runners"]),
@@ -315,34 +245,6 @@ def _build(
     if ckpt is not None:
         resumes.append({"from": ckpt.name, "time": time.ctime(), **({"skipped": skipped} if skipped else {})})
     return algo_obj, ckpt, start_steps, resumes
-
-
-def _previous_config(out_dir: Path, resume: bool) -> dict[str, Any]:
-    """config.yml of the run being resumed ({} for a new run); refuses to start a new run over an old one."""
-    cfg = out_dir / "config.yml"
-    if not cfg.is_file():
-        return {}
-    if not resume:
-        raise ValueError(
-            f"{out_dir} already holds a run; pass --resume to continue it or choose another --out"
-        )
-    return yaml.safe_load(cfg.read_text()) or {}
-
-
-def _prepare_folder(out_dir: Path, command: str | None) -> None:
-    from drill_env.atomicio import remove_stale_temporaries
-    from drill_env.cli import make_output_dir
-
-    make_output_dir(out_dir)
-    for p in remove_stale_temporaries(out_dir, recursive=True):  # left by a killed run: never a final name
-        print(f"removed {p}: a partial write of an interrupted run", file=sys.stderr)
-    cmd = (
-        command
-        if command is not None
-        else shlex.join([sys.executable, "-m", "training.rllib", *sys.argv[1:]])
-    )
-    with (out_dir / "command.txt").open("a") as fh:  # a log for people, appended
-        fh.write(cmd + "\n")
 
 
 def _run_config(
@@ -508,41 +410,37 @@ def add_arguments(p: argparse.ArgumentParser) -> argparse.ArgumentParser:
     return p
 
 
-def main(argv: Sequence[str] | None = None) -> int:
+def run_from_args(args: argparse.Namespace) -> int:
     from training.train import _parse_kv
 
-    p = add_arguments(
-        argparse.ArgumentParser(prog="python -m training.rllib", description=__doc__.split("\n")[0])
+    s = train(
+        args.algo,
+        args.env,
+        num_env_runners=args.num_env_runners,
+        num_envs_per_env_runner=args.num_envs_per_env_runner,
+        timesteps=args.timesteps,
+        out=args.out,
+        seed=args.seed,
+        env_kwargs=_parse_kv(args.env_kwargs, "--env-kwargs"),
+        hp=_parse_kv(args.hp, "--hp"),
+        obs_filter=not args.no_obs_filter,
+        address=args.address,
+        resume=args.resume,
+        checkpoint_freq=args.checkpoint_freq,
+        keep_checkpoints=args.keep_checkpoints,
+        eval_freq=args.eval_freq,
+        n_eval_episodes=args.eval_episodes,
+        eval_seed=args.eval_seed,
     )
-    args = p.parse_args(argv)
-    from drill_env.atomicio import AtomicWriteError
-
-    try:
-        s = train(
-            args.algo,
-            args.env,
-            num_env_runners=args.num_env_runners,
-            num_envs_per_env_runner=args.num_envs_per_env_runner,
-            timesteps=args.timesteps,
-            out=args.out,
-            seed=args.seed,
-            env_kwargs=_parse_kv(args.env_kwargs, "--env-kwargs"),
-            hp=_parse_kv(args.hp, "--hp"),
-            obs_filter=not args.no_obs_filter,
-            address=args.address,
-            resume=args.resume,
-            checkpoint_freq=args.checkpoint_freq,
-            keep_checkpoints=args.keep_checkpoints,
-            eval_freq=args.eval_freq,
-            n_eval_episodes=args.eval_episodes,
-            eval_seed=args.eval_seed,
-        )
-    except (ValueError, FileNotFoundError, AtomicWriteError) as exc:
-        print(f"python -m training.rllib: error: {exc}", file=sys.stderr)
-        return 2
     state = f"interrupted by {s['interrupted']}" if s["interrupted"] else "done"
     print(f"{args.algo} on {args.env}: {s['timesteps']} env steps ({state}); checkpoint {s['checkpoint']}")
     return 130 if s["interrupted"] else 0
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    from training.cli import run_main
+
+    return run_main("python -m training.rllib", __doc__, add_arguments, run_from_args, argv)
 
 
 if __name__ == "__main__":  # pragma: no cover

@@ -26,11 +26,9 @@ re-seeded identically at every evaluation (a fixed held-out set).
 
 from __future__ import annotations
 
-import argparse
 import importlib.util
 import os
 import platform
-import shlex
 import sys
 import time
 from collections.abc import Sequence
@@ -41,8 +39,15 @@ from typing import Any
 import yaml
 
 from drill_env.atomicio import write_json, write_text
-from drill_env.cliargs import positive_int, seed
 from training import zoo
+from training.run_folder import prepare_folder, previous_config
+from training.train_cli import add_arguments, command_line, main, run_from_args  # re-exported
+
+__all__ = [
+    "ALGOS", "ON_POLICY_DEFAULT_N_STEPS", "RESUME_SEED_STRIDE", "TrainResult", "add_arguments", "command_line",
+    "default_out", "load_resume_checkpoint", "main", "planned_timesteps", "rich_available", "rounding_note",
+    "run_from_args", "train",
+]  # fmt: skip
 
 ALGOS = tuple(a for a in ("ppo", "sac", "td3", "a2c") if (zoo.HYPERPARAMS_DIR / f"{a}.yml").is_file())
 """Algorithms offered by ``--algo``: those with a shipped hyperparameter file (``training/hyperparams/<algo>.yml``)."""
@@ -177,7 +182,7 @@ def train(
         raise ValueError(f"algo must be one of {ALGOS}, got {algo!r}")
     t0 = time.perf_counter()
     out_dir = Path(out) if out is not None else default_out(algo, env_id, seed)
-    prev_cfg = _previous_config(out_dir, resume)
+    prev_cfg = previous_config(out_dir, resume)
     hp_path = zoo.hyperparams_file(algo, hyperparams)
     raw = zoo.load_hyperparams(algo, env_id, hp_path)
     raw.update(overrides or {})
@@ -188,7 +193,7 @@ def train(
     res = zoo.resolve(raw)
     if torch_threads is not None:
         torch.set_num_threads(int(torch_threads))
-    _prepare_folder(out_dir, command)
+    prepare_folder(out_dir, command, "training.train")
     run = _Run(algo, env_id, out_dir, res, env_kwargs, seed, eval_seed, n_eval_episodes, device, verbose)
     resumes = list(prev_cfg.get("resumes", []))
     set_random_seed(seed)
@@ -234,34 +239,6 @@ def _config(
         "device": run.device, "torch_threads": torch.get_num_threads(), "cpu_count": os.cpu_count(),
         "versions": _versions(), "created": prev_cfg.get("created", time.ctime()), "resumes": resumes,
     }  # fmt: skip
-
-
-def _previous_config(out_dir: Path, resume: bool) -> dict[str, Any]:
-    """config.yml of the run being resumed ({} for a new run); refuses to start a new run over an old one."""
-    cfg = out_dir / "config.yml"
-    if not resume:
-        if cfg.exists():
-            raise ValueError(
-                f"{out_dir} already holds a run; pass --resume to continue it or choose another --out"
-            )
-        return {}
-    return (yaml.safe_load(cfg.read_text()) or {}) if cfg.is_file() else {}
-
-
-def _prepare_folder(out_dir: Path, command: str | None) -> None:
-    from drill_env.atomicio import remove_stale_temporaries
-    from drill_env.cli import make_output_dir
-
-    make_output_dir(out_dir)
-    for p in remove_stale_temporaries(out_dir, recursive=True):  # left by a killed run: never a final name
-        print(f"removed {p}: a partial write of an interrupted run", file=sys.stderr)
-    cmd = (
-        command
-        if command is not None
-        else shlex.join([sys.executable, "-m", "training.train", *sys.argv[1:]])
-    )
-    with (out_dir / "command.txt").open("a") as fh:  # a log for people, appended
-        fh.write(cmd + "\n")
 
 
 @dataclass
@@ -458,110 +435,6 @@ def _note_if_not_evaluated(
     write_text(eval_dir / "NO_EVALUATION.txt", msg)
     print(msg.strip(), file=sys.stderr)
     return False
-
-
-# ---------------------------------------------------------------------- command line
-def add_arguments(p: argparse.ArgumentParser) -> argparse.ArgumentParser:
-    p.add_argument(
-        "--algo", required=True, choices=ALGOS, help="algorithm (those with a file in training/hyperparams/)"
-    )
-    p.add_argument("--env", default="drill_env/RopControl-v0", help="registered env id")
-    p.add_argument("--seed", type=seed, default=0, help="SB3 / torch seed; training env i gets seed + i")
-    p.add_argument(
-        "--timesteps",
-        "-n",
-        type=int,
-        default=None,
-        help="total timesteps (default: the YAML's n_timesteps); PPO rounds up to whole rollouts "
-        "(n_steps x n_envs) and says so",
-    )
-    p.add_argument("--out", default=None, help="run folder (default runs/<algo>_<env>_s<seed>)")
-    p.add_argument("--resume", action="store_true", help="continue from the newest checkpoint in --out")
-    p.add_argument(
-        "--hyperparams", default=None, help="zoo-format YAML file or folder (default: the package's)"
-    )
-    p.add_argument(
-        "--hp", nargs="*", default=None, metavar="KEY=VALUE", help="hyperparameter overrides (YAML)"
-    )
-    p.add_argument(
-        "--n-envs",
-        type=positive_int,
-        default=None,
-        help="parallel training envs (default: the YAML's n_envs)",
-    )
-    p.add_argument(
-        "--env-kwargs",
-        nargs="*",
-        default=None,
-        metavar="KEY=VALUE",
-        help="env options (YAML values), e.g. observation=measured; unknown options are refused",
-    )
-    p.add_argument("--checkpoint-freq", type=int, default=100_000, help="timesteps between checkpoints")
-    p.add_argument(
-        "--keep-checkpoints", type=positive_int, default=3, help="newest checkpoints kept (default 3)"
-    )
-    p.add_argument("--eval-freq", type=int, default=100_000, help="timesteps between evaluations")
-    p.add_argument(
-        "--eval-episodes", type=positive_int, default=8, help="held-out evaluation episodes (one env each)"
-    )
-    p.add_argument("--eval-seed", type=int, default=10_000, help="first held-out evaluation seed")
-    p.add_argument("--device", default="cpu", help="torch device: cpu (default), cuda, cuda:1, mps …")
-    p.add_argument(
-        "--threads",
-        type=positive_int,
-        default=1,
-        help="torch threads (1: more contend on 2 cores, 40x slower)",
-    )
-    p.add_argument("--no-progress", action="store_true", help="no progress bar")
-    p.add_argument("--verbose", type=int, default=0, help="SB3 verbosity: 0 (default), 1 or 2")
-    return p
-
-
-def command_line(args: argparse.Namespace, prog: str = "python -m training.train") -> str:
-    """The canonical command line of parsed ``args`` (options that differ from their defaults), for command.txt."""
-    parts = shlex.split(prog)
-    for action in add_arguments(argparse.ArgumentParser(add_help=False))._actions:
-        val = getattr(args, action.dest, action.default)
-        if val == action.default or val is None:
-            continue
-        opt = max(action.option_strings, key=len)
-        if isinstance(action, argparse._StoreTrueAction):
-            parts.append(opt)
-        elif isinstance(val, list):
-            parts += [opt, *map(str, val)]
-        else:
-            parts += [opt, str(val)]
-    return shlex.join(parts)
-
-
-def run_from_args(args: argparse.Namespace, command: str | None = None) -> int:
-    r = train(
-        args.algo, args.env, seed=args.seed, timesteps=args.timesteps, out=args.out, hyperparams=args.hyperparams,
-        overrides=_parse_kv(args.hp, "--hp"), n_envs=args.n_envs, env_kwargs=_parse_kv(args.env_kwargs, "--env-kwargs"),
-        resume=args.resume, checkpoint_freq=args.checkpoint_freq, keep_checkpoints=args.keep_checkpoints,
-        eval_freq=args.eval_freq, n_eval_episodes=args.eval_episodes, eval_seed=args.eval_seed,
-        progress=not args.no_progress, device=args.device, torch_threads=args.threads, verbose=args.verbose,
-        command=command if command is not None else command_line(args),
-    )  # fmt: skip
-    state = f"interrupted by {r.interrupted}" if r.interrupted else "done"
-    print(
-        f"{args.algo} on {args.env}: {r.timesteps} timesteps in {r.seconds:.0f} s ({state}); model {r.model_path}"
-    )
-    return 130 if r.interrupted else 0
-
-
-def main(argv: Sequence[str] | None = None) -> int:
-    p = add_arguments(
-        argparse.ArgumentParser(prog="python -m training.train", description=__doc__.split("\n")[0])
-    )
-    args = p.parse_args(argv)
-    from drill_env.atomicio import AtomicWriteError
-
-    try:
-        return run_from_args(args)
-    except (ValueError, FileNotFoundError, AtomicWriteError) as exc:
-        print(f"python -m training.train: error: {exc}", file=sys.stderr)
-        return 2
 
 
 if __name__ == "__main__":  # pragma: no cover

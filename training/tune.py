@@ -42,7 +42,6 @@ whose driver was killed (``Tuner.restore``). Tables and figures are written atom
 from __future__ import annotations
 
 import argparse
-import csv
 import json
 import shlex
 import sys
@@ -54,8 +53,15 @@ from typing import Any
 import numpy as np
 import yaml
 
-from drill_env.atomicio import atomic_open, atomic_path, savefig, write_json, write_text
+from drill_env.atomicio import atomic_path, write_json, write_text
 from drill_env.cliargs import positive_int
+from training.tune_report import METRIC_LABELS, REPORT_KEYS, figure, table, write_table  # re-exported
+
+__all__ = [
+    "METRIC_LABELS", "REPORT_KEYS", "SAMPLERS", "SPACE_DEFAULTS", "SPACE_KEYS", "TRIAL_STATE", "add_arguments",
+    "figure", "load_space", "main", "param_space", "restore_trial_checkpoint", "run_from_args",
+    "save_trial_checkpoint", "scheduler", "search", "table", "trial", "write_table",
+]  # fmt: skip
 
 SAMPLERS = ("uniform", "loguniform", "choice", "randint", "quniform")
 SPACE_KEYS = (
@@ -77,12 +83,6 @@ SPACE_DEFAULTS: dict[str, Any] = {
     "env_kwargs": {},
     "seed": 0,
 }
-METRIC_LABELS = {
-    "rop_true_m_per_h": "held-out footage rate [m/h]",
-    "stick_slip_fraction": "held-out stick-slip time fraction [-]",
-    "return": "held-out return (trial's own reward weights)",
-}
-REPORT_KEYS = ("rop_true_m_per_h", "stick_slip_fraction", "torque_trip", "worn_out", "return")
 
 
 def load_space(path: str | Path) -> dict[str, Any]:
@@ -353,116 +353,8 @@ def search(
     return rows
 
 
-def table(grid: Any, space: dict[str, Any]) -> list[dict[str, Any]]:
-    """One row per trial: sampled values, best and last report, reports made, error; best first."""
-    metric, sign = space["metric"], (1.0 if space["mode"] == "max" else -1.0)
-    rows = []
-    for res in grid:
-        df = res.metrics_dataframe
-        hist = df[metric].to_numpy(dtype=float) if df is not None and metric in df else np.array([])
-        row: dict[str, Any] = {"trial": str((res.metrics or {}).get("trial_id", Path(res.path or "?").name))}
-        row.update({k: v for k, v in res.config.items()})
-        row["reports"] = int(hist.size)
-        row["timesteps"] = int(df["timesteps"].iloc[-1]) if hist.size else 0
-        row[f"best_{metric}"] = float(hist[np.argmax(sign * hist)]) if hist.size else float("nan")
-        row[f"last_{metric}"] = float(hist[-1]) if hist.size else float("nan")
-        for k in REPORT_KEYS:
-            if k != metric and df is not None and k in df and hist.size:
-                row[f"last_{k}"] = float(df[k].iloc[-1])
-        row["stopped_early"] = bool(
-            hist.size and row["timesteps"] < int(space["timesteps"]) and res.error is None
-        )
-        row["error"] = "" if res.error is None else type(res.error).__name__
-        row["path"] = res.path
-        best_model = Path(res.path or ".") / "run" / "eval" / "best_model.zip"
-        row["best_model"] = str(best_model) if best_model.is_file() else ""
-        rows.append(row)
-    key = f"best_{metric}"
-    rows.sort(key=lambda r: -sign * r[key] if np.isfinite(r[key]) else np.inf)
-    return rows
-
-
-def write_table(out: Path, rows: Sequence[dict[str, Any]], space: dict[str, Any], seconds: float) -> None:
-    keys = list(dict.fromkeys(k for r in rows for k in r))
-    with atomic_open(out / "results.csv", "w", newline="") as fh:
-        w = csv.DictWriter(fh, fieldnames=keys)
-        w.writeheader()
-        for r in rows:
-            w.writerow({k: (f"{v:.6g}" if isinstance(v, float) else v) for k, v in r.items()})
-    shown = [k for k in keys if k not in ("path", "best_model")]
-    lines = [
-        f"Search `{space['algo']}` on `{space['env']}`: {len(rows)} trials, metric {space['metric']} "
-        f"({space['mode']}), {space['timesteps']} timesteps per trial at most, {seconds:.0f} s.\n",
-        "| " + " | ".join(shown) + " |",
-        "|" + "---|" * len(shown),
-    ]
-    for r in rows:
-        lines.append("| " + " | ".join(f"{r.get(k, ''):.4g}" if isinstance(r.get(k), float) else str(r.get(k, ""))
-                                       for k in shown) + " |")  # fmt: skip
-    write_text(out / "results.md", "\n".join(lines) + "\n")
-
-
-def figure(path: Path, grid: Any, rows: Sequence[dict[str, Any]], space: dict[str, Any]) -> None:
-    """Left: the metric at every report per trial (ASHA's stops visible); right: best metric against each
-    sampled value (one small panel per sampled parameter)."""
-    from drill_env.render.figures import plt_close, plt_figure
-
-    metric = space["metric"]
-    sampled = [k for k in rows[0] if k.startswith(("hp.", "rewards.")) and len({str(r[k]) for r in rows}) > 1]
-    n_right = max(len(sampled), 1)
-    ncols = min(n_right, 4)
-    nrows = -(-n_right // ncols)
-    fig, grid_axes = plt_figure(nrows, 2 + ncols, figsize=(6.0 + 3.0 * ncols, 1.0 + 3.2 * nrows))
-    gs = grid_axes[0, 0].get_gridspec()
-    for a in grid_axes[:, :2].ravel():
-        a.remove()
-    ax = fig.add_subplot(gs[:, :2])  # the learning curves, over the full height
-    right = list(grid_axes[:, 2:].ravel())
-    for a in right[n_right:]:
-        a.set_axis_off()
-    stopped = {r["trial"]: r["stopped_early"] for r in rows}
-    label = METRIC_LABELS.get(metric, metric)
-    for res in grid:
-        df = res.metrics_dataframe
-        if df is not None and metric in df:
-            tid = str((res.metrics or {}).get("trial_id", "?"))
-            (line,) = ax.plot(df["timesteps"], df[metric], marker="o", ms=3, lw=1, label=tid)
-            if stopped.get(tid):
-                ax.plot(
-                    df["timesteps"].iloc[-1], df[metric].iloc[-1], "x", color=line.get_color(), ms=9, mew=2
-                )
-    ax.set(xlabel="timesteps", ylabel=label, title=f"{len(rows)} trials, held-out evaluation at each report")
-    if len(rows) <= 12:
-        ax.legend(fontsize=7, title="trial (x: stopped early)", title_fontsize=7)
-    best = f"best_{metric}"
-    for j, k in enumerate(sampled or [None]):
-        a = right[j]
-        if k is None:
-            a.set_axis_off()
-            continue
-        vals = [r[k] for r in rows]
-        numeric = all(isinstance(v, (int, float)) for v in vals)
-        x = np.asarray(vals, dtype=float) if numeric else np.arange(len(vals))
-        a.scatter(x, [r[best] for r in rows], c=["C3" if r["stopped_early"] else "C0" for r in rows], s=24)
-        spec = space["hyperparams" if k.startswith("hp.") else "rewards"].get(k.split(".", 1)[1])
-        if isinstance(spec, dict) and "loguniform" in spec:
-            from matplotlib.ticker import NullFormatter
-
-            a.set_xscale("log")
-            a.xaxis.set_minor_formatter(NullFormatter())
-        if not numeric:
-            a.set_xticks(x, [str(v) for v in vals], rotation=30, ha="right")
-        a.set(xlabel=k, ylabel=f"best {label}" if j % ncols == 0 else "")
-    fig.text(0.5, 0.005, "right panels: best report per trial; red = stopped early by the scheduler",
-             ha="center", fontsize=8)  # fmt: skip
-    fig.tight_layout(rect=(0.0, 0.04, 1.0, 1.0))
-    savefig(fig, path, dpi=110)
-    plt_close(fig)
-
-
 # ---------------------------------------------------------------------- command line
-def main(argv: Sequence[str] | None = None) -> int:
-    p = argparse.ArgumentParser(prog="python -m training.tune", description=__doc__.split("\n")[0])
+def add_arguments(p: argparse.ArgumentParser) -> argparse.ArgumentParser:
     p.add_argument("--algo", default=None, help="SB3 algorithm (default: the space file's algo)")
     p.add_argument("--space", default="training/search/ppo.yml", help="search-space YAML")
     p.add_argument("--num-samples", type=positive_int, default=8, help="trials (default 8)")
@@ -485,21 +377,24 @@ def main(argv: Sequence[str] | None = None) -> int:
         "--resume", action="store_true",
         help="continue the interrupted search in --out (Tuner.restore; unfinished trials from their checkpoints)",
     )  # fmt: skip
-    args = p.parse_args(argv)
-    from drill_env.atomicio import AtomicWriteError
+    return p
 
-    try:
-        rows = search(
-            args.space, num_samples=args.num_samples, out=args.out, address=args.address, algo=args.algo,
-            cpus_per_trial=args.cpus_per_trial, max_concurrent=args.max_concurrent, figures=not args.no_figures,
-            max_failures=args.max_failures, resume=args.resume,
-        )  # fmt: skip
-    except (ValueError, FileNotFoundError, AtomicWriteError) as exc:
-        print(f"python -m training.tune: error: {exc}", file=sys.stderr)
-        return 2
+
+def run_from_args(args: argparse.Namespace) -> int:
+    rows = search(
+        args.space, num_samples=args.num_samples, out=args.out, address=args.address, algo=args.algo,
+        cpus_per_trial=args.cpus_per_trial, max_concurrent=args.max_concurrent, figures=not args.no_figures,
+        max_failures=args.max_failures, resume=args.resume,
+    )  # fmt: skip
     print((Path(args.out) / "results.md").read_text(), end="")
     print(f"written to {args.out}; best trial {rows[0]['trial']}")
     return 0
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    from training.cli import run_main
+
+    return run_main("python -m training.tune", __doc__, add_arguments, run_from_args, argv)
 
 
 if __name__ == "__main__":  # pragma: no cover

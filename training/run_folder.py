@@ -1,0 +1,37 @@
+"""The run folder that :mod:`training.train` (SB3) and :mod:`training.rllib` share: its config.yml of a run being
+resumed, and its preparation (created, partial writes of a killed run removed, the command line logged)."""
+
+from __future__ import annotations
+
+import shlex
+import sys
+from pathlib import Path
+from typing import Any
+
+import yaml
+
+
+def previous_config(out_dir: Path, resume: bool) -> dict[str, Any]:
+    """config.yml of the run being resumed ({} for a new run); refuses to start a new run over an old one."""
+    cfg = out_dir / "config.yml"
+    if not resume:
+        if cfg.exists():
+            raise ValueError(
+                f"{out_dir} already holds a run; pass --resume to continue it or choose another --out"
+            )
+        return {}
+    return (yaml.safe_load(cfg.read_text()) or {}) if cfg.is_file() else {}
+
+
+def prepare_folder(out_dir: Path, command: str | None, module: str) -> None:
+    """Create ``out_dir``, remove the temporaries a killed run left (never under a final name) and append the
+    command line (``command``, or this process's ``python -m <module> …``) to ``command.txt``."""
+    from drill_env.atomicio import remove_stale_temporaries
+    from drill_env.cli import make_output_dir
+
+    make_output_dir(out_dir)
+    for p in remove_stale_temporaries(out_dir, recursive=True):  # left by a killed run: never a final name
+        print(f"removed {p}: a partial write of an interrupted run", file=sys.stderr)
+    cmd = command if command is not None else shlex.join([sys.executable, "-m", module, *sys.argv[1:]])
+    with (out_dir / "command.txt").open("a") as fh:  # a log for people, appended
+        fh.write(cmd + "\n")
