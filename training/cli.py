@@ -36,7 +36,7 @@ def run_main(
     args = p.parse_args(argv)
     try:
         return run(args)
-    except (*USER_ERRORS, AtomicWriteError) as exc:
+    except (ValueError, FileNotFoundError, AtomicWriteError) as exc:
         print(f"{prog}: error: {exc}", file=sys.stderr)
         return 2
 
