@@ -12,6 +12,7 @@ If the batch size changes between calls the state is re-allocated and every row 
 from __future__ import annotations
 
 import math
+from collections.abc import Callable
 from dataclasses import dataclass, replace
 from typing import Any, ClassVar
 
@@ -112,7 +113,38 @@ def guards_for(guards: DrillerGuards | None, config: DrillingEnvConfig) -> Drill
     return g
 
 
-class BaselineAgent:
+class Agent:
+    """SB3's ``predict`` interface, the one every agent of the evaluation harness has: the baselines
+    (:class:`BaselineAgent`), trained SB3 and RLlib policies (:class:`~agents.SB3Agent`,
+    :class:`~agents.RLlibAgent`). Subclasses implement :meth:`_act`."""
+
+    name: ClassVar[str] = "agent"
+    reference: ClassVar[str] = ""
+    uses_observation: ClassVar[bool] = True  # False: the actions do not depend on the observations
+
+    def predict(
+        self,
+        observation: Any,
+        state: Any = None,
+        episode_start: Any = None,
+        deterministic: bool = True,
+    ) -> tuple[np.ndarray, Any]:
+        """Actions (2,) or (N, 2) in the env's [-1, 1] action box for observations (12,) or (N, 12), and the
+        recurrent ``state`` (passed through by feed-forward agents). ``episode_start`` marks the envs whose
+        episode starts with this observation; ``deterministic`` as in SB3."""
+        return self._act(observation, state, episode_start, deterministic)
+
+    def _act(
+        self, observation: Any, state: Any, episode_start: Any, deterministic: bool
+    ) -> tuple[np.ndarray, Any]:  # pragma: no cover - abstract
+        raise NotImplementedError
+
+    def reset(self, mask: np.ndarray | None = None) -> None:
+        """Start new episodes in the envs where ``mask`` is True (all when None); nothing to reset for a
+        feed-forward policy, kept for interface symmetry with the baselines."""
+
+
+class BaselineAgent(Agent):
     """Base of the baseline controllers (SB3 ``predict`` interface, per-env state, episode resets).
 
     Subclasses implement :meth:`_new_state` (a dict of arrays of length n, the values a fresh episode starts
@@ -123,8 +155,6 @@ class BaselineAgent:
     """
 
     name: ClassVar[str] = "baseline"
-    reference: ClassVar[str] = ""
-    uses_observation: ClassVar[bool] = True  # False: the actions do not depend on the observations
 
     def __init__(self, config: DrillingEnvConfig | None = None) -> None:
         self.config = config if config is not None else DrillingEnvConfig()
@@ -136,15 +166,11 @@ class BaselineAgent:
         self.state: dict[str, np.ndarray] = {}
 
     # ------------------------------------------------------------------ SB3 interface
-    def predict(
-        self,
-        observation: Any,
-        state: Any = None,
-        episode_start: Any = None,
-        deterministic: bool = True,
+    def _act(
+        self, observation: Any, state: Any, episode_start: Any, deterministic: bool
     ) -> tuple[np.ndarray, Any]:
-        """Actions for observations (12,) or (N, 12); ``state`` is passed through (the controller keeps its own
-        per-env state, reset where ``episode_start`` is True). ``deterministic`` is accepted for SB3 compatibility."""
+        """``state`` is passed through (the controller keeps its own per-env state, reset where ``episode_start``
+        is True); ``deterministic`` is accepted for SB3 compatibility."""
         obs = np.asarray(observation, dtype=np.float64)
         single = obs.ndim == 1
         obs2 = obs.reshape(-1, obs.shape[-1])
@@ -237,3 +263,53 @@ def apply_guards(
     if g.envelope_slope_rpm_per_kn > 0:  # the floor may need RPM above the line
         np.maximum(rpm, g.envelope_rpm0 + g.envelope_slope_rpm_per_kn * g.min_wob_kn, out=rpm)
     return fire
+
+
+class StepTestAgent(BaselineAgent):
+    """Base of the seekers that step the setpoints and judge each step by a windowed measurement (the step-test
+    ROP seeker, the MSE founder-point controller): the settings both take, and the measurement window.
+
+    A window is ``settle_steps`` control steps ignored after a change (the autodriller's and the Kalman filter's
+    response time), then ``measure_steps`` steps accumulated; the state holds its step counter ``k``.
+
+    Args:
+        start_wob_kn, start_rpm: setpoints at the start of every episode. # [kN], [rpm]
+        wob_step_kn: WOB step. # [kN]
+        rpm_step: RPM step. # [rpm]
+        settle_steps, measure_steps: steps ignored after a change, steps averaged.
+        max_rpm: highest RPM used. # [rpm]
+        guards: the driller's reflexes (:class:`DrillerGuards`; the torque guard from the config's limits).
+        config: env config (setpoint ranges).
+    """
+
+    def __init__(
+        self, start_wob_kn: float, start_rpm: float, wob_step_kn: float, rpm_step: float, settle_steps: int,
+        measure_steps: int, max_rpm: float, guards: DrillerGuards | None, config: DrillingEnvConfig | None,
+    ) -> None:  # fmt: skip
+        super().__init__(config)
+        if settle_steps < 0 or measure_steps < 1:
+            raise ValueError(
+                f"need settle_steps >= 0 and measure_steps >= 1, got {settle_steps}, {measure_steps}"
+            )
+        self.start_wob_kn, self.start_rpm = float(start_wob_kn), float(start_rpm)
+        self.wob_step_kn, self.rpm_step = float(wob_step_kn), float(rpm_step)
+        self.settle_steps, self.measure_steps = int(settle_steps), int(measure_steps)
+        self.max_rpm = float(max_rpm)
+        self.guards = guards_for(guards, self.config)  # the torque guard from the config's limits
+
+    def _measure(self, obs: np.ndarray, terms: dict[str, Callable[[np.ndarray], np.ndarray]]) -> np.ndarray:
+        """Add ``terms[key](obs)`` of the envs past their settling window to the accumulator ``state[key]`` and
+        count the step; returns the mask of envs whose window is complete."""
+        s = self.state
+        k = s["k"]
+        meas = k >= self.settle_steps
+        for key, term in terms.items():
+            s[key][meas] += term(obs[meas])
+        k += 1
+        return k >= self.settle_steps + self.measure_steps
+
+    def _restart_window(self, rows: np.ndarray, accumulators: tuple[str, ...]) -> None:
+        """A new measurement window in the envs of ``rows`` (mask): the counter and ``accumulators`` zeroed."""
+        self.state["k"][rows] = 0
+        for key in accumulators:
+            self.state[key][rows] = 0.0

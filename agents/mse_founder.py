@@ -26,11 +26,11 @@ from __future__ import annotations
 
 import numpy as np
 
-from agents.base import I_ROP, BaselineAgent, DrillerGuards, apply_guards, guards_for, mse_from_obs
+from agents.base import I_ROP, DrillerGuards, StepTestAgent, apply_guards, mse_from_obs
 from drill_env.envs.config import DrillingEnvConfig
 
 
-class MseFounderAgent(BaselineAgent):
+class MseFounderAgent(StepTestAgent):
     """WOB stepping to the founder point detected by a rise of MSE (see the module docstring).
 
     Args:
@@ -50,33 +50,16 @@ class MseFounderAgent(BaselineAgent):
     reference = "MSE surveillance / founder point, Dupriest & Koederitz (2005) SPE 92194; MSE of Teale (1965)"
 
     def __init__(
-        self,
-        start_wob_kn: float = 60.0,
-        start_rpm: float = 120.0,
-        wob_step_kn: float = 8.0,
-        rpm_step: float = 10.0,
-        settle_steps: int = 8,
-        measure_steps: int = 8,
-        mse_tol: float = 0.08,
-        hold_windows: int = 3,
-        max_rpm: float = 180.0,
-        bit_radius_m: float | None = None,
-        guards: DrillerGuards | None = None,
+        self, start_wob_kn: float = 60.0, start_rpm: float = 120.0, wob_step_kn: float = 8.0, rpm_step: float = 10.0,
+        settle_steps: int = 8, measure_steps: int = 8, mse_tol: float = 0.08, hold_windows: int = 3,
+        max_rpm: float = 180.0, bit_radius_m: float | None = None, guards: DrillerGuards | None = None,
         config: DrillingEnvConfig | None = None,
-    ) -> None:
-        super().__init__(config)
-        if settle_steps < 0 or measure_steps < 1:
-            raise ValueError(
-                f"need settle_steps >= 0 and measure_steps >= 1, got {settle_steps}, {measure_steps}"
-            )
-        self.start_wob_kn, self.start_rpm = float(start_wob_kn), float(start_rpm)
-        self.wob_step_kn, self.rpm_step = float(wob_step_kn), float(rpm_step)
-        self.settle_steps, self.measure_steps = int(settle_steps), int(measure_steps)
+    ) -> None:  # fmt: skip
+        super().__init__(start_wob_kn, start_rpm, wob_step_kn, rpm_step, settle_steps, measure_steps, max_rpm,
+                         guards, config)  # fmt: skip
         self.mse_tol = float(mse_tol)
         self.hold_windows = int(hold_windows)
-        self.max_rpm = float(max_rpm)
         self.bit_radius_m = float(self.config.model.bit.radius_m if bit_radius_m is None else bit_radius_m)
-        self.guards = guards_for(guards, self.config)  # the torque guard from the config's limits
 
     def _new_state(self, n: int) -> dict[str, np.ndarray]:
         return {
@@ -93,13 +76,10 @@ class MseFounderAgent(BaselineAgent):
 
     def _setpoints(self, obs: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         s = self.state
-        k = s["k"]
-        meas = k >= self.settle_steps
         # log-mean of MSE over the window (robust to the huge values of a momentarily stalled bit)
-        s["acc_mse"][meas] += np.log(mse_from_obs(obs[meas], self.bit_radius_m))
-        s["acc_rop"][meas] += obs[meas, I_ROP]
-        k += 1
-        done = k >= self.settle_steps + self.measure_steps
+        done = self._measure(obs, {
+            "acc_mse": lambda o: np.log(mse_from_obs(o, self.bit_radius_m)), "acc_rop": lambda o: o[:, I_ROP],
+        })  # fmt: skip
         if done.any():
             mse = np.exp(s["acc_mse"] / self.measure_steps)
             ref = s["mse_ref"]
@@ -119,17 +99,13 @@ class MseFounderAgent(BaselineAgent):
             s["wob"][up] += step_wob
             s["stepped"][done] = up[done]
             s["mse_ref"][done] = mse[done]
-            k[done] = 0
-            s["acc_mse"][done] = 0.0
-            s["acc_rop"][done] = 0.0
+            self._restart_window(done, ("acc_mse", "acc_rop"))
         wob, rpm = self._clip_wob(s["wob"]), self._clip_rpm(s["rpm"], self.max_rpm)
         fired = apply_guards(self.guards, obs, wob, rpm, s["cooldown"], self.max_rpm)
         if fired.any():
             s["mse_ref"][fired] = np.nan
             s["stepped"][fired] = False
-            k[fired] = 0
-            s["acc_mse"][fired] = 0.0
-            s["acc_rop"][fired] = 0.0
+            self._restart_window(fired, ("acc_mse", "acc_rop"))
         s["wob"][:] = self._clip_wob(wob)
         s["rpm"][:] = self._clip_rpm(rpm, self.max_rpm)
         return wob, rpm

@@ -131,19 +131,48 @@ def plan_schedules(
         raise ValueError(f"n_wob and n_rpm must be >= 2, got {n_wob}, {n_rpm}")
     if coarse_stride < 1 or passes < 0:
         raise ValueError(f"coarse_stride must be >= 1 and passes >= 0, got {coarse_stride}, {passes}")
-    wob = np.linspace(*config.rig.wob_range_n, n_wob)
-    rpm = np.linspace(*config.rig.rpm_range, n_rpm)
-    n_f = len(scenarios)
-    n_layers = [len(sc.formation.layers) for sc in scenarios]  # type: ignore[union-attr]
-    L = max(n_layers)
+    grid = _Grid(
+        np.linspace(*config.rig.wob_range_n, n_wob),
+        np.linspace(*config.rig.rpm_range, n_rpm),
+        [len(sc.formation.layers) for sc in scenarios],  # type: ignore[union-attr]
+    )
+
+    def simulate(group: np.ndarray, idx: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        sched = np.stack([grid.wob[idx[..., 0]], grid.rpm[idx[..., 1]]], axis=-1)
+        return simulate_schedules(config, scenarios, group, sched, seed, replicas, objective)
+
+    cur, cur_score, cur_depth = _best_constants(grid, len(scenarios), coarse_stride, simulate)
+    proposal = cur.copy()
+    for _ in range(passes):
+        _local_pass(grid, scenarios, cur, cur_score, cur_depth, proposal, simulate)
+    wob, rpm, n_layers = grid.wob, grid.rpm, grid.n_layers
+    return [
+        np.stack([wob[cur[f, : n_layers[f], 0]], rpm[cur[f, : n_layers[f], 1]]], axis=-1)
+        for f in range(len(scenarios))
+    ]
+
+
+@dataclasses.dataclass(frozen=True)
+class _Grid:
+    """The setpoint grid of :func:`plan_schedules` and the layers of each scenario."""
+
+    wob: np.ndarray  # [N]
+    rpm: np.ndarray  # [rpm]
+    n_layers: list[int]
+
+
+def _best_constants(
+    grid: _Grid, n_f: int, coarse_stride: int, simulate: Any
+) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Stage 1: the best constant setpoint of the coarse grid per scenario, as a schedule of grid indices
+    (n_f, max layers, 2) with its score and depth."""
+    n_wob, n_rpm, L = len(grid.wob), len(grid.rpm), max(grid.n_layers)
     wi = np.unique(np.r_[np.arange(0, n_wob, coarse_stride), n_wob - 1])
     ri = np.unique(np.r_[np.arange(0, n_rpm, coarse_stride), n_rpm - 1])
     coarse = [(i, j) for i in wi for j in ri]
-    # stage 1: constant setpoints on the coarse grid
     group = np.repeat(np.arange(n_f), len(coarse))
     idx = np.array([coarse] * n_f).reshape(-1, 2)
-    sched = np.stack([wob[idx[:, 0]], rpm[idx[:, 1]]], axis=-1)[:, None, :].repeat(L, 1)
-    score, depth = simulate_schedules(config, scenarios, group, sched, seed, replicas, objective)
+    score, depth = simulate(group, idx[:, None, :].repeat(L, 1))
     cur = np.zeros((n_f, L, 2), dtype=np.int64)  # grid indices of the current schedule
     cur_score = np.zeros(n_f)
     cur_depth = np.zeros(n_f)
@@ -152,49 +181,54 @@ def plan_schedules(
         b = e[int(np.argmax(score[e]))]
         cur[f] = idx[b]
         cur_score[f], cur_depth[f] = score[b], depth[b]
-    proposal = cur.copy()
-    moves = [(a, c) for a in (-1, 0, 1) for c in (-1, 0, 1) if (a, c) != (0, 0)]
-    for _ in range(passes):
-        cands: list[np.ndarray] = []
-        owner: list[
-            tuple[int, int]
-        ] = []  # (formation, target layer or -1: whole schedule, -2: keep/combined)
-        for f in range(n_f):
-            tops = scenarios[f].formation.tops_m  # type: ignore[union-attr]
-            reached = [k for k in range(n_layers[f]) if tops[k] <= cur_depth[f]]
-            cands += [cur[f], proposal[f]]
-            owner += [(f, -2), (f, -2)]
-            for target in [-1, *reached]:
-                for a, c in moves:
-                    s = cur[f].copy()
-                    sl = slice(None) if target == -1 else slice(target, target + 1)
-                    s[sl, 0] = np.clip(s[sl, 0] + a, 0, n_wob - 1)
-                    s[sl, 1] = np.clip(s[sl, 1] + c, 0, n_rpm - 1)
-                    if not np.array_equal(s, cur[f]):
-                        cands.append(s)
-                        owner.append((f, target))
-        ci = np.array(cands)
-        grp = np.array([o[0] for o in owner])
-        sched = np.stack([wob[ci[..., 0]], rpm[ci[..., 1]]], axis=-1)
-        score, depth = simulate_schedules(config, scenarios, grp, sched, seed, replicas, objective)
-        for f in range(n_f):
-            e = np.flatnonzero(grp == f)
-            b = e[int(np.argmax(score[e]))]
-            base = cur[f].copy()
-            if score[b] > cur_score[f]:
-                cur[f], cur_score[f], cur_depth[f] = ci[b], score[b], depth[b]
-            # next round's combined proposal: every layer's best single move of this round (on the old base)
-            prop = base.copy()
-            for k in range(n_layers[f]):
-                ek = [j for j in e if owner[j][1] == k]
-                if ek:
-                    j = max(ek, key=lambda j: score[j])
-                    if score[j] > score[e[0]]:
-                        prop[k] = ci[j][k]
-            proposal[f] = prop
-    return [
-        np.stack([wob[cur[f, : n_layers[f], 0]], rpm[cur[f, : n_layers[f], 1]]], axis=-1) for f in range(n_f)
-    ]
+    return cur, cur_score, cur_depth
+
+
+_MOVES = [(a, c) for a in (-1, 0, 1) for c in (-1, 0, 1) if (a, c) != (0, 0)]
+
+
+def _local_pass(
+    grid: _Grid, scenarios: list[Scenario], cur: np.ndarray, cur_score: np.ndarray, cur_depth: np.ndarray,
+    proposal: np.ndarray, simulate: Any,
+) -> None:  # fmt: skip
+    """Stage 2, one pass: every one-step move of the whole schedule or of one layer the bit reached, the
+    current schedule and last pass's combined proposal, simulated together; the best kept (``cur``, its score
+    and depth, in place) and the next combined proposal (every layer's best single move) in ``proposal``."""
+    n_wob, n_rpm, n_layers = len(grid.wob), len(grid.rpm), grid.n_layers
+    cands: list[np.ndarray] = []
+    owner: list[tuple[int, int]] = []  # (formation, target layer or -1: whole schedule, -2: keep/combined)
+    for f in range(len(scenarios)):
+        tops = scenarios[f].formation.tops_m  # type: ignore[union-attr]
+        reached = [k for k in range(n_layers[f]) if tops[k] <= cur_depth[f]]
+        cands += [cur[f], proposal[f]]
+        owner += [(f, -2), (f, -2)]
+        for target in [-1, *reached]:
+            for a, c in _MOVES:
+                s = cur[f].copy()
+                sl = slice(None) if target == -1 else slice(target, target + 1)
+                s[sl, 0] = np.clip(s[sl, 0] + a, 0, n_wob - 1)
+                s[sl, 1] = np.clip(s[sl, 1] + c, 0, n_rpm - 1)
+                if not np.array_equal(s, cur[f]):
+                    cands.append(s)
+                    owner.append((f, target))
+    ci = np.array(cands)
+    grp = np.array([o[0] for o in owner])
+    score, depth = simulate(grp, ci)
+    for f in range(len(scenarios)):
+        e = np.flatnonzero(grp == f)
+        b = e[int(np.argmax(score[e]))]
+        base = cur[f].copy()
+        if score[b] > cur_score[f]:
+            cur[f], cur_score[f], cur_depth[f] = ci[b], score[b], depth[b]
+        # next round's combined proposal: every layer's best single move of this round (on the old base)
+        prop = base.copy()
+        for k in range(n_layers[f]):
+            ek = [j for j in e if owner[j][1] == k]
+            if ek:
+                j = max(ek, key=lambda j: score[j])
+                if score[j] > score[e[0]]:
+                    prop[k] = ci[j][k]
+        proposal[f] = prop
 
 
 class OracleAgent(BaselineAgent):

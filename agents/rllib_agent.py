@@ -18,6 +18,8 @@ from typing import Any, ClassVar
 
 import numpy as np
 
+from agents.base import Agent
+
 MODULE_PATH = ("learner_group", "learner", "rl_module")
 
 
@@ -63,7 +65,7 @@ def _obs_filter(ckpt: Path, observation_space: Any) -> Any:
     return filters[None]  # the per-agent running-statistics filter (single agent)
 
 
-class RLlibAgent:
+class RLlibAgent(Agent):
     """An RLlib RLModule with its observation filter, exposing ``predict`` like :class:`agents.SB3Agent`.
 
     Attributes:
@@ -73,7 +75,6 @@ class RLlibAgent:
 
     name: ClassVar[str] = "rllib"
     reference: ClassVar[str] = "Ray RLlib (Liang et al. 2018, ICML; current API stack)"
-    uses_observation: ClassVar[bool] = True
 
     def __init__(self, module: Any, obs_filter: Any = None, label: str | None = None) -> None:
         self.module = module
@@ -103,12 +104,8 @@ class RLlibAgent:
         module.eval()  # a torch module: inference mode
         return cls(module, _obs_filter(ckpt, module.observation_space), label=label or "rllib_ppo")
 
-    def predict(
-        self,
-        observation: Any,
-        state: Any = None,
-        episode_start: Any = None,
-        deterministic: bool = True,
+    def _act(
+        self, observation: Any, state: Any, episode_start: Any, deterministic: bool
     ) -> tuple[np.ndarray, Any]:
         """Actions (2,) or (N, 2) in [-1, 1] for raw observations (12,) or (N, 12): the distribution's mode when
         ``deterministic`` (RLlib's greedy inference), else a sample."""
@@ -127,9 +124,6 @@ class RLlibAgent:
             act = dist.sample().cpu().numpy()
         act = np.clip(act.astype(np.float32), self._low, self._high)  # what the env does with an action
         return (act[0] if single else act), state
-
-    def reset(self, mask: np.ndarray | None = None) -> None:
-        """Nothing to reset (feed-forward policies); kept for interface symmetry with the baselines."""
 
     def __repr__(self) -> str:
         return f"RLlibAgent({type(self.module).__name__}, filtered={self.obs_filter is not None})"

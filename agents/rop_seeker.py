@@ -22,11 +22,11 @@ from __future__ import annotations
 
 import numpy as np
 
-from agents.base import I_ROP, BaselineAgent, DrillerGuards, apply_guards, guards_for
+from agents.base import I_ROP, DrillerGuards, StepTestAgent, apply_guards
 from drill_env.envs.config import DrillingEnvConfig
 
 
-class RopSeekerAgent(BaselineAgent):
+class RopSeekerAgent(StepTestAgent):
     """Hill climbing on the estimated ROP by one-parameter step tests (see the module docstring).
 
     Args:
@@ -46,29 +46,13 @@ class RopSeekerAgent(BaselineAgent):
     reference = "step (drill-off) tests, hill climbing; Dupriest & Koederitz (2005) SPE 92194"
 
     def __init__(
-        self,
-        start_wob_kn: float = 60.0,
-        start_rpm: float = 120.0,
-        wob_step_kn: float = 8.0,
-        rpm_step: float = 10.0,
-        settle_steps: int = 8,
-        measure_steps: int = 8,
-        rel_tol: float = 0.01,
-        max_rpm: float = 180.0,
-        guards: DrillerGuards | None = None,
-        config: DrillingEnvConfig | None = None,
-    ) -> None:
-        super().__init__(config)
-        if settle_steps < 0 or measure_steps < 1:
-            raise ValueError(
-                f"need settle_steps >= 0 and measure_steps >= 1, got {settle_steps}, {measure_steps}"
-            )
-        self.start_wob_kn, self.start_rpm = float(start_wob_kn), float(start_rpm)
-        self.wob_step_kn, self.rpm_step = float(wob_step_kn), float(rpm_step)
-        self.settle_steps, self.measure_steps = int(settle_steps), int(measure_steps)
+        self, start_wob_kn: float = 60.0, start_rpm: float = 120.0, wob_step_kn: float = 8.0, rpm_step: float = 10.0,
+        settle_steps: int = 8, measure_steps: int = 8, rel_tol: float = 0.01, max_rpm: float = 180.0,
+        guards: DrillerGuards | None = None, config: DrillingEnvConfig | None = None,
+    ) -> None:  # fmt: skip
+        super().__init__(start_wob_kn, start_rpm, wob_step_kn, rpm_step, settle_steps, measure_steps, max_rpm,
+                         guards, config)  # fmt: skip
         self.rel_tol = float(rel_tol)
-        self.max_rpm = float(max_rpm)
-        self.guards = guards_for(guards, self.config)  # the torque guard from the config's limits
 
     def _new_state(self, n: int) -> dict[str, np.ndarray]:
         return {
@@ -89,11 +73,7 @@ class RopSeekerAgent(BaselineAgent):
         rows = np.arange(n)
         step = np.array([self.wob_step_kn * 1e3, self.rpm_step])
         # accumulate this step's ROP into the running measurement (after the settling window)
-        k = s["k"]
-        meas = k >= self.settle_steps
-        s["acc"][meas] += obs[meas, I_ROP]
-        k += 1
-        done = k >= self.settle_steps + self.measure_steps
+        done = self._measure(obs, {"acc": lambda o: o[:, I_ROP]})
         if done.any():
             j = s["acc"] / self.measure_steps
             base = done & ~s["testing"]
@@ -107,8 +87,7 @@ class RopSeekerAgent(BaselineAgent):
             s["dir"][rows[rej], ax[rej]] *= -1.0
             ax[test] = 1 - ax[test]
             s["testing"][done] = True
-            k[done] = 0
-            s["acc"][done] = 0.0
+            self._restart_window(done, ("acc",))
         # command: the operating point, plus the test step while testing
         cmd = x.copy()
         t = s["testing"]
@@ -121,8 +100,7 @@ class RopSeekerAgent(BaselineAgent):
             s["dir"][fired, 0] = -1.0
             s["dir"][fired, 1] = 1.0
             s["testing"][fired] = False
-            k[fired] = 0
-            s["acc"][fired] = 0.0
+            self._restart_window(fired, ("acc",))
         # the tracking cap also limits the operating point
         x[:, 0] = np.minimum(x[:, 0], np.where(t & (ax == 0), np.inf, wob))
         x[:, 0] = self._clip_wob(x[:, 0])

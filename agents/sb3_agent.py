@@ -20,6 +20,8 @@ from typing import Any, ClassVar
 
 import numpy as np
 
+from agents.base import Agent
+
 ALGOS = ("ppo", "sac", "td3", "a2c", "ddpg")
 
 
@@ -61,7 +63,7 @@ def infer_algo(model_path: str | Path) -> str:
     return "ppo"
 
 
-class SB3Agent:
+class SB3Agent(Agent):
     """A trained SB3 policy with observation normalisation, exposing ``predict`` like the baselines.
 
     Attributes:
@@ -71,7 +73,6 @@ class SB3Agent:
 
     name: ClassVar[str] = "sb3"
     reference: ClassVar[str] = "Stable-Baselines3 (Raffin et al. 2021, JMLR 22(268))"
-    uses_observation: ClassVar[bool] = True
 
     def __init__(self, model: Any, vecnormalize: Any = None, label: str | None = None) -> None:
         self.model = model
@@ -126,20 +127,13 @@ class SB3Agent:
             return obs
         return self.vecnormalize.normalize_obs(obs).astype(np.float32)
 
-    def predict(
-        self,
-        observation: Any,
-        state: Any = None,
-        episode_start: Any = None,
-        deterministic: bool = True,
+    def _act(
+        self, observation: Any, state: Any, episode_start: Any, deterministic: bool
     ) -> tuple[np.ndarray, Any]:
         """SB3's ``predict`` on normalised observations (12,) or (N, 12)."""
         return self.model.predict(
             self.normalize(observation), state=state, episode_start=episode_start, deterministic=deterministic
         )
-
-    def reset(self, mask: np.ndarray | None = None) -> None:
-        """Nothing to reset (feed-forward policies); kept for interface symmetry with the baselines."""
 
     def __repr__(self) -> str:
         return f"SB3Agent({type(self.model).__name__}, normalized={self.vecnormalize is not None})"
