@@ -86,8 +86,10 @@ COVERED = (
     "drill_env/plugins.py",
     "drill_env/suite",
     "drill_env/wrappers.py",
+    "training",
+    "agents",
 )
-NOT_YET_COVERED = ("drill_env/io", "drill_env/replay", "drill_env/observer_bench", "training", "agents")
+NOT_YET_COVERED = ("drill_env/io", "drill_env/replay", "drill_env/observer_bench")
 SCANNED = ("drill_env", "agents", "training")
 
 _COMPILERS = {"njit", "jit", "generated_jit"}
