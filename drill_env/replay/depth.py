@@ -43,28 +43,53 @@ def replay_depth_log(
 
     t0 = time.perf_counter()
     out.mkdir(parents=True, exist_ok=True)
-    md = np.asarray(log["hole_depth"])
-    nan = np.full(log.n_samples, np.nan)
-    rpm = log.get("rpm")
-    wob = log.get("wob")
-    rop = log.get("rop")
+    cols = _columns(log, rotation_threshold_rad_per_s)
+    brk = np.zeros(log.n_samples, bool)
+    for g in log.quality.gaps:
+        brk[g.index + 1] = True
+    rows = _segment_rows(log, brk)
+    files = {"replay_csv": out / "replay.csv", "segments_csv": out / "segments.csv"}
+    write_columns(files["replay_csv"], cols)
+    write_rows(files["segments_csv"], DEPTH_SEGMENT_COLUMNS, rows)
+    notes = [f"warning: {w}" for w in (*log.quality.warnings, *log.quality.unit_warnings)] + [SKIPPED]
+    summary = _summary(log, cols, len(rows), notes)
+    quality = log.quality.to_dict()
+    quality["replay"] = {"index": "depth", "notes": notes}
+    files["quality_json"] = out / "quality.json"
+    write_json(files["quality_json"], quality)
+    if figure:
+        files["figure_png"] = _figure(out / "replay.png", Path(log.source).name, cols, log, brk)
+    summary["runtime_s"] = time.perf_counter() - t0
+    summary["files"] = {k: str(v) for k, v in files.items()}
+    files["summary_json"] = out / "summary.json"
+    write_json(files["summary_json"], summary)
+    return ReplayResult(out, dict(files), summary, tuple(rows), log, cols)
+
+
+def _columns(log: DrillingLog, rotation_threshold_rad_per_s: float) -> dict[str, np.ndarray]:
+    """``replay.csv`` by depth: MD, the drilling time rebuilt from the ROP, on bottom (rotating with WOB), the log's
+    ROP [m/h] and its other channels in SI."""
+    rpm, wob, rop = log.get("rpm"), log.get("wob"), log.get("rop")
     with np.errstate(invalid="ignore"):
         rotating = (rpm > rotation_threshold_rad_per_s) if rpm is not None else np.ones(log.n_samples, bool)
         loaded = (wob > 0.0) if wob is not None else np.ones(log.n_samples, bool)
-    on_bottom = rotating & loaded
     cols: dict[str, np.ndarray] = {
-        "md_m": md,
+        "md_m": np.asarray(log["hole_depth"]),
         "drilling_time_s": log.time_s,
-        "on_bottom": on_bottom.astype(np.int64),
-        "rop_log_m_per_h": (rop if rop is not None else nan) * M_PER_H,
+        "on_bottom": (rotating & loaded).astype(np.int64),
+        "rop_log_m_per_h": (rop if rop is not None else np.full(log.n_samples, np.nan)) * M_PER_H,
     }
     for name in ("wob", "rpm", "torque", "hookload", "spp", "flow_in", "hole_diameter", "tvd"):
         v = log.get(name)
         if v is not None:
             cols[log.column_name(name)] = v
-    brk = np.zeros(log.n_samples, bool)
-    for g in log.quality.gaps:
-        brk[g.index + 1] = True
+    return cols
+
+
+def _segment_rows(log: DrillingLog, brk: np.ndarray) -> list[dict[str, Any]]:
+    """One row per run of drilled depth without a gap (``brk``: a gap before the sample), at least 2 samples."""
+    md = np.asarray(log["hole_depth"])
+    rpm, wob = log.get("rpm"), log.get("wob")
     seg_start = np.flatnonzero(np.r_[True, brk[1:]])
     seg_stop = np.r_[seg_start[1:], log.n_samples]
     rows = []
@@ -87,12 +112,16 @@ def replay_depth_log(
                 else float("nan"),
             }
         )
-    files = {"replay_csv": out / "replay.csv", "segments_csv": out / "segments.csv"}
-    write_columns(files["replay_csv"], cols)
-    write_rows(files["segments_csv"], DEPTH_SEGMENT_COLUMNS, rows)
-    notes = [f"warning: {w}" for w in (*log.quality.warnings, *log.quality.unit_warnings)] + [SKIPPED]
-    n_ob = int(on_bottom.sum())
-    summary: dict[str, Any] = {
+    return rows
+
+
+def _summary(
+    log: DrillingLog, cols: dict[str, np.ndarray], n_segments: int, notes: list[str]
+) -> dict[str, Any]:
+    """``summary.json`` of a depth replay (without its run time and files)."""
+    md = cols["md_m"]
+    n_ob = int(cols["on_bottom"].sum())
+    return {
         "source": log.source,
         "index": "depth",
         "observer": None,
@@ -105,22 +134,11 @@ def replay_depth_log(
         "duration_s": log.duration_s,
         "n_on_bottom": n_ob,
         "on_bottom_fraction": n_ob / log.n_samples,
-        "n_segments": len(rows),
+        "n_segments": n_segments,
         "agreement": {},
         "notes": notes,
         "status": "ok",
     }
-    quality = log.quality.to_dict()
-    quality["replay"] = {"index": "depth", "notes": notes}
-    files["quality_json"] = out / "quality.json"
-    write_json(files["quality_json"], quality)
-    if figure:
-        files["figure_png"] = _figure(out / "replay.png", Path(log.source).name, cols, log, brk)
-    summary["runtime_s"] = time.perf_counter() - t0
-    summary["files"] = {k: str(v) for k, v in files.items()}
-    files["summary_json"] = out / "summary.json"
-    write_json(files["summary_json"], summary)
-    return ReplayResult(out, dict(files), summary, tuple(rows), log, cols)
 
 
 def _figure(path: Path, title: str, cols: dict[str, np.ndarray], log: DrillingLog, brk: np.ndarray) -> Path:
