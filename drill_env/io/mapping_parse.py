@@ -9,13 +9,16 @@ from __future__ import annotations
 import codecs
 from collections.abc import Mapping
 from pathlib import PurePath, PureWindowsPath
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 from drill_env.io import units as _units
 from drill_env.io.log import CANONICAL_CHANNELS, MappingError
 from drill_env.io.mapping_spec import ChannelSpec, CsvSpec, DepthSpec, LogMapping, RigStateSpec, TimeSpec
 from drill_env.io.quality import NullSpec, QualityOptions
 from drill_env.io.rigcodes import RIG_CODE_TABLES
+
+if TYPE_CHECKING:
+    from drill_env.io.holesize import HoleSizes
 
 __all__ = ["FORMATS", "MAX_COLUMNS", "MAX_MAPPING_BYTES", "MAX_NULLS", "MAX_SKIP_ROWS", "parse_mapping"]
 
@@ -66,6 +69,11 @@ def _str(v: Any, where: str, key: str) -> str:
     return v
 
 
+def _is_column(col: Any) -> bool:
+    """A column name or a 0-based index."""
+    return not (isinstance(col, bool) or not isinstance(col, str | int) or (isinstance(col, int) and col < 0))
+
+
 def _channel_spec(name: str, v: Any, where: str, key: str, *, extra: bool) -> ChannelSpec:
     k = f"{key}.{name}"
     if isinstance(v, str | int) and not isinstance(v, bool):
@@ -78,7 +86,7 @@ def _channel_spec(name: str, v: Any, where: str, key: str, *, extra: bool) -> Ch
     if "column" not in v:
         raise _err(where, k, "needs `column`")
     col = v["column"]
-    if isinstance(col, bool) or not isinstance(col, str | int) or (isinstance(col, int) and col < 0):
+    if not _is_column(col):
         raise _err(where, k, f"column must be a name or a 0-based index, got {col!r}")
     unit = v.get("unit")
     if unit is not None:
@@ -116,7 +124,37 @@ def parse_mapping(doc: Mapping[str, Any], where: str = "<dict>") -> LogMapping:
             raise MappingError(
                 f"mapping {where}: unknown top-level table [{k}]; allowed: {', '.join(_TOP_KEYS)}"
             )
+    src, match, fmt = _source(doc, where)
+    csv_spec = _csv(doc, where)
+    time_spec = _time(doc, where)
+    nulls = _nulls(doc, where)
+    channels = _channels(doc, where)
+    mnemonics = _mnemonics(doc, where)
+    extra = _extra(doc, where)
+    rig = _rig_state(doc, where, channels)
+    quality = _quality(doc, where)
+    depth_spec = _depth(doc, where, time_spec, channels)
+    hole_sizes = _well(doc, where)
+    return LogMapping(
+        path=where,
+        time=time_spec,
+        nulls=nulls,
+        channels=channels,
+        mnemonics=mnemonics,
+        extra=extra,
+        csv=csv_spec,
+        rig_state=rig,
+        quality=quality,
+        match=match,
+        format=fmt,
+        description=str(src.get("description", "")),
+        hole_sizes=hole_sizes,
+        depth=depth_spec,
+    )
 
+
+def _source(doc: Mapping[str, Any], where: str) -> tuple[dict[str, Any], tuple[str, ...], str | None]:
+    """``[source]``: the table, its ``match`` globs and its ``format``."""
     src = _table(doc, "source", where, _SOURCE_KEYS)
     match = src.get("match", ())
     if isinstance(match, str):
@@ -126,7 +164,11 @@ def parse_mapping(doc: Mapping[str, Any], where: str = "<dict>") -> LogMapping:
     fmt = src.get("format")
     if fmt is not None and fmt not in FORMATS:
         raise _err(where, "source", f"format must be one of {FORMATS}, got {fmt!r}")
+    return src, tuple(match), fmt
 
+
+def _csv(doc: Mapping[str, Any], where: str) -> CsvSpec:
+    """``[csv]``: header, column names, delimiter, rows to skip, comment, encoding and decimal mark."""
     c = _table(doc, "csv", where, _CSV_KEYS)
     header = c.get("header", True)
     if not isinstance(header, bool):
@@ -163,71 +205,84 @@ def parse_mapping(doc: Mapping[str, Any], where: str = "<dict>") -> LogMapping:
         raise _err(where, "csv", f'decimal must be "." or ",", got {decimal!r}')
     if decimal == delim:
         raise _err(where, "csv", f'decimal and delimiter are both {decimal!r}; use e.g. delimiter = ";"')
-    csv_spec = CsvSpec(header, columns, delim, skip, comment, encoding, decimal)
+    return CsvSpec(header, columns, delim, skip, comment, encoding, decimal)
 
-    time_spec = None
-    if "time" in doc:
-        t = _table(doc, "time", where, _TIME_KEYS)
-        col = t.get("column")
-        if col is not None and (
-            isinstance(col, bool) or not isinstance(col, str | int) or (isinstance(col, int) and col < 0)
-        ):
-            raise _err(where, "time", f"column must be a name or a 0-based index (>= 0), got {col!r}")
-        tf = t.get("format")
-        if tf is not None:
-            tf = _str(tf, where, "time.format")
-        tu = t.get("unit")
-        if tu is not None:
-            tu = _str(tu, where, "time.unit")
-            try:
-                _units.conversion_factor(tu, "s")
-            except ValueError as exc:
-                raise _err(where, "time", f"bad unit {tu!r}: {exc}") from None
-            if tf is not None and tf != "epoch":
-                raise _err(
-                    where, "time", "give either `format` (timestamps) or `unit` (relative time), not both"
-                )
-        time_spec = TimeSpec(col, tf, tu)
 
-    nulls = None
-    if "nulls" in doc:
-        n = _table(doc, "nulls", where, ("values",))
-        vals = n.get("values", [])
-        if not isinstance(vals, list) or len(vals) > MAX_NULLS:
-            raise _err(where, "nulls", f"values must be a list of at most {MAX_NULLS} markers, got {vals!r}")
+def _time(doc: Mapping[str, Any], where: str) -> TimeSpec | None:
+    """``[time]``: the time column and its timestamp format or relative unit (None: no table)."""
+    if "time" not in doc:
+        return None
+    t = _table(doc, "time", where, _TIME_KEYS)
+    col = t.get("column")
+    if col is not None and not _is_column(col):
+        raise _err(where, "time", f"column must be a name or a 0-based index (>= 0), got {col!r}")
+    tf = t.get("format")
+    if tf is not None:
+        tf = _str(tf, where, "time.format")
+    tu = t.get("unit")
+    if tu is not None:
+        tu = _str(tu, where, "time.unit")
         try:
-            nulls = NullSpec.from_values(vals, f"mapping {where}: [nulls] values")
+            _units.conversion_factor(tu, "s")
         except ValueError as exc:
-            raise MappingError(str(exc)) from None
+            raise _err(where, "time", f"bad unit {tu!r}: {exc}") from None
+        if tf is not None and tf != "epoch":
+            raise _err(where, "time", "give either `format` (timestamps) or `unit` (relative time), not both")
+    return TimeSpec(col, tf, tu)
 
-    ch = _table(doc, "channels", where, None)
+
+def _nulls(doc: Mapping[str, Any], where: str) -> NullSpec | None:
+    """``[nulls] values``: the null markers (None: no table)."""
+    if "nulls" not in doc:
+        return None
+    n = _table(doc, "nulls", where, ("values",))
+    vals = n.get("values", [])
+    if not isinstance(vals, list) or len(vals) > MAX_NULLS:
+        raise _err(where, "nulls", f"values must be a list of at most {MAX_NULLS} markers, got {vals!r}")
+    try:
+        return NullSpec.from_values(vals, f"mapping {where}: [nulls] values")
+    except ValueError as exc:
+        raise MappingError(str(exc)) from None
+
+
+def _canonical(name: str, where: str, key: str) -> None:
+    if name not in CANONICAL_CHANNELS:
+        raise _err(where, key, f"unknown channel {name!r}; allowed: {', '.join(CANONICAL_CHANNELS)}")
+
+
+def _channels(doc: Mapping[str, Any], where: str) -> dict[str, ChannelSpec]:
+    """``[channels]``: canonical channel → column, unit and scale."""
     channels: dict[str, ChannelSpec] = {}
-    for name, v in ch.items():
-        if name not in CANONICAL_CHANNELS:
-            raise _err(
-                where, "channels", f"unknown channel {name!r}; allowed: {', '.join(CANONICAL_CHANNELS)}"
-            )
+    for name, v in _table(doc, "channels", where, None).items():
+        _canonical(name, where, "channels")
         channels[name] = _channel_spec(name, v, where, "channels", extra=False)
+    return channels
 
-    mn = _table(doc, "mnemonics", where, None)
+
+def _mnemonics(doc: Mapping[str, Any], where: str) -> dict[str, tuple[str, ...]]:
+    """``[mnemonics]``: canonical channel → the WITSML/LAS mnemonics that name it."""
     mnemonics: dict[str, tuple[str, ...]] = {}
-    for name, v in mn.items():
-        if name not in CANONICAL_CHANNELS:
-            raise _err(
-                where, "mnemonics", f"unknown channel {name!r}; allowed: {', '.join(CANONICAL_CHANNELS)}"
-            )
+    for name, v in _table(doc, "mnemonics", where, None).items():
+        _canonical(name, where, "mnemonics")
         vv = (v,) if isinstance(v, str) else v
         if not isinstance(vv, list | tuple) or not vv or not all(isinstance(x, str) for x in vv):
             raise _err(where, f"mnemonics.{name}", f"must be a mnemonic or a list of them, got {v!r}")
         mnemonics[name] = tuple(vv)
+    return mnemonics
 
-    ex = _table(doc, "extra", where, None)
+
+def _extra(doc: Mapping[str, Any], where: str) -> dict[str, ChannelSpec]:
+    """``[extra]``: channels kept beside the canonical ones (any SI-convertible unit)."""
     extra: dict[str, ChannelSpec] = {}
-    for name, v in ex.items():
+    for name, v in _table(doc, "extra", where, None).items():
         if name in CANONICAL_CHANNELS:
             raise _err(where, "extra", f"{name!r} is a canonical channel; put it in [channels]")
         extra[name] = _channel_spec(name, v, where, "extra", extra=True)
+    return extra
 
+
+def _rig_state(doc: Mapping[str, Any], where: str, channels: Mapping[str, ChannelSpec]) -> RigStateSpec:
+    """``[rig_state]``: the code table and the codes' column or side file."""
     r = _table(doc, "rig_state", where, _RIG_KEYS)
     codes = r.get("codes")
     if codes is not None and codes not in RIG_CODE_TABLES:
@@ -255,8 +310,11 @@ def parse_mapping(doc: Mapping[str, Any], where: str = "<dict>") -> LogMapping:
     rdel = r.get("delimiter")
     if rdel is not None:
         rdel = _str(rdel, where, "rig_state.delimiter")
-    rig = RigStateSpec(codes, rfile, rcol, rdel)
+    return RigStateSpec(codes, rfile, rcol, rdel)
 
+
+def _quality(doc: Mapping[str, Any], where: str) -> QualityOptions:
+    """``[quality]``: the reader's quality options (hold channels and plausible ranges checked here)."""
     q = _table(doc, "quality", where, _QUALITY_KEYS)
     if "hold_channels" in q:
         hc = q["hold_channels"]
@@ -274,57 +332,42 @@ def parse_mapping(doc: Mapping[str, Any], where: str = "<dict>") -> LogMapping:
                 raise _err(where, "quality", f"ranges.{k} must be [low, high] (two numbers), got {v!r}")
         q["ranges"] = {k: tuple(float(x) for x in v) for k, v in rr.items()}
     try:
-        quality = QualityOptions(**q)
+        return QualityOptions(**q)
     except (TypeError, ValueError) as exc:
         raise _err(where, "quality", str(exc)) from None
 
-    depth_spec = None
-    if "depth" in doc:
-        dt = _table(doc, "depth", where, ("column", "unit"))
-        col = dt.get("column")
-        if (
-            col is None
-            or isinstance(col, bool)
-            or not isinstance(col, str | int)
-            or (isinstance(col, int) and col < 0)
-        ):
-            raise _err(where, "depth", f"column (a name or a 0-based index) is required, got {col!r}")
-        du = _str(dt.get("unit", ""), where, "depth.unit")
-        try:
-            _units.channel_factor("hole_depth", du)
-        except ValueError as exc:
-            raise _err(where, "depth", f"unit is required and must be a length (m, ft): {exc}") from None
-        if time_spec is not None:
-            raise _err(where, "depth", "a log is indexed by [time] or by [depth], not both")
-        if "hole_depth" in channels or "bit_depth" in channels:
-            raise _err(
-                where, "depth", "the [depth] index is the hole and bit depth; do not map them in [channels]"
-            )
-        depth_spec = DepthSpec(col, du)
 
+def _depth(doc: Mapping[str, Any], where: str, time_spec: TimeSpec | None,
+           channels: Mapping[str, ChannelSpec]) -> DepthSpec | None:  # fmt: skip
+    """``[depth]``: the depth index of a depth-indexed log (None: no table)."""
+    if "depth" not in doc:
+        return None
+    dt = _table(doc, "depth", where, ("column", "unit"))
+    col = dt.get("column")
+    if col is None or not _is_column(col):
+        raise _err(where, "depth", f"column (a name or a 0-based index) is required, got {col!r}")
+    du = _str(dt.get("unit", ""), where, "depth.unit")
+    try:
+        _units.channel_factor("hole_depth", du)
+    except ValueError as exc:
+        raise _err(where, "depth", f"unit is required and must be a length (m, ft): {exc}") from None
+    if time_spec is not None:
+        raise _err(where, "depth", "a log is indexed by [time] or by [depth], not both")
+    if "hole_depth" in channels or "bit_depth" in channels:
+        raise _err(
+            where, "depth", "the [depth] index is the hole and bit depth; do not map them in [channels]"
+        )
+    return DepthSpec(col, du)
+
+
+def _well(doc: Mapping[str, Any], where: str) -> HoleSizes | None:
+    """``[well] bit_diameter_in``: the bit sizes by depth (None: not given)."""
     w = _table(doc, "well", where, _WELL_KEYS)
-    hole_sizes = None
-    if "bit_diameter_in" in w:
-        from drill_env.io.holesize import parse_hole_sizes
+    if "bit_diameter_in" not in w:
+        return None
+    from drill_env.io.holesize import parse_hole_sizes
 
-        try:
-            hole_sizes = parse_hole_sizes(w["bit_diameter_in"], f"mapping {where}: [well] bit_diameter_in")
-        except ValueError as exc:
-            raise MappingError(str(exc)) from None
-
-    return LogMapping(
-        path=where,
-        time=time_spec,
-        nulls=nulls,
-        channels=channels,
-        mnemonics=mnemonics,
-        extra=extra,
-        csv=csv_spec,
-        rig_state=rig,
-        quality=quality,
-        match=tuple(match),
-        format=fmt,
-        description=str(src.get("description", "")),
-        hole_sizes=hole_sizes,
-        depth=depth_spec,
-    )
+    try:
+        return parse_hole_sizes(w["bit_diameter_in"], f"mapping {where}: [well] bit_diameter_in")
+    except ValueError as exc:
+        raise MappingError(str(exc)) from None
