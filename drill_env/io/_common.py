@@ -9,6 +9,7 @@ from dataclasses import dataclass
 from drill_env.io import units as _units
 from drill_env.io.log import CANONICAL_CHANNELS, LogFormatError, MappingError
 from drill_env.io.mapping import LogMapping, load_mapping, mappings_dir
+from drill_env.io.quality import NullSpec
 
 DEFAULT_MNEMONIC_MAPPING = "witsml_default"
 
@@ -28,6 +29,23 @@ class Resolved:
     unit: str
     scale: float
     extra: bool
+
+
+def merge_nulls(base: NullSpec | None, m: LogMapping | None) -> NullSpec:
+    """The file's declared null marker ``base``, the mapping's ``[nulls]``, and the universal −999.25 (files that
+    declare another marker and write −999.25 exist)."""
+    out = base or NullSpec((), ())
+    if m is not None and m.nulls is not None:
+        out = NullSpec(out.numbers + m.nulls.numbers, out.texts + m.nulls.texts)
+    default = NullSpec().numbers
+    return NullSpec(out.numbers + tuple(x for x in default if x not in out.numbers), out.texts)
+
+
+def note_unmapped(what: str, names: Sequence[str], used: set[str], notes: list[str]) -> None:
+    """Note the file's curves (``what``: "mnemonics", "curves") that no channel uses."""
+    unmapped = [n for n in names if n not in used]
+    if unmapped:
+        notes.append(f"unmapped {what}: {', '.join(unmapped)}")
 
 
 def find_column(names: Sequence[str], wanted: str | int, *, where: str) -> int:
@@ -93,6 +111,34 @@ def resolve_mnemonics(
     default = default_mnemonic_mapping()
     where = f"mapping {mapping.path}" if mapping is not None else "default mnemonic table"
     upper = {m.upper(): m for m in available}
+    explicit = _explicit_channels(mapping, override, upper, file)
+    candidates = dict(default.mnemonics)
+    if mapping is not None:
+        candidates.update(mapping.mnemonics)
+    out: list[Resolved] = []
+    for ch in CANONICAL_CHANNELS:
+        if ch in explicit:
+            out.append(_resolve_explicit(ch, explicit[ch], available, upper, where=where, file=file))
+            continue
+        hit = _resolve_default(ch, candidates.get(ch, ()), available, upper, notes, rejected)
+        if hit is not None:
+            out.append(hit)
+    out.extend(_resolve_extras(mapping, available, upper, where=where, file=file))
+    codes = None
+    if any(r.channel == "rig_state" for r in out):
+        codes = (
+            mapping.rig_state.codes if mapping and mapping.rig_state.codes else None
+        ) or default.rig_state.codes
+    return out, codes
+
+
+def _explicit_channels(
+    mapping: LogMapping | None,
+    override: Mapping[str, str | Sequence[str]] | None,
+    upper: Mapping[str, str],
+    file: str,
+) -> dict[str, tuple[str, str | None, float]]:
+    """Channel → (mnemonic, unit or None, scale) named by the mapping's ``[channels]`` and the override (wins)."""
     explicit: dict[str, tuple[str, str | None, float]] = {}
     for ch, spec in mapping.channels.items() if mapping else ():
         explicit[ch] = (str(spec.column), spec.unit, spec.scale)
@@ -108,39 +154,49 @@ def resolve_mnemonics(
             if hit is None:
                 raise MappingError(f"mnemonic override for {ch!r}: none of {list(mn)} in {file}")
             explicit[ch] = (hit, None, 1.0)
-    candidates = dict(default.mnemonics)
-    if mapping is not None:
-        candidates.update(mapping.mnemonics)
-    out: list[Resolved] = []
-    for ch in CANONICAL_CHANNELS:
-        if ch in explicit:
-            mn, unit, scale = explicit[ch]
-            if mn.upper() not in upper:
-                shown = ", ".join(sorted(available))
-                raise MappingError(f"{where}: [channels.{ch}] mnemonic {mn!r} not in {file}; it has {shown}")
-            real = upper[mn.upper()]
-            u = unit if unit is not None else available[real]
-            try:
-                _units.channel_factor(ch, u)
-            except ValueError as exc:
-                raise LogFormatError(f"{file}: curve {real!r} for channel {ch!r}: {exc}") from None
-            out.append(Resolved(ch, real, u, scale, False))
+    return explicit
+
+
+def _resolve_explicit(ch: str, named: tuple[str, str | None, float], available: Mapping[str, str],
+                      upper: Mapping[str, str], *, where: str, file: str) -> Resolved:  # fmt: skip
+    """A channel named explicitly: it must be in the file, with a unit convertible to the channel's."""
+    mn, unit, scale = named
+    if mn.upper() not in upper:
+        shown = ", ".join(sorted(available))
+        raise MappingError(f"{where}: [channels.{ch}] mnemonic {mn!r} not in {file}; it has {shown}")
+    real = upper[mn.upper()]
+    u = unit if unit is not None else available[real]
+    try:
+        _units.channel_factor(ch, u)
+    except ValueError as exc:
+        raise LogFormatError(f"{file}: curve {real!r} for channel {ch!r}: {exc}") from None
+    return Resolved(ch, real, u, scale, False)
+
+
+def _resolve_default(ch: str, candidates: Sequence[str], available: Mapping[str, str], upper: Mapping[str, str],
+                     notes: list[str], rejected: dict[str, str] | None) -> Resolved | None:  # fmt: skip
+    """The first default candidate of ``ch`` in the file with a usable unit (the others noted), or None."""
+    for mn in candidates:
+        if mn.upper() not in upper:
             continue
-        for mn in candidates.get(ch, ()):
-            if mn.upper() not in upper:
-                continue
-            real = upper[mn.upper()]
-            try:
-                _units.channel_factor(ch, available[real])
-            except ValueError as exc:
-                notes.append(f"default mnemonic {real!r} skipped for {ch}: {exc}")
-                if rejected is not None:
-                    rejected.setdefault(ch, f"curve {real!r} [{available[real]}]: {exc}")
-                continue
-            out.append(Resolved(ch, real, available[real], 1.0, False))
+        real = upper[mn.upper()]
+        try:
+            _units.channel_factor(ch, available[real])
+        except ValueError as exc:
+            notes.append(f"default mnemonic {real!r} skipped for {ch}: {exc}")
             if rejected is not None:
-                rejected.pop(ch, None)  # an earlier candidate was unusable but this one is fine
-            break
+                rejected.setdefault(ch, f"curve {real!r} [{available[real]}]: {exc}")
+            continue
+        if rejected is not None:
+            rejected.pop(ch, None)  # an earlier candidate was unusable but this one is fine
+        return Resolved(ch, real, available[real], 1.0, False)
+    return None
+
+
+def _resolve_extras(mapping: LogMapping | None, available: Mapping[str, str], upper: Mapping[str, str], *,
+                    where: str, file: str) -> list[Resolved]:  # fmt: skip
+    """The mapping's ``[extra]`` channels: each must be in the file, with a unit convertible to SI."""
+    out: list[Resolved] = []
     for name, spec in mapping.extra.items() if mapping else ():
         col = str(spec.column)
         if col.upper() not in upper:
@@ -152,9 +208,4 @@ def resolve_mnemonics(
         except ValueError as exc:
             raise LogFormatError(f"{file}: curve {real!r} for extra channel {name!r}: {exc}") from None
         out.append(Resolved(name, real, u, spec.scale, True))
-    codes = None
-    if any(r.channel == "rig_state" for r in out):
-        codes = (
-            mapping.rig_state.codes if mapping and mapping.rig_state.codes else None
-        ) or default.rig_state.codes
-    return out, codes
+    return out

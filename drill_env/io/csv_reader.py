@@ -14,6 +14,7 @@ import dataclasses
 import fnmatch
 import re
 from collections.abc import Iterator, Mapping
+from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
@@ -194,6 +195,28 @@ def _check_text_cells(
     )
 
 
+@dataclass(frozen=True)
+class _Mapped:
+    """A mapped channel of a delimited file: its column index, unit and scale."""
+
+    name: str
+    column: int
+    unit: str
+    scale: float
+    extra: bool
+
+
+@dataclass
+class _Read:
+    """What the streaming pass over a delimited file found."""
+
+    header: list[str]
+    index_column: int  # the [time] (or [depth]) column
+    channels: list[_Mapped]
+    cols: _Columns
+    n_blank: int = 0
+
+
 def load_csv(
     path: str | Path, mapping: str | Path | Mapping[str, Any] | LogMapping | None = None
 ) -> DrillingLog:
@@ -209,23 +232,68 @@ def load_csv(
     """
     p = Path(path)
     src = str(p)
+    m = _csv_mapping(p, mapping)
+    nulls = m.nulls if m.nulls is not None else NullSpec()
+    rd = _read(path, m, nulls)
+    if rd.cols.n_rows == 0:
+        raise LogFormatError(f"{p}: no data rows")
+    notes = [f"{rd.n_blank} blank lines skipped"] if rd.n_blank else []
+    raw = _raw_channels(p, m, rd, notes)
+    rig_codes = m.rig_state.codes if any(r.channel == "rig_state" for r in raw) else None
+    if m.depth is not None:
+        return _depth_log(src, rd.cols, m, raw, nulls, notes, rig_codes)
+    assert m.time is not None
+    log = assemble_log(
+        source=src,
+        time_cells=_time_cells(rd.cols.time, m),
+        time_format=m.time.format,
+        time_unit=m.time.unit,
+        channels=raw,
+        nulls=nulls,
+        options=m.quality,
+        rig_codes=rig_codes,
+        notes=notes,
+        n_ragged_rows=rd.cols.ragged,
+    )
+    return dataclasses.replace(log, hole_sizes=m.hole_sizes) if m.hole_sizes is not None else log
+
+
+def _csv_mapping(p: Path, mapping: str | Path | Mapping[str, Any] | LogMapping | None) -> LogMapping:
+    """The mapping given, else the shipped one that matches the file name; it must name the index column."""
     if mapping is None:
         m = find_shipped_mapping(p)
         if m is None:
             raise MappingError(
-                f"{src}: CSV logs need a mapping (TOML path, dict, or a shipped name: {', '.join(list_mappings())})"
+                f"{p}: CSV logs need a mapping (TOML path, dict, or a shipped name: {', '.join(list_mappings())})"
             )
     else:
         m = load_mapping(mapping)
-    depth_idx = m.depth is not None
-    if not depth_idx and (m.time is None or m.time.column is None):
+    if m.depth is None and (m.time is None or m.time.column is None):
         raise MappingError(
             f"mapping {m.path}: [time] column is required for CSV files ([depth] column for a depth-indexed log)"
         )
+    return m
+
+
+def _mapped_channels(header: list[str], m: LogMapping, where: str, src: str) -> list[_Mapped]:
+    """The mapping's channels and extras, each found in the header (every one needs a unit)."""
+    chans: list[_Mapped] = []
+    for name, cs in list(m.channels.items()) + list(m.extra.items()):
+        is_extra = name in m.extra
+        key = f"[{'extra' if is_extra else 'channels'}.{name}]"
+        unit = cs.unit if cs.unit is not None else ("" if name == "rig_state" else None)
+        if unit is None:
+            raise MappingError(f"{where}: {key} needs `unit` for CSV files")
+        j = find_column(header, cs.column, where=f"{where}: {key} in {src}")
+        chans.append(_Mapped(name, j, unit, cs.scale, is_extra))
+    return chans
+
+
+def _read(path: str | Path, m: LogMapping, nulls: NullSpec) -> _Read:
+    """Stream the file block by block: the header, the index column and the mapped columns, parsed."""
+    p = Path(path)
+    spec, src, where = m.csv, str(p), f"mapping {m.path}"
     index_col: str | int = m.depth.column if m.depth is not None else m.time.column  # type: ignore[union-attr,assignment]
-    spec = m.csv
-    where = f"mapping {m.path}"
-    nulls = m.nulls if m.nulls is not None else NullSpec()
     try:
         fh = open(p, newline="", encoding=spec.encoding)
     except OSError as exc:
@@ -237,25 +305,15 @@ def load_csv(
                 if not fh.readline():
                     break
             rows = _rows(csv.reader(_bounded_lines(fh, p), delimiter=spec.delimiter), spec, blank)
-            header, pending = _header(next(rows, None), p, m)
+            header, block = _header(next(rows, None), p, m)
             if len(header) > MAX_COLUMNS:
                 raise LogFormatError(
                     f"{p}: {len(header)} columns, more than {MAX_COLUMNS}: not a drilling log"
                 )
-            tcol = find_column(
-                header, index_col, where=f"{where}: [{'depth' if depth_idx else 'time'}] in {src}"
-            )
-            chans: list[tuple[str, int, str, float, bool]] = []
-            for name, cs in list(m.channels.items()) + list(m.extra.items()):
-                is_extra = name in m.extra
-                key = f"[{'extra' if is_extra else 'channels'}.{name}]"
-                unit = cs.unit if cs.unit is not None else ("" if name == "rig_state" else None)
-                if unit is None:
-                    raise MappingError(f"{where}: {key} needs `unit` for CSV files")
-                j = find_column(header, cs.column, where=f"{where}: {key} in {src}")
-                chans.append((name, j, unit, cs.scale, is_extra))
-            cols = _Columns(sorted({c[1] for c in chans}), tcol, len(header), nulls, spec.decimal)
-            block = pending
+            what = "depth" if m.depth is not None else "time"
+            tcol = find_column(header, index_col, where=f"{where}: [{what}] in {src}")
+            chans = _mapped_channels(header, m, where, src)
+            cols = _Columns(sorted({c.column for c in chans}), tcol, len(header), nulls, spec.decimal)
             for row in rows:
                 block.append(row)
                 if len(block) == CHUNK_ROWS:
@@ -266,19 +324,23 @@ def load_csv(
             raise LogFormatError(
                 f"{path}: not a readable delimited text file (encoding {spec.encoding!r}): {exc}"
             ) from None
-    if cols.n_rows == 0:
-        raise LogFormatError(f"{p}: no data rows")
-    notes = [f"{blank[0]} blank lines skipped"] if blank[0] else []
+    return _Read(header, tcol, chans, cols, blank[0])
+
+
+def _raw_channels(p: Path, m: LogMapping, rd: _Read, notes: list[str]) -> list[RawChannel]:
+    """The raw channels of the mapped columns (and of the ``[rig_state] file``), their text cells checked; notes
+    columns mapped twice and columns not mapped."""
+    header, cols = rd.header, rd.cols
     raw: list[RawChannel] = []
-    used = {tcol}
+    used = {rd.index_column}
     by_col: dict[int, list[str]] = {}
-    for name, j, unit, scale, is_extra in chans:
+    for c in rd.channels:
+        j = c.column
         used.add(j)
-        by_col.setdefault(j, []).append(name)
+        by_col.setdefault(j, []).append(c.name)
         v, reason = cols.column(j)
-        _check_text_cells(p, name, header[j], reason, cols.examples.get(j, []), spec)
-        raw.append(RawChannel(name, header[j], unit, v, scale, is_extra, parsed=(v, reason)))
-    rig_codes = m.rig_state.codes
+        _check_text_cells(p, c.name, header[j], reason, cols.examples.get(j, []), m.csv)
+        raw.append(RawChannel(c.name, header[j], c.unit, v, c.scale, c.extra, parsed=(v, reason)))
     if m.rig_state.file is not None:
         codes, aux = _read_aux_codes(p, m, cols.n_rows)
         raw.append(RawChannel("rig_state", Path(aux.split(" (")[0]).name, "", codes))
@@ -289,22 +351,7 @@ def load_csv(
     unmapped = [h for j, h in enumerate(header) if j not in used]
     if unmapped:
         notes.append(f"unmapped columns: {', '.join(unmapped)}")
-    if m.depth is not None:
-        return _depth_log(src, cols, m, raw, nulls, notes, rig_codes)
-    assert m.time is not None
-    log = assemble_log(
-        source=src,
-        time_cells=_time_cells(cols.time, m),
-        time_format=m.time.format,
-        time_unit=m.time.unit,
-        channels=raw,
-        nulls=nulls,
-        options=m.quality,
-        rig_codes=rig_codes if any(r.channel == "rig_state" for r in raw) else None,
-        notes=notes,
-        n_ragged_rows=cols.ragged,
-    )
-    return dataclasses.replace(log, hole_sizes=m.hole_sizes) if m.hole_sizes is not None else log
+    return raw
 
 
 def _depth_log(
@@ -326,8 +373,7 @@ def _depth_log(
     d0 = float(np.nanmin(v))
     log = assemble_log(
         source=src, time_cells=v - d0, time_format=None, time_unit="s", channels=raw, nulls=nulls,
-        options=m.quality, rig_codes=rig_codes if any(r.channel == "rig_state" for r in raw) else None,
-        notes=notes, n_ragged_rows=cols.ragged,
+        options=m.quality, rig_codes=rig_codes, notes=notes, n_ragged_rows=cols.ragged,
     )  # fmt: skip
     dl = to_depth_indexed(log, d0)
     return dataclasses.replace(dl, hole_sizes=m.hole_sizes) if m.hole_sizes is not None else dl

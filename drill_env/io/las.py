@@ -14,13 +14,14 @@ import contextlib
 import logging
 import re
 from collections.abc import Iterator, Mapping, Sequence
+from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 
 from drill_env.io import units as _units
-from drill_env.io._common import resolve_mnemonics
+from drill_env.io._common import merge_nulls, note_unmapped, resolve_mnemonics
 from drill_env.io.log import DrillingLog, LogFormatError, MappingError
 from drill_env.io.mapping import LogMapping, load_mapping
 from drill_env.io.quality import NullSpec, RawChannel, assemble_log
@@ -152,9 +153,50 @@ def load_las(
         notes.append(f"LAS version {version!r}; this reader targets 2.0")
     names = [c.mnemonic for c in curves]
     units = {c.mnemonic: (c.unit or "") for c in curves}
-    upper = {n.upper(): n for n in names}
+    tc = _time_curve(names, units, m, src, notes)
+    available = {n: units[n] for n in names if n != tc.name}
+    rejected: dict[str, str] = {}
+    resolved, codes = resolve_mnemonics(available, m, mnemonics, file=src, notes=notes, rejected=rejected)
+    _note_duplicates(names, {r.channel for r in resolved}, notes, rejected)
+    data = {c.mnemonic: c.data for c in curves}
+    raw = [
+        RawChannel(r.channel, r.mnemonic, r.unit, np.asarray(data[r.mnemonic]), r.scale, r.extra)
+        for r in resolved
+    ]
+    note_unmapped("curves", names, {r.mnemonic for r in resolved} | {tc.name}, notes)
+    return assemble_log(
+        source=src,
+        time_cells=np.asarray(data[tc.name]),
+        time_format=tc.format,
+        time_unit=tc.unit,
+        channels=raw,
+        nulls=merge_nulls(_well_null(las), m),
+        options=m.quality if m else None,
+        rig_codes=codes,
+        notes=notes,
+        rejected=rejected,
+        n_ragged_rows=0,
+    )
 
-    time_name: str | None = None
+
+@dataclass(frozen=True)
+class _TimeCurve:
+    """The LAS curve that holds time, and how its cells are read (:func:`drill_env.io.timeaxis.parse_time`)."""
+
+    name: str
+    format: str | None
+    unit: str | None
+
+
+def _time_curve(names: list[str], units: dict[str, str], m: LogMapping | None, src: str,
+                notes: list[str]) -> _TimeCurve:  # fmt: skip
+    """The mapping's ``[time] column``, else the index curve when it is time, else a curve named like time.
+
+    Raises:
+        MappingError: the mapping's time curve is not in the file.
+        LogFormatError: no time curve.
+    """
+    upper = {n.upper(): n for n in names}
     time_fmt: str | None = None
     time_unit: str | None = None
     if m is not None and m.time is not None and m.time.column is not None:
@@ -171,15 +213,15 @@ def load_las(
         time_unit = m.time.unit
     else:
         first = names[0]
-        if _is_time_unit(units[first]) or first.upper() in TIME_MNEMONICS:
-            time_name = first
-        else:
-            time_name = next((upper[t] for t in TIME_MNEMONICS if t in upper), None)
-        if time_name is None:
+        found = first if _is_time_unit(units[first]) or first.upper() in TIME_MNEMONICS else None
+        if found is None:
+            found = next((upper[t] for t in TIME_MNEMONICS if t in upper), None)
+        if found is None:
             raise LogFormatError(
                 f"{src}: no time curve (index {first!r} [{units[first]}] is not time, and none of "
                 f"{TIME_MNEMONICS}); a DrillingLog needs time, name it in a mapping's [time] column"
             )
+        time_name = found
     if time_fmt is None and time_unit is None:
         tu = units[time_name]
         if _is_time_unit(tu):
@@ -187,45 +229,14 @@ def load_las(
         else:
             time_unit = "s"
             notes.append(f"time curve {time_name!r} unit {tu!r} is not a time unit; seconds assumed")
+    return _TimeCurve(time_name, time_fmt, time_unit)
 
-    well_null = None
-    if "NULL" in las.well:
-        try:
-            well_null = float(las.well["NULL"].value)
-        except (TypeError, ValueError):
-            well_null = None
-    nulls = NullSpec((well_null,), ()) if well_null is not None else NullSpec((), ())
-    if m is not None and m.nulls is not None:
-        nulls = NullSpec(nulls.numbers + m.nulls.numbers, nulls.texts + m.nulls.texts)
-    # the universal -999.25 too: files that declare another NULL and write -999.25 exist
-    nulls = NullSpec(
-        nulls.numbers + tuple(x for x in NullSpec().numbers if x not in nulls.numbers), nulls.texts
-    )
 
-    available = {n: units[n] for n in names if n != time_name}
-    rejected: dict[str, str] = {}
-    resolved, codes = resolve_mnemonics(available, m, mnemonics, file=src, notes=notes, rejected=rejected)
-    _note_duplicates(names, {r.channel for r in resolved}, notes, rejected)
-    data = {c.mnemonic: c.data for c in curves}
-    raw = [
-        RawChannel(r.channel, r.mnemonic, r.unit, np.asarray(data[r.mnemonic]), r.scale, r.extra)
-        for r in resolved
-    ]
-    used = {r.mnemonic for r in resolved} | {time_name}
-    unmapped = [n for n in names if n not in used]
-    if unmapped:
-        notes.append(f"unmapped curves: {', '.join(unmapped)}")
-    tcells = np.asarray(data[time_name])
-    return assemble_log(
-        source=src,
-        time_cells=tcells,
-        time_format=time_fmt,
-        time_unit=time_unit,
-        channels=raw,
-        nulls=nulls,
-        options=m.quality if m else None,
-        rig_codes=codes,
-        notes=notes,
-        rejected=rejected,
-        n_ragged_rows=0,
-    )
+def _well_null(las: Any) -> NullSpec | None:
+    """The ``~Well NULL`` marker (None: none, or not a number)."""
+    if "NULL" not in las.well:
+        return None
+    try:
+        return NullSpec((float(las.well["NULL"].value),), ())
+    except (TypeError, ValueError):
+        return None

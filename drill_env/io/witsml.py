@@ -23,10 +23,11 @@ from __future__ import annotations
 import dataclasses
 import xml.etree.ElementTree as ET
 from collections.abc import Mapping, Sequence
+from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
-from drill_env.io._common import resolve_mnemonics
+from drill_env.io._common import merge_nulls, note_unmapped, resolve_mnemonics
 from drill_env.io.log import DrillingLog, LogFormatError
 from drill_env.io.mapping import LogMapping, load_mapping
 from drill_env.io.quality import NullSpec, RawChannel, assemble_log
@@ -119,6 +120,66 @@ def load_witsml(
     m = load_mapping(mapping) if mapping is not None else None
     root = _parse_xml(p, src)
     notes: list[str] = []
+    log = _pick_log(root, log_index, src, notes)
+    index_type = (_text(log, "indexType") or "").lower()
+    if index_type not in ("date time", "elapsed time"):
+        raise LogFormatError(
+            f"{src}: indexType {index_type or 'missing'!r}; only time-indexed logs ('date time', "
+            "'elapsed time') are supported"
+        )
+    file_null = _null_spec(_text(log, "nullValue"), src)
+    curve_info: dict[str, tuple[str | None, NullSpec | None]] = {}
+    for ci in _children(log, "logCurveInfo"):
+        mn = _text(ci, "mnemonic")
+        if mn:
+            curve_info[mn] = (_text(ci, "unit"), _null_spec(_text(ci, "nullValue"), src))
+    tab = _log_data(log, src)
+    units_by_name = {}
+    for i, n in enumerate(tab.names):
+        info_unit = curve_info.get(n, (None, None))[0]
+        units_by_name[n] = info_unit if info_unit is not None else tab.units[i]
+    available = {n: units_by_name[n] for n in tab.names if n != tab.index_curve}
+    rejected: dict[str, str] = {}
+    resolved, codes = resolve_mnemonics(available, m, mnemonics, file=src, notes=notes, rejected=rejected)
+    raw = [
+        RawChannel(
+            channel=r.channel,
+            source=r.mnemonic,
+            unit=r.unit,
+            cells=tab.cols[tab.names.index(r.mnemonic)],
+            scale=r.scale,
+            extra=r.extra,
+            nulls=merge_nulls(curve_info.get(r.mnemonic, (None, None))[1] or file_null, m),
+        )
+        for r in resolved
+    ]
+    note_unmapped("mnemonics", tab.names, {r.mnemonic for r in resolved} | {tab.index_curve}, notes)
+    tfmt, tunit = _time_format(index_type, units_by_name.get(tab.index_curve), tab.index_curve, notes)
+    out = assemble_log(
+        source=src,
+        time_cells=tab.cols[tab.names.index(tab.index_curve)],
+        time_format=tfmt,
+        time_unit=tunit,
+        channels=raw,
+        nulls=merge_nulls(file_null, m),
+        options=m.quality if m else None,
+        rig_codes=codes,
+        notes=notes,
+        rejected=rejected,
+        n_ragged_rows=tab.n_ragged,
+    )
+    if tab.dup_warnings:
+        q = dataclasses.replace(out.quality, warnings=(*out.quality.warnings, *tab.dup_warnings))
+        out = dataclasses.replace(out, quality=q)
+    return out
+
+
+def _pick_log(root: ET.Element, log_index: int, src: str, notes: list[str]) -> ET.Element:
+    """The ``<log>`` number ``log_index`` of a WITSML 1.x ``<logs>`` root (or the root itself, a bare ``<log>``).
+
+    Raises:
+        LogFormatError: WITSML 2.x, another root, no ``<log>``, ``log_index`` out of range.
+    """
     ns = root.tag[1:].split("}")[0] if root.tag.startswith("{") else ""
     schema = root.get("schemaVersion", "") or root.get("version", "")
     if "witsmlv2" in ns.lower() or "energyml" in ns.lower() or schema.startswith("2"):
@@ -142,22 +203,24 @@ def load_witsml(
         raise LogFormatError(f"{src}: no <log> element")
     if not 0 <= log_index < len(logs):
         raise LogFormatError(f"{src}: log_index {log_index} out of range, the file has {len(logs)} logs")
-    log = logs[log_index]
+    return logs[log_index]
 
-    index_type = (_text(log, "indexType") or "").lower()
-    if index_type not in ("date time", "elapsed time"):
-        raise LogFormatError(
-            f"{src}: indexType {index_type or 'missing'!r}; only time-indexed logs ('date time', "
-            "'elapsed time') are supported"
-        )
+
+@dataclass(frozen=True)
+class _LogData:
+    """The ``<logData>`` of a log: mnemonics, their ``<unitList>`` units and the columns of text cells."""
+
+    names: list[str]
+    units: list[str]
+    index_curve: str
+    cols: list[tuple[str, ...]]
+    n_ragged: int  # rows with a wrong number of fields (padded or cut)
+    dup_warnings: list[str]
+
+
+def _log_data(log: ET.Element, src: str) -> _LogData:
+    """Read ``<logData>``: ``<mnemonicList>``, ``<unitList>`` and the ``<data>`` rows, checked for consistency."""
     index_curve = _text(log, "indexCurve")
-    file_null = _null_spec(_text(log, "nullValue"), src)
-    curve_info: dict[str, tuple[str | None, NullSpec | None]] = {}
-    for ci in _children(log, "logCurveInfo"):
-        mn = _text(ci, "mnemonic")
-        if mn:
-            curve_info[mn] = (_text(ci, "unit"), _null_spec(_text(ci, "nullValue"), src))
-
     ld = _child(log, "logData")
     if ld is None:
         raise LogFormatError(f"{src}: <log> has no <logData>")
@@ -181,7 +244,6 @@ def load_witsml(
         index_curve = names[0]
     if index_curve not in names:
         raise LogFormatError(f"{src}: index curve {index_curve!r} not in mnemonicList")
-
     data_rows = [(d.text or "") for d in _children(ld, "data")]
     if not data_rows:
         raise LogFormatError(f"{src}: <logData> has no <data> rows")
@@ -194,62 +256,17 @@ def load_witsml(
             ragged += 1
             f = (f + [""] * width)[:width]
         rows.append(f)
-    cols = list(zip(*rows))
+    return _LogData(names, ulist, index_curve, list(zip(*rows)), ragged, dup_warnings)
 
-    units_by_name = {}
-    for i, n in enumerate(names):
-        info_unit = curve_info.get(n, (None, None))[0]
-        units_by_name[n] = info_unit if info_unit is not None else ulist[i]
-    available = {n: units_by_name[n] for n in names if n != index_curve}
-    rejected: dict[str, str] = {}
-    resolved, codes = resolve_mnemonics(available, m, mnemonics, file=src, notes=notes, rejected=rejected)
-    raw = [
-        RawChannel(
-            channel=r.channel,
-            source=r.mnemonic,
-            unit=r.unit,
-            cells=cols[names.index(r.mnemonic)],
-            scale=r.scale,
-            extra=r.extra,
-            nulls=_merge_nulls(curve_info.get(r.mnemonic, (None, None))[1] or file_null, m),
-        )
-        for r in resolved
-    ]
-    used = {r.mnemonic for r in resolved} | {index_curve}
-    unmapped = [n for n in names if n not in used]
-    if unmapped:
-        notes.append(f"unmapped mnemonics: {', '.join(unmapped)}")
-    nulls = _merge_nulls(file_null, m)
+
+def _time_format(
+    index_type: str, unit: str | None, index_curve: str, notes: list[str]
+) -> tuple[str | None, str | None]:
+    """``(time_format, time_unit)`` of the index: ISO timestamps, or elapsed time in its unit (seconds if none)."""
     if index_type == "date time":
-        tfmt, tunit = "iso", None
-    else:
-        tfmt, tunit = None, units_by_name.get(index_curve) or "s"
-        if tunit.strip().lower() in ("", "unitless", "none", "euc"):
-            notes.append(f"elapsed-time index {index_curve!r} has no unit; seconds assumed")
-            tunit = "s"
-    out = assemble_log(
-        source=src,
-        time_cells=cols[names.index(index_curve)],
-        time_format=tfmt,
-        time_unit=tunit,
-        channels=raw,
-        nulls=nulls,
-        options=m.quality if m else None,
-        rig_codes=codes,
-        notes=notes,
-        rejected=rejected,
-        n_ragged_rows=ragged,
-    )
-    if dup_warnings:
-        q = dataclasses.replace(out.quality, warnings=(*out.quality.warnings, *dup_warnings))
-        out = dataclasses.replace(out, quality=q)
-    return out
-
-
-def _merge_nulls(base: NullSpec | None, m: LogMapping | None) -> NullSpec:
-    """The declared null marker, the mapping's, and the universal −999.25."""
-    out = base or NullSpec((), ())
-    if m is not None and m.nulls is not None:
-        out = NullSpec(out.numbers + m.nulls.numbers, out.texts + m.nulls.texts)
-    default = NullSpec().numbers
-    return NullSpec(out.numbers + tuple(x for x in default if x not in out.numbers), out.texts)
+        return "iso", None
+    tunit = unit or "s"
+    if tunit.strip().lower() in ("", "unitless", "none", "euc"):
+        notes.append(f"elapsed-time index {index_curve!r} has no unit; seconds assumed")
+        tunit = "s"
+    return None, tunit
