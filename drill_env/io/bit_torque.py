@@ -30,6 +30,8 @@ from typing import Any
 
 import numpy as np
 
+from drill_env.io.inputs import read_small_text
+
 __all__ = [
     "MAX_SURVEY_BYTES",
     "load_survey",
@@ -152,19 +154,7 @@ def load_survey(path: str | Path) -> Any:
     from drill_env.physics.trajectory import Trajectory
 
     p = Path(path)
-    try:
-        if not p.is_file():
-            raise ValueError(f"survey {p}: not a file")
-        with open(p, "rb") as fh:
-            data = fh.read(MAX_SURVEY_BYTES + 1)
-    except OSError as exc:
-        raise ValueError(f"survey {p}: cannot be read: {exc}") from None
-    if len(data) > MAX_SURVEY_BYTES:
-        raise ValueError(f"survey {p}: larger than {MAX_SURVEY_BYTES} bytes; not a survey file")
-    try:
-        text = data.decode("utf-8-sig")
-    except UnicodeDecodeError as exc:
-        raise ValueError(f"survey {p}: not UTF-8 text: {exc}") from None
+    text = read_small_text(p, MAX_SURVEY_BYTES, "survey", regular_file=True)
     rows = [r for r in csv.reader(text.splitlines()) if r and "".join(r).strip()]
     if len(rows) < 3 or len(rows) > _MAX_STATIONS:
         raise ValueError(f"survey {p}: needs a header and 2 to {_MAX_STATIONS} stations, got {len(rows) - 1}")

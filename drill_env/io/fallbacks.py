@@ -19,6 +19,8 @@ Nothing in the log is changed: the derived channels live in a copy used for the 
 
 from __future__ import annotations
 
+import dataclasses
+
 import numpy as np
 
 from drill_env.io.log import DrillingLog
@@ -34,21 +36,9 @@ def usable(log: DrillingLog, name: str) -> bool:
 
 
 def _with(log: DrillingLog, name: str, values: np.ndarray, unit: str) -> DrillingLog:
-    chans = dict(log.channels)
-    units = dict(log.units)
-    chans[name], units[name] = values, unit
-    return DrillingLog(
-        time_s=log.time_s,
-        channels=chans,
-        units=units,
-        quality=log.quality,
-        start_time=log.start_time,
-        source=log.source,
-        rig_codes=log.rig_codes,
-        raw_rig_codes=log.raw_rig_codes,
-        extra=dict(log.extra),
-        extra_units=dict(log.extra_units),
-    )
+    """``log`` with channel ``name`` set to ``values`` in ``unit`` (everything else, index and hole sizes included,
+    as it is)."""
+    return dataclasses.replace(log, channels={**log.channels, name: values}, units={**log.units, name: unit})
 
 
 def _instead(log: DrillingLog, name: str) -> str:

@@ -19,10 +19,12 @@ import contextlib
 import os
 import select
 import stat
+import sys
 import tempfile
 import time
 from collections.abc import Iterator
 from pathlib import Path
+from typing import Any
 
 from drill_env.io.log import LogFormatError
 
@@ -140,3 +142,42 @@ def readable_input(path: str | os.PathLike[str], *, wait_s: float = WAIT_S) -> I
     finally:
         with contextlib.suppress(OSError):
             tmp.unlink()
+
+
+def read_small_text(path: Path, max_bytes: int, what: str, error: type[ValueError] = ValueError, *,
+                    regular_file: bool = False) -> str:  # fmt: skip
+    """A small text file read whole (a mapping, a survey): at most ``max_bytes``, UTF-8 (a byte-order mark, as
+    Windows editors write, is not part of the text).
+
+    Raises:
+        error: ``"{what} {path}: ..."`` naming what is wrong (not a file with ``regular_file``, cannot be read,
+            larger than ``max_bytes``, not UTF-8).
+    """
+    try:
+        if regular_file and not path.is_file():
+            raise error(f"{what} {path}: not a file")
+        with open(path, "rb") as fh:
+            data = fh.read(max_bytes + 1)
+    except OSError as exc:
+        raise error(f"{what} {path}: cannot be read: {exc}") from None
+    if len(data) > max_bytes:
+        raise error(f"{what} {path}: larger than {max_bytes} bytes; not a {what} file")
+    try:
+        return data.decode("utf-8-sig")
+    except UnicodeDecodeError as exc:
+        raise error(f"{what} {path}: not UTF-8 text: {exc}") from None
+
+
+def loads_toml(text: str, where: str, noun: str, error: type[ValueError] = ValueError) -> dict[str, Any]:
+    """Parse TOML ``text``; a syntax error or a document nested too deeply becomes ``error`` naming ``where``
+    (``"mapping PATH"``, ``"scenario file PATH"``) and what it is not (``noun``)."""
+    if sys.version_info >= (3, 11):
+        import tomllib
+    else:  # pragma: no cover - Python 3.10
+        import tomli as tomllib
+    try:
+        return tomllib.loads(text)
+    except tomllib.TOMLDecodeError as exc:
+        raise error(f"{where}: invalid TOML: {exc}") from None
+    except RecursionError:
+        raise error(f"{where}: TOML nested too deeply to be a {noun}") from None

@@ -66,19 +66,14 @@ shipped name (``"pdc_sample1"``) or an already-parsed dict.
 from __future__ import annotations
 
 import importlib.resources
-import sys
 from collections.abc import Mapping
 from pathlib import Path
 from typing import Any
 
+from drill_env.io.inputs import loads_toml, read_small_text
 from drill_env.io.log import MappingError
 from drill_env.io.mapping_parse import FORMATS, MAX_MAPPING_BYTES, parse_mapping
 from drill_env.io.mapping_spec import ChannelSpec, CsvSpec, LogMapping, RigStateSpec, TimeSpec
-
-if sys.version_info >= (3, 11):
-    import tomllib
-else:  # pragma: no cover - Python 3.10
-    import tomli as tomllib
 
 __all__ = [
     "FORMATS",
@@ -108,23 +103,8 @@ def list_mappings() -> list[str]:
 
 def read_toml(path: Path) -> dict[str, Any]:
     """Read a TOML file; a syntax error becomes a MappingError naming the file."""
-    try:
-        with open(path, "rb") as fh:
-            data = fh.read(MAX_MAPPING_BYTES + 1)
-    except OSError as exc:
-        raise MappingError(f"mapping {path}: cannot be read: {exc}") from None
-    if len(data) > MAX_MAPPING_BYTES:
-        raise MappingError(f"mapping {path}: larger than {MAX_MAPPING_BYTES} bytes; not a mapping file")
-    try:
-        text = data.decode("utf-8-sig")  # a UTF-8 byte-order mark (Windows editors) is not part of the TOML
-    except UnicodeDecodeError as exc:
-        raise MappingError(f"mapping {path}: not UTF-8 text: {exc}") from None
-    try:
-        return tomllib.loads(text)
-    except tomllib.TOMLDecodeError as exc:
-        raise MappingError(f"mapping {path}: invalid TOML: {exc}") from None
-    except RecursionError:
-        raise MappingError(f"mapping {path}: TOML nested too deeply to be a mapping") from None
+    text = read_small_text(path, MAX_MAPPING_BYTES, "mapping", MappingError)
+    return loads_toml(text, f"mapping {path}", "mapping", MappingError)
 
 
 def load_mapping(mapping: str | Path | Mapping[str, Any] | LogMapping) -> LogMapping:

@@ -74,6 +74,17 @@ def _is_column(col: Any) -> bool:
     return not (isinstance(col, bool) or not isinstance(col, str | int) or (isinstance(col, int) and col < 0))
 
 
+def _opt_str(t: Mapping[str, Any], key: str, where: str, table: str) -> str | None:
+    """``t[key]`` if it is given: a string, else a MappingError naming ``[table.key]``."""
+    v = t.get(key)
+    return None if v is None else _str(v, where, f"{table}.{key}")
+
+
+def _is_count(v: Any, hi: int) -> bool:
+    """An integer (not a bool) in [0, hi]."""
+    return isinstance(v, int) and not isinstance(v, bool) and 0 <= v <= hi
+
+
 def _channel_spec(name: str, v: Any, where: str, key: str, *, extra: bool) -> ChannelSpec:
     k = f"{key}.{name}"
     if isinstance(v, str | int) and not isinstance(v, bool):
@@ -188,11 +199,9 @@ def _csv(doc: Mapping[str, Any], where: str) -> CsvSpec:
     if len(delim) != 1:
         raise _err(where, "csv", f"delimiter must be one character, got {delim!r}")
     skip = c.get("skip_rows", 0)
-    if isinstance(skip, bool) or not isinstance(skip, int) or not 0 <= skip <= MAX_SKIP_ROWS:
+    if not _is_count(skip, MAX_SKIP_ROWS):
         raise _err(where, "csv", f"skip_rows must be an integer in [0, {MAX_SKIP_ROWS}], got {skip!r}")
-    comment = c.get("comment")
-    if comment is not None:
-        comment = _str(comment, where, "csv.comment")
+    comment = _opt_str(c, "comment", where, "csv")
     encoding = _str(c.get("encoding", "utf-8-sig"), where, "csv.encoding")
     try:
         codecs.lookup(encoding)
@@ -216,12 +225,9 @@ def _time(doc: Mapping[str, Any], where: str) -> TimeSpec | None:
     col = t.get("column")
     if col is not None and not _is_column(col):
         raise _err(where, "time", f"column must be a name or a 0-based index (>= 0), got {col!r}")
-    tf = t.get("format")
-    if tf is not None:
-        tf = _str(tf, where, "time.format")
-    tu = t.get("unit")
+    tf = _opt_str(t, "format", where, "time")
+    tu = _opt_str(t, "unit", where, "time")
     if tu is not None:
-        tu = _str(tu, where, "time.unit")
         try:
             _units.conversion_factor(tu, "s")
         except ValueError as exc:
@@ -287,9 +293,8 @@ def _rig_state(doc: Mapping[str, Any], where: str, channels: Mapping[str, Channe
     codes = r.get("codes")
     if codes is not None and codes not in RIG_CODE_TABLES:
         raise _err(where, "rig_state", f"codes must be one of {RIG_CODE_TABLES}, got {codes!r}")
-    rfile = r.get("file")
+    rfile = _opt_str(r, "file", where, "rig_state")
     if rfile is not None:
-        rfile = _str(rfile, where, "rig_state.file")
         pr = PurePath(rfile)
         if pr.is_absolute() or PureWindowsPath(rfile).is_absolute() or ".." in pr.parts or not pr.parts:
             raise _err(
@@ -305,11 +310,9 @@ def _rig_state(doc: Mapping[str, Any], where: str, channels: Mapping[str, Channe
             where, "rig_state", f"codes is required with a rig-state column or file: one of {RIG_CODE_TABLES}"
         )
     rcol = r.get("column", 0)
-    if isinstance(rcol, bool) or not isinstance(rcol, int) or not 0 <= rcol <= MAX_COLUMNS:
+    if not _is_count(rcol, MAX_COLUMNS):
         raise _err(where, "rig_state", f"column must be a 0-based index, got {rcol!r}")
-    rdel = r.get("delimiter")
-    if rdel is not None:
-        rdel = _str(rdel, where, "rig_state.delimiter")
+    rdel = _opt_str(r, "delimiter", where, "rig_state")
     return RigStateSpec(codes, rfile, rcol, rdel)
 
 

@@ -44,8 +44,10 @@ from drill_env.io.log import (
     DrillingLog,
     QualityReport,
 )
+from drill_env.io.report import Gap
 from drill_env.io.rigcodes import RIG_CODE_TABLES, decode_rig_codes, valid_code_mask
 from drill_env.io.timeaxis import (
+    TimeRepair,
     dst_warning,
     find_gaps,
     parse_time,
@@ -330,6 +332,64 @@ def assemble_log(
             raise LogFormatError(
                 f"{source}: channel {raw.channel!r} has {len(raw.cells)} rows, time has {n_rows}"
             )
+    ax = _time_axis(source, time_cells, time_format, time_unit, opts)
+    cl = _clean_channels(channels, ax, nulls, opts, rig_codes)
+    chans = cl.channels
+    _cross_checks(ax, chans, n_rows, opts)
+    rep = ax.repair
+    report = QualityReport(
+        source=source,
+        n_rows_read=n_rows,
+        n_rows_kept=int(rep.keep.size),
+        n_bad_time=rep.n_bad_time,
+        n_out_of_order=rep.n_out_of_order,
+        n_duplicate_time=rep.n_duplicate_time,
+        n_ragged_rows=n_ragged_rows,
+        non_monotonic=opts.non_monotonic,
+        median_dt_s=ax.median_dt_s,
+        gap_factor=float(opts.gap_factor),
+        gaps=ax.gaps,
+        channels=cl.quality,
+        rejected=dict(rejected or {}),
+        notes=tuple(notes) + tuple(ax.notes),
+        warnings=tuple(ax.warnings),
+    )
+    return DrillingLog(
+        time_s=ax.time_s,
+        channels=chans,
+        units=cl.units,
+        quality=report,
+        start_time=ax.start_time,
+        source=source,
+        rig_codes=rig_codes if "rig_state" in chans else None,
+        raw_rig_codes=cl.raw_codes,
+        extra=cl.extra,
+        extra_units=cl.extra_units,
+    )
+
+
+@dataclass
+class _TimeAxis:
+    """The repaired time axis of a log: relative seconds of the kept rows, gaps, and what the repair found."""
+
+    time_s: np.ndarray  # [s] from the first kept row
+    start_time: _dt.datetime | None  # UTC of the first kept row (None: relative time)
+    repair: TimeRepair  # the rows kept and the counts of the repair
+    median_dt_s: float  # [s]
+    gaps: tuple[Gap, ...]
+    notes: list[str]  # the time parser's notes (and later the depth check's)
+    warnings: list[str]
+
+
+def _time_axis(source: str, time_cells: Any, time_format: str | None, time_unit: str | None,
+               opts: QualityOptions) -> _TimeAxis:  # fmt: skip
+    """Parse the time cells, warn of a DST fall-back, repair the order (``opts.non_monotonic``), find the gaps.
+
+    Raises:
+        LogFormatError: unparseable time, or no row with a valid time.
+    """
+    from drill_env.io.log import LogFormatError
+
     try:
         t_abs, absolute, tnotes = parse_time(time_cells, time_format, time_unit)
     except LogFormatError as exc:
@@ -342,70 +402,62 @@ def assemble_log(
     rep = repair_time(t_abs, opts.non_monotonic)
     if rep.keep.size == 0:
         raise LogFormatError(
-            f"{source}: no row has a valid time (format {time_format!r}, {n_rows} rows); check [time] in the mapping"
+            f"{source}: no row has a valid time (format {time_format!r}, {len(time_cells)} rows); check [time] in "
+            "the mapping"
         )
     tk = t_abs[rep.keep]
     t0 = float(tk[0])
     time_s = tk - t0
     start = _dt.datetime.fromtimestamp(t0, tz=_dt.timezone.utc) if absolute else None
     med, gaps = find_gaps(time_s, opts.gap_factor)
-    chans: dict[str, np.ndarray] = {}
-    unit_labels: dict[str, str] = {}
-    extra: dict[str, np.ndarray] = {}
-    extra_units: dict[str, str] = {}
-    cq: dict[str, ChannelQuality] = {}
-    raw_codes: np.ndarray | None = None
-    for raw in channels:
-        v, label, q, rc = _clean_channel(raw, rep.keep, time_s, nulls, opts, rig_codes)
-        cq[raw.channel] = q
-        if raw.extra:
-            extra[raw.channel], extra_units[raw.channel] = v, label
-        else:
-            chans[raw.channel], unit_labels[raw.channel] = v, label
-        if rc is not None:
-            raw_codes = rc
-    order = {c: i for i, c in enumerate(CANONICAL_CHANNELS)}
-    chans = dict(sorted(chans.items(), key=lambda kv: order[kv[0]]))
+    return _TimeAxis(time_s, start, rep, med, gaps, list(tnotes), warnings)
+
+
+def _cross_checks(ax: _TimeAxis, chans: Mapping[str, np.ndarray], n_rows: int, opts: QualityOptions) -> None:
+    """Add to ``ax``'s notes and warnings: a hole depth that goes back, hole and bit depth in different units, many
+    rows dropped by the time repair."""
     if "hole_depth" in chans:
-        dnote = hole_depth_decreases(time_s, chans["hole_depth"])
+        dnote = hole_depth_decreases(ax.time_s, chans["hole_depth"])
         if dnote:
-            tnotes.append(dnote)
+            ax.notes.append(dnote)
     if "hole_depth" in chans and "bit_depth" in chans:
         w = depth_units_mismatch(chans["hole_depth"], chans["bit_depth"])
         if w:
-            warnings.append(w)
+            ax.warnings.append(w)
+    rep = ax.repair
     n_lost = n_rows - int(rep.keep.size)
     if n_lost > 0.1 * n_rows:
-        warnings.append(
+        ax.warnings.append(
             f"{n_lost} of {n_rows} rows dropped by the time repair (bad time {rep.n_bad_time}, out of order "
             f"{rep.n_out_of_order} [{opts.non_monotonic}], duplicate time {rep.n_duplicate_time})"
         )
-    report = QualityReport(
-        source=source,
-        n_rows_read=n_rows,
-        n_rows_kept=int(rep.keep.size),
-        n_bad_time=rep.n_bad_time,
-        n_out_of_order=rep.n_out_of_order,
-        n_duplicate_time=rep.n_duplicate_time,
-        n_ragged_rows=n_ragged_rows,
-        non_monotonic=opts.non_monotonic,
-        median_dt_s=med,
-        gap_factor=float(opts.gap_factor),
-        gaps=gaps,
-        channels=cq,
-        rejected=dict(rejected or {}),
-        notes=tuple(notes) + tuple(tnotes),
-        warnings=tuple(warnings),
-    )
-    return DrillingLog(
-        time_s=time_s,
-        channels=chans,
-        units=unit_labels,
-        quality=report,
-        start_time=start,
-        source=source,
-        rig_codes=rig_codes if "rig_state" in chans else None,
-        raw_rig_codes=raw_codes,
-        extra=extra,
-        extra_units=extra_units,
-    )
+
+
+@dataclass
+class _Cleaned:
+    """The cleaned channels of a log by kind, with their quality records."""
+
+    channels: dict[str, np.ndarray] = field(default_factory=dict)  # canonical, in CANONICAL_CHANNELS order
+    units: dict[str, str] = field(default_factory=dict)
+    extra: dict[str, np.ndarray] = field(default_factory=dict)
+    extra_units: dict[str, str] = field(default_factory=dict)
+    quality: dict[str, ChannelQuality] = field(default_factory=dict)
+    raw_codes: np.ndarray | None = None  # the rig-state codes as read
+
+
+def _clean_channels(channels: Sequence[RawChannel], ax: _TimeAxis, nulls: NullSpec, opts: QualityOptions,
+                    rig_codes: str | None) -> _Cleaned:  # fmt: skip
+    """Each raw channel cleaned on the kept rows (:func:`_clean_channel`)."""
+    out = _Cleaned()
+    for raw in channels:
+        v, label, q, rc = _clean_channel(raw, ax.repair.keep, ax.time_s, nulls, opts, rig_codes)
+        out.quality[raw.channel] = q
+        if raw.extra:
+            out.extra[raw.channel], out.extra_units[raw.channel] = v, label
+        else:
+            out.channels[raw.channel], out.units[raw.channel] = v, label
+        if rc is not None:
+            out.raw_codes = rc
+    order = {c: i for i, c in enumerate(CANONICAL_CHANNELS)}
+    out.channels = dict(sorted(out.channels.items(), key=lambda kv: order[kv[0]]))
+    return out

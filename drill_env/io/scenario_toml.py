@@ -35,6 +35,7 @@ from typing import Any
 
 import numpy as np
 
+from drill_env.io.inputs import loads_toml
 from drill_env.scenario import register_loader
 
 __all__ = ["load_scenario_toml", "load_schedule_toml", "read_scenario_toml", "write_scenario_toml"]
@@ -109,10 +110,6 @@ MAX_SCENARIO_BYTES = 50_000_000  # a 1 m profile of 20 km with its schedule is a
 
 def read_scenario_toml(path: str | Path) -> dict[str, Any]:
     """The parsed TOML (a UTF-8 BOM is accepted); ValueError naming the file and the line on bad TOML."""
-    try:
-        import tomllib
-    except ModuleNotFoundError:  # Python 3.10
-        import tomli as tomllib  # type: ignore[no-redef]
     p = Path(path)
     if p.exists() and not p.is_file():  # a FIFO or a device would block or never end
         raise ValueError(f"scenario file {path}: not a regular file")
@@ -129,12 +126,7 @@ def read_scenario_toml(path: str | Path) -> dict[str, Any]:
         text = data.decode("utf-8-sig")
     except UnicodeDecodeError as exc:
         raise ValueError(f"scenario file {path}: not a UTF-8 text file ({exc.__class__.__name__})") from None
-    try:
-        return tomllib.loads(text)
-    except tomllib.TOMLDecodeError as exc:
-        raise ValueError(f"scenario file {path}: invalid TOML: {exc}") from None
-    except RecursionError:
-        raise ValueError(f"scenario file {path}: TOML nested too deeply to be a scenario") from None
+    return loads_toml(text, f"scenario file {path}", "scenario")
 
 
 def load_scenario_toml(path: str | Path) -> Any:

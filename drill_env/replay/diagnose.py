@@ -20,16 +20,8 @@ __all__ = ["RULE_CHANNELS", "EmptyReplayError", "explain_empty", "missing_channe
 
 #: Channels the on-bottom detection can use, in the order of the rules.
 RULE_CHANNELS = (
-    "rig_state",
-    "hole_depth",
-    "bit_depth",
-    "block_position",
-    "hookload",
-    "wob",
-    "rpm",
-    "flow_in",
-    "spp",
-)
+    "rig_state", "hole_depth", "bit_depth", "block_position", "hookload", "wob", "rpm", "flow_in", "spp",
+)  # fmt: skip
 
 
 class EmptyReplayError(ValueError):
