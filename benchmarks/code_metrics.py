@@ -88,8 +88,10 @@ COVERED = (
     "drill_env/wrappers.py",
     "training",
     "agents",
+    "drill_env/io",
+    "drill_env/replay",
 )
-NOT_YET_COVERED = ("drill_env/io", "drill_env/replay", "drill_env/observer_bench")
+NOT_YET_COVERED = ("drill_env/observer_bench",)
 SCANNED = ("drill_env", "agents", "training")
 
 _COMPILERS = {"njit", "jit", "generated_jit"}

@@ -56,7 +56,7 @@ def test_covered_packages_keep_the_limits(covered) -> None:  # type: ignore[no-u
 
 
 def test_phase_two_packages_are_listed_as_not_yet_covered() -> None:
-    assert set(cm.NOT_YET_COVERED) == {"drill_env/io", "drill_env/replay", "drill_env/observer_bench"}
+    assert set(cm.NOT_YET_COVERED) == {"drill_env/observer_bench"}
     assert not set(cm.NOT_YET_COVERED) & set(cm.COVERED)
 
 

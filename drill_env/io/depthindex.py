@@ -63,17 +63,8 @@ def to_depth_indexed(log: DrillingLog, depth0_m: float) -> DrillingLog:
     ]
     gaps = tuple(Gap(g.index, float(t[g.index]), g.duration_s) for g in q.gaps)
     report = dataclasses.replace(q, notes=tuple(notes), gaps=gaps)
-    return DrillingLog(
-        time_s=t,
-        channels=chans,
-        units=units,
-        quality=report,
-        start_time=None,
-        source=log.source,
-        rig_codes=None,
-        raw_rig_codes=None,
-        extra=dict(log.extra),
-        extra_units=dict(log.extra_units),
-        index="depth",
-        hole_sizes=log.hole_sizes,
-    )
+    # the clock, the codes and the start time go: the axis is the rebuilt drilling time (source, extras, hole sizes stay)
+    return dataclasses.replace(
+        log, time_s=t, channels=chans, units=units, quality=report, start_time=None, rig_codes=None,
+        raw_rig_codes=None, index="depth",
+    )  # fmt: skip
