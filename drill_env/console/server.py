@@ -186,6 +186,44 @@ def _one_line(exc: BaseException) -> str:
     return text if isinstance(exc, ValueError | FileNotFoundError) else f"{type(exc).__name__}: {text}"
 
 
+async def _serve_client(ws: Any, r: Runner, session: Session, disconnect: type[BaseException]) -> None:
+    """One tab's WebSocket: its hello, then its commands in and the frames out until it goes (``disconnect``:
+    starlette's ``WebSocketDisconnect``)."""
+    await ws.accept()
+    client = Client(ws)
+    client.queue.put_nowait(_dumps(session.hello()))
+    r.clients.add(client)
+    session.clients = len(r.clients)
+
+    async def sender() -> None:
+        while True:
+            msg = await client.queue.get()
+            if isinstance(msg, bytes):
+                await ws.send_bytes(msg)
+            else:
+                await ws.send_text(msg)
+
+    send_task = asyncio.get_running_loop().create_task(sender())
+    r.send_state()  # every tab sees the number of tabs
+    try:
+        while True:
+            text = await ws.receive_text()
+            try:
+                msg = json.loads(text)
+            except json.JSONDecodeError:
+                msg = None
+            r.handle(msg)
+    except (disconnect, RuntimeError):
+        pass
+    finally:
+        r.clients.discard(client)
+        session.clients = len(r.clients)
+        r.send_state()
+        send_task.cancel()
+        with contextlib.suppress(asyncio.CancelledError, Exception):
+            await send_task
+
+
 def make_app(session: Session, startup_jobs: tuple[Job, ...] = (), frame_hz: float = FRAME_HZ) -> Any:
     """The ASGI app serving ``session`` (the runner starts with the app and stops with it)."""
     from starlette.applications import Starlette
@@ -223,40 +261,7 @@ def make_app(session: Session, startup_jobs: tuple[Job, ...] = (), frame_hz: flo
         return JSONResponse(runner["r"].stats())
 
     async def ws_endpoint(ws: WebSocket) -> None:
-        r = runner["r"]
-        await ws.accept()
-        client = Client(ws)
-        client.queue.put_nowait(_dumps(session.hello()))
-        r.clients.add(client)
-        session.clients = len(r.clients)
-
-        async def sender() -> None:
-            while True:
-                msg = await client.queue.get()
-                if isinstance(msg, bytes):
-                    await ws.send_bytes(msg)
-                else:
-                    await ws.send_text(msg)
-
-        send_task = asyncio.get_running_loop().create_task(sender())
-        r.send_state()  # every tab sees the number of tabs
-        try:
-            while True:
-                text = await ws.receive_text()
-                try:
-                    msg = json.loads(text)
-                except json.JSONDecodeError:
-                    msg = None
-                r.handle(msg)
-        except (WebSocketDisconnect, RuntimeError):
-            pass
-        finally:
-            r.clients.discard(client)
-            session.clients = len(r.clients)
-            r.send_state()
-            send_task.cancel()
-            with contextlib.suppress(asyncio.CancelledError, Exception):
-                await send_task
+        await _serve_client(ws, runner["r"], session, WebSocketDisconnect)
 
     return Starlette(
         routes=[
