@@ -55,174 +55,80 @@ from __future__ import annotations
 import math
 import sys
 import time
-from collections import defaultdict
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass, replace
-from typing import Any, NamedTuple
+from typing import Any
 
 import numpy as np
+
+from drill_env.observer_bench.closed_loop_names import (
+    DEFAULT_CONTROLLERS,
+    DEFAULT_OBSERVERS,
+    DEFAULT_SCENARIOS,
+    DEFAULT_SEED_BASE,
+    MEASURED,
+    METRICS,
+    ORACLE,
+    ORACLES,
+    QUICK_OBSERVERS,
+    QUICK_SCENARIOS,
+    RAW,
+    RAW_ESTIMATOR,
+    REFERENCE,
+    RMSE_SETTLE_S,
+    SSI_THRESHOLD,
+    TRUE_OBS,
+    TRUTH,
+    ObserverSetting,
+    _check_names,
+    _observer_check,
+    available_observers,
+    inject_truth,
+    observer_label,
+    observer_setting,
+)
+from drill_env.observer_bench.closed_loop_stats import (
+    aggregate,
+    driven_controllers,
+    overall,
+    paired_t_interval,
+)
 
 __all__ = [
     "DEFAULT_CONTROLLERS",
     "DEFAULT_OBSERVERS",
     "DEFAULT_SCENARIOS",
+    "DEFAULT_SEED_BASE",
+    "MEASURED",
+    "METRICS",
+    "ORACLE",
+    "ORACLES",
+    "QUICK_OBSERVERS",
+    "QUICK_SCENARIOS",
+    "RAW",
+    "RAW_ESTIMATOR",
+    "REFERENCE",
+    "RMSE_SETTLE_S",
+    "SSI_THRESHOLD",
+    "TRUE_OBS",
+    "TRUTH",
     "Cell",
     "ObserverSetting",
     "aggregate",
     "available_observers",
     "benchmark_closed_loop",
+    "cell_config",
+    "describe_cell",
+    "driven_controllers",
     "inject_truth",
     "make_cells",
+    "observer_label",
     "observer_setting",
     "overall",
     "paired_t_interval",
     "run_cell",
     "run_closed_loop",
 ]
-
-TRUTH, TRUE_OBS, RAW, MEASURED, REFERENCE = "truth", "true_obs", "raw", "measured", "kf_paper"
-ORACLE = "oracle"  # the reference controller: planned on the true formation, run once per (scenario, seed)
-ORACLES = (TRUTH, TRUE_OBS)  # not estimators: not ranked
-RAW_ESTIMATOR = "raw_diff_md"
-DEFAULT_SCENARIOS = ("default", "heave", "rig_1hz", "hookload_drift")
-DEFAULT_CONTROLLERS = ("rop_seeker", "extremum_seeking", "constant_best")
-DEFAULT_OBSERVERS = (TRUTH, TRUE_OBS, "kf_paper", "kf_tuned", "kf_no_dyn", "ukf", "alpha_beta", MEASURED, RAW)
-QUICK_SCENARIOS = ("heave", "hookload_drift")
-QUICK_OBSERVERS = (TRUTH, "kf_paper", "alpha_beta", RAW)
-DEFAULT_SEED_BASE = 300_000  # disjoint from training (0…), EvalCallback (10000…) and evaluate (100000…)
-SSI_THRESHOLD = 0.5  # [-] stick-slip severity counted as stick-slip time (training.evaluate's threshold)
-RMSE_SETTLE_S = 30.0  # [s] the observers' start-up transient left out of the ROP RMSE
-METRICS = (
-    "footage_rate_m_per_h",
-    "rop_rmse_m_per_h",
-    "stick_slip_time_frac",
-    "cost",
-    "metres_drilled",
-    "episode_s",
-    "torque_trip",
-    "worn_out",
-    "mean_wob_kn",
-    "mean_rpm",
-    "env_steps_per_s",
-)
-
-
-def available_observers() -> tuple[str, ...]:
-    """Names :func:`observer_setting` accepts: ``truth``, ``true_obs``, ``raw``, ``measured`` and the causal
-    registry names (``module:Class`` and entry points of ``drill_env.observers`` also work)."""
-    from drill_env.envs.estimator import causal_observers
-
-    return (TRUTH, TRUE_OBS, RAW, MEASURED, *causal_observers())
-
-
-def observer_label(name: str) -> str:
-    """The row label of an observer name: the name itself, or for ``module:Class`` / an entry point the entry's
-    name (:func:`~drill_env.estimation.observers.registry.resolve_observer`)."""
-    if name in available_observers():
-        return name
-    from drill_env.estimation.observers.registry import resolve_observer
-
-    return resolve_observer(name).label
-
-
-class ObserverSetting(NamedTuple):
-    """How a cell of an observer label is run."""
-
-    estimator: str  # DrillingEnvConfig.estimator
-    observation: str  # DrillingEnvConfig.observation
-    rop_read_from: str  # info key of the ROP the controller reads (for its RMSE)
-    inject_truth: bool  # replace the estimate rows by the truth before the controller reads them
-
-
-def observer_setting(name: str) -> ObserverSetting:
-    """The :class:`ObserverSetting` of an observer label (module docstring).
-
-    Raises:
-        ValueError: for an unknown name, listing the available ones.
-    """
-    if name == TRUTH:
-        return ObserverSetting(REFERENCE, "estimated", "rop_true_m_per_h", True)
-    if name == TRUE_OBS:
-        return ObserverSetting(REFERENCE, "true", "rop_true_m_per_h", False)
-    if name == RAW:
-        return ObserverSetting(RAW_ESTIMATOR, "estimated", "rop_est_m_per_h", False)
-    if name == MEASURED:
-        return ObserverSetting(REFERENCE, "measured", "rop_measured_m_per_h", False)
-    names = available_observers()
-    if name not in names:
-        from drill_env.envs.estimator import check_estimator
-
-        try:
-            check_estimator(name)
-        except ValueError as exc:
-            raise ValueError(
-                f"observer must be one of {names}, module:Class or an entry point, got {name!r}{_reason(exc)}"
-            ) from None
-    return ObserverSetting(name, "estimated", "rop_est_m_per_h", False)
-
-
-def inject_truth(obs: np.ndarray, info: dict[str, np.ndarray], hole_depth0_m: float) -> np.ndarray:
-    """The observation with its five estimate rows (ROP, its std, depth drilled, ΔL_dyn, its std) replaced by
-    the truth of ``info`` (standard deviations 0), clipped to the observation bounds as the env clips."""
-    from drill_env.envs.observation import OBS_FIELDS
-
-    out = np.array(obs, dtype=np.float32, copy=True)
-    true_rows = (
-        info["rop_true_m_per_h"],
-        np.zeros_like(info["rop_true_m_per_h"]),
-        info["bit_depth_true_m"] - hole_depth0_m,
-        info["dl_dyn_true_m"],
-        np.zeros_like(info["rop_true_m_per_h"]),
-    )
-    for j, v in enumerate(true_rows):
-        lo, hi = OBS_FIELDS[j][2], OBS_FIELDS[j][3]
-        out[:, j] = np.clip(np.nan_to_num(np.asarray(v, dtype=np.float64)), lo, hi)
-    return out
-
-
-def _reason(exc: ValueError) -> str:
-    """The part of an error worth repeating after "unknown name": not a second list of names."""
-    text = str(exc)
-    return (
-        "" if text.startswith(("unknown", "DrillingEnvConfig")) or "must be one of" in text else f" ({text})"
-    )
-
-
-def _check_names(
-    kind: str, given: Sequence[str], allowed: Sequence[str], check: Callable[[str], str] | None = None
-) -> list[str]:
-    """``given`` checked against ``allowed`` or, with ``check`` (a name -> its row label, ValueError when it is
-    not usable), by it; ValueError listing the unknown names, or two names with one label."""
-    given = list(given)
-    if not given:
-        raise ValueError(f"{kind}: at least one name is needed; choose from {sorted(allowed)}")
-    bad, why, labels = [], [], []
-    for g in given:
-        if g in allowed:
-            labels.append(g)
-            continue
-        try:
-            if check is None:
-                raise ValueError("unknown")
-            labels.append(check(g))
-        except ValueError as exc:
-            bad.append(g)
-            why.append(_reason(exc))
-    if bad:
-        outside = ", module:Class or an entry point" if check is not None else ""
-        raise ValueError(
-            f"{kind}: unknown name(s) {bad}; choose from {sorted(allowed)}{outside}{''.join(why)}"
-        )
-    dup = sorted({g for g in labels if labels.count(g) > 1})
-    if dup:
-        raise ValueError(f"{kind}: name(s) {dup} given more than once")
-    return given
-
-
-def _observer_check(name: str) -> str:
-    label = observer_label(name)  # an outside observer that does not import fails here, saying why
-    observer_setting(name)  # an offline one here, before any episode
-    return label
 
 
 @dataclass(frozen=True)
@@ -346,178 +252,6 @@ def run_cell(cell: Cell) -> dict[str, Any]:
     }
 
 
-def paired_t_interval(d: Sequence[float], level: float = 0.95) -> tuple[float, float, float]:
-    """(mean, low, high): the Student-t interval of the mean of paired differences ``d`` (n − 1 degrees of
-    freedom; the statistic of :func:`training.evaluate.t_interval`). One value: (d, NaN, NaN); all equal: a
-    zero-width interval."""
-    x = np.asarray(d, dtype=np.float64)
-    x = x[np.isfinite(x)]
-    if x.size == 0:
-        return math.nan, math.nan, math.nan
-    m = float(x.mean())
-    if x.size < 2:
-        return m, math.nan, math.nan
-    from scipy import stats
-
-    half = float(stats.t.ppf(0.5 + level / 2.0, x.size - 1) * x.std(ddof=1) / math.sqrt(x.size))
-    return m, m - half, m + half
-
-
-def _reference(
-    oracle: dict[int, dict[str, Any]], truth: dict[int, dict[str, Any]], seeds: Sequence[int]
-) -> tuple[dict[int, float], str]:
-    """The reference footage per seed (the best of the oracle's and the truth-fed run's) and its name."""
-    key = "footage_rate_m_per_h"
-    ref, which = {}, set()
-    for k in seeds:
-        o = oracle[k][key] if k in oracle else -math.inf
-        t = truth[k][key] if k in truth else -math.inf
-        if math.isfinite(max(o, t)):
-            ref[k] = max(o, t)
-            which.add(ORACLE if o >= t else TRUTH)
-    name = "" if not which else which.pop() if len(which) == 1 else f"max({ORACLE}, {TRUTH})"
-    return ref, name
-
-
-def _paired(d: Sequence[float], n: int, intervals: bool) -> tuple[float, float, float]:
-    """Mean and paired interval of ``d`` when it has one value per seed (``n``), else NaNs; intervals NaN when
-    not ``intervals``."""
-    if len(d) != n:
-        return (math.nan,) * 3
-    m, lo, hi = paired_t_interval(d)
-    return (m, lo, hi) if intervals else (m, math.nan, math.nan)
-
-
-def aggregate(rows: Sequence[dict[str, Any]], intervals: bool = True) -> list[dict[str, Any]]:
-    """The leaderboard: one row per (scenario, controller, observer) (the ``oracle`` reference episodes are not
-    rows), means over seeds, the regret against the reference, the value of perfect estimation and the regret
-    difference against ``kf_paper`` with paired 95 % t-intervals (module docstring), ranked within each
-    (scenario, controller) by footage rate (best first; rank 1 = most metres; ties share the mean rank).
-
-    ``intervals`` False (``--quick``, a smoke test): the means only, every interval NaN and no significance tag.
-    """
-    by: dict[tuple[str, str, str], dict[int, dict[str, Any]]] = defaultdict(dict)
-    oracle: dict[str, dict[int, dict[str, Any]]] = defaultdict(dict)
-    for r in rows:
-        if r["controller"] == ORACLE:
-            oracle[r["scenario"]][int(r["seed"])] = r
-        else:
-            by[(r["scenario"], r["controller"], r["observer"])][int(r["seed"])] = r
-    out: list[dict[str, Any]] = []
-    groups = list(dict.fromkeys((s, c) for s, c, _ in by))
-    fkey, key = "footage_rate_m_per_h", "regret_vs_kf_paper_m_per_h"
-    for s, c in groups:
-        truth = by.get((s, c, TRUTH), {})
-        kf = by.get((s, c, REFERENCE), {})
-        group = []
-        for (s2, c2, o), per in by.items():
-            if (s2, c2) != (s, c):
-                continue
-            seeds = sorted(per)
-            row: dict[str, Any] = {"scenario": s, "controller": c, "observer": o, "n_seeds": len(seeds)}
-            for m in METRICS:
-                row[m] = float(np.mean([per[k][m] for k in seeds]))
-            fr = {k: per[k][fkey] for k in seeds}
-            ref, row["reference"] = _reference(oracle.get(s, {}), truth, seeds)
-            row["reference_footage_m_per_h"] = float(np.mean(list(ref.values()))) if ref else math.nan
-            d = [ref[k] - fr[k] for k in seeds if k in ref]
-            row["regret_m_per_h"], row["regret_ci_low_m_per_h"], row["regret_ci_high_m_per_h"] = _paired(
-                d, len(seeds), intervals
-            )
-            row["reference_bounds"] = float(np.mean([v >= 0.0 for v in d])) if d else math.nan
-            d_t = [truth[k][fkey] - fr[k] for k in seeds if k in truth]
-            vpe = "value_of_perfect_estimation_m_per_h"
-            row[vpe], row[f"{vpe}_ci_low"], row[f"{vpe}_ci_high"] = _paired(d_t, len(seeds), intervals)
-            d2 = [kf[k][fkey] - fr[k] for k in seeds if k in kf]
-            row[key], row[f"{key}_ci_low"], row[f"{key}_ci_high"] = _paired(d2, len(seeds), intervals)
-            lo, hi = row[f"{key}_ci_low"], row[f"{key}_ci_high"]
-            row["vs_kf_paper"] = (
-                "" if not (math.isfinite(lo) and math.isfinite(hi)) else
-                "worse" if lo > 0 else "better" if hi < 0 else "same"
-            )  # fmt: skip
-            group.append(row)
-        group.sort(key=lambda r: -r[fkey])
-        fr_sorted = [r[fkey] for r in group]
-        for r in group:
-            ties = [i + 1 for i, v in enumerate(fr_sorted) if v == r[fkey]]
-            r["footage_rank"] = float(np.mean(ties))
-        out.extend(group)
-    return out
-
-
-def driven_controllers(
-    agg: Sequence[dict[str, Any]], config: dict[str, Any] | None = None
-) -> dict[str, bool]:
-    """Whether each controller label of ``agg`` acts on the observation: from ``config["controller_uses_observation"]``
-    when present (outside controllers), else its baseline's ``uses_observation``."""
-    import agents
-
-    known = dict((config or {}).get("controller_uses_observation", {}))
-    out = {}
-    for c in dict.fromkeys(r["controller"] for r in agg):
-        out[c] = bool(known[c]) if c in known else bool(agents.make_baseline(c).uses_observation)
-    return out
-
-
-def overall(agg: Sequence[dict[str, Any]], config: dict[str, Any] | None = None) -> list[dict[str, Any]]:
-    """Per observer (``truth`` not ranked), sorted by mean footage rank:
-
-    * over the (scenario, controller) groups of observation-driven controllers: the mean rank by closed-loop
-      footage rate, the mean rank by the ROP RMSE of that closed loop (1 = best), the mean regret and footage,
-      and in how many groups the regret is significantly larger / smaller than the paper's KF's;
-    * over the groups of open-loop controllers (``constant_best``: the trajectory does not depend on the
-      observer), the mean rank by ROP RMSE: the open-loop accuracy ranking on the same scenarios and seeds.
-    """
-    driven = driven_controllers(agg, config)
-    groups: dict[tuple[str, str], list[dict[str, Any]]] = defaultdict(list)
-    for r in agg:
-        if r["observer"] not in ORACLES:
-            groups[(r["scenario"], r["controller"])].append(r)
-    stats: dict[str, dict[str, list[float]]] = defaultdict(lambda: defaultdict(list))
-    for (_, c), est in groups.items():
-        by_rmse = sorted(est, key=lambda r: r["rop_rmse_m_per_h"])
-        if not driven[c]:
-            for r in est:
-                stats[r["observer"]]["open_loop_rmse_rank"].append(by_rmse.index(r) + 1)
-            continue
-        by_fr = sorted(est, key=lambda r: -r["footage_rate_m_per_h"])
-        for r in est:
-            st = stats[r["observer"]]
-            st["fr_rank"].append(by_fr.index(r) + 1)
-            st["rmse_rank"].append(by_rmse.index(r) + 1)
-            st["regret"].append(r["regret_m_per_h"])
-            st["rmse"].append(r["rop_rmse_m_per_h"])
-            st["footage"].append(r["footage_rate_m_per_h"])
-            st["steps_per_s"].append(r["env_steps_per_s"])
-            st["worse"].append(float(r["vs_kf_paper"] == "worse"))
-            st["better"].append(float(r["vs_kf_paper"] == "better"))
-
-    def mean(v: list[float]) -> float:
-        return float(np.mean(v)) if v else math.nan
-
-    def median(v: list[float]) -> float:
-        return float(np.median(v)) if v else math.nan
-
-    out = [
-        {
-            "observer": o,
-            "groups": len(st["fr_rank"]),
-            "mean_footage_rank": mean(st["fr_rank"]),
-            "mean_rmse_rank": mean(st["rmse_rank"]),
-            "open_loop_rmse_rank": mean(st["open_loop_rmse_rank"]),
-            "mean_regret_m_per_h": mean(st["regret"]),
-            "mean_footage_rate_m_per_h": mean(st["footage"]),
-            "median_rop_rmse_m_per_h": median(st["rmse"]),
-            "groups_worse_than_kf_paper": int(sum(st["worse"])),
-            "groups_better_than_kf_paper": int(sum(st["better"])),
-            "median_env_steps_per_s": median(st["steps_per_s"]),
-        }
-        for o, st in stats.items()
-    ]
-    out.sort(key=lambda r: (r["mean_footage_rank"], r["mean_regret_m_per_h"]))
-    return out
-
-
 def describe_cell(cell: Cell) -> tuple[Cell, Any]:
     """What a cell's result depends on: the cell and its full env config (scenario, rig, sensors, estimator …),
     the key of its stored result (:class:`drill_env.cellstore.CellStore`)."""
@@ -565,11 +299,90 @@ def _run_stored(
     return rows
 
 
-QUICK_SEEDS, QUICK_DURATION_S = (
-    3,
-    240.0,
-)  # --quick: 2 scenarios × 3 controllers × 4 observers × 3 seeds × 240 s
+# --quick: 2 scenarios × 3 controllers × 4 observers × 3 seeds × 240 s
+QUICK_SEEDS, QUICK_DURATION_S = 3, 240.0
 DEFAULT_SEEDS, DEFAULT_DURATION_S = 12, 0.0  # full run: 12 seeds, each scenario's own duration (1800 s)
+
+
+def _matrix(
+    quick: bool,
+    n_seeds: int | None,
+    workers: int | None,
+    scenarios: Sequence[str] | None,
+    controllers: Sequence[str],
+    observers: Sequence[str] | None,
+    duration_s: float | None,
+    seed_base: int,
+    reference: bool,
+) -> tuple[list[Cell], list[int]]:
+    """The cells and seeds of :func:`benchmark_closed_loop`'s arguments (defaults filled in, every value and
+    name checked before any episode)."""
+    n = (QUICK_SEEDS if quick else DEFAULT_SEEDS) if n_seeds is None else n_seeds
+    if not isinstance(n, (int, np.integer)) or isinstance(n, bool) or not 1 <= n <= 1000:
+        raise ValueError(f"n_seeds (--seeds) must be an integer in [1, 1000], got {n_seeds!r}")
+    if workers is not None and (not isinstance(workers, (int, np.integer)) or workers < 1):
+        raise ValueError(f"workers (--workers) must be an integer >= 1, got {workers!r}")
+    if duration_s is None:
+        duration_s = QUICK_DURATION_S if quick else DEFAULT_DURATION_S
+    dur = None if duration_s == 0 else float(duration_s)
+    seeds = list(range(int(seed_base), int(seed_base) + int(n)))
+    cells = make_cells(
+        list(scenarios or (QUICK_SCENARIOS if quick else DEFAULT_SCENARIOS)),
+        list(controllers),
+        list(observers or (QUICK_OBSERVERS if quick else DEFAULT_OBSERVERS)),
+        seeds,
+        dur,
+        reference=reference,
+    )  # checks every name
+    return cells, seeds
+
+
+def _run_config(
+    cells: Sequence[Cell],
+    seeds: list[int],
+    controllers: Sequence[str],
+    quick: bool,
+    workers: int | None,
+    ray_address: str | None,
+    reference: bool,
+) -> dict[str, Any]:
+    """``config.json`` of a run (what the tables and the summary say about it; ``elapsed_s`` NaN until the run
+    has been timed)."""
+    import agents
+
+    scenarios = list(dict.fromkeys(c.scenario for c in cells))  # the given order (no name twice)
+    uses_obs = {
+        agents.controller_label(c): bool(getattr(agents.make_baseline(c), "uses_observation", True))
+        for c in controllers
+    }
+    names = list(dict.fromkeys(c.observer for c in cells if c.controller != ORACLE))
+    observers = [observer_label(o) for o in names]
+    durations = sorted({c.duration_s for c in cells})
+    return {
+        "quick": bool(quick),
+        "seeds": seeds,
+        "scenarios": scenarios,
+        "controllers": list(uses_obs),
+        "controller_uses_observation": uses_obs,
+        "observers": observers,
+        "observer_settings": {lb: observer_setting(o)._asdict() for lb, o in zip(observers, names)},
+        "duration_s": durations[0] if len(durations) == 1 else durations,
+        "duration_desc": (f"{durations[0]:g} s" if len(durations) == 1 else "each scenario's duration"),
+        "interval": (
+            "none: a quick run is a smoke test, not for inference"
+            if quick
+            else "paired 95 % Student-t over seeds (n - 1 degrees of freedom)"
+        ),
+        "ssi_threshold": SSI_THRESHOLD,
+        "rmse_settle_s": RMSE_SETTLE_S,
+        "workers": workers,
+        "ray_address": ray_address,
+        "reference": "best of the oracle (planned on the true formation) and the truth-fed run"
+        if reference
+        else "the truth-fed run",
+        "n_cells": len(cells),
+        "elapsed_s": math.nan,
+    }
 
 
 def benchmark_closed_loop(
@@ -606,62 +419,18 @@ def benchmark_closed_loop(
     from drill_env.atomicio import write_text
     from drill_env.observer_bench.closed_loop_report import summary_paragraph, write_figures, write_tables
 
-    n = (QUICK_SEEDS if quick else DEFAULT_SEEDS) if n_seeds is None else n_seeds
-    if not isinstance(n, (int, np.integer)) or isinstance(n, bool) or not 1 <= n <= 1000:
-        raise ValueError(f"n_seeds (--seeds) must be an integer in [1, 1000], got {n_seeds!r}")
-    if workers is not None and (not isinstance(workers, (int, np.integer)) or workers < 1):
-        raise ValueError(f"workers (--workers) must be an integer >= 1, got {workers!r}")
-    if duration_s is None:
-        duration_s = QUICK_DURATION_S if quick else DEFAULT_DURATION_S
-    dur = None if duration_s == 0 else float(duration_s)
-    seeds = list(range(int(seed_base), int(seed_base) + int(n)))
-    scenarios = list(scenarios or (QUICK_SCENARIOS if quick else DEFAULT_SCENARIOS))
     controllers = list(controllers or DEFAULT_CONTROLLERS)
-    observers = list(observers or (QUICK_OBSERVERS if quick else DEFAULT_OBSERVERS))
-    cells = make_cells(
-        scenarios, controllers, observers, seeds, dur, reference=reference
-    )  # checks every name
-    import agents
-
-    uses_obs = {
-        agents.controller_label(c): bool(getattr(agents.make_baseline(c), "uses_observation", True))
-        for c in controllers
-    }
-    names = list(dict.fromkeys(c.observer for c in cells if c.controller != ORACLE))
-    observers = [observer_label(o) for o in names]
+    cells, seeds = _matrix(
+        quick, n_seeds, workers, scenarios, controllers, observers, duration_s, seed_base, reference
+    )
+    config = _run_config(cells, seeds, controllers, quick, workers, ray_address, reference)
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
     t0 = time.perf_counter()
     rows = _run_stored(cells, out, workers, ray_address, progress, reuse_cells)
-    elapsed = time.perf_counter() - t0
+    config["elapsed_s"] = time.perf_counter() - t0
     agg = aggregate(rows, intervals=not quick)  # --quick is a smoke test: no intervals
-    ov = overall(agg, {"controller_uses_observation": uses_obs})
-    durations = sorted({c.duration_s for c in cells})
-    config: dict[str, Any] = {
-        "quick": bool(quick),
-        "seeds": seeds,
-        "scenarios": scenarios,
-        "controllers": list(uses_obs),
-        "controller_uses_observation": uses_obs,
-        "observers": observers,
-        "observer_settings": {lb: observer_setting(o)._asdict() for lb, o in zip(observers, names)},
-        "duration_s": durations[0] if len(durations) == 1 else durations,
-        "duration_desc": (f"{durations[0]:g} s" if len(durations) == 1 else "each scenario's duration"),
-        "interval": (
-            "none: a quick run is a smoke test, not for inference"
-            if quick
-            else "paired 95 % Student-t over seeds (n - 1 degrees of freedom)"
-        ),
-        "ssi_threshold": SSI_THRESHOLD,
-        "rmse_settle_s": RMSE_SETTLE_S,
-        "workers": workers,
-        "ray_address": ray_address,
-        "reference": "best of the oracle (planned on the true formation) and the truth-fed run"
-        if reference
-        else "the truth-fed run",
-        "n_cells": len(cells),
-        "elapsed_s": elapsed,
-    }
+    ov = overall(agg, {"controller_uses_observation": config["controller_uses_observation"]})
     text = summary_paragraph(agg, ov, config)
     write_tables(out, rows, agg, ov, config, text)
     write_text(out / "summary.md", text + "\n")

@@ -10,8 +10,10 @@ from typing import Any
 
 import numpy as np
 
-from drill_env.atomicio import atomic_open, savefig, write_text
-from drill_env.observer_bench.closed_loop import METRICS, ORACLES, RAW, REFERENCE, driven_controllers
+from drill_env.atomicio import atomic_open, write_text
+from drill_env.observer_bench.closed_loop_names import METRICS, ORACLES, RAW, REFERENCE
+from drill_env.observer_bench.closed_loop_stats import driven_controllers
+from drill_env.observer_bench.figures import save_figure
 
 __all__ = ["LEADERBOARD_COLUMNS", "summary_paragraph", "write_figures", "write_tables"]
 
@@ -108,21 +110,10 @@ def _rmse(v: float) -> str:
     return f"{v:.0f}" if v >= 100 else f"{v:.2g}" if v < 1 else f"{v:.3g}"
 
 
-def write_tables(
-    out: Path,
-    rows: Sequence[dict[str, Any]],
-    agg: Sequence[dict[str, Any]],
-    ov: Sequence[dict[str, Any]],
-    config: dict[str, Any],
-    summary: str = "",
-) -> None:
-    """``runs.csv`` (one row per cell), ``leaderboard.csv`` / ``leaderboard.md`` and ``overall.csv``."""
-    # per cell at full precision (the leaderboard can be rebuilt from it exactly: aggregate(rows))
-    _write_csv(out / "runs.csv", rows, ["scenario", "controller", "observer", "seed", *METRICS], digits=17)
-    _write_csv(out / "leaderboard.csv", agg, LEADERBOARD_COLUMNS)
-    _write_csv(out / "overall.csv", ov, OVERALL_COLUMNS)
+def _intro_md(config: dict[str, Any]) -> list[str]:
+    """The title and the paragraph saying what the leaderboard's columns are."""
     n = len(config["seeds"])
-    md = [
+    return [
         "# Closed-loop observer benchmark",
         "",
         *([SMOKE_TEST.format(n=n), ""] if config["quick"] else []),
@@ -147,57 +138,84 @@ def write_tables(
         "which also shows the true WOB instead of the sensed surface WOB.",
         "",
     ]
+
+
+def _overall_md(ov: Sequence[dict[str, Any]]) -> list[str]:
+    """The ``## Overall`` section (none without rows)."""
+    if not ov:
+        return []
+    md = [
+        "## Overall",
+        "",
+        "Over the (scenario, controller) groups of the observation-driven controllers: mean rank by "
+        "closed-loop footage rate and by the ROP RMSE of that closed loop (1 = best; `truth`, `true_obs` not ranked), "
+        "mean regret and footage, groups where the regret is significantly larger / smaller than kf_paper's. "
+        "Open-loop RMSE rank: mean rank by ROP RMSE under `constant_best`, whose trajectory does not depend on "
+        "the observer (the open-loop accuracy ranking on the same scenarios and seeds).",
+        "",
+        "| observer | footage rank | closed-loop RMSE rank | open-loop RMSE rank | mean regret [m/h] | mean "
+        "footage [m/h] | median ROP RMSE [m/h] | worse / better than kf_paper | env-steps/s (in the run) |",
+        "|---|---|---|---|---|---|---|---|---|",
+    ]
+    for r in ov:
+        md.append(
+            f"| {r['observer']} | {_f(r['mean_footage_rank'], 2)} | {_f(r['mean_rmse_rank'], 2)} | "
+            f"{_f(r['open_loop_rmse_rank'], 2)} | {_f(r['mean_regret_m_per_h'])} | "
+            f"{_f(r['mean_footage_rate_m_per_h'])} | {_rmse(r['median_rop_rmse_m_per_h'])} | "
+            f"{r['groups_worse_than_kf_paper']} / {r['groups_better_than_kf_paper']} of {r['groups']} | "
+            f"{_f(r['median_env_steps_per_s'], 0)} |"
+        )
+    md.append("")
+    return md
+
+
+def _scenario_md(s: str, rows: Sequence[dict[str, Any]]) -> list[str]:
+    """The section of scenario ``s`` (its leaderboard ``rows``)."""
+    md = [
+        f"## `{s}`",
+        "",
+        "| controller | rank | observer | footage [m/h] | reference | regret [m/h] (95 % CI) | VPE [m/h] "
+        "(95 % CI) | Δ vs kf_paper [m/h] (95 % CI) | ROP RMSE [m/h] | stick-slip [%] | cost |",
+        "|---|---|---|---|---|---|---|---|---|---|---|",
+    ]
+    for r in rows:
+        d = _ci(
+            r["regret_vs_kf_paper_m_per_h"],
+            r["regret_vs_kf_paper_m_per_h_ci_low"],
+            r["regret_vs_kf_paper_m_per_h_ci_high"],
+        )
+        tag = f" **{r['vs_kf_paper']}**" if r["vs_kf_paper"] in ("worse", "better") else ""
+        vpe = "value_of_perfect_estimation_m_per_h"
+        md.append(
+            f"| {r['controller']} | {r['footage_rank']:g} | {r['observer']} | "
+            f"{_f(r['footage_rate_m_per_h'])} | {_reference_cell(r)} | "
+            f"{_ci(r['regret_m_per_h'], r['regret_ci_low_m_per_h'], r['regret_ci_high_m_per_h'])} | "
+            f"{_ci(r[vpe], r[vpe + '_ci_low'], r[vpe + '_ci_high'])} | {d}{tag} | {_rmse(r['rop_rmse_m_per_h'])} | {_f(100 * r['stick_slip_time_frac'])} | "
+            f"{r['cost']:.3f} |"
+        )
+    md.append("")
+    return md
+
+
+def write_tables(
+    out: Path,
+    rows: Sequence[dict[str, Any]],
+    agg: Sequence[dict[str, Any]],
+    ov: Sequence[dict[str, Any]],
+    config: dict[str, Any],
+    summary: str = "",
+) -> None:
+    """``runs.csv`` (one row per cell), ``leaderboard.csv`` / ``leaderboard.md`` and ``overall.csv``."""
+    # per cell at full precision (the leaderboard can be rebuilt from it exactly: aggregate(rows))
+    _write_csv(out / "runs.csv", rows, ["scenario", "controller", "observer", "seed", *METRICS], digits=17)
+    _write_csv(out / "leaderboard.csv", agg, LEADERBOARD_COLUMNS)
+    _write_csv(out / "overall.csv", ov, OVERALL_COLUMNS)
+    md = _intro_md(config)
     if summary:
         md += ["## Summary", "", summary, ""]
-    if ov:
-        md += [
-            "## Overall",
-            "",
-            "Over the (scenario, controller) groups of the observation-driven controllers: mean rank by "
-            "closed-loop footage rate and by the ROP RMSE of that closed loop (1 = best; `truth`, `true_obs` not ranked), "
-            "mean regret and footage, groups where the regret is significantly larger / smaller than kf_paper's. "
-            "Open-loop RMSE rank: mean rank by ROP RMSE under `constant_best`, whose trajectory does not depend on "
-            "the observer (the open-loop accuracy ranking on the same scenarios and seeds).",
-            "",
-            "| observer | footage rank | closed-loop RMSE rank | open-loop RMSE rank | mean regret [m/h] | mean "
-            "footage [m/h] | median ROP RMSE [m/h] | worse / better than kf_paper | env-steps/s (in the run) |",
-            "|---|---|---|---|---|---|---|---|---|",
-        ]
-        for r in ov:
-            md.append(
-                f"| {r['observer']} | {_f(r['mean_footage_rank'], 2)} | {_f(r['mean_rmse_rank'], 2)} | "
-                f"{_f(r['open_loop_rmse_rank'], 2)} | {_f(r['mean_regret_m_per_h'])} | "
-                f"{_f(r['mean_footage_rate_m_per_h'])} | {_rmse(r['median_rop_rmse_m_per_h'])} | "
-                f"{r['groups_worse_than_kf_paper']} / {r['groups_better_than_kf_paper']} of {r['groups']} | "
-                f"{_f(r['median_env_steps_per_s'], 0)} |"
-            )
-        md.append("")
+    md += _overall_md(ov)
     for s in dict.fromkeys(r["scenario"] for r in agg):
-        md += [
-            f"## `{s}`",
-            "",
-            "| controller | rank | observer | footage [m/h] | reference | regret [m/h] (95 % CI) | VPE [m/h] "
-            "(95 % CI) | Δ vs kf_paper [m/h] (95 % CI) | ROP RMSE [m/h] | stick-slip [%] | cost |",
-            "|---|---|---|---|---|---|---|---|---|---|---|",
-        ]
-        for r in agg:
-            if r["scenario"] != s:
-                continue
-            d = _ci(
-                r["regret_vs_kf_paper_m_per_h"],
-                r["regret_vs_kf_paper_m_per_h_ci_low"],
-                r["regret_vs_kf_paper_m_per_h_ci_high"],
-            )
-            tag = f" **{r['vs_kf_paper']}**" if r["vs_kf_paper"] in ("worse", "better") else ""
-            vpe = "value_of_perfect_estimation_m_per_h"
-            md.append(
-                f"| {r['controller']} | {r['footage_rank']:g} | {r['observer']} | "
-                f"{_f(r['footage_rate_m_per_h'])} | {_reference_cell(r)} | "
-                f"{_ci(r['regret_m_per_h'], r['regret_ci_low_m_per_h'], r['regret_ci_high_m_per_h'])} | "
-                f"{_ci(r[vpe], r[vpe + '_ci_low'], r[vpe + '_ci_high'])} | {d}{tag} | {_rmse(r['rop_rmse_m_per_h'])} | {_f(100 * r['stick_slip_time_frac'])} | "
-                f"{r['cost']:.3f} |"
-            )
-        md.append("")
+        md += _scenario_md(s, [r for r in agg if r["scenario"] == s])
     write_text(out / "leaderboard.md", "\n".join(md))
 
 
@@ -308,14 +326,30 @@ def write_figures(
 ) -> list[str]:
     """``<prefix>regret.png`` (regret per observer with its paired 95 % interval, one panel per scenario ×
     observation-driven controller) and ``<prefix>regret_vs_rmse.png``; returns the file names."""
-    from drill_env.render.figures import plt_close, plt_figure
-
     scen = list(dict.fromkeys(r["scenario"] for r in agg))
     ctrl = [c for c, driven in driven_controllers(agg, config).items() if driven]
     observers = [o for o in config["observers"] if o not in ORACLES]
     written: list[str] = []
     if not ctrl or not observers:
         return written
+    fig = _regret_figure(agg, scen, ctrl, observers, config)
+    fig.tight_layout(rect=(0.0, 0.03, 1.0, 0.97))
+    save_figure(fig, out, f"{prefix}regret.png", written, tight=False)
+    fig = _regret_vs_rmse_figure(agg, scen, ctrl, observers, len(config["seeds"]))
+    save_figure(fig, out, f"{prefix}regret_vs_rmse.png", written)
+    return written
+
+
+def _regret_figure(
+    agg: Sequence[dict[str, Any]],
+    scen: Sequence[str],
+    ctrl: Sequence[str],
+    observers: Sequence[str],
+    config: dict[str, Any],
+) -> Any:
+    """Regret per observer with its paired 95 % interval: a row of panels per controller, a column per scenario."""
+    from drill_env.render.figures import plt_figure
+
     n = len(config["seeds"])
     fig, axes = plt_figure(
         len(ctrl), len(scen), figsize=(3.3 * len(scen) + 1.2, 0.32 * len(observers) * len(ctrl) + 1.6),
@@ -355,13 +389,17 @@ def write_figures(
         "whiskers: paired 95 % t-interval over seeds; hatched: regret significantly larger than the "
         "paper's KF (kf_paper) on the same seeds", ha="center", fontsize=8,
     )  # fmt: skip
-    fig.tight_layout(rect=(0.0, 0.03, 1.0, 0.97))
-    name = f"{prefix}regret.png"
-    savefig(fig, out / name, dpi=110)
-    plt_close(fig)
-    written.append(name)
+    return fig
 
-    # regret against ROP RMSE: does the more accurate observer drill more?
+
+def _regret_vs_rmse_figure(
+    agg: Sequence[dict[str, Any]], scen: Sequence[str], ctrl: Sequence[str], observers: Sequence[str], n: int
+) -> Any:
+    """Regret against ROP RMSE, a panel per controller: does the more accurate observer drill more?"""
+    from matplotlib.patches import Patch
+
+    from drill_env.render.figures import plt_figure
+
     fig, axes = plt_figure(1, len(ctrl), figsize=(5.2 * len(ctrl) + 2.2, 4.4))
     markers = "osD^v<>pPX*hH"
     for i, c in enumerate(ctrl):
@@ -380,17 +418,10 @@ def write_figures(
         )
         ax.axhline(0.0, color="k", lw=0.8)
         ax.grid(True, which="both", alpha=0.3)
-    from matplotlib.patches import Patch
-
     handles = [Patch(color=_colour(o, k), label=o) for k, o in enumerate(observers)] + [
         axes[0, 0].scatter([], [], color="w", edgecolors="k", marker=markers[j % len(markers)], label=s)
         for j, s in enumerate(scen)
     ]
     axes[0, -1].legend(handles=handles, loc="upper left", bbox_to_anchor=(1.02, 1.0), fontsize=8)
     fig.suptitle(f"Regret against estimation error (mean over {n} seeds per point)", fontsize=11)
-    fig.tight_layout()
-    name = f"{prefix}regret_vs_rmse.png"
-    savefig(fig, out / name, dpi=110)
-    plt_close(fig)
-    written.append(name)
-    return written
+    return fig

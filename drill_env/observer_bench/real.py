@@ -33,6 +33,7 @@ from typing import Any
 
 import numpy as np
 
+from drill_env.atomicio import write_text
 from drill_env.io import DrillingLog, load_log
 from drill_env.replay import replay_log
 from drill_env.replay.diagnose import EmptyReplayError
@@ -236,47 +237,69 @@ def benchmark_real(
                 "on it with `drill-env benchmark-rop`"
             )
         for name in names:
-            t0 = time.perf_counter()
-            with tempfile.TemporaryDirectory() as tmp:
-                try:
-                    res = replay_log(log, tmp, observer=name, figure=False, compare_min_s=min_segment_s)
-                except EmptyReplayError as exc:  # nothing on bottom (a frozen log, no drilling): not scored
-                    res = None
-                    why = str(exc).split(" (outputs written to")[0]
-                except (
-                    ValueError
-                ) as exc:  # by default, an observer the log cannot serve is left out, saying so
-                    if observers is not None or "needs the measurement field" not in str(exc):
-                        raise
-                    print(f"  {lname:28s} {labels[name]:20s} left out: {exc}")
-                    continue
-            if res is None:
-                m: dict[str, Any] = {"n_segments": 0, "duration_s": 0.0, "reason": why}
-                m.update(
-                    {
-                        k: np.nan
-                        for k in ("mae_m_per_h", "bias_m_per_h", "median_rel_err", "corr_60s", "lag_s")
-                    }
-                )
-                segs: list[dict[str, Any]] = []
-            else:
-                m, segs = log_metrics(log, dict(res.columns), res.segments, min_segment_s)
-            m.update(observer=labels[name], log=lname, runtime_s=time.perf_counter() - t0)
+            scored = _score(log, lname, name, labels[name], observers is not None, min_segment_s)
+            if scored is None:
+                continue
+            m, segs = scored
             board.append(m)
             seg_rows += [{"observer": labels[name], "log": lname, **s} for s in segs]
             if progress:
                 print(
                     f"  {lname:28s} {labels[name]:20s} MAE {m['mae_m_per_h']:.2f} m/h  {m['runtime_s']:.1f} s"
                 )
+    _rank(board)
+    return _write_real(out, board, seg_rows, min_segment_s, figure)
+
+
+def _score(
+    log: DrillingLog, lname: str, name: str, label: str, chosen: bool, min_segment_s: float
+) -> tuple[dict[str, Any], list[dict[str, Any]]] | None:
+    """One observer replayed on one log: its leaderboard row and its segments (a log with nothing on bottom: a
+    row without score saying why); None when the observer cannot serve the log and was not ``chosen`` by name
+    (left out, saying so)."""
+    t0 = time.perf_counter()
+    with tempfile.TemporaryDirectory() as tmp:
+        try:
+            res = replay_log(log, tmp, observer=name, figure=False, compare_min_s=min_segment_s)
+        except EmptyReplayError as exc:  # nothing on bottom (a frozen log, no drilling): not scored
+            res = None
+            why = str(exc).split(" (outputs written to")[0]
+        except ValueError as exc:  # by default, an observer the log cannot serve is left out, saying so
+            if chosen or "needs the measurement field" not in str(exc):
+                raise
+            print(f"  {lname:28s} {label:20s} left out: {exc}")
+            return None
+    if res is None:
+        m: dict[str, Any] = {"n_segments": 0, "duration_s": 0.0, "reason": why}
+        m.update({k: np.nan for k in ("mae_m_per_h", "bias_m_per_h", "median_rel_err", "corr_60s", "lag_s")})
+        segs: list[dict[str, Any]] = []
+    else:
+        m, segs = log_metrics(log, dict(res.columns), res.segments, min_segment_s)
+    m.update(observer=label, log=lname, runtime_s=time.perf_counter() - t0)
+    return m, segs
+
+
+def _rank(board: list[dict[str, Any]]) -> None:
+    """``rank`` by MAE within each log (a row without score: None, its reason says why); ``board`` sorted by log
+    and rank."""
     for lname in dict.fromkeys(r["log"] for r in board):
         ranked = sorted(
             (r for r in board if r["log"] == lname), key=lambda r: np.nan_to_num(r["mae_m_per_h"], nan=np.inf)
         )
         for i, r in enumerate(ranked, 1):
-            r["rank"] = (
-                i if np.isfinite(r["mae_m_per_h"]) else None
-            )  # not scored: no rank (its reason says why)
+            r["rank"] = i if np.isfinite(r["mae_m_per_h"]) else None
     board.sort(key=lambda r: (r["log"], r["rank"] if r["rank"] is not None else 10**9))
+
+
+def _write_real(
+    out: Path,
+    board: list[dict[str, Any]],
+    seg_rows: list[dict[str, Any]],
+    min_segment_s: float,
+    figure: bool,
+) -> dict[str, Any]:
+    """The leaderboard, segments and summary files (and the figure) in ``out``; returns :func:`benchmark_real`'s
+    result."""
     files = {
         "leaderboard_csv": out / "leaderboard_real.csv",
         "leaderboard_md": out / "leaderboard_real.md",
@@ -285,7 +308,7 @@ def benchmark_real(
     }
     write_rows(files["leaderboard_csv"], LEADERBOARD_COLUMNS, board)
     write_rows(files["segments_csv"], SEGMENT_COLUMNS, seg_rows)
-    files["leaderboard_md"].write_text(_markdown(board, min_segment_s), encoding="utf-8")
+    write_text(files["leaderboard_md"], _markdown(board, min_segment_s))
     if figure:
         files["figure_png"] = _figure(out / "leaderboard_real.png", board)
     result = {"leaderboard": board, "segments": seg_rows, "min_segment_s": min_segment_s, "files": files}

@@ -10,8 +10,9 @@ from pathlib import Path
 
 import numpy as np
 
-from drill_env.atomicio import atomic_open, savefig, write_text
+from drill_env.atomicio import atomic_open, write_text
 from drill_env.estimation.observers import DESCRIPTIONS, make_observer
+from drill_env.observer_bench.figures import save_figure
 from drill_env.observer_bench.runner import METRICS
 from drill_env.observer_bench.scenarios import SCENARIOS
 from drill_env.published import fmt_cell
@@ -260,9 +261,9 @@ def summary_paragraph(agg: Sequence[dict], ov: Sequence[dict], config: dict) -> 
 
 def write_figures(out: Path, rows: Sequence[dict], agg: Sequence[dict], ov: Sequence[dict]) -> list[str]:
     """``rop_rmse_heatmap.png``, ``accuracy_vs_cost.png`` and ``traces_<scenario>.png``; returns the names."""
-    from drill_env.render.figures import plt_close, plt_figure
+    from drill_env.render.figures import plt_figure
 
-    written = []
+    written: list[str] = []
     scenarios = list(dict.fromkeys(r["scenario"] for r in agg))
     observers = [r["observer"] for r in ov]
     cell = {(r["observer"], r["scenario"]): r["rop_rmse_m_per_h"] for r in agg}
@@ -286,10 +287,7 @@ def write_figures(out: Path, rows: Sequence[dict], agg: Sequence[dict], ov: Sequ
     ax.set_yticks(range(len(observers)), observers, fontsize=8)
     ax.set_title("ROP RMSE [m/h], three significant digits (colour: log10 of the RMSE)")
     fig.colorbar(im, ax=ax, label="log10 RMSE [m/h]")
-    fig.tight_layout()
-    savefig(fig, out / "rop_rmse_heatmap.png", dpi=110)
-    plt_close(fig)
-    written.append("rop_rmse_heatmap.png")
+    save_figure(fig, out, "rop_rmse_heatmap.png", written)
 
     # one marker + colour per observer and a legend (best first) instead of annotations, which overlap where
     # observers cluster (the KF variants sit within a few µs and a few per cent of each other)
@@ -309,10 +307,7 @@ def write_figures(out: Path, rows: Sequence[dict], agg: Sequence[dict], ov: Sequ
     ax.set_title("Accuracy vs cost (lower left is better)")
     ax.grid(True, which="both", alpha=0.3)
     ax.legend(loc="upper left", bbox_to_anchor=(1.02, 1.0), fontsize=8, title="ranked by accuracy")
-    fig.tight_layout()
-    savefig(fig, out / "accuracy_vs_cost.png", dpi=110)
-    plt_close(fig)
-    written.append("accuracy_vs_cost.png")
+    save_figure(fig, out, "accuracy_vs_cost.png", written)
 
     show = ("savgol", "alpha_beta", "kf_paper", "kf_tuned", "kf_no_dyn", "ukf", "pf", "rts")
     traced: dict[str, dict[str, dict]] = defaultdict(dict)
@@ -332,9 +327,5 @@ def write_figures(out: Path, rows: Sequence[dict], agg: Sequence[dict], ov: Sequ
         pad = 0.3 * (hi - lo) + 5.0
         ax.set(xlabel="time [s]", ylabel="ROP [m/h]", ylim=(lo - pad, hi + pad), title=f"ROP estimates: {s}")
         ax.legend(fontsize=7, ncol=3)
-        fig.tight_layout()
-        name = f"traces_{s}.png"
-        savefig(fig, out / name, dpi=110)
-        plt_close(fig)
-        written.append(name)
+        save_figure(fig, out, f"traces_{s}.png", written)
     return written
