@@ -31,7 +31,7 @@ import json
 import os
 import shutil
 import tempfile
-from collections.abc import Iterator
+from collections.abc import Callable, Iterator
 from pathlib import Path
 from typing import IO, Any
 
@@ -120,6 +120,22 @@ def _fsync_dir(folder: Path) -> None:
 
 
 @contextlib.contextmanager
+def _removed_on_error(final: Path, remove: Callable[[], None]) -> Iterator[None]:
+    """Run the block that writes a temporary and moves it over ``final``; on any error ``remove()`` the temporary
+    and raise, an ``OSError`` as :class:`AtomicWriteError` naming ``final`` and the cause."""
+    try:
+        yield
+    except OSError as exc:
+        remove()
+        if isinstance(exc, AtomicWriteError):
+            raise
+        raise _error(final, exc) from None
+    except BaseException:
+        remove()
+        raise
+
+
+@contextlib.contextmanager
 def atomic_open(
     path: str | os.PathLike[str],
     mode: str = "w",
@@ -143,7 +159,7 @@ def atomic_open(
     except OSError as exc:
         raise _error(final, exc) from None
     tmp = Path(tmp_name)
-    try:
+    with _removed_on_error(final, lambda: tmp.unlink(missing_ok=True)):
         if mode == "wb":
             f: IO[Any] = os.fdopen(fd, "wb")
         else:
@@ -153,14 +169,6 @@ def atomic_open(
             f.flush()
             os.fsync(f.fileno())
         os.replace(tmp, final)
-    except OSError as exc:
-        tmp.unlink(missing_ok=True)
-        if isinstance(exc, AtomicWriteError):
-            raise
-        raise _error(final, exc) from None
-    except BaseException:
-        tmp.unlink(missing_ok=True)
-        raise
     _fsync_dir(folder)
 
 
@@ -204,20 +212,12 @@ def atomic_path(path: str | os.PathLike[str]) -> Iterator[Path]:
     except OSError as exc:
         raise _error(final, exc) from None
     tmp = Path(tmp_name)
-    try:
+    with _removed_on_error(final, lambda: tmp.unlink(missing_ok=True)):
         yield tmp
         if not tmp.is_file():
             raise AtomicWriteError(0, f"cannot write {final}: the writer left no file at {tmp.name}")
         _fsync_file(tmp)
         os.replace(tmp, final)
-    except OSError as exc:
-        tmp.unlink(missing_ok=True)
-        if isinstance(exc, AtomicWriteError):
-            raise
-        raise _error(final, exc) from None
-    except BaseException:
-        tmp.unlink(missing_ok=True)
-        raise
     _fsync_dir(folder)
 
 
@@ -247,7 +247,7 @@ def atomic_dir(path: str | os.PathLike[str]) -> Iterator[Path]:
         _chmod_default(tmp, folder=True)
     except OSError as exc:
         raise _error(final, exc) from None
-    try:
+    with _removed_on_error(final, lambda: shutil.rmtree(tmp, ignore_errors=True)):
         yield tmp
         _fsync_tree(tmp)
         if final.exists():
@@ -258,14 +258,6 @@ def atomic_dir(path: str | os.PathLike[str]) -> Iterator[Path]:
             shutil.rmtree(old, ignore_errors=True)
         else:
             os.rename(tmp, final)
-    except OSError as exc:
-        shutil.rmtree(tmp, ignore_errors=True)
-        if isinstance(exc, AtomicWriteError):
-            raise
-        raise _error(final, exc) from None
-    except BaseException:
-        shutil.rmtree(tmp, ignore_errors=True)
-        raise
     _fsync_dir(parent)
 
 
