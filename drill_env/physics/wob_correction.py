@@ -34,7 +34,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
-from typing import NamedTuple
+from typing import Any, NamedTuple
 
 import numpy as np
 from numba import njit
@@ -421,26 +421,12 @@ def correct_wob(
 
 
 def correct_wob_series(
-    measured_hookload_n: ArrayLike,
-    string: DrillString | None = None,
-    *,
-    trajectory: Trajectory | None = None,
-    mud_density_kg_per_m3: float = 1200.0,
-    friction_factor: float = 0.25,
-    sliding: bool = False,
-    pressure_gradient_pa_per_m: float = 0.0,
-    shear_stress_pa: float = 0.0,
-    block_weight_n: float = 0.0,
-    initial_wob_n: float = 0.0,
-    step_size: float = 1.0,
-    tolerance_n: float = 1.0,
-    max_iter: int = 100,
-    inner_mud_density_kg_per_m3: float | None = None,
-    bit_md_m: float | None = None,
-    max_element_length_m: float = 5.0,
-    off_bottom_tolerance_n: float = 0.0,
+    measured_hookload_n: ArrayLike, string: DrillString | None = None, **settings: Any
 ) -> WobSeriesResult:
-    """Vectorised :func:`correct_wob` over hook-load samples (real-log replay): arrays plus a converged mask."""
-    settings = {k: v for k, v in locals().items() if k not in ("measured_hookload_n", "string")}
+    """Vectorised :func:`correct_wob` over hook-load samples (real-log replay): arrays plus a converged mask.
+
+    ``settings``: the keywords of :func:`correct_wob` but ``strict`` (a sample that does not converge is flagged
+    in ``converged``, never raised), with the same defaults and ranges.
+    """
     corrector = WobCorrector.build(string, **settings)  # the keywords are WobCorrector.build's
     return corrector.correct_series(measured_hookload_n)
