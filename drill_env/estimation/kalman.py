@@ -98,6 +98,43 @@ def _check_covariance(owner: str, name: str, M: np.ndarray, *, definite: bool) -
             raise ValueError(f"{owner}.{name} must be symmetric {kind} (Cholesky failed)") from None
 
 
+def measurement(where: str, y: object, size: int, real: str, shape: str) -> np.ndarray:
+    """``y`` as a float64 array of ``size`` values, finite or NaN (missing), or ``ValueError`` (``"<where>: y
+    must be <real>"``, ``"… must <shape>, got shape …"``, or an infinite value)."""
+    try:
+        arr = np.asarray(y, dtype=np.float64)
+    except (TypeError, ValueError):
+        raise ValueError(f"{where}: y must be {real}") from None
+    if arr.size != size:
+        raise ValueError(f"{where}: y must {shape}, got shape {arr.shape}")
+    if np.any(np.isinf(arr)):
+        raise ValueError(f"{where}: y must be finite or NaN (missing), got an infinite value")
+    return arr
+
+
+class _ModelMatrix:
+    """A model matrix attribute of :class:`KalmanFilter` (stored as ``_<name>``): set through :func:`_matrix` with
+    the shape of the two named sizes, and checked as a covariance when ``definite`` is not None."""
+
+    def __init__(self, rows: str, cols: str, definite: bool | None = None) -> None:
+        self.rows, self.cols, self.definite = rows, cols, definite
+        self.name = self.attr = ""
+
+    def __set_name__(self, owner: type, name: str) -> None:
+        self.name, self.attr = name, f"_{name}"
+
+    def __get__(self, obj: object, owner: type | None = None) -> np.ndarray:
+        if obj is None:
+            return self  # type: ignore[return-value]  # the class attribute: the descriptor itself
+        return getattr(obj, self.attr)
+
+    def __set__(self, obj: object, value: object) -> None:
+        arr = _matrix("KalmanFilter", self.name, value, (getattr(obj, self.rows), getattr(obj, self.cols)))
+        if self.definite is not None:
+            _check_covariance("KalmanFilter", self.name, arr, definite=self.definite)
+        setattr(obj, self.attr, arr)
+
+
 def validate_model(
     F: object, Q: object, H: object, R: object, *, owner: str = "model"
 ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
@@ -243,55 +280,16 @@ class KalmanFilter:
         _check_covariance("KalmanFilter", "P", P, definite=False)
         self._P[0] = P
 
-    @property
-    def F(self) -> np.ndarray:
-        return self._F
-
-    @F.setter
-    def F(self, value: object) -> None:
-        self._F = _matrix("KalmanFilter", "F", value, (self.dim_x, self.dim_x))
-
-    @property
-    def Q(self) -> np.ndarray:
-        return self._Q
-
-    @Q.setter
-    def Q(self, value: object) -> None:
-        Q = _matrix("KalmanFilter", "Q", value, (self.dim_x, self.dim_x))
-        _check_covariance("KalmanFilter", "Q", Q, definite=False)
-        self._Q = Q
-
-    @property
-    def H(self) -> np.ndarray:
-        return self._H
-
-    @H.setter
-    def H(self, value: object) -> None:
-        self._H = _matrix("KalmanFilter", "H", value, (self.dim_z, self.dim_x))
-
-    @property
-    def R(self) -> np.ndarray:
-        return self._R
-
-    @R.setter
-    def R(self, value: object) -> None:
-        R = _matrix("KalmanFilter", "R", value, (self.dim_z, self.dim_z))
-        _check_covariance("KalmanFilter", "R", R, definite=True)
-        self._R = R
+    F = _ModelMatrix("dim_x", "dim_x")
+    Q = _ModelMatrix("dim_x", "dim_x", definite=False)
+    H = _ModelMatrix("dim_z", "dim_x")
+    R = _ModelMatrix("dim_z", "dim_z", definite=True)
 
     # -- filtering --------------------------------------------------------------------------------------------
     def _measurement(self, y: object) -> np.ndarray:
-        try:
-            arr = np.asarray(y, dtype=np.float64).reshape(-1)
-        except (TypeError, ValueError):
-            raise ValueError(f"KalmanFilter.update: y must be a real array of {self.dim_z} values") from None
-        if arr.shape != (self.dim_z,):
-            raise ValueError(
-                f"KalmanFilter.update: y must have {self.dim_z} values, got shape {np.asarray(y).shape}"
-            )
-        if np.any(np.isinf(arr)):
-            raise ValueError("KalmanFilter.update: y must be finite or NaN (missing), got an infinite value")
-        return arr[None, :]
+        n = self.dim_z
+        arr = measurement("KalmanFilter.update", y, n, f"a real array of {n} values", f"have {n} values")
+        return arr.reshape(1, n)
 
     def predict(self) -> None:
         """x̂(t|t−1) = F x̂ (41), P(t|t−1) = F P Fᵀ + Q (43)."""

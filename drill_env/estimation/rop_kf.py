@@ -27,7 +27,7 @@ wraps it. ROP is in m/s inside the filter; multiply by 3600 for m/h.
 from __future__ import annotations
 
 import math
-from typing import NamedTuple
+from typing import Any, NamedTuple
 
 import numba
 import numpy as np
@@ -37,6 +37,7 @@ from drill_env.estimation.kalman import (
     kf_predict_inplace,
     kf_run,
     kf_update_inplace,
+    measurement,
     steady_state_gain,
     validate_model,
 )
@@ -122,6 +123,25 @@ def default_P0() -> np.ndarray:
     return np.diag([(50.0 / 3600.0) ** 2, 1.0, 1.0, 0.01**2])
 
 
+class _BatchView:
+    """A batch array attribute of :class:`RopKalmanFilter` (``_x`` (B, 4), ``_P`` (B, 4, 4)): element 0 when the
+    filter is single (``n_envs`` 1), else the whole batch; set in place (a value of the batch's size is reshaped to
+    it, another is broadcast)."""
+
+    def __init__(self, attr: str) -> None:
+        self.attr = attr
+
+    def __get__(self, obj: Any, owner: type | None = None) -> np.ndarray:
+        if obj is None:
+            return self  # type: ignore[return-value]  # the class attribute: the descriptor itself
+        arr: np.ndarray = getattr(obj, self.attr)
+        return arr[0] if obj.n_envs == 1 else arr
+
+    def __set__(self, obj: Any, value: object) -> None:
+        arr, dst = np.asarray(value, dtype=np.float64), getattr(obj, self.attr)
+        dst[...] = arr.reshape(dst.shape) if arr.size == dst.size else arr
+
+
 class RopKalmanFilter:
     """The paper's ROP Kalman filter, for one string or a batch of ``n_envs`` independent ones.
 
@@ -181,23 +201,8 @@ class RopKalmanFilter:
         self._x[ids] = self._x0
         self._P[ids] = self._P0
 
-    @property
-    def x(self) -> np.ndarray:
-        return self._x[0] if self.n_envs == 1 else self._x
-
-    @x.setter
-    def x(self, value: object) -> None:
-        arr = np.asarray(value, dtype=np.float64)
-        self._x[...] = arr.reshape(self._x.shape) if arr.size == self._x.size else arr
-
-    @property
-    def P(self) -> np.ndarray:
-        return self._P[0] if self.n_envs == 1 else self._P
-
-    @P.setter
-    def P(self, value: object) -> None:
-        arr = np.asarray(value, dtype=np.float64)
-        self._P[...] = arr.reshape(self._P.shape) if arr.size == self._P.size else arr
+    x = _BatchView("_x")  # x̂ (4,) of a single filter, (n_envs, 4) of a batch
+    P = _BatchView("_P")  # P (4, 4) of a single filter, (n_envs, 4, 4) of a batch
 
     @property
     def rop_m_per_h(self) -> np.ndarray | float:
@@ -207,17 +212,15 @@ class RopKalmanFilter:
 
     # -- filtering --------------------------------------------------------------------------------------------
     def _y(self, y: object) -> np.ndarray:
-        try:
-            arr = np.asarray(y, dtype=np.float64)
-        except (TypeError, ValueError):
-            raise ValueError("RopKalmanFilter.step: y must be real numbers [MD̃ m, ΔL_dyn m]") from None
-        if arr.size != self.n_envs * N_MEAS:
-            raise ValueError(
-                f"RopKalmanFilter.step: y must have shape ({N_MEAS},) or ({self.n_envs}, {N_MEAS}), got {arr.shape}"
-            )
-        if np.any(np.isinf(arr)):
-            raise ValueError("RopKalmanFilter.step: y must be finite or NaN (missing), got an infinite value")
-        return np.ascontiguousarray(arr.reshape(self.n_envs, N_MEAS))
+        n, m = self.n_envs, N_MEAS
+        arr = measurement(
+            "RopKalmanFilter.step",
+            y,
+            n * m,
+            "real numbers [MD̃ m, ΔL_dyn m]",
+            f"have shape ({m},) or ({n}, {m})",
+        )
+        return np.ascontiguousarray(arr.reshape(n, m))
 
     def predict(self) -> None:
         """x̂(t|t−1) = A x̂ (41); P(t|t−1) = A P Aᵀ + Q (43)."""
