@@ -66,7 +66,7 @@ LAYERS: dict[str, int] = {
     "cli": 10,
 }
 
-# packages whose limits the test enforces (done), and those left for a later phase (other work in progress)
+# packages whose limits the test enforces: all of SCANNED (tests/test_code_metrics.py checks no module is left out)
 COVERED = (
     "drill_env/envs",
     "drill_env/rig",
@@ -90,8 +90,18 @@ COVERED = (
     "agents",
     "drill_env/io",
     "drill_env/replay",
+    "drill_env/observer_bench",
+    "drill_env/console",
+    "drill_env/ropbench",
+    "drill_env/data",
+    "drill_env/__init__.py",
+    "drill_env/published.py",
+    "drill_env/cellstore.py",
+    "drill_env/cliargs.py",
+    "drill_env/atomicio.py",
+    "drill_env/parallel.py",
 )
-NOT_YET_COVERED = ("drill_env/observer_bench",)
+NOT_YET_COVERED: tuple[str, ...] = ()
 SCANNED = ("drill_env", "agents", "training")
 
 _COMPILERS = {"njit", "jit", "generated_jit"}

@@ -1,7 +1,7 @@
 """The maintainability limits of issue 22, read from the source by ``benchmarks/code_metrics.py``: layers import
 downward only (no cycle between drill_env's packages), and in the packages done so far (``COVERED``) no compiled
-function takes more than 10 arguments, no function is longer than 80 lines and no module longer than 500. The
-packages of a later phase are listed in ``NOT_YET_COVERED``; each test also shows that its check can fail."""
+function takes more than 10 arguments, no function is longer than 80 lines and no module longer than 500. Every
+package module is covered (``NOT_YET_COVERED`` is empty); each test also shows that its check can fail."""
 
 from __future__ import annotations
 
@@ -55,9 +55,12 @@ def test_covered_packages_keep_the_limits(covered) -> None:  # type: ignore[no-u
     assert covered.modules_over_limit == [], covered.modules_over_limit
 
 
-def test_phase_two_packages_are_listed_as_not_yet_covered() -> None:
-    assert set(cm.NOT_YET_COVERED) == {"drill_env/observer_bench"}
-    assert not set(cm.NOT_YET_COVERED) & set(cm.COVERED)
+def test_every_package_file_is_covered() -> None:
+    """Phase two is done: every module the counts scan (drill_env, agents, training) is under the limits' cover."""
+    assert cm.NOT_YET_COVERED == ()
+    files = [p.relative_to(ROOT).as_posix() for top in cm.SCANNED for p in (ROOT / top).rglob("*.py")]
+    outside = [f for f in files if not any(f == c or f.startswith(c.rstrip("/") + "/") for c in cm.COVERED)]
+    assert files and outside == [], f"list these in benchmarks/code_metrics.py COVERED: {outside}"
 
 
 def test_the_checks_can_fail(tmp_path: Path) -> None:
