@@ -100,15 +100,19 @@ def _check_covariance(owner: str, name: str, M: np.ndarray, *, definite: bool) -
 
 def measurement(where: str, y: object, size: int, real: str, shape: str) -> np.ndarray:
     """``y`` as a float64 array of ``size`` values, finite or NaN (missing), or ``ValueError`` (``"<where>: y
-    must be <real>"``, ``"… must <shape>, got shape …"``, or an infinite value)."""
+    must be <real>"``, ``"<where>: y must <shape> <y's shape>"``, or an infinite value)."""
     try:
-        arr = np.asarray(y, dtype=np.float64)
+        arr: np.ndarray | None = np.asarray(y, dtype=np.float64)
     except (TypeError, ValueError):
-        raise ValueError(f"{where}: y must be {real}") from None
-    if arr.size != size:
-        raise ValueError(f"{where}: y must {shape}, got shape {arr.shape}")
-    if np.any(np.isinf(arr)):
-        raise ValueError(f"{where}: y must be finite or NaN (missing), got an infinite value")
+        arr = None
+    why = (
+        f"be {real}" if arr is None
+        else f"{shape} {arr.shape}" if arr.size != size
+        else "be finite or NaN (missing), got an infinite value" if np.any(np.isinf(arr))
+        else ""
+    )  # fmt: skip
+    if arr is None or why:
+        raise ValueError(f"{where}: y must {why}")
     return arr
 
 
@@ -288,7 +292,9 @@ class KalmanFilter:
     # -- filtering --------------------------------------------------------------------------------------------
     def _measurement(self, y: object) -> np.ndarray:
         n = self.dim_z
-        arr = measurement("KalmanFilter.update", y, n, f"a real array of {n} values", f"have {n} values")
+        arr = measurement(
+            "KalmanFilter.update", y, n, f"a real array of {n} values", f"have {n} values, got shape"
+        )
         return arr.reshape(1, n)
 
     def predict(self) -> None:

@@ -213,13 +213,8 @@ class RopKalmanFilter:
     # -- filtering --------------------------------------------------------------------------------------------
     def _y(self, y: object) -> np.ndarray:
         n, m = self.n_envs, N_MEAS
-        arr = measurement(
-            "RopKalmanFilter.step",
-            y,
-            n * m,
-            "real numbers [MD̃ m, ΔL_dyn m]",
-            f"have shape ({m},) or ({n}, {m})",
-        )
+        shape = f"have shape ({m},) or ({n}, {m}), got"
+        arr = measurement("RopKalmanFilter.step", y, n * m, "real numbers [MD̃ m, ΔL_dyn m]", shape)
         return np.ascontiguousarray(arr.reshape(n, m))
 
     def predict(self) -> None:
