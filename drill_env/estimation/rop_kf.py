@@ -201,8 +201,10 @@ class RopKalmanFilter:
         self._x[ids] = self._x0
         self._P[ids] = self._P0
 
-    x = _BatchView("_x")  # x̂ (4,) of a single filter, (n_envs, 4) of a batch
-    P = _BatchView("_P")  # P (4, 4) of a single filter, (n_envs, 4, 4) of a batch
+    x = _BatchView("_x")
+    """x̂ [ROP m/s, Δz_bit m, ΔL_dyn m, β_d m/s]: (4,) of a single filter, (n_envs, 4) of a batch (settable)."""
+    P = _BatchView("_P")
+    """The covariance of x̂: (4, 4) of a single filter, (n_envs, 4, 4) of a batch (settable)."""
 
     @property
     def rop_m_per_h(self) -> np.ndarray | float:
