@@ -52,19 +52,6 @@ _SPECIAL_M = 2  # measurement dimension of the paper's ROP model (eq. 40)
 
 
 @numba.njit(cache=True, inline="always")
-def _sym_plus_abt(P, C, A, B, n, k):  # pragma: no cover - compiled
-    """P = C + A Bᵀ (A, B (n, k)) on the upper triangle, mirrored (exactly symmetric): the last step of (43) and
-    of the Joseph form. Each entry sums C[i, j] first, then the k products in order."""
-    for i in range(n):
-        for j in range(i, n):
-            s = C[i, j]
-            for a in range(k):
-                s += A[i, a] * B[j, a]
-            P[i, j] = s
-            P[j, i] = s
-
-
-@numba.njit(cache=True, inline="always")
 def _predict_one(x, P, F, Q, xt, T, n):  # pragma: no cover - compiled
     """Prediction for one element, in place: eqs. (41) and (43). ``xt`` (n,), ``T`` (n, n) are scratch."""
     # (41) x̂(t|t−1) = A x̂(t−1|t−1)   (B u = 0, eq. 37)
@@ -82,7 +69,13 @@ def _predict_one(x, P, F, Q, xt, T, n):  # pragma: no cover - compiled
             for k in range(n):
                 s += F[i, k] * P[k, j]
             T[i, j] = s
-    _sym_plus_abt(P, Q, T, F, n, n)
+    for i in range(n):
+        for j in range(i, n):
+            s = Q[i, j]
+            for k in range(n):
+                s += T[i, k] * F[j, k]
+            P[i, j] = s
+            P[j, i] = s
 
 
 @numba.njit(cache=True, inline="always")
@@ -183,7 +176,13 @@ def _correct(x, P, sc, n, m):  # pragma: no cover - compiled
             for k in range(n):
                 s -= M[i, k] * Hm[a, k]
             W[i, a] = s
-    _sym_plus_abt(P, M, W, K, n, m)
+    for i in range(n):
+        for j in range(i, n):
+            s = M[i, j]
+            for a in range(m):
+                s += W[i, a] * K[j, a]
+            P[i, j] = s
+            P[j, i] = s
 
 
 @numba.njit(cache=True, inline="always")
@@ -225,17 +224,11 @@ def _scratch(n, m):  # pragma: no cover - compiled
     )  # fmt: skip
 
 
-@numba.njit(cache=True, inline="always")
-def _check_p_shape(x, P):  # pragma: no cover - compiled
+@numba.njit(cache=True)
+def _check_predict_shapes(x, P, F, Q):  # pragma: no cover - compiled
     n = x.shape[1]
     if P.shape[0] != x.shape[0] or P.shape[1] != n or P.shape[2] != n:
         raise ValueError("P must have shape (B, n, n) with B, n from x (B, n)")
-    return n
-
-
-@numba.njit(cache=True)
-def _check_predict_shapes(x, P, F, Q):  # pragma: no cover - compiled
-    n = _check_p_shape(x, P)
     if F.shape[0] != n or F.shape[1] != n:
         raise ValueError("F must have shape (n, n) with n from x (B, n)")
     if Q.shape[0] != n or Q.shape[1] != n:
@@ -244,7 +237,9 @@ def _check_predict_shapes(x, P, F, Q):  # pragma: no cover - compiled
 
 @numba.njit(cache=True)
 def _check_update_shapes(x, P, m, H, R):  # pragma: no cover - compiled
-    n = _check_p_shape(x, P)
+    n = x.shape[1]
+    if P.shape[0] != x.shape[0] or P.shape[1] != n or P.shape[2] != n:
+        raise ValueError("P must have shape (B, n, n) with B, n from x (B, n)")
     if H.shape[0] != m or H.shape[1] != n:
         raise ValueError("H must have shape (m, n) with m from y and n from x")
     if R.shape[0] != m or R.shape[1] != m:
