@@ -98,16 +98,17 @@ def _check_covariance(owner: str, name: str, M: np.ndarray, *, definite: bool) -
             raise ValueError(f"{owner}.{name} must be symmetric {kind} (Cholesky failed)") from None
 
 
-def measurement(where: str, y: object, size: int, real: str, shape: str) -> np.ndarray:
-    """``y`` as a float64 array of ``size`` values, finite or NaN (missing), or ``ValueError`` (``"<where>: y
-    must be <real>"``, ``"<where>: y must <shape> <y's shape>"``, or an infinite value)."""
+def measurement(where: str, y: object, size: int, real: str, shape: str, *fill: object) -> np.ndarray:
+    """``y`` as a float64 array of ``size`` values, finite or NaN (missing), or ``ValueError``: ``"<where>: y must
+    be <real>"``, ``"<where>: y must <shape> <y's shape>"`` or an infinite value. ``real`` and ``shape`` are
+    ``str.format`` templates of ``fill``, filled only for an error (this runs at every filter step)."""
     try:
         arr: np.ndarray | None = np.asarray(y, dtype=np.float64)
     except (TypeError, ValueError):
         arr = None
     why = (
-        f"be {real}" if arr is None
-        else f"{shape} {arr.shape}" if arr.size != size
+        "be " + real.format(*fill) if arr is None
+        else f"{shape.format(*fill)} {arr.shape}" if arr.size != size
         else "be finite or NaN (missing), got an infinite value" if np.any(np.isinf(arr))
         else ""
     )  # fmt: skip
@@ -293,7 +294,7 @@ class KalmanFilter:
     def _measurement(self, y: object) -> np.ndarray:
         n = self.dim_z
         arr = measurement(
-            "KalmanFilter.update", y, n, f"a real array of {n} values", f"have {n} values, got shape"
+            "KalmanFilter.update", y, n, "a real array of {} values", "have {} values, got shape", n
         )
         return arr.reshape(1, n)
 

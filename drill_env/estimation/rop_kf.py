@@ -215,8 +215,8 @@ class RopKalmanFilter:
     # -- filtering --------------------------------------------------------------------------------------------
     def _y(self, y: object) -> np.ndarray:
         n, m = self.n_envs, N_MEAS
-        shape = f"have shape ({m},) or ({n}, {m}), got"
-        arr = measurement("RopKalmanFilter.step", y, n * m, "real numbers [MD̃ m, ΔL_dyn m]", shape)
+        shape = "have shape ({1},) or ({0}, {1}), got"
+        arr = measurement("RopKalmanFilter.step", y, n * m, "real numbers [MD̃ m, ΔL_dyn m]", shape, n, m)
         return np.ascontiguousarray(arr.reshape(n, m))
 
     def predict(self) -> None:
