@@ -188,12 +188,52 @@ def spread(v: list[float]) -> str:
     return f"median {statistics.median(v):.2f}x (min {min(v):.2f}, max {max(v):.2f}, {len(v)} rounds)"
 
 
+STAGE_KEYS = ("pre_step", "sensor_noise", "physics", "rig_controllers", "kf", "obs_info", "python", "step")
+
+
+def write_stages(path: str, column: str, rows: list[tuple[str, float]], b: int, ref: float, like: float,
+                 a: argparse.Namespace) -> None:  # fmt: skip
+    """The per-stage table (µs per step and ns per substep) into ``path``, column ``column``; the file's other
+    columns (an earlier run's, e.g. ``before``) are kept, so one table shows a change's before and after."""
+    import json
+
+    from drill_env.published import record, table
+
+    old: dict = {}
+    if Path(path).exists():
+        old = json.loads(Path(path).read_text()).get("values", {}).get("columns", {})
+    cols = {k: v for k, v in old.items() if k != column}
+    cols[column] = {k: t for k, (_, t) in zip(STAGE_KEYS, rows, strict=True)}
+    cols[column]["ratio_reference"], cols[column]["ratio_like"] = ref, like
+    names = [r[0] for r in rows]
+    head = ["stage"] + [f"{c}: {u}" for c in cols for u in ("µs per step", "ns per substep")]
+    body = [[n] + [x for c in cols for x in (cols[c][k] * 1e6, cols[c][k] / (b * SUBSTEPS) * 1e9)]
+            for n, k in zip(names, STAGE_KEYS)]  # fmt: skip
+    values: dict = {"columns": cols}
+    for c in cols:
+        values[f"{c}_ratio_reference"], values[f"{c}_ratio_like"] = (
+            cols[c]["ratio_reference"],
+            cols[c]["ratio_like"],
+        )
+    cmd = f"python benchmarks/bench_vector.py --num-envs {b} --rounds 0 --results {path} --column {column}"
+    record(path, name=Path(path).stem, command=cmd, method="cpu",
+           notes=f"{b} envs, one numba thread, stages timed one by one (medians); columns: {', '.join(cols)}",
+           values=values, formats={k: ".2f" for k in values if k != "columns"}, tables={"stages": table(head, body, [None] + [",.0f", ".1f"] * len(cols))})  # fmt: skip
+    print(f"results written to {path} (column {column})")
+
+
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("--quick", action="store_true")
     ap.add_argument("--num-envs", type=int, default=64)
     ap.add_argument(
         "--rounds", type=int, default=5, help="interleaved rounds of the wall-clock scaling (0: skip it)"
+    )
+    ap.add_argument("--results", default=None, help="write the per-stage table as a drill_env.published file")
+    ap.add_argument(
+        "--column",
+        default="after",
+        help="with --results: the table's column to (re)write (e.g. before, after)",
     )
     a = ap.parse_args()
     b = a.num_envs
@@ -228,6 +268,8 @@ def main() -> None:
           f"step {step * 1e6:.0f} us):")  # fmt: skip
     for name, v in rows:
         print(f"  {name:<32} {v * 1e6:8.0f} us {v / step:6.1%}   {v / (b * SUBSTEPS) * 1e9:5.1f} ns/substep")
+    if a.results:
+        write_stages(a.results, a.column, [*rows, ("whole step", step)], b, sub / kern, sub / like, a)
     outside = step - bd["loop"]
     print(f"  outside the rig loop (draws, KF, measurement, obs/reward/info, Python): {outside / step:.1%}")
     serial = bd["pre"] + rest  # with threads, draws, loop and post run per env on the threads; these do not
