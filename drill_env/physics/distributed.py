@@ -369,6 +369,7 @@ def step_batch_distributed(
     pump_rate_m3_per_s: np.ndarray | None = None,
     record_every: int = 0,
     parallel: bool = False,
+    soa: bool | None = None,
 ) -> np.ndarray:
     """Advance ``state`` in place by ``n_steps`` substeps with constant inputs per string (the batch kernel).
 
@@ -383,6 +384,10 @@ def step_batch_distributed(
         pump_rate_m3_per_s: pump rate per string (default 0). # [m³/s]
         record_every: record every k-th substep (0: none).
         parallel: one thread per string (numba ``prange``); same results as serial.
+        soa: the batch laid out env-innermost (:mod:`~drill_env.physics.distributed_soa`, bit for bit the same
+            results): None (default) where it applies and pays (B > 1, wellbore friction, no records, serial, one
+            element count; drag-free it is slower than the scalar path, benchmarks/bench_distributed.py), False
+            never, True wherever it applies.
 
     Returns:
         records (B, n_steps // record_every, 11) in the order of :data:`REC_FIELDS`.
@@ -402,7 +407,21 @@ def step_batch_distributed(
     inputs = np.stack(
         [arr(rock_energy_pa), arr(top_speed_m_per_s), arr(rotary_speed_rad_per_s), arr(q)], axis=1
     )
-    x = RunInputs(0.0, 0.0, 0.0, 0.0, float(dt_s), int(n_steps), int(record_every))
     st = (state.u, state.v, state.phi, state.omega, state.surf, state.rec)
+    auto = soa is None and b > 1 and bool(np.any(grid.mu > 0.0))  # measured: faster with wellbore friction
+    if (
+        (auto or soa) and record_every == 0 and not parallel
+    ):  # the batch laid out env-innermost (same results)
+        from drill_env.physics import distributed_soa as sa
+
+        flags = sa.soa_flags(params)
+        if flags is not None:
+            bw = sa.block_width(b)
+            pp = params[sa.pad_index(b, bw)].reshape(-1, bw)
+            sa.run_soa_c(
+                pp, grid, sa.transpose_grid(grid, bw), st, inputs, float(dt_s), int(n_steps), flags
+            )
+            return rec
+    x = RunInputs(0.0, 0.0, 0.0, 0.0, float(dt_s), int(n_steps), int(record_every))
     RUN_BATCH[bool(parallel)](params, grid, st, inputs, x, rec)
     return rec
