@@ -20,6 +20,7 @@ import numpy as np
 from drill_env.envs.wob import WobIndicator
 from drill_env.params import LumpedModel, lumped_from_geometry
 from drill_env.params.trajectory import Trajectory
+from drill_env.physics import distributed_soa
 from drill_env.physics.distributed_check import check_dt
 from drill_env.physics.distributed_params import (
     ELEMENT_FIELDS,
@@ -28,8 +29,8 @@ from drill_env.physics.distributed_params import (
     DistributedModel,
     build_distributed,
 )
-from drill_env.physics.distributed_state import DistributedState, set_steady_state, stack_models
-from drill_env.rig import loop_distributed
+from drill_env.physics.distributed_state import DistGrid, DistributedState, set_steady_state, stack_models
+from drill_env.rig import loop_distributed, loop_distributed_soa
 from drill_env.units import RPM
 
 
@@ -63,6 +64,10 @@ class DistributedString:
         self.elong_ref = np.zeros(n_envs)  # [m] integrated strain at the reference state (the reset's)
         self.pump_drilling = np.zeros(n_envs)  # [m³/s] each env's scenario pump rate while drilling
         self.pump = np.zeros(n_envs)  # [m³/s] this step's
+        # the batch laid out env-innermost (drill_env.rig.loop_distributed_soa: the same results, faster with
+        # wellbore friction); False: the scalar loop for every batch
+        self.soa = True
+        self._blocked_grid: DistGrid | None = None  # self.grid in blocks of envs, rebuilt after set_geometry
 
     def free_rotating_hookload_n(
         self, rotary_speed_rad_per_s: float, pump_rate_m3_per_s: float, model: DistributedModel | None = None
@@ -99,6 +104,7 @@ class DistributedString:
         if friction_factor != 1.0:
             m = dataclasses.replace(m, node={**m.node, "mu": m.node["mu"] * friction_factor})
         self.env_models[i] = m
+        self._blocked_grid = None
         n, g = self.n_elements, self.grid
         for f in ELEMENT_FIELDS:
             getattr(g, f)[i, :n] = m.element[f]
@@ -157,5 +163,34 @@ class DistributedString:
         """One control period of every string (pumps at the scenario rate while drilling, off at connections)."""
         np.multiply(self.pump_drilling, state["phase"] == 0, out=self.pump)
         state["pump_m3_per_s"] = self.pump
+        if self._use_soa(parallel):
+            self._advance_soa(loop, state, true_buf, sensors, meas)
+            return
         kernel = loop_distributed.CONTROL_STEPS_DISTRIBUTED[bool(parallel)]
         kernel(loop, state, self.arrays(), self.grid, true_buf, meas, sensors)
+
+    def _use_soa(self, parallel: bool) -> bool:
+        """The env-innermost loop: serial, more than one env, one element count, wellbore friction (measured:
+        drag-free the scalar loop is faster, benchmarks/bench_distributed.py)."""
+        return (
+            self.soa
+            and not parallel
+            and self.params.size > 1
+            and bool(np.any(self.grid.mu > 0.0))
+            and distributed_soa.soa_flags(self.params) is not None
+        )
+
+    def _advance_soa(self, loop: np.ndarray, state: np.ndarray, true_buf: np.ndarray, sensors: Any,
+                     meas: np.ndarray) -> None:  # fmt: skip
+        """:meth:`advance` on :func:`~drill_env.rig.loop_distributed_soa.control_step_distributed_soa`."""
+        bit, lumped_bit = self.params["bit"], state["params"]["bit"]
+        for f in ("wf", "tf", "body_torque_per_n"):  # the same bit as the lumped model (pre_step's friction)
+            bit[f] = lumped_bit[f]
+        b = self.params.size
+        bw = distributed_soa.block_width(b)
+        if self._blocked_grid is None or self._blocked_grid.ka.shape[2] != bw:
+            self._blocked_grid = distributed_soa.transpose_grid(self.grid, bw)
+        pp = self.params[distributed_soa.pad_index(b, bw)].reshape(-1, bw)
+        loop_distributed_soa.control_step_distributed_soa(
+            loop, state, self.arrays(), self.grid, self._blocked_grid, pp, true_buf, meas, sensors
+        )
