@@ -67,7 +67,7 @@ def _models(case: str, element_length_m: float = 30.0):  # type: ignore[no-untyp
     return build_distributed(s, wellbore=Wellbore(friction_cased=0.25, friction_open=0.25), config=cfg)
 
 
-def _distributed_runner(case: str, b: int, clock=time.perf_counter):  # type: ignore[no-untyped-def]
+def _distributed_runner(case: str, b: int, clock=time.perf_counter, soa: bool | None = None):  # type: ignore[no-untyped-def]
     m = _models(case)
     models = [m] * b
     params, grid = stack_models(models)
@@ -76,7 +76,7 @@ def _distributed_runner(case: str, b: int, clock=time.perf_counter):  # type: ig
         set_steady_state(st, i, m, top_speed_m_per_s=V0, rotary_speed_rad_per_s=OM0, rock_energy_pa=EPS)
         st.u[i, m.n_elements] += 1e-5 * (1 + i / b)
     kw = dict(rock_energy_pa=np.full(b, EPS), top_speed_m_per_s=np.full(b, V0),
-              rotary_speed_rad_per_s=np.full(b, OM0), dt_s=DT)  # fmt: skip
+              rotary_speed_rad_per_s=np.full(b, OM0), dt_s=DT, soa=soa)  # fmt: skip
     step_batch_distributed(st, params, grid, n_steps=2000, **kw)  # compile and settle
 
     def run(n_steps: int) -> float:
@@ -106,28 +106,59 @@ def _lumped_runner(b: int, clock=time.perf_counter):  # type: ignore[no-untyped-
     return run
 
 
-def speed(quick: bool) -> None:
-    """Lumped and distributed timings interleaved repeat by repeat, so machine noise hits both alike; medians of
-    the rates and of the per-repeat ratios."""
+CASES = {  # label: (case, string layout of the batch kernel: None its default, False the scalar path)
+    "vertical": ("vertical", None),
+    "jwell": ("jwell", None),
+    "vertical, scalar path": ("vertical", False),
+    "jwell, scalar path": ("jwell", False),
+}
+
+
+def speed(quick: bool, results: str | None = None) -> None:
+    """Lumped and distributed timings (CPU time) interleaved repeat by repeat, so machine noise hits both alike;
+    medians of the rates and of the per-repeat ratios. For B = 64 the default (the env-innermost layout with
+    wellbore friction) and the scalar path run side by side."""
     n1, n64, rep = (5_000, 500, 3) if quick else (50_000, 2_000, 7)
-    print(f"{'kernel':<44} {'B':>3} {'M element-substeps/s':>21} {'vs lumped':>10} {'x real time':>12}")
+    clk = time.process_time
+    print(f"{'kernel':<52} {'B':>3} {'M element-substeps/s':>21} {'vs lumped':>10} {'x real time':>12}")
+    rows, values = [], {}
     for b, n in ((1, n1), (64, n64)):
-        lum = _lumped_runner(b)
-        runners = {case: _distributed_runner(case, b) for case in ("vertical", "jwell")}
-        rates: dict[str, list[float]] = {"lumped": [], "vertical": [], "jwell": []}
+        lum = _lumped_runner(b, clk)
+        labels = ("vertical", "jwell") if b == 1 else tuple(CASES)
+        runners = {lab: _distributed_runner(CASES[lab][0], b, clk, CASES[lab][1]) for lab in labels}
+        rates: dict[str, list[float]] = {"lumped": [], **{lab: [] for lab in labels}}
         for _ in range(rep):
             rates["lumped"].append(b * 20 * n / lum(20 * n))
-            for case, (run, ne) in runners.items():
-                rates[case].append(b * n * ne / run(n))
+            for lab, (run, ne) in runners.items():
+                rates[lab].append(b * n * ne / run(n))
         lr = statistics.median(rates["lumped"])
         print(
-            f"{'lumped (Table 2, dt 1 ms)':<44} {b:>3} {lr / 1e6:>21.1f} {1.0:>10.2f} {lr * 1e-3 / b:>12.0f}"
+            f"{'lumped (Table 2, dt 1 ms)':<52} {b:>3} {lr / 1e6:>21.1f} {1.0:>10.2f} {lr * 1e-3 / b:>12.0f}"
         )
-        for case, (_, ne) in runners.items():
-            r = statistics.median(rates[case])
-            ratio = statistics.median([x / y for x, y in zip(rates[case], rates["lumped"], strict=True)])
-            label = f"distributed {case} ({ne} el., dt 2 ms)"
-            print(f"{label:<44} {b:>3} {r / 1e6:>21.1f} {ratio:>10.2f} {r / ne * DT / b:>12.0f}")
+        for lab, (_, ne) in runners.items():
+            r = statistics.median(rates[lab])
+            ratio = statistics.median([x / y for x, y in zip(rates[lab], rates["lumped"], strict=True)])
+            label = f"distributed {lab} ({ne} el., dt 2 ms)"
+            print(f"{label:<52} {b:>3} {r / 1e6:>21.1f} {ratio:>10.2f} {r / ne * DT / b:>12.0f}")
+            rows.append([f"distributed, {lab} ({ne} elements)", b, r / 1e6, ratio])
+            values[f"{lab.replace(', ', '_').replace(' ', '_')}_b{b}"] = r / 1e6
+        if b == 64:
+            for case in ("jwell", "vertical"):
+                pr = [x / y for x, y in zip(rates[case], rates[f"{case}, scalar path"], strict=True)]
+                values[f"{case}_b64_vs_scalar"] = statistics.median(pr)
+                print(
+                    f"  {case}, B = 64: default / scalar path {values[f'{case}_b64_vs_scalar']:.2f}x (median of repeats)"
+                )
+    if results:
+        from drill_env.published import record, table
+
+        tab = table(
+            ["kernel", "B", "M element-substeps/s", "vs lumped step_batch"], rows, [None, ".0f", ".1f", ".2f"]
+        )
+        record(results, name="distributed_speed", method="cpu", values=values, formats=dict.fromkeys(values, ".2f"),
+               command=f"python benchmarks/bench_distributed.py{' --quick' if quick else ''} --speed-results {results}",
+               notes=f"one numba thread, CPU time; medians of {rep} interleaved repeats", tables={"speed": tab})  # fmt: skip
+        print(f"results written to {results}")
 
 
 ELEMENT_LENGTHS_M = (200.0, 100.0, 50.0, 30.0, 15.0, 7.5)
@@ -263,6 +294,9 @@ def main() -> None:
     ap.add_argument("--quick", action="store_true", help="fewer substeps and repeats")
     ap.add_argument("--tables", action="store_true", help="print the convergence tables")
     ap.add_argument("--results", default=None, help="with --tables: write them as a drill_env.published file")
+    ap.add_argument(
+        "--speed-results", default=None, help="write the speed table as a drill_env.published file"
+    )
     ap.add_argument("--no-speed", action="store_true", help="skip the speed measurement")
     ap.add_argument(
         "--drillsim", default="", help="path of a drillsim checkout (Dixit-Drillstring-Model-2023)"
@@ -270,7 +304,7 @@ def main() -> None:
     a = ap.parse_args()
     print(machine())
     if not a.no_speed:
-        speed(a.quick)
+        speed(a.quick, a.speed_results)
     if a.tables:
         tables(a.results)
     if a.drillsim:
