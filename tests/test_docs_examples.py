@@ -36,4 +36,6 @@ def test_docs_python_block_runs(page, index, code, tmp_path, monkeypatch, capsys
     assert ns.get("__block_finished__") is True  # ran to its last line
     names = {k for k in ns if not k.startswith("__")}
     printed = capsys.readouterr().out
-    assert names or printed.strip(), f"docs/{page} block {index} neither binds a name nor prints: what does it show?"
+    assert names or printed.strip(), (
+        f"docs/{page} block {index} neither binds a name nor prints: what does it show?"
+    )

@@ -104,7 +104,7 @@ def train_one(
     cb = LagrangianCallback(task.cost_budget, task.reference["constant_best"], learn_lambda=constrained)
     done = out / "lagrangian.json"
     if done.is_file() and (out / "model.zip").is_file():
-        return json.loads(done.read_text())  # type: ignore[no-any-return]
+        return json.loads(done.read_text())
     res = train("ppo", task.env_id, seed=seed, timesteps=timesteps, out=out, env_kwargs=dict(task.kwargs),
                 eval_freq=max(timesteps // 4, 1), progress=False, extra_callbacks=[cb],
                 resume=(out / "config.yml").exists(), **kw)  # fmt: skip

@@ -85,7 +85,7 @@ def train_and_evaluate(
     if done.is_file():
         rec = json.loads(done.read_text())
         if rec.get("timesteps_asked") == run.timesteps:
-            return rec  # type: ignore[no-any-return]
+            return rec
     seeds = list(t.eval_seeds if n_eval_seeds is None else t.eval_seeds[:n_eval_seeds])
     c0 = time.process_time()
     res = train(

@@ -28,7 +28,7 @@ import numpy as np
 GRID = (11, 9)  # WOB × RPM points over the rig's ranges (drill-env map's grid)
 # the suite's oracle: the whole grid's best constant for the very episode first (so it is never below constant_best
 # on an episode it replays), then two rounds of per-layer local search, on the task's return
-ORACLE = {"objective": "return", "coarse_stride": 1, "passes": 2, "replay": True}
+ORACLE: dict[str, Any] = {"objective": "return", "coarse_stride": 1, "passes": 2, "replay": True}
 
 
 def constant_grid_returns(task: Any, seeds: Sequence[int], grid: tuple[int, int] = GRID) -> dict[str, Any]:
@@ -39,8 +39,9 @@ def constant_grid_returns(task: Any, seeds: Sequence[int], grid: tuple[int, int]
     from drill_env.envs.spaces import applied_setpoints
 
     cfg = task.config()
-    wob = np.linspace(*cfg.rig.wob_range_n, grid[0])
-    rpm = np.linspace(*cfg.rig.rpm_range, grid[1])
+    (wob_lo, wob_hi), (rpm_lo, rpm_hi) = cfg.rig.wob_range_n, cfg.rig.rpm_range
+    wob = np.linspace(wob_lo, wob_hi, grid[0])
+    rpm = np.linspace(rpm_lo, rpm_hi, grid[1])
     pts = [(w, r) for w in wob for r in rpm]
     n = len(pts) * len(seeds)
     sim = BatchDrillingSim(cfg, n)
@@ -128,7 +129,9 @@ def write_references(version: str, names: Sequence[str] | None, path: Path, cach
     from drill_env.atomicio import write_json
     from drill_env.suite import tasks
 
-    data = json.loads(path.read_text()) if path.is_file() else {"version": version, "tasks": {}}
+    data: dict[str, Any] = (
+        json.loads(path.read_text()) if path.is_file() else {"version": version, "tasks": {}}
+    )
     data.update({"version": version, "score": "return (reward_mode cost_per_metre: -cost per metre / 100 USD/m)",
                  "command": "python -m training.suite_references --suite " + version})  # fmt: skip
     for t in tasks(version):

@@ -418,9 +418,7 @@ def step_batch_distributed(
         if flags is not None:
             bw = sa.block_width(b)
             pp = params[sa.pad_index(b, bw)].reshape(-1, bw)
-            sa.run_soa_c(
-                pp, grid, sa.transpose_grid(grid, bw), st, inputs, float(dt_s), int(n_steps), flags
-            )
+            sa.run_soa_c(pp, grid, sa.transpose_grid(grid, bw), st, inputs, float(dt_s), int(n_steps), flags)
             return rec
     x = RunInputs(0.0, 0.0, 0.0, 0.0, float(dt_s), int(n_steps), int(record_every))
     RUN_BATCH[bool(parallel)](params, grid, st, inputs, x, rec)
