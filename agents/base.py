@@ -63,17 +63,30 @@ def mse_from_obs(
 class DrillerGuards:
     """The driller's reflexes shared by the seeking controllers (all thresholds from surface data only).
 
+    The rig-dependent thresholds default to None and are read from the config by :func:`guards_for` (the seekers
+    call it): on the lumped string (the paper's vertical, wall-free hole) they are exactly the former constants
+    (1.0 kN·m, 15 kN·m on the 18 kN·m rig, 12 kN), so the seekers there act as before, bit for bit.
+
     * stick-slip: when the within-step surface-torque standard deviation exceeds ``stick_slip_std_knm`` (the noise
       floor is ≈ 0.05 kN·m; torsional oscillations give 0.4–3 kN·m) back WOB off by ``backoff_wob_kn`` and raise
-      RPM by ``backoff_rpm`` (the standard stick-slip mitigation), at most once per ``cooldown_steps``;
-    * torque: above ``torque_guard_knm`` WOB is backed off the same way. None (the default): read from the
-      config, :data:`TORQUE_GUARD_FRACTION` of the lower of the driller's torque limit
-      (``RigParams.torque_limit_nm``) and the top drive's rating (``TopDriveParams.max_torque_nm``) — 15 kN·m on
-      the default rig (18 kN·m limit), 25 kN·m on the deviated well's (30 kN·m; wellbore friction alone takes
-      18–20 kN·m there). :func:`guards_for` resolves it;
+      RPM by ``backoff_rpm`` (the standard stick-slip mitigation), at most once per ``cooldown_steps``. None: read
+      from the config, :data:`STICK_SLIP_STD_KNM` plus :data:`WALL_TORQUE_SHARE` of the string's rotating wall-
+      friction torque (:func:`wall_friction`): the sections of a long string in wall contact stick and slip and
+      their friction torque with them, so its surface torque fluctuates by a share of that torque however the
+      bit cuts — 1.0 kN·m on the lumped string, 5.5 kN·m in the deviated well (17.9 kN·m of friction torque, where
+      the surface torque std is 1.3 kN·m at 80 kN, 2.9–3.4 kN·m at 100–150 kN whatever the RPM, and backing WOB
+      off to 60 kN, where it is 0.5 kN·m, costs 60 % of the footage);
+    * torque: above ``torque_guard_knm`` WOB is backed off the same way. None: read from the config,
+      :data:`TORQUE_GUARD_FRACTION` of the lower of the driller's torque limit (``RigParams.torque_limit_nm``) and
+      the top drive's rating (``TopDriveParams.max_torque_nm``) — 15 kN·m on the default rig (18 kN·m limit),
+      25 kN·m on the deviated well's (30 kN·m; wellbore friction alone takes 18–20 kN·m there);
     * autodriller tracking: when surface WOB lags the WOB setpoint by more than ``tracking_margin_kn`` the
       autodriller is at its feed-rate limit, so the WOB setpoint is not raised further (and is pulled down to
-      surface WOB + margin) — extra setpoint would only be released at once into the next hard layer;
+      surface WOB + margin) — extra setpoint would only be released at once into the next hard layer. None: read
+      from the config, :data:`TRACKING_MARGIN_KN` plus :data:`WALL_DRAG_SHARE` of the string's sliding wall drag
+      (:func:`wall_friction`; weight hangs on the wall and is released as sections stick and slip, so the surface
+      WOB of a string in wall contact lags by a share of it without the autodriller being at its limit) — 12 kN on
+      the lumped string, 39 kN in the deviated well (217 kN of drag);
     * stability envelope: RPM ≥ ``envelope_rpm0`` + ``envelope_slope_rpm_per_kn`` · WOB — the driller's
       stick-slip line on a WOB–RPM vibration map (``drill-env map`` shows torsional instability at high WOB and
       low RPM; a stall entering a hard layer trips the top drive within seconds, faster than any feedback). RPM
@@ -83,12 +96,12 @@ class DrillerGuards:
       gradients are zero and a seeking controller would be stuck there.
     """
 
-    stick_slip_std_knm: float = 1.0  # [kN·m]
+    stick_slip_std_knm: float | None = None  # [kN·m] None: from the config's string and wellbore
     torque_guard_knm: float | None = None  # [kN·m] None: TORQUE_GUARD_FRACTION of the config's torque limit
     backoff_wob_kn: float = 10.0  # [kN]
     backoff_rpm: float = 20.0  # [rpm]
     cooldown_steps: int = 8
-    tracking_margin_kn: float = 12.0  # [kN]
+    tracking_margin_kn: float | None = None  # [kN] None: from the config's string and wellbore
     envelope_rpm0: float = 100.0  # [rpm]
     envelope_slope_rpm_per_kn: float = 0.5  # [rpm/kN]
     min_wob_kn: float = 30.0  # [kN]
@@ -96,6 +109,16 @@ class DrillerGuards:
 
 #: the torque guard as a fraction of the config's torque limit (15 kN·m of the default rig's 18 kN·m)
 TORQUE_GUARD_FRACTION = 5.0 / 6.0
+#: the stick-slip threshold of a string out of wall contact (the lumped string) [kN·m]
+STICK_SLIP_STD_KNM = 1.0
+#: the autodriller tracking margin of a string out of wall contact (the lumped string) [kN]
+TRACKING_MARGIN_KN = 12.0
+#: share of the rotating wall-friction torque added to the stick-slip threshold [-]
+WALL_TORQUE_SHARE = 0.25
+#: share of the sliding wall drag added to the tracking margin [-]
+WALL_DRAG_SHARE = 0.125
+#: a step-test seeker's default WOB step as a share of the tracking margin (what the tracking cap lets through)
+WOB_STEP_OF_MARGIN = 2.0 / 3.0
 
 
 def torque_limit_knm(config: DrillingEnvConfig) -> float:
@@ -104,12 +127,50 @@ def torque_limit_knm(config: DrillingEnvConfig) -> float:
     return min(float(rig.torque_limit_nm), float(rig.top_drive.max_torque_nm)) / 1e3
 
 
+def wall_friction(config: DrillingEnvConfig) -> tuple[float, float]:
+    """(rotating wall-friction torque [kN·m], sliding wall drag [kN]) of ``config``'s string in its well.
+
+    Soft-string torque and drag (:func:`drill_env.physics.torque_drag.torque_drag`, Johancsik et al. 1984) of
+    ``config.well_string`` off bottom at the open hole's friction factor (``Wellbore.friction_open``, the higher
+    one; the model takes one factor for the whole hole): the surface torque rotating, and the hook-load drop
+    from rotating to sliding in (``trip_in``). (0, 0) for the lumped string: its hole is vertical, without wall
+    contact (and so is a distributed string in a vertical hole, up to rounding).
+    """
+    if config.string_model == "lumped":
+        return 0.0, 0.0
+    from drill_env.physics.torque_drag import torque_drag
+
+    ws = config.well_string
+    if ws.trajectory is None:
+        return 0.0, 0.0
+    kw = {
+        "friction_factor": float(config.wellbore.friction_open),
+        "mud_density_kg_per_m3": config.mud_density_kg_per_m3,
+    }
+    rot = torque_drag(ws.trajectory, ws, operation="rotating_off_bottom", **kw)
+    slide = torque_drag(ws.trajectory, ws, operation="trip_in", **kw)
+    return rot.surface_torque_nm / 1e3, max(rot.hookload_n - slide.hookload_n, 0.0) / 1e3
+
+
 def guards_for(guards: DrillerGuards | None, config: DrillingEnvConfig) -> DrillerGuards:
-    """``guards`` (default :class:`DrillerGuards`) with a torque guard of None read from ``config``."""
+    """``guards`` (default :class:`DrillerGuards`) with the thresholds left None read from ``config``: the torque
+    guard from its torque limits, the stick-slip threshold and the tracking margin from its string's wall friction
+    (:func:`wall_friction`; exactly the former 1.0 kN·m and 12 kN on the lumped string)."""
     g = guards if guards is not None else DrillerGuards()
     if g.torque_guard_knm is None:
         # limit * 5 / 6 rather than limit * TORQUE_GUARD_FRACTION: 18 * 5 / 6 is exactly 15.0 (the former default)
         g = replace(g, torque_guard_knm=torque_limit_knm(config) * 5.0 / 6.0)
+    if g.stick_slip_std_knm is None or g.tracking_margin_kn is None:
+        torque_knm, drag_kn = wall_friction(config)
+        ss, margin = STICK_SLIP_STD_KNM, TRACKING_MARGIN_KN
+        if torque_knm > 0.0:  # (the lumped string keeps the constants themselves)
+            ss = STICK_SLIP_STD_KNM + WALL_TORQUE_SHARE * torque_knm
+        if drag_kn > 0.0:
+            margin = TRACKING_MARGIN_KN + WALL_DRAG_SHARE * drag_kn
+        if g.stick_slip_std_knm is None:
+            g = replace(g, stick_slip_std_knm=ss)
+        if g.tracking_margin_kn is None:
+            g = replace(g, tracking_margin_kn=margin)
     return g
 
 
@@ -241,11 +302,12 @@ def apply_guards(
     """
     cooldown -= 1
     np.maximum(cooldown, 0, out=cooldown)
-    ss = obs[:, I_TQ_STD] > g.stick_slip_std_knm
-    if g.torque_guard_knm is None:
+    if g.torque_guard_knm is None or g.stick_slip_std_knm is None or g.tracking_margin_kn is None:
         raise ValueError(
-            "apply_guards: torque_guard_knm is None: resolve the guards with guards_for(guards, config)"
+            "apply_guards: a threshold is None (torque_guard_knm, stick_slip_std_knm or tracking_margin_kn): "
+            "resolve the guards with guards_for(guards, config)"
         )
+    ss = obs[:, I_TQ_STD] > g.stick_slip_std_knm
     tq = obs[:, I_TQ] > g.torque_guard_knm
     fire = (ss | tq) & (cooldown == 0)
     wob_n[fire] -= g.backoff_wob_kn * 1e3
@@ -274,7 +336,8 @@ class StepTestAgent(BaselineAgent):
 
     Args:
         start_wob_kn, start_rpm: setpoints at the start of every episode. # [kN], [rpm]
-        wob_step_kn: WOB step. # [kN]
+        wob_step_kn: WOB step; None: :data:`WOB_STEP_OF_MARGIN` of the guards' tracking margin (8 kN on the
+            lumped string's 12 kN; a larger step would be clipped by the tracking cap). # [kN]
         rpm_step: RPM step. # [rpm]
         settle_steps, measure_steps: steps ignored after a change, steps averaged.
         max_rpm: highest RPM used. # [rpm]
@@ -283,7 +346,7 @@ class StepTestAgent(BaselineAgent):
     """
 
     def __init__(
-        self, start_wob_kn: float, start_rpm: float, wob_step_kn: float, rpm_step: float, settle_steps: int,
+        self, start_wob_kn: float, start_rpm: float, wob_step_kn: float | None, rpm_step: float, settle_steps: int,
         measure_steps: int, max_rpm: float, guards: DrillerGuards | None, config: DrillingEnvConfig | None,
     ) -> None:  # fmt: skip
         super().__init__(config)
@@ -292,10 +355,12 @@ class StepTestAgent(BaselineAgent):
                 f"need settle_steps >= 0 and measure_steps >= 1, got {settle_steps}, {measure_steps}"
             )
         self.start_wob_kn, self.start_rpm = float(start_wob_kn), float(start_rpm)
-        self.wob_step_kn, self.rpm_step = float(wob_step_kn), float(rpm_step)
         self.settle_steps, self.measure_steps = int(settle_steps), int(measure_steps)
         self.max_rpm = float(max_rpm)
-        self.guards = guards_for(guards, self.config)  # the torque guard from the config's limits
+        self.guards = guards_for(guards, self.config)  # thresholds left None read from the config
+        if wob_step_kn is None:  # margin * 2 / 3: 12 * 2 / 3 is exactly 8.0 (the former default)
+            wob_step_kn = float(self.guards.tracking_margin_kn) * 2.0 / 3.0  # type: ignore[arg-type]
+        self.wob_step_kn, self.rpm_step = float(wob_step_kn), float(rpm_step)
 
     def _measure(self, obs: np.ndarray, terms: dict[str, Callable[[np.ndarray], np.ndarray]]) -> np.ndarray:
         """Add ``terms[key](obs)`` of the envs past their settling window to the accumulator ``state[key]`` and

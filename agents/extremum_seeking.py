@@ -47,11 +47,13 @@ class ExtremumSeekingAgent(BaselineAgent):
         rop_scale_m_per_h: J scale. # [m/h]
         constraint: ``"stick_slip"`` or ``"mse"``.
         penalty_weight: w.
-        penalty_threshold: stick-slip: surface-torque std [kN·m] above which the penalty grows; mse: relative
-            MSE excess over its floor.
+        penalty_threshold: stick-slip: surface-torque std [kN·m] above which the penalty grows (None: half the
+            guards' stick-slip threshold, read from the config: 0.5 kN·m on the lumped string, 2.7 kN·m in the
+            deviated well); mse: relative MSE excess over its floor (None: 0.5).
         mse_floor_time_constant_s: rate at which the MSE floor forgets (it follows a falling MSE at once). # [s]
         max_rpm: highest RPM θ may reach. # [rpm]
-        guards: the driller's reflexes (stick-slip / torque back-off, autodriller tracking).
+        guards: the driller's reflexes (stick-slip / torque back-off, autodriller tracking; thresholds left None
+            read from the config).
         config: env config (setpoint ranges, control period).
     """
 
@@ -71,7 +73,7 @@ class ExtremumSeekingAgent(BaselineAgent):
         rop_scale_m_per_h: float = 50.0,
         constraint: str = "stick_slip",
         penalty_weight: float = 2.0,
-        penalty_threshold: float = 0.5,
+        penalty_threshold: float | None = None,
         mse_floor_time_constant_s: float = 120.0,
         max_rpm: float = 180.0,
         guards: DrillerGuards | None = None,
@@ -90,10 +92,15 @@ class ExtremumSeekingAgent(BaselineAgent):
         self.lag_s = float(lag_s)
         self.rop_scale = float(rop_scale_m_per_h)
         self.constraint = constraint
+        self.guards = guards_for(guards, self.config)  # thresholds left None read from the config
+        if (
+            penalty_threshold is None
+        ):  # the guard's threshold / 2: 1.0 / 2 is exactly 0.5 (the former default)
+            ss = float(self.guards.stick_slip_std_knm)  # type: ignore[arg-type]
+            penalty_threshold = ss / 2.0 if constraint == "stick_slip" else 0.5
         self.penalty_weight, self.penalty_threshold = float(penalty_weight), float(penalty_threshold)
         self.tau_mse = float(mse_floor_time_constant_s)
         self.max_rpm = float(max_rpm)
-        self.guards = guards_for(guards, self.config)  # the torque guard from the config's limits
         self.dt = float(self.config.control_period_s)
         self._theta_max_rpm = float(setpoints_to_action(self.wob_range_n[0], self.max_rpm, self.config)[1])
 

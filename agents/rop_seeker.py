@@ -32,22 +32,23 @@ class RopSeekerAgent(StepTestAgent):
     Args:
         start_wob_kn: WOB at the start of every episode. # [kN]
         start_rpm: RPM at the start. # [rpm]
-        wob_step_kn: WOB test step. # [kN]
+        wob_step_kn: WOB test step; None: 2/3 of the guards' tracking margin, read from the config (8 kN on the
+            lumped string, 26 kN in the deviated well). # [kN]
         rpm_step: RPM test step. # [rpm]
         settle_steps: control steps ignored after a change.
         measure_steps: control steps averaged for one ROP value.
         rel_tol: relative ROP gain needed to keep a step. # [-]
         max_rpm: highest RPM the seeker tries (bit wear grows fast with cutter speed). # [rpm]
-        guards: the driller's stick-slip / torque / tracking reflexes.
-        config: env config (setpoint ranges).
+        guards: the driller's stick-slip / torque / tracking reflexes (thresholds left None read from the config).
+        config: env config (setpoint ranges, the torque limits and the string's wall friction of the guards).
     """
 
     name = "rop_seeker"
     reference = "step (drill-off) tests, hill climbing; Dupriest & Koederitz (2005) SPE 92194"
 
     def __init__(
-        self, start_wob_kn: float = 60.0, start_rpm: float = 120.0, wob_step_kn: float = 8.0, rpm_step: float = 10.0,
-        settle_steps: int = 8, measure_steps: int = 8, rel_tol: float = 0.01, max_rpm: float = 180.0,
+        self, start_wob_kn: float = 60.0, start_rpm: float = 120.0, wob_step_kn: float | None = None,
+        rpm_step: float = 10.0, settle_steps: int = 8, measure_steps: int = 8, rel_tol: float = 0.01, max_rpm: float = 180.0,
         guards: DrillerGuards | None = None, config: DrillingEnvConfig | None = None,
     ) -> None:  # fmt: skip
         super().__init__(start_wob_kn, start_rpm, wob_step_kn, rpm_step, settle_steps, measure_steps, max_rpm,

@@ -2,8 +2,12 @@
 
 ``python benchmarks/deviated_baselines.py [--seeds 0 1 2] [--results docs/results/deviated_baselines.json]``
 runs ``constant_best``, ``rop_seeker`` and ``extremum_seeking`` in ``drill_env/RopControlDeviated-v0`` (the
-4 km J-well, distributed string, driller's torque limit 30 kN·m) for :data:`DURATION_S` per seed, and the two
-seekers once more with the former fixed 15 kN·m torque guard (``DrillerGuards(torque_guard_knm=15.0)``). Per
+4 km J-well, distributed string, driller's torque limit 30 kN·m) for :data:`DURATION_S` per seed, with every limit
+read from the config (the torque guard from the torque limits, the stick-slip threshold, the tracking margin and the
+seekers' WOB step / stick-slip penalty from the string's wall friction: ``agents.base.guards_for``), and the two
+seekers once more with only the torque guard from the config (the stick-slip threshold 1.0 kN·m, tracking margin
+12 kN, WOB step 8 kN and ES penalty threshold 0.5 kN·m of the lumped rig), and with all of those fixed (the
+15 kN·m torque guard too: before issue 18). Per
 controller: metres drilled (true bit depth), the ratio to ``constant_best``'s on the same seeds, the fraction of
 steps in stick-slip (severity > 0.5, as ``training.evaluate``) and the mean true WOB. Deterministic (seeded);
 ``tests/agents/test_deviated_baselines.py`` recomputes one seed.
@@ -25,19 +29,36 @@ ENV_ID = "drill_env/RopControlDeviated-v0"
 DURATION_S = 900.0  # [s]
 SSI_THRESHOLD = 0.5  # [-] stick-slip severity counted as stick-slip time (training.evaluate's)
 CONTROLLERS = ("constant_best", "rop_seeker", "extremum_seeking")
-#: (row label, controller, guards override or None): the config-derived guard, and the former fixed one
-VARIANTS: tuple[tuple[str, str, float | None], ...] = (
-    ("constant_best", "constant_best", None),
-    ("rop_seeker", "rop_seeker", None),
-    ("extremum_seeking", "extremum_seeking", None),
-    ("rop_seeker, fixed 15 kN·m guard (before)", "rop_seeker", 15.0),
-    ("extremum_seeking, fixed 15 kN·m guard (before)", "extremum_seeking", 15.0),
+#: the lumped rig's thresholds (before issue 18 item 7): guards and the seekers' own
+_LUMPED_GUARDS = {"stick_slip_std_knm": 1.0, "tracking_margin_kn": 12.0}
+_LUMPED_AGENT = {"rop_seeker": {"wob_step_kn": 8.0}, "extremum_seeking": {"penalty_threshold": 0.5}}
+#: (row label, controller, DrillerGuards fields or None, agent kwargs): every limit from the config, then before
+VARIANTS: tuple[tuple[str, str, dict[str, float] | None, dict[str, float]], ...] = (
+    ("constant_best", "constant_best", None, {}),
+    ("rop_seeker", "rop_seeker", None, {}),
+    ("extremum_seeking", "extremum_seeking", None, {}),
+    *(
+        (f"{c}, lumped-rig thresholds (before item 7)", c, _LUMPED_GUARDS, _LUMPED_AGENT[c])
+        for c in ("rop_seeker", "extremum_seeking")
+    ),
+    *(
+        (
+            f"{c}, fixed 15 kN·m guard (before)",
+            c,
+            {**_LUMPED_GUARDS, "torque_guard_knm": 15.0},
+            _LUMPED_AGENT[c],
+        )
+        for c in ("rop_seeker", "extremum_seeking")
+    ),
 )
 
 
-def episode(controller: str, seed: int, torque_guard_knm: float | None = None) -> dict[str, float]:
-    """One episode of ``controller`` in the deviated well: metres, stick-slip time fraction, mean true WOB [kN],
-    the torque guard used [kN·m] (NaN for a controller without guards)."""
+def episode(
+    controller: str, seed: int, guards: dict[str, float] | None = None, params: dict[str, float] | None = None
+) -> dict[str, float]:
+    """One episode of ``controller`` (with ``DrillerGuards(**guards)`` and ``params`` when given) in the deviated
+    well: metres, stick-slip time fraction, mean true WOB [kN], the torque guard used [kN·m] (NaN for a controller
+    without guards)."""
     import gymnasium as gym
 
     import agents
@@ -46,9 +67,9 @@ def episode(controller: str, seed: int, torque_guard_knm: float | None = None) -
 
     env = gym.make(ENV_ID)
     cfg = env.unwrapped.config
-    kw: dict[str, Any] = {}
-    if torque_guard_knm is not None:
-        kw["guards"] = DrillerGuards(torque_guard_knm=torque_guard_knm)
+    kw: dict[str, Any] = dict(params or {})
+    if guards is not None:
+        kw["guards"] = DrillerGuards(**guards)
     agent = agents.make_baseline(controller, config=cfg, **kw)
     obs, _ = env.reset(seed=seed)
     dt = cfg.control_period_s
@@ -77,17 +98,17 @@ def measure(seeds: Sequence[int]) -> tuple[list[list[Any]], list[list[Any]]]:
     """(summary rows, per-seed rows) over ``seeds``."""
     runs: list[list[Any]] = []
     per: dict[str, list[dict[str, float]]] = {}
-    for label, ctrl, guard in VARIANTS:
+    for label, ctrl, guard, params in VARIANTS:
         for s in seeds:
-            r = episode(ctrl, int(s), guard)
+            r = episode(ctrl, int(s), guard, params)
             per.setdefault(label, []).append(r)
             runs.append([label, int(s), r["metres"], r["stick_slip_frac"], r["mean_wob_kn"]])
             print(
-                f"  {label:48s} seed {s}: {r['metres']:6.2f} m, stick-slip {100 * r['stick_slip_frac']:4.1f} %"
+                f"  {label:52s} seed {s}: {r['metres']:6.2f} m, stick-slip {100 * r['stick_slip_frac']:4.1f} %"
             )
     ref = float(np.mean([r["metres"] for r in per["constant_best"]]))
     rows = []
-    for label, _, _ in VARIANTS:
+    for label, *_ in VARIANTS:
         rs = per[label]
         m = float(np.mean([r["metres"] for r in rs]))
         guard = rs[0]["torque_guard_knm"]
@@ -111,7 +132,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     args = ap.parse_args(argv)
     rows, runs = measure(args.seeds)
     for r in rows:
-        print(f"{r[0]:48s} {r[2]:6.2f} m  x{r[3]:.2f} of constant_best  stick-slip {r[4]:4.1f} %")
+        print(f"{r[0]:52s} {r[2]:6.2f} m  x{r[3]:.2f} of constant_best  stick-slip {r[4]:4.1f} %")
     if args.results:
         from drill_env.published import record, table
 
