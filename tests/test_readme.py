@@ -15,13 +15,23 @@ BLOCKS = re.findall(r"```python\n(.*?)```", README.read_text(encoding="utf-8"), 
 def _check_results(ns: dict) -> int:
     """Assert on the variables the README examples define; returns how many checks applied."""
     checks = 0
-    if "env" in ns and "obs" in ns:  # the first example: gym.make / step / render / make_vec
+    if "env" in ns and "frame" in ns:  # the first example: gym.make / step / render / make_vec
         assert ns["env"].unwrapped.observation_space.contains(ns["env"].reset(seed=0)[0])
         info = ns["info"]  # the vector env's reset info by the end of the block: arrays of 64
         assert np.all(np.isfinite(info["rop_true_m_per_h"])) and np.all(np.isfinite(info["md_corrected_m"]))
         frame = ns["frame"]
         assert frame.ndim == 3 and frame.shape[2] == 3 and frame.dtype == np.uint8
         assert ns["envs"].reset(seed=0)[0].shape == (64, 12)
+        checks += 1
+    if (
+        "mine" in ns and "DepthRate" in ns
+    ):  # the user observer: bound to the 1 Hz rig, reading the whole sample
+        env, mine = ns["env"], ns["mine"]
+        assert isinstance(mine, ns["DepthRate"]) and mine.dt_s == 1.0
+        for _ in range(30):
+            obs, _, _, _, info = env.step(np.array([0.3, 0.4], dtype=np.float32))
+        assert np.nanmedian(mine.wob_seen_kn) > 10.0  # the rig's WOB [kN] at every sample
+        assert np.isfinite(info["rop_est_m_per_h"]) and info["rop_est_m_per_h"] > 0.0
         checks += 1
     return checks
 

@@ -98,6 +98,23 @@ def _is_factory(value: Any) -> bool:
     return isinstance(value, type) or (callable(value) and not hasattr(value, "step"))
 
 
+def _build(factory: Any, dt_s: float) -> Any:
+    """``factory()``, or ``factory(dt_s=dt_s)`` when it takes a ``dt_s`` without a default (an observer class
+    written the registry's way, ``__init__(self, dt_s, ...)``): built at the sensors' period."""
+    import inspect
+
+    try:
+        # a class's __init__ (an Observer's __new__ takes *args and would hide it)
+        p = inspect.signature(factory.__init__ if isinstance(factory, type) else factory).parameters.get(
+            "dt_s"
+        )
+    except (TypeError, ValueError):  # no signature to read (a builtin): call it as it is
+        p = None
+    if p is not None and p.default is inspect.Parameter.empty and p.kind != inspect.Parameter.POSITIONAL_ONLY:
+        return factory(dt_s=dt_s)
+    return factory()
+
+
 @nb.njit(cache=True, inline="always")
 def _kf_row(e, x, P, i):
     """Estimate row ``e`` of the compiled KF's env ``i``: (ROP, √P₀₀, Δz_bit, ΔL_dyn, √P₂₂)."""
@@ -169,7 +186,7 @@ class ObserverBank:
             self.name = entry.label
             self.observers = [entry.build(dt_s) for _ in range(n_envs)]
         elif _is_factory(estimator):
-            self.observers = [estimator() for _ in range(n_envs)]
+            self.observers = [_build(estimator, dt_s) for _ in range(n_envs)]
             check_estimator(self.observers[0])
             self.name = getattr(self.observers[0], "name", type(self.observers[0]).__name__)
         else:

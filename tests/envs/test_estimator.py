@@ -147,3 +147,29 @@ def test_sb3_checker_passes_with_a_non_default_observer() -> None:
         "stable_baselines3.common.env_checker", reason="needs stable-baselines3"
     )
     sb3_env_checker.check_env(DrillingEnv(estimator="alpha_beta", scenario=SHORT), warn=True)
+
+
+def test_a_user_observer_class_without_a_default_period_is_built_at_the_sensors() -> None:
+    """An Observer subclass whose constructor takes ``dt_s`` without a default (the registry's way) is built at the
+    sensor period of the env, single and vector, instead of failing on a missing argument."""
+    from drill_env.estimation.observers import Observer
+
+    class NoDefault(Observer):
+        def __init__(self, dt_s: float, *, gain: float = 0.5) -> None:
+            super().__init__(dt_s)
+            self.gain = gain
+
+        def predict(self) -> None:
+            pass
+
+        def update(self, y, ok) -> None:
+            self._x[0] = self.gain * 1e-3
+
+    env = gym.make("drill_env/RopControl-v0", scenario="rig_1hz", estimator=NoDefault)
+    env.reset(seed=0)
+    _, _, _, _, info = env.step(ACT)
+    assert env.unwrapped.sim.estimator.observers[0].dt_s == 1.0
+    assert info["rop_est_m_per_h"] == pytest.approx(0.5e-3 * 3600.0)
+    venv = DrillingVectorEnv(2, estimator=NoDefault)
+    venv.reset(seed=0)
+    assert [o.dt_s for o in venv.sim.estimator.observers] == [venv.sim.sensor_dt] * 2 == [0.01, 0.01]
