@@ -29,7 +29,7 @@ def _check_results(ns: dict) -> int:
         env, mine = ns["env"], ns["mine"]
         assert isinstance(mine, ns["DepthRate"]) and mine.dt_s == 1.0
         for _ in range(30):
-            obs, _, _, _, info = env.step(np.array([0.3, 0.4], dtype=np.float32))
+            *_, info = env.step(np.array([0.3, 0.4], dtype=np.float32))
         assert np.nanmedian(mine.wob_seen_kn) > 10.0  # the rig's WOB [kN] at every sample
         assert np.isfinite(info["rop_est_m_per_h"]) and info["rop_est_m_per_h"] > 0.0
         checks += 1
