@@ -159,10 +159,14 @@ def _profiles_figure(
             ax.axvline(ref, color="0.35", lw=0.8, zorder=0)
             ax.text(ref, 1.035, txt, ha="center", va="bottom", fontsize=7, color="0.25")
         for k in show:
-            prof, ci = profile_with_ci(np.asarray(tables[k][:, sc_of == s], dtype=np.float64))
+            scores = np.asarray(tables[k][:, sc_of == s], dtype=np.float64)
+            if k in learned:  # a band for the learned agents only: the baselines' (held-out seeds) hid them
+                prof, ci = profile_with_ci(scores)
+                ax.fill_between(taus, ci[0], ci[1], color=styles[k]["color"], alpha=0.12, lw=0)
+            else:
+                prof = np.asarray(rly.score_distributions(scores, taus))
             lab = f"{k} ({tables[k].shape[0]} runs)" if k in learned else k
             ax.plot(taus, prof, label=lab, **styles[k])
-            ax.fill_between(taus, ci[0], ci[1], color=styles[k]["color"], alpha=0.12, lw=0)
         ax.set(xlabel="normalised score τ  (0 = random, 1 = oracle)", ylabel="fraction of runs × seeds with score > τ",
                ylim=(-0.02, 1.1), xlim=(taus[0], taus[-1]))  # fmt: skip
         ax.set_title(
@@ -170,8 +174,8 @@ def _profiles_figure(
         )
         ax.grid(alpha=0.3)
     caption = textwrap.wrap(
-        "lines: score distributions (rliable); bands: 95 % stratified-bootstrap intervals over training seeds and "
-        "held-out seeds. Learned agents: colour = algorithm, shade and line style = training scenario; thin broken "
+        "lines: score distributions (rliable); bands (learned agents): 95 % stratified-bootstrap intervals over "
+        "training seeds and held-out seeds. Learned agents: colour = algorithm, shade and line style = training scenario; thin broken "
         "lines: classical baselines; dotted black: the oracle.",
         width=int(14 * (width + 2.6)),
     )
