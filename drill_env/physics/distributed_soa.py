@@ -271,8 +271,9 @@ def substep_soa_c(params, g, nd, surf, w, x, out, dt, flags):
 
 
 @nb.njit(cache=True, inline="always")
-def _block(g, nd, surf, w, x, out, k):
-    """Block ``k`` of the blocked arrays: C-contiguous (N + 1, block) node rows, (block,) inputs and outputs."""
+def soa_block(g, nd, surf, w, x, out, k):
+    """Block ``k`` of the blocked arrays: its grid, C-contiguous (N + 1, block) node rows, memories, work rows,
+    (block,) inputs and outputs (also the rig loop's, :mod:`drill_env.rig.loop_distributed_soa`)."""
     gb = DistGrid(g.ka[k], g.kt[k], g.ca[k], g.ct[k], g.ds[k], g.k_hi[k], g.k_lat[k], g.w_sin[k], g.m[k], g.j[k],
                   g.cam[k], g.ctm[k], g.grav[k], g.r[k], g.mu[k], g.n_static[k], g.h_len, g.h_do, g.h_dhole,
                   g.h_top, g.h_bot)  # fmt: skip
@@ -319,7 +320,7 @@ def run_soa_c(pp, grid, gt, state, inputs, dt, n_steps, flags):
             r.surface_torque,
         )
     for k in range(nblk):  # each block of envs runs all its substeps while its arrays are in cache
-        gb, ndb, sb, wb, xb, ob = _block(gt, nd, sp, w, x, out, k)
+        gb, ndb, sb, wb, xb, ob = soa_block(gt, nd, sp, w, x, out, k)
         for _ in range(n_steps):
             substep_soa_c(pp[k], gb, ndb, sb, wb, xb, ob, dt, flags)
     from_soa_c(nd.u, du)

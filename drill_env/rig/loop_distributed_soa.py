@@ -21,11 +21,11 @@ from drill_env.physics.distributed_soa import (
     SoaNodes,
     SoaOut,
     from_soa_c,
+    soa_block,
     soa_work_c,
     substep_soa_c,
     to_soa_c,
 )
-from drill_env.physics.distributed_state import DistGrid
 from drill_env.rig.loop import (
     Substep,
     add_heave,
@@ -67,17 +67,6 @@ def _setup(state, dist, nd, sp, x, out, bw):
         )
 
 
-@nb.njit(cache=True, inline="always")
-def _block(g, nd, surf, w, x, out, k):
-    """Block ``k``: its grid, node rows, memories, work rows, inputs and outputs (C-contiguous views)."""
-    gb = DistGrid(g.ka[k], g.kt[k], g.ca[k], g.ct[k], g.ds[k], g.k_hi[k], g.k_lat[k], g.w_sin[k], g.m[k], g.j[k],
-                  g.cam[k], g.ctm[k], g.grav[k], g.r[k], g.mu[k], g.n_static[k], g.h_len, g.h_do, g.h_dhole,
-                  g.h_top, g.h_bot)  # fmt: skip
-    ndb = SoaNodes(nd.u[k], nd.v[k], nd.phi[k], nd.om[k])
-    xb = SoaIn(x.eps[k], x.v_top[k], x.om_top[k], x.lo[k], x.pm[k], x.h[k], x.inv_h[k], x.sr[k], x.vs[k])
-    return gb, ndb, surf[k], w[k], xb, SoaOut(out.wob[k], out.tob[k], out.hook[k], out.torque[k])
-
-
 @nb.njit(cache=True)
 def _rigs(o, state, i0, m, qs, xb, ob, tmp):
     """Top drive and autodriller of the ``m`` real envs of a block (first env ``i0``) for one substep: their new
@@ -97,7 +86,8 @@ def _rigs(o, state, i0, m, qs, xb, ob, tmp):
 
 @nb.njit(cache=True)
 def _block_period(o, state, pp, blk, true_out, meas_out, sensors, i0, m):
-    """One control period of block ``blk`` (:func:`_block`'s tuple) of the ``m`` real envs from ``i0``."""
+    """One control period of block ``blk`` (:func:`~drill_env.physics.distributed_soa.soa_block`'s tuple) of the
+    ``m`` real envs from ``i0``."""
     gb, nd, sb, wb, xb, ob = blk
     chp, chs, sen, draws, lmask, buf = sensors
     dt, n = o.dt, pp[0].n_el
@@ -179,6 +169,6 @@ def control_step_distributed_soa(o, state, dist, grid, gt, pp, true_out, meas_ou
     _setup(state, dist, nd, sp, x, out, bw)
     for k in range(nblk):
         i0 = k * bw
-        blk = _block(gt, nd, sp, w, x, out, k)
+        blk = soa_block(gt, nd, sp, w, x, out, k)
         _block_period(o0, state, pp[k], blk, true_out, meas_out, sensors, i0, min(bw, b - i0))
     _finish(state, dist, nd, sp, x, out, bw)
