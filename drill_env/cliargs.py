@@ -107,6 +107,14 @@ class OutputDirError(ValueError):
     """The output folder cannot be created (one line: which folder and why)."""
 
 
+def comma_list(text: str | None) -> list[str] | None:
+    """The names of a comma-separated option (``--observers ukf, kf_tuned``), stripped, empty ones dropped;
+    ``None`` (the option not given) stays ``None``."""
+    if text is None:
+        return None
+    return [s for s in (p.strip() for p in text.split(",")) if s]
+
+
 def make_output_dir(out: str | Path, option: str = "--out") -> Path:
     """Create the output folder ``out`` (and its parents), or raise :class:`OutputDirError` saying why in one line.
 

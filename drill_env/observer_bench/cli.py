@@ -5,15 +5,9 @@ from __future__ import annotations
 
 import argparse
 
-from drill_env.cliargs import positive_int
+from drill_env.cliargs import comma_list, positive_int
 
-__all__ = ["add_cli"]
-
-
-def _names(text: str | None) -> list[str] | None:
-    if text is None:
-        return None
-    return [s for s in (p.strip() for p in text.split(",")) if s]
+__all__ = ["add_bench_arguments", "add_cli"]
 
 
 def _run(args: argparse.Namespace) -> int:
@@ -31,8 +25,8 @@ def _run(args: argparse.Namespace) -> int:
         quick=args.quick,
         workers=args.workers,
         n_seeds=args.seeds,
-        scenarios=_names(args.scenarios),
-        observers=_names(args.observers),
+        scenarios=comma_list(args.scenarios),
+        observers=comma_list(args.observers),
         figures=not args.no_figures,
         progress=not args.no_progress,
         ray=args.ray,
@@ -60,33 +54,46 @@ def add_cli(subparsers: argparse._SubParsersAction) -> None:
         "benchmark-observers",
         help="score every ROP observer on every scenario (leaderboard CSV + Markdown, figures)",
     )
-    p.add_argument("--out", required=True, help="output directory (created if absent)")
-    p.add_argument("--quick", action="store_true", help="short scenarios and one seed (< 1 min on 2 cores)")
-    p.add_argument(
-        "--workers", type=positive_int, default=None, help="processes (default: CPU count; 1 = in-process)"
+    add_bench_arguments(
+        p,
+        unit="task",
+        quick="short scenarios and one seed (< 1 min on 2 cores)",
+        seeds="number of seeds (default 3, --quick 1)",
+        results="also write the published tables (JSON)",
+        ray="Ray tasks instead of the process pool: a local Ray, or the cluster at ADDR (auto, host:6379)",
     )
-    p.add_argument("--seeds", type=positive_int, default=None, help="number of seeds (default 3, --quick 1)")
     p.add_argument("--scenarios", default=None, help="comma-separated subset of the scenarios")
     p.add_argument(
         "--observers",
         default=None,
         help="comma-separated observers: registry names, module:Class or entry points of drill_env.observers",
     )
-    p.add_argument("--no-figures", action="store_true", help="tables only")
-    p.add_argument(
-        "--results", default=None, metavar="FILE.json", help="also write the published tables (JSON)"
-    )
-    p.add_argument("--no-progress", action="store_true", help="no progress bar")
-    p.add_argument(
-        "--fresh", action="store_true",
-        help="recompute every task (default: reuse the tasks an earlier run with the same settings stored in "
-        "OUT/cells, e.g. one that was interrupted)",
-    )  # fmt: skip
-    p.add_argument(
-        "--ray", nargs="?", const="local", default=None, metavar="ADDR",
-        help="Ray tasks instead of the process pool: a local Ray, or the cluster at ADDR (auto, host:6379)",
-    )  # fmt: skip
     from drill_env.observer_bench.real import add_real_arguments
 
     add_real_arguments(p)
     p.set_defaults(func=_run)
+
+
+def add_bench_arguments(p: argparse.ArgumentParser, *, unit: str, quick: str, seeds: str, results: str,
+                        ray: str) -> None:  # fmt: skip
+    """The options of both benchmark commands (``benchmark-observers``, ``benchmark-closed-loop``): ``--out``,
+    ``--quick``, ``--workers``, ``--seeds``, ``--no-figures``, ``--results``, ``--no-progress``, ``--fresh`` and
+    ``--ray``; ``unit`` is what ``--fresh`` recomputes (task, episode), the others are the commands' help texts."""
+    p.add_argument("--out", required=True, help="output directory (created if absent)")
+    p.add_argument("--quick", action="store_true", help=quick)
+    p.add_argument(
+        "--workers",
+        type=positive_int,
+        default=None,
+        help="local processes (default: CPU count; 1 = in-process)",
+    )
+    p.add_argument("--seeds", type=positive_int, default=None, help=seeds)
+    p.add_argument("--no-figures", action="store_true", help="tables only")
+    p.add_argument("--results", default=None, metavar="FILE.json", help=results)
+    p.add_argument("--no-progress", action="store_true", help="no progress bar")
+    p.add_argument(
+        "--fresh", action="store_true",
+        help=f"recompute every {unit} (default: reuse the {unit}s an earlier run with the same settings stored in "
+        "OUT/cells, e.g. one that was interrupted)",
+    )  # fmt: skip
+    p.add_argument("--ray", nargs="?", const="local", default=None, metavar="ADDR", help=ray)

@@ -6,15 +6,10 @@ from __future__ import annotations
 import argparse
 import os
 
-from drill_env.cliargs import positive_int, seed
+from drill_env.cliargs import comma_list, seed
+from drill_env.observer_bench.cli import add_bench_arguments
 
 __all__ = ["add_cli"]
-
-
-def _names(text: str | None) -> list[str] | None:
-    if text is None:
-        return None
-    return [s for s in (p.strip() for p in text.split(",")) if s]
 
 
 def _run(args: argparse.Namespace) -> int:
@@ -27,9 +22,9 @@ def _run(args: argparse.Namespace) -> int:
         quick=args.quick,
         workers=args.workers if args.workers is not None else (os.cpu_count() or 1),
         n_seeds=args.seeds,
-        scenarios=_names(args.scenarios),
-        controllers=_names(args.controllers),
-        observers=_names(args.observers),
+        scenarios=comma_list(args.scenarios),
+        controllers=comma_list(args.controllers),
+        observers=comma_list(args.observers),
         duration_s=args.duration,
         seed_base=args.seed_base,
         ray_address=args.ray,
@@ -67,18 +62,14 @@ def add_cli(subparsers: argparse._SubParsersAction) -> None:
         "observer's ROP estimate inside the env; regret against the same controller acting on the truth. "
         "Writes leaderboard.csv/.md, overall.csv, runs.csv, summary.md, config.json and figures.",
     )
-    p.add_argument("--out", required=True, help="output directory (created if absent)")
-    p.add_argument(
-        "--quick", action="store_true",
-        help="2 scenarios, 4 observers, 3 seeds, 240 s episodes (< 2 min on 2 cores)",
-    )  # fmt: skip
-    p.add_argument(
-        "--workers",
-        type=positive_int,
-        default=None,
-        help="local processes (default: CPU count; 1 = in-process)",
+    add_bench_arguments(
+        p,
+        unit="episode",
+        quick="2 scenarios, 4 observers, 3 seeds, 240 s episodes (< 2 min on 2 cores)",
+        seeds="number of seeds (default 12, --quick 3)",
+        results="also write the published tables (JSON; docs/results/closed_loop.json for the docs)",
+        ray="run the episodes as Ray tasks (a local Ray, or the cluster at ADDR); same numbers",
     )
-    p.add_argument("--seeds", type=positive_int, default=None, help="number of seeds (default 12, --quick 3)")
     p.add_argument("--seed-base", type=seed, default=DEFAULT_SEED_BASE, help="first seed")
     p.add_argument(
         "--duration", type=float, default=None, metavar="S",
@@ -100,20 +91,5 @@ def add_cli(subparsers: argparse._SubParsersAction) -> None:
     p.add_argument(
         "--no-oracle", action="store_true",
         help="no oracle episodes: the truth-fed run is the reference (no upper bound: regret can be negative)",
-    )  # fmt: skip
-    p.add_argument(
-        "--ray", nargs="?", const="local", default=None, metavar="ADDR",
-        help="run the episodes as Ray tasks (a local Ray, or the cluster at ADDR); same numbers",
-    )  # fmt: skip
-    p.add_argument("--no-figures", action="store_true", help="tables only")
-    p.add_argument(
-        "--results", default=None, metavar="FILE.json",
-        help="also write the published tables (JSON; docs/results/closed_loop.json for the docs)",
-    )  # fmt: skip
-    p.add_argument("--no-progress", action="store_true", help="no progress bar")
-    p.add_argument(
-        "--fresh", action="store_true",
-        help="recompute every episode (default: reuse the episodes an earlier run with the same settings stored in "
-        "OUT/cells, e.g. one that was interrupted)",
     )  # fmt: skip
     p.set_defaults(func=_run)

@@ -34,6 +34,7 @@ from typing import Any
 import numpy as np
 
 from drill_env.atomicio import write_text
+from drill_env.cliargs import comma_list
 from drill_env.io import DrillingLog, load_log
 from drill_env.replay import replay_log
 from drill_env.replay.diagnose import EmptyReplayError
@@ -384,11 +385,7 @@ def run_real(args: argparse.Namespace) -> int:
         if d is None:
             raise ValueError("benchmark-observers --real: give LOG files (no shared data folder found)")
         logs = [(d / rel, m) for rel, m in SHIPPED_LOGS]
-    names = (
-        None
-        if getattr(args, "observers", None) is None
-        else [s.strip() for s in args.observers.split(",") if s.strip()]
-    )
+    names = comma_list(getattr(args, "observers", None))
     res = benchmark_real(logs, args.out, observers=names, min_segment_s=args.min_segment, progress=True)
     for r in res["leaderboard"]:
         if r["rank"] is not None and r["rank"] <= 3:

@@ -53,12 +53,12 @@ def _figure(path: Path, res: Any) -> Path:
 
 
 def _run(args: argparse.Namespace) -> int:
-    from drill_env.cliargs import make_output_dir
+    from drill_env.cliargs import comma_list, make_output_dir
     from drill_env.io.loader import load_log
     from drill_env.replay.writers import write_rows
     from drill_env.ropbench.bench import MODELS, prepare, train_while_drilling
 
-    models = MODELS if args.models is None else tuple(s.strip() for s in args.models.split(",") if s.strip())
+    models = MODELS if args.models is None else tuple(comma_list(args.models) or ())
     out = make_output_dir(args.out)
     log = load_log(args.log, args.mapping)
     data = prepare(log, Path(args.log).name)
