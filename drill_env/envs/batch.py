@@ -106,6 +106,27 @@ def resolve_num_threads(num_threads: int | str | None, max_threads: int) -> int:
     return min(max_threads, int(num_threads))
 
 
+class _StateView:
+    """A named view of one field of a :class:`BatchDrillingSim`'s per-env records ``S`` (``sim.rig`` is
+    ``sim.S["rig"]``); a ``writable`` one also takes an assignment into the field (``sim.n_clipped += c``)."""
+
+    def __init__(self, key: str, doc: str, writable: bool = False) -> None:
+        self.key, self.writable, self.__doc__ = key, writable, doc
+
+    def __set_name__(self, owner: type, name: str) -> None:
+        self.name = name
+
+    def __get__(self, obj: Any, owner: type | None = None) -> np.ndarray:
+        if obj is None:
+            return self  # type: ignore[return-value]  # the class attribute: the descriptor itself
+        return obj.S[self.key]
+
+    def __set__(self, obj: Any, value: np.ndarray) -> None:
+        if not self.writable:
+            raise AttributeError(f"property {self.name!r} of {type(obj).__name__!r} object has no setter")
+        obj.S[self.key] = value
+
+
 class BatchDrillingSim:
     """B rigs stepping together. ``reset(env_ids, rngs, scenario)`` then ``step(wob_setpoint_n, rpm_setpoint)``.
 
@@ -192,35 +213,30 @@ class BatchDrillingSim:
             )
 
     # ------------------------------------------------------------------ named views
+    params = _StateView(
+        "params",
+        "PARAM_DTYPE records of the lumped string (the estimator's view of the distributed one), a view.",
+    )
+    rig = _StateView("rig", "RIG_DTYPE records, a view.")
+    rig_state = _StateView(
+        "rig_state", "RIG_STATE_DTYPE records (the rig's state and commands), a writable view."
+    )
+    stats = _StateView("stats", "STATS_DTYPE records of the last step, a view.")
+    est = _StateView(
+        "est", "The estimator's rows (B, 5) (drill_env.envs.estimator.ESTIMATE_FIELDS), a writable view."
+    )
+    rpm_set = _StateView("rpm_set", "Slew-limited RPM setpoints [rpm], a writable view.")
+    n_clipped = _StateView(
+        "n_clipped", "Actions clipped this episode, per env (a writable view).", writable=True
+    )
+    time_s = _StateView("time_s", "Time since reset [s] per env (a view).")
+    duration = _StateView("duration_s", "Episode duration [s] per env (a view).")
+    wear_flat = _StateView("wear_flat_m", "Wear-flat length l [m] per env (a writable view).")
+
     @property
     def env(self) -> np.ndarray:
         """The per-env records (their env fields ``time_s``, ``wear_flat_m``, … and the rest), a writable view."""
         return self.S
-
-    @property
-    def params(self) -> np.ndarray:
-        """PARAM_DTYPE records of the lumped string (the estimator's view of the distributed one), a view."""
-        return self.S["params"]
-
-    @property
-    def rig(self) -> np.ndarray:
-        """RIG_DTYPE records, a view."""
-        return self.S["rig"]
-
-    @property
-    def rig_state(self) -> np.ndarray:
-        """RIG_STATE_DTYPE records (the rig's state and commands), a writable view."""
-        return self.S["rig_state"]
-
-    @property
-    def stats(self) -> np.ndarray:
-        """STATS_DTYPE records of the last step, a view."""
-        return self.S["stats"]
-
-    @property
-    def est(self) -> np.ndarray:
-        """The estimator's rows (B, 5) (drill_env.envs.estimator.ESTIMATE_FIELDS), a writable view."""
-        return self.S["est"]
 
     @property
     def last_meas(self) -> np.ndarray:
@@ -242,35 +258,6 @@ class BatchDrillingSim:
     def wob_set(self) -> np.ndarray:
         """Slew-limited WOB setpoints [N] (the autodriller's command), a writable view."""
         return self.S["rig_state"]["wob_setpoint_n"]
-
-    @property
-    def rpm_set(self) -> np.ndarray:
-        """Slew-limited RPM setpoints [rpm], a writable view."""
-        return self.S["rpm_set"]
-
-    @property
-    def n_clipped(self) -> np.ndarray:
-        """Actions clipped this episode, per env (a writable view)."""
-        return self.S["n_clipped"]
-
-    @n_clipped.setter
-    def n_clipped(self, value: np.ndarray) -> None:
-        self.S["n_clipped"] = value
-
-    @property
-    def time_s(self) -> np.ndarray:
-        """Time since reset [s] per env (a view)."""
-        return self.S["time_s"]
-
-    @property
-    def duration(self) -> np.ndarray:
-        """Episode duration [s] per env (a view)."""
-        return self.S["duration_s"]
-
-    @property
-    def wear_flat(self) -> np.ndarray:
-        """Wear-flat length l [m] per env (a writable view)."""
-        return self.S["wear_flat_m"]
 
     # ------------------------------------------------------------------ reset
     def reset(
