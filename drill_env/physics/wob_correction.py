@@ -33,7 +33,7 @@ Public names: :class:`WobCorrectionError`, :class:`WobCorrectionResult`, :class:
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
+from dataclasses import dataclass, fields
 from typing import Any, NamedTuple
 
 import numpy as np
@@ -198,6 +198,10 @@ class WobSeriesResult:
         return int(np.count_nonzero(self.valid & ~self.converged))
 
 
+# TorqueDragModel's keywords after the trajectory and the string (WobCorrector.build passes them on)
+_MODEL_KEYWORDS = tuple(f.name for f in fields(TorqueDragModel) if f.init)[2:]
+
+
 @dataclass(frozen=True, eq=False)
 class WobCorrector:
     """The WOB correction set up once for a string in a well (thin class over :func:`correct_wob`).
@@ -244,35 +248,20 @@ class WobCorrector:
 
     @classmethod
     def build(
-        cls,
-        string: DrillString | None = None,
-        *,
-        trajectory: Trajectory | None = None,
-        mud_density_kg_per_m3: float = 1200.0,
-        inner_mud_density_kg_per_m3: float | None = None,
-        bit_md_m: float | None = None,
-        pressure_gradient_pa_per_m: float = 0.0,
-        shear_stress_pa: float = 0.0,
-        max_element_length_m: float = 5.0,
-        **settings: float | int | bool,
+        cls, string: DrillString | None = None, *, trajectory: Trajectory | None = None, **keywords: Any
     ) -> WobCorrector:
-        """Grid the string in the well (defaults: Table 1 string, vertical well) and keep the settings."""
+        """Grid the string in the well (defaults: Table 1 string, vertical well to ``bit_md_m``) and keep the
+        settings. ``keywords``: :class:`TorqueDragModel`'s (``mud_density_kg_per_m3``,
+        ``inner_mud_density_kg_per_m3``, ``bit_md_m``, ``max_element_length_m``, ``pressure_gradient_pa_per_m``,
+        ``shear_stress_pa``, with its defaults) and the settings of this class (``friction_factor``, …)."""
         string = paper_table1_string() if string is None else string
         if not isinstance(string, DrillString):
             raise ValueError(f"WobCorrector.string must be a DrillString, got {type(string).__name__}")
+        model_kw = {k: keywords.pop(k) for k in _MODEL_KEYWORDS if k in keywords}
         if trajectory is None:
+            bit_md_m = model_kw.get("bit_md_m")
             trajectory = Trajectory.vertical(string.length_m if bit_md_m is None else float(bit_md_m))
-        model = TorqueDragModel(
-            trajectory,
-            string,
-            mud_density_kg_per_m3=mud_density_kg_per_m3,
-            inner_mud_density_kg_per_m3=inner_mud_density_kg_per_m3,
-            bit_md_m=bit_md_m,
-            max_element_length_m=max_element_length_m,
-            pressure_gradient_pa_per_m=pressure_gradient_pa_per_m,
-            shear_stress_pa=shear_stress_pa,
-        )
-        return cls(model, **settings)  # type: ignore[arg-type]
+        return cls(TorqueDragModel(trajectory, string, **model_kw), **keywords)
 
     def off_bottom_hookload_n(self) -> float:
         """Calculated hook load at WOB = 0 for this operation. # [N]"""
