@@ -168,16 +168,15 @@ def record_datasets(
     episodes: int,
     out: str | Path,
     env_id: str = "drill_env/RopControl-v0",
-    env_kwargs: dict[str, Any] | None = None,
-    seed_base: int = 0,
-    overwrite: bool = False,
+    **options: Any,
 ) -> list[Any]:
-    """:func:`record_dataset` for every agent (the same seeds for each)."""
+    """:func:`record_dataset` for every agent (the same seeds for each); ``options``: its ``env_kwargs``,
+    ``seed_base`` and ``overwrite`` (a dataset per agent: ``version`` 0)."""
     labels = [dataset_id(env_id, _label(s)) for s in agent_specs]
     dup = sorted({x for x in labels if labels.count(x) > 1})
     if dup:
         raise ValueError(f"--agents: two agents would write the same dataset {dup}; name them label=…")
-    return [record_dataset(s, episodes, out, env_id, env_kwargs, seed_base, overwrite) for s in agent_specs]
+    return [record_dataset(s, episodes, out, env_id, **options) for s in agent_specs]
 
 
 def _label(spec: str) -> str:
@@ -216,8 +215,8 @@ def run_from_args(args: argparse.Namespace) -> int:
     out = make_output_dir(args.out)
     specs = [s for item in args.agents for s in item.split(",") if s]
     record_datasets(
-        specs, args.episodes, out, args.env, _parse_kv(args.env_kwargs, "--env-kwargs"), args.seed_base,
-        args.overwrite,
+        specs, args.episodes, out, args.env, env_kwargs=_parse_kv(args.env_kwargs, "--env-kwargs"),
+        seed_base=args.seed_base, overwrite=args.overwrite,
     )  # fmt: skip
     print(f"written under {out} (load with MINARI_DATASETS_PATH={out})")
     return 0
