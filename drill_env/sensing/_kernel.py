@@ -274,6 +274,19 @@ def cursors_at_end(chs):
     return True
 
 
+@njit(cache=True, inline="always")
+def _quantised(p, x):
+    """``x`` rounded to the channel's quantum (when it has one) and clipped to its range."""
+    q = p.quantum
+    if q > 0.0:
+        x = math.floor(x * (1.0 / q) + 0.5) * q
+    if x < p.lower:
+        x = p.lower
+    elif x > p.upper:
+        x = p.upper
+    return x
+
+
 def _make_sense_sample(general: bool):
     """:func:`sense_sample` (``general``: channels that need the whole error model go through
     :func:`_sense_channel`) or its fast twin (every channel on the fast path). The fast path is written once, here;
@@ -299,13 +312,7 @@ def _make_sense_sample(general: bool):
             if p.has_noise:
                 x += (p.noise * sc) * draws[b, DRAW_NORMAL, st.cz]
                 st.cz += 1
-            q = p.quantum
-            if q > 0.0:
-                x = math.floor(x * (1.0 / q) + 0.5) * q
-            if x < p.lower:
-                x = p.lower
-            elif x > p.upper:
-                x = p.upper
+            x = _quantised(p, x)
             out[b, s, c] = x
             st.reg = x
 
@@ -382,13 +389,7 @@ def _sense_channel(p, st, draws, buf, b, c, g, logger_gap, sc, true_value):
         else:
             d0 = st.drift_prev
             x += d0 + (st.drift_next - d0) * (knot_phase * (1.0 / p.knot))
-    q = p.quantum
-    if q > 0.0:
-        x = math.floor(x * (1.0 / q) + 0.5) * q
-    if x < p.lower:
-        x = p.lower
-    elif x > p.upper:
-        x = p.upper
+    x = _quantised(p, x)
     missing, stale = _reading_event(p, st, draws, b, missing)
     if missing:
         return np.nan
