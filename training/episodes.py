@@ -15,6 +15,8 @@ from typing import Any
 
 import numpy as np
 
+from drill_env.observer_bench.closed_loop_stats import finite_mean, t_interval  # noqa: F401  (t_interval: re-exported)
+
 SSI_THRESHOLD = 0.5
 _SUMS = ("rop_true", "rop_est", "ss", "tq", "steps", "ret", "trip", "worn")  # per-env running sums
 _TRAJECTORY = ("time_s", "depth_m", "wob_kn", "rpm", "rop_true", "rop_est")  # env 0's recorded columns
@@ -27,21 +29,6 @@ class AgentResult:
     trajectory: dict[str, np.ndarray] = field(default_factory=dict)
 
 
-def t_interval(x: np.ndarray, level: float = 0.95) -> tuple[float, float]:
-    """Mean and half-width of the Student-t confidence interval (NaN half-width for fewer than 2 values)."""
-    x = np.asarray(x, dtype=np.float64)
-    x = x[np.isfinite(x)]
-    if x.size == 0:
-        return math.nan, math.nan
-    m = float(x.mean())
-    if x.size < 2:
-        return m, math.nan
-    from scipy import stats
-
-    half = float(stats.t.ppf(0.5 + level / 2.0, x.size - 1) * x.std(ddof=1) / math.sqrt(x.size))
-    return m, half
-
-
 def bootstrap_interval(
     x: np.ndarray, level: float = 0.95, n_boot: int = 2000, seed: int = 0
 ) -> tuple[float, float, float]:
@@ -50,12 +37,8 @@ def bootstrap_interval(
     Used for the figures: unlike the t-interval it stays inside the range of the data (so inside the physical
     range: no negative ROP or stick-slip time), which matters with few seeds (t = 12.7 at n = 2).
     """
-    x = np.asarray(x, dtype=np.float64)
-    x = x[np.isfinite(x)]
-    if x.size == 0:
-        return math.nan, math.nan, math.nan
-    m = float(x.mean())
-    if x.size < 2:
+    x, m = finite_mean(x)
+    if x.size < 2:  # (NaN, NaN, NaN) when there is no finite value
         return m, m, m
     rng = np.random.default_rng(seed)
     means = x[rng.integers(0, x.size, size=(n_boot, x.size))].mean(axis=1)

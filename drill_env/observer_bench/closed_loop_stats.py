@@ -13,23 +13,31 @@ import numpy as np
 
 from drill_env.observer_bench.closed_loop_names import METRICS, ORACLE, ORACLES, REFERENCE, TRUTH
 
-__all__ = ["aggregate", "driven_controllers", "overall", "paired_t_interval"]
+__all__ = ["aggregate", "driven_controllers", "finite_mean", "overall", "paired_t_interval", "t_interval"]
+
+
+def finite_mean(x: Sequence[float] | np.ndarray) -> tuple[np.ndarray, float]:
+    """The finite values of ``x`` (float64) and their mean (NaN when there are none)."""
+    v = np.asarray(x, dtype=np.float64)
+    v = v[np.isfinite(v)]
+    return v, float(v.mean()) if v.size else math.nan
+
+
+def t_interval(x: Sequence[float] | np.ndarray, level: float = 0.95) -> tuple[float, float]:
+    """Mean and half-width of the Student-t confidence interval of the mean of the finite values of ``x`` (n − 1
+    degrees of freedom; NaN half-width for fewer than 2 values; also :func:`training.evaluate.t_interval`)."""
+    v, m = finite_mean(x)
+    if v.size < 2:
+        return m, math.nan
+    from scipy import stats
+
+    return m, float(stats.t.ppf(0.5 + level / 2.0, v.size - 1) * v.std(ddof=1) / math.sqrt(v.size))
 
 
 def paired_t_interval(d: Sequence[float], level: float = 0.95) -> tuple[float, float, float]:
-    """(mean, low, high): the Student-t interval of the mean of paired differences ``d`` (n − 1 degrees of
-    freedom; the statistic of :func:`training.evaluate.t_interval`). One value: (d, NaN, NaN); all equal: a
-    zero-width interval."""
-    x = np.asarray(d, dtype=np.float64)
-    x = x[np.isfinite(x)]
-    if x.size == 0:
-        return math.nan, math.nan, math.nan
-    m = float(x.mean())
-    if x.size < 2:
-        return m, math.nan, math.nan
-    from scipy import stats
-
-    half = float(stats.t.ppf(0.5 + level / 2.0, x.size - 1) * x.std(ddof=1) / math.sqrt(x.size))
+    """(mean, low, high): the Student-t interval (:func:`t_interval`) of the mean of paired differences ``d``.
+    One value: (d, NaN, NaN); all equal: a zero-width interval."""
+    m, half = t_interval(d, level)
     return m, m - half, m + half
 
 
