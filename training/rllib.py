@@ -68,7 +68,7 @@ from training.rllib_config import (  # re-exported: the public names of this mod
     register_envs,
     versions,
 )
-from training.run_folder import prepare_folder, previous_config
+from training.run_folder import add_schedule_arguments, prepare_folder, previous_config, schedule_keywords
 from training.zoo import describe as zoo_describe
 
 __all__ = [
@@ -400,13 +400,7 @@ def add_arguments(p: argparse.ArgumentParser) -> argparse.ArgumentParser:
         "--env-kwargs", nargs="*", default=None, metavar="KEY=VALUE", help="env options (YAML values)"
     )
     p.add_argument("--no-obs-filter", action="store_true", help="no MeanStdFilter on the observations")
-    p.add_argument("--checkpoint-freq", type=int, default=100_000, help="env steps between checkpoints")
-    p.add_argument(
-        "--keep-checkpoints", type=positive_int, default=3, help="newest checkpoints kept (default 3)"
-    )
-    p.add_argument("--eval-freq", type=int, default=100_000, help="env steps between evaluations (0: none)")
-    p.add_argument("--eval-episodes", type=positive_int, default=8, help="held-out evaluation episodes")
-    p.add_argument("--eval-seed", type=int, default=10_000, help="first held-out evaluation seed")
+    add_schedule_arguments(p, "env steps", eval_freq_note=" (0: none)")
     return p
 
 
@@ -426,11 +420,7 @@ def run_from_args(args: argparse.Namespace) -> int:
         obs_filter=not args.no_obs_filter,
         address=args.address,
         resume=args.resume,
-        checkpoint_freq=args.checkpoint_freq,
-        keep_checkpoints=args.keep_checkpoints,
-        eval_freq=args.eval_freq,
-        n_eval_episodes=args.eval_episodes,
-        eval_seed=args.eval_seed,
+        **schedule_keywords(args),
     )
     state = f"interrupted by {s['interrupted']}" if s["interrupted"] else "done"
     print(f"{args.algo} on {args.env}: {s['timesteps']} env steps ({state}); checkpoint {s['checkpoint']}")

@@ -3,12 +3,15 @@ resumed, and its preparation (created, partial writes of a killed run removed, t
 
 from __future__ import annotations
 
+import argparse
 import shlex
 import sys
 from pathlib import Path
 from typing import Any
 
 import yaml
+
+from drill_env.cliargs import positive_int
 
 
 def previous_config(out_dir: Path, resume: bool) -> dict[str, Any]:
@@ -35,3 +38,32 @@ def prepare_folder(out_dir: Path, command: str | None, module: str) -> None:
     cmd = command if command is not None else shlex.join([sys.executable, "-m", module, *sys.argv[1:]])
     with (out_dir / "command.txt").open("a") as fh:  # a log for people, appended
         fh.write(cmd + "\n")
+
+
+def add_schedule_arguments(p: argparse.ArgumentParser, unit: str, eval_freq_note: str = "",
+                           episodes_note: str = "") -> None:  # fmt: skip
+    """The checkpoint and evaluation schedule both trainers take: ``--checkpoint-freq``, ``--keep-checkpoints``,
+    ``--eval-freq``, ``--eval-episodes``, ``--eval-seed`` (``unit``: what the frequencies count; the notes end
+    their help lines); :func:`schedule_keywords` passes them on."""
+    p.add_argument("--checkpoint-freq", type=int, default=100_000, help=f"{unit} between checkpoints")
+    p.add_argument(
+        "--keep-checkpoints", type=positive_int, default=3, help="newest checkpoints kept (default 3)"
+    )
+    p.add_argument(
+        "--eval-freq", type=int, default=100_000, help=f"{unit} between evaluations{eval_freq_note}"
+    )
+    p.add_argument(
+        "--eval-episodes", type=positive_int, default=8, help=f"held-out evaluation episodes{episodes_note}"
+    )
+    p.add_argument("--eval-seed", type=int, default=10_000, help="first held-out evaluation seed")
+
+
+def schedule_keywords(args: argparse.Namespace) -> dict[str, int]:
+    """The trainers' keywords of the options of :func:`add_schedule_arguments`."""
+    return {
+        "checkpoint_freq": args.checkpoint_freq,
+        "keep_checkpoints": args.keep_checkpoints,
+        "eval_freq": args.eval_freq,
+        "n_eval_episodes": args.eval_episodes,
+        "eval_seed": args.eval_seed,
+    }

@@ -9,6 +9,7 @@ import shlex
 from collections.abc import Sequence
 
 from drill_env.cliargs import positive_int, seed
+from training.run_folder import add_schedule_arguments, schedule_keywords
 
 
 def add_arguments(p: argparse.ArgumentParser) -> argparse.ArgumentParser:
@@ -48,15 +49,7 @@ def add_arguments(p: argparse.ArgumentParser) -> argparse.ArgumentParser:
         metavar="KEY=VALUE",
         help="env options (YAML values), e.g. observation=measured; unknown options are refused",
     )
-    p.add_argument("--checkpoint-freq", type=int, default=100_000, help="timesteps between checkpoints")
-    p.add_argument(
-        "--keep-checkpoints", type=positive_int, default=3, help="newest checkpoints kept (default 3)"
-    )
-    p.add_argument("--eval-freq", type=int, default=100_000, help="timesteps between evaluations")
-    p.add_argument(
-        "--eval-episodes", type=positive_int, default=8, help="held-out evaluation episodes (one env each)"
-    )
-    p.add_argument("--eval-seed", type=int, default=10_000, help="first held-out evaluation seed")
+    add_schedule_arguments(p, "timesteps", episodes_note=" (one env each)")
     p.add_argument("--device", default="cpu", help="torch device: cpu (default), cuda, cuda:1, mps …")
     p.add_argument(
         "--threads",
@@ -92,9 +85,7 @@ def run_from_args(args: argparse.Namespace, command: str | None = None) -> int:
     r = train(
         args.algo, args.env, seed=args.seed, timesteps=args.timesteps, out=args.out, hyperparams=args.hyperparams,
         overrides=_parse_kv(args.hp, "--hp"), n_envs=args.n_envs, env_kwargs=_parse_kv(args.env_kwargs, "--env-kwargs"),
-        resume=args.resume, checkpoint_freq=args.checkpoint_freq, keep_checkpoints=args.keep_checkpoints,
-        eval_freq=args.eval_freq, n_eval_episodes=args.eval_episodes, eval_seed=args.eval_seed,
-        progress=not args.no_progress, device=args.device, torch_threads=args.threads, verbose=args.verbose,
+        resume=args.resume, **schedule_keywords(args), progress=not args.no_progress, device=args.device, torch_threads=args.threads, verbose=args.verbose,
         command=command if command is not None else command_line(args),
     )  # fmt: skip
     state = f"interrupted by {r.interrupted}" if r.interrupted else "done"
