@@ -102,39 +102,29 @@ class ChannelField(NamedTuple):
     reading_scale: float = 1.0
 
 
+def _sensed(
+    name: str, unit: str, meaning: str, reading: str, reading_unit: str, scale: float = 1.0
+) -> ChannelField:
+    """A sensed channel's row: written by the rig loop, its reading NaN when missing."""
+    return ChannelField(
+        name, unit, meaning, _SENSED, _NAN, reading=reading, reading_unit=reading_unit, reading_scale=scale
+    )
+
+
 # The channels of the env's true-value rows (B, S, N_TRUE), declared once: the sensed ones in the sensors' order
 # (surface, then the downhole sub), then the truth that is not sensed. Index constants: CH.<name>.
 SURFACE_TABLE: tuple[ChannelField, ...] = (
-    ChannelField(
-        BLOCK_POSITION, "m", "block position U_top, downward (moves with a floater's heave)", _SENSED, _NAN,
-        reading="block_position_m", reading_unit="m",
-    ),
-    ChannelField(
-        HOOKLOAD, "N", "hook load K_a (X − U_top) + C_a (Ẋ − V_top) (the string's top element)", _SENSED, _NAN,
-        reading="hookload_kn", reading_unit="kN", reading_scale=1.0 / KN,
-    ),
-    ChannelField(
-        SURFACE_TORQUE, "N·m", "torque the string applies at the top drive", _SENSED, _NAN,
-        reading="torque_knm", reading_unit="kN·m", reading_scale=1.0 / KNM,
-    ),
-    ChannelField(
-        TOPDRIVE_SPEED, "rad/s", "top-drive speed Ω_top", _SENSED, _NAN,
-        reading="rpm", reading_unit="rpm", reading_scale=1.0 / RPM,
-    ),
+    _sensed(BLOCK_POSITION, "m", "block position U_top, downward (moves with a floater's heave)", "block_position_m",
+            "m"),
+    _sensed(HOOKLOAD, "N", "hook load K_a (X − U_top) + C_a (Ẋ − V_top) (the string's top element)", "hookload_kn",
+            "kN", 1.0 / KN),
+    _sensed(SURFACE_TORQUE, "N·m", "torque the string applies at the top drive", "torque_knm", "kN·m", 1.0 / KNM),
+    _sensed(TOPDRIVE_SPEED, "rad/s", "top-drive speed Ω_top", "rpm", "rpm", 1.0 / RPM),
 )  # fmt: skip
 DOWNHOLE_TABLE: tuple[ChannelField, ...] = (
-    ChannelField(
-        WOB_DOWNHOLE, "N", "downhole sub: weight on bit W", _SENSED, _NAN,
-        reading="wob_dh_kn", reading_unit="kN", reading_scale=1.0 / KN,
-    ),
-    ChannelField(
-        TOB_DOWNHOLE, "N·m", "downhole sub: torque on bit T", _SENSED, _NAN,
-        reading="tob_dh_knm", reading_unit="kN·m", reading_scale=1.0 / KNM,
-    ),
-    ChannelField(
-        BIT_SPEED_DOWNHOLE, "rad/s", "downhole sub: bit speed Φ̇", _SENSED, _NAN,
-        reading="bit_rpm_dh", reading_unit="rpm", reading_scale=1.0 / RPM,
-    ),
+    _sensed(WOB_DOWNHOLE, "N", "downhole sub: weight on bit W", "wob_dh_kn", "kN", 1.0 / KN),
+    _sensed(TOB_DOWNHOLE, "N·m", "downhole sub: torque on bit T", "tob_dh_knm", "kN·m", 1.0 / KNM),
+    _sensed(BIT_SPEED_DOWNHOLE, "rad/s", "downhole sub: bit speed Φ̇", "bit_rpm_dh", "rpm", 1.0 / RPM),
 )  # fmt: skip
 TRUTH_TABLE: tuple[ChannelField, ...] = (
     ChannelField(
