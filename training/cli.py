@@ -9,6 +9,7 @@ from __future__ import annotations
 import argparse
 import sys
 from collections.abc import Callable, Sequence
+from typing import Any
 
 USER_ERRORS: tuple[type[Exception], ...] = (
     ValueError,
@@ -39,6 +40,21 @@ def run_main(
     except (ValueError, FileNotFoundError, AtomicWriteError) as exc:
         print(f"{prog}: error: {exc}", file=sys.stderr)
         return 2
+
+
+def add_env_kwargs(p: argparse.ArgumentParser, note: str = "") -> None:
+    """``--env-kwargs KEY=VALUE …``, the env options of the training commands (read by :func:`parse_env_kwargs`);
+    ``note`` ends the help line."""
+    p.add_argument(
+        "--env-kwargs", nargs="*", default=None, metavar="KEY=VALUE", help=f"env options (YAML values){note}"
+    )
+
+
+def parse_env_kwargs(args: argparse.Namespace) -> dict[str, Any]:
+    """The env options of ``--env-kwargs`` (:func:`add_env_kwargs`) as a dict (a bad item: ``ValueError``)."""
+    from training.train import _parse_kv
+
+    return _parse_kv(args.env_kwargs, "--env-kwargs")
 
 
 def _train(args: argparse.Namespace) -> int:

@@ -33,6 +33,7 @@ from typing import Any
 import numpy as np
 
 from drill_env.cliargs import positive_int, seed
+from training.cli import add_env_kwargs, parse_env_kwargs
 
 NAMESPACE = "drill_env"
 DEFAULT_AGENTS = ("rop_seeker", "extremum_seeking", "random")
@@ -197,25 +198,20 @@ def add_arguments(p: argparse.ArgumentParser) -> argparse.ArgumentParser:
     p.add_argument("--out", required=True, help="datasets root (MINARI_DATASETS_PATH for loading them)")
     p.add_argument("--env", default="drill_env/RopControl-v0", help="registered env id")
     p.add_argument("--seed-base", type=seed, default=0, help="reset seed of the first episode (default 0)")
-    p.add_argument(
-        "--env-kwargs", nargs="*", default=None, metavar="KEY=VALUE",
-        help="env options (YAML values), stored in the dataset's env spec, e.g. scenario=random "
-        "max_episode_steps=300",
-    )  # fmt: skip
+    add_env_kwargs(p, ", stored in the dataset's env spec, e.g. scenario=random max_episode_steps=300")
     p.add_argument("--overwrite", action="store_true", help="replace datasets of the same id")
     return p
 
 
 def run_from_args(args: argparse.Namespace) -> int:
     from drill_env.cli import make_output_dir
-    from training.train import _parse_kv
 
     if args.episodes < 1:
         raise ValueError(f"--episodes must be >= 1, got {args.episodes}")
     out = make_output_dir(args.out)
     specs = [s for item in args.agents for s in item.split(",") if s]
     record_datasets(
-        specs, args.episodes, out, args.env, env_kwargs=_parse_kv(args.env_kwargs, "--env-kwargs"),
+        specs, args.episodes, out, args.env, env_kwargs=parse_env_kwargs(args),
         seed_base=args.seed_base, overwrite=args.overwrite,
     )  # fmt: skip
     print(f"written under {out} (load with MINARI_DATASETS_PATH={out})")

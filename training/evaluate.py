@@ -44,6 +44,7 @@ import numpy as np
 
 from drill_env.cellstore import file_digest
 from drill_env.cliargs import positive_int, seed
+from training.cli import add_env_kwargs, parse_env_kwargs
 from training.episodes import (  # re-exported: the harness's public names live here too
     SSI_THRESHOLD,
     AgentResult,
@@ -322,13 +323,10 @@ def add_arguments(p: argparse.ArgumentParser) -> argparse.ArgumentParser:
     p.add_argument("--seed-base", type=seed, default=DEFAULT_SEED_BASE, help="first held-out seed")
     p.add_argument("--out", default="runs/eval", help="output folder (default runs/eval)")
     p.add_argument("--no-regret", action="store_true", help="skip the observation='true' runs")
-    p.add_argument(
-        "--env-kwargs",
-        nargs="*",
-        default=None,
-        metavar="KEY=VALUE",
-        help="env options (YAML values), e.g. observation=measured (what the agents see: estimated | measured "
-        "| true); unknown options are refused",
+    add_env_kwargs(
+        p,
+        ", e.g. observation=measured (what the agents see: estimated | measured | true); unknown options are "
+        "refused",
     )
     p.add_argument(
         "--no-vecnormalize",
@@ -356,12 +354,11 @@ def _argv() -> list[str]:
 
 def run_from_args(args: argparse.Namespace) -> int:
     import agents
-    from training.train import _parse_kv
 
     specs = [s for item in (args.agents or list(agents.BASELINES)) for s in item.split(",") if s]
     rows = evaluate(
         specs, args.env, n_seeds=args.seeds, seed_base=args.seed_base, out=args.out, regret=not args.no_regret,
-        env_kwargs=_parse_kv(args.env_kwargs, "--env-kwargs"), figures=not args.no_figures,
+        env_kwargs=parse_env_kwargs(args), figures=not args.no_figures,
         progress=not args.no_progress, vecnormalize=not args.no_vecnormalize, ray=args.ray,
         reuse_cells=not getattr(args, "fresh", False),
     )  # fmt: skip

@@ -50,6 +50,7 @@ import yaml
 
 from drill_env.atomicio import atomic_open, write_json, write_text
 from drill_env.cliargs import positive_int, seed
+from training.cli import add_env_kwargs, parse_env_kwargs
 from training.rllib_checkpoints import (  # re-exported
     CKPT_PREFIX,
     checkpoint_folders,
@@ -396,9 +397,7 @@ def add_arguments(p: argparse.ArgumentParser) -> argparse.ArgumentParser:
     p.add_argument(
         "--hp", nargs="*", default=None, metavar="KEY=VALUE", help="RLlib training / model settings (YAML)"
     )
-    p.add_argument(
-        "--env-kwargs", nargs="*", default=None, metavar="KEY=VALUE", help="env options (YAML values)"
-    )
+    add_env_kwargs(p)
     p.add_argument("--no-obs-filter", action="store_true", help="no MeanStdFilter on the observations")
     add_schedule_arguments(p, "env steps", eval_freq_note=" (0: none)")
     return p
@@ -415,7 +414,7 @@ def run_from_args(args: argparse.Namespace) -> int:
         timesteps=args.timesteps,
         out=args.out,
         seed=args.seed,
-        env_kwargs=_parse_kv(args.env_kwargs, "--env-kwargs"),
+        env_kwargs=parse_env_kwargs(args),
         hp=_parse_kv(args.hp, "--hp"),
         obs_filter=not args.no_obs_filter,
         address=args.address,

@@ -9,6 +9,7 @@ import shlex
 from collections.abc import Sequence
 
 from drill_env.cliargs import positive_int, seed
+from training.cli import add_env_kwargs, parse_env_kwargs
 from training.run_folder import add_schedule_arguments, schedule_keywords
 
 
@@ -42,13 +43,7 @@ def add_arguments(p: argparse.ArgumentParser) -> argparse.ArgumentParser:
         default=None,
         help="parallel training envs (default: the YAML's n_envs)",
     )
-    p.add_argument(
-        "--env-kwargs",
-        nargs="*",
-        default=None,
-        metavar="KEY=VALUE",
-        help="env options (YAML values), e.g. observation=measured; unknown options are refused",
-    )
+    add_env_kwargs(p, ", e.g. observation=measured; unknown options are refused")
     add_schedule_arguments(p, "timesteps", episodes_note=" (one env each)")
     p.add_argument("--device", default="cpu", help="torch device: cpu (default), cuda, cuda:1, mps …")
     p.add_argument(
@@ -84,7 +79,7 @@ def run_from_args(args: argparse.Namespace, command: str | None = None) -> int:
 
     r = train(
         args.algo, args.env, seed=args.seed, timesteps=args.timesteps, out=args.out, hyperparams=args.hyperparams,
-        overrides=_parse_kv(args.hp, "--hp"), n_envs=args.n_envs, env_kwargs=_parse_kv(args.env_kwargs, "--env-kwargs"),
+        overrides=_parse_kv(args.hp, "--hp"), n_envs=args.n_envs, env_kwargs=parse_env_kwargs(args),
         resume=args.resume, **schedule_keywords(args), progress=not args.no_progress, device=args.device, torch_threads=args.threads, verbose=args.verbose,
         command=command if command is not None else command_line(args),
     )  # fmt: skip
