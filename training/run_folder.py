@@ -7,7 +7,7 @@ import argparse
 import shlex
 import sys
 from pathlib import Path
-from typing import Any
+from typing import Any, TypedDict
 
 import yaml
 
@@ -58,8 +58,18 @@ def add_schedule_arguments(p: argparse.ArgumentParser, unit: str, eval_freq_note
     p.add_argument("--eval-seed", type=int, default=10_000, help="first held-out evaluation seed")
 
 
-def schedule_keywords(args: argparse.Namespace) -> dict[str, int]:
+class Schedule(TypedDict):
     """The trainers' keywords of the options of :func:`add_schedule_arguments`."""
+
+    checkpoint_freq: int
+    keep_checkpoints: int
+    eval_freq: int
+    n_eval_episodes: int
+    eval_seed: int
+
+
+def schedule_keywords(args: argparse.Namespace) -> Schedule:
+    """The :class:`Schedule` keywords of the parsed options of :func:`add_schedule_arguments`."""
     return {
         "checkpoint_freq": args.checkpoint_freq,
         "keep_checkpoints": args.keep_checkpoints,
