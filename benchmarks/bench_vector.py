@@ -205,6 +205,8 @@ def write_stages(path: str, column: str, rows: list[tuple[str, float]], b: int, 
     cols = {k: v for k, v in old.items() if k != column}
     cols[column] = {k: t for k, (_, t) in zip(STAGE_KEYS, rows, strict=True)}
     cols[column]["ratio_reference"], cols[column]["ratio_like"] = ref, like
+    order = {"before": 0, "after": 1}  # a change's before and after in that order, other columns behind
+    cols = dict(sorted(cols.items(), key=lambda kv: order.get(kv[0], 2)))
     names = [r[0] for r in rows]
     head = ["stage"] + [f"{c}: {u}" for c in cols for u in ("µs per step", "ns per substep")]
     body = [[n] + [x for c in cols for x in (cols[c][k] * 1e6, cols[c][k] / (b * SUBSTEPS) * 1e9)]
