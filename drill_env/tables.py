@@ -31,6 +31,9 @@ class Field(NamedTuple):
         stage: the function (or step stage) that writes it.
         nan: what a missing value becomes (``never NaN``, ``NaN when …``, ``0 when …``).
         dtype: the numpy type of its record field (``f8``, ``i8``, ``?``).
+        reading: a sensor channel's field in an observer's measurement (the channel table only; empty for the
+            other tables and for the truth that is not sensed), in ``reading_unit``: reading = SI value ×
+            ``reading_scale``.
     """
 
     name: str
@@ -39,6 +42,9 @@ class Field(NamedTuple):
     stage: str
     nan: str = "never NaN"
     dtype: str = "f8"
+    reading: str = ""
+    reading_unit: str = ""
+    reading_scale: float = 1.0
 
 
 def names(table: Iterable[Any]) -> tuple[str, ...]:

@@ -63,10 +63,10 @@ from __future__ import annotations
 import math
 import numbers
 from dataclasses import dataclass
-from typing import Any, NamedTuple
+from typing import Any
 
 from drill_env.params._validate import check_range, non_negative
-from drill_env.tables import index, names
+from drill_env.tables import Field, index, names
 from drill_env.units import KN, KNM, RPM
 
 BLOCK_POSITION = "block_position_m"
@@ -83,23 +83,9 @@ _SENSED = "rig loop: write_true (its reading: sense_sample)"
 _NAN = "reading NaN when missing (dropout, gap, between readings); true value never"
 
 
-class ChannelField(NamedTuple):
-    """One channel: :class:`~drill_env.tables.Field`'s columns and the name an observer reads it under.
-
-    ``reading`` is the channel's field in an observer's measurement (:data:`drill_env.estimation.spec.MEASUREMENT_TABLE`
-    is generated from these rows), in ``reading_unit``: reading = SI value × ``reading_scale``. Empty for the truth
-    that is not sensed.
-    """
-
-    name: str
-    unit: str
-    meaning: str
-    stage: str
-    nan: str = "never NaN"
-    dtype: str = "f8"
-    reading: str = ""
-    reading_unit: str = ""
-    reading_scale: float = 1.0
+#: one channel: a :class:`~drill_env.tables.Field` row with its ``reading`` columns filled (the name an observer
+#: reads it under, :data:`drill_env.estimation.spec.MEASUREMENT_TABLE` is generated from these rows)
+ChannelField = Field
 
 
 def _sensed(
