@@ -309,9 +309,12 @@ class KalmanFilter:
         kf_update_inplace(self._x, self._P, self._measurement(y), self._H, self._R)
 
     def step(self, y: object | None) -> np.ndarray:
-        """Predict then update; returns a copy of the a-posteriori state x̂(t|t)."""
+        """Predict then update; returns a copy of the a-posteriori state x̂(t|t). A refused ``y`` (ValueError)
+        leaves the filter as it was: it is checked before the prediction."""
+        y_arr = None if y is None else self._measurement(y)
         self.predict()
-        self.update(y)
+        if y_arr is not None:
+            kf_update_inplace(self._x, self._P, y_arr, self._H, self._R)
         return self.x.copy()
 
     def steady_state_gain(self) -> SteadyState:

@@ -205,6 +205,22 @@ def test_bad_measurements_raise():
     np.testing.assert_array_equal(kf.x, x)  # nothing was changed by the rejected calls
 
 
+def test_a_refused_measurement_leaves_the_generic_filter_unchanged():
+    from drill_env.estimation import KalmanFilter
+
+    kf = KalmanFilter(dim_x=2, dim_z=1)
+    kf.F = np.array([[1.0, 1.0], [0.0, 1.0]])
+    kf.x = np.array([0.0, 1.0])
+    x, P = kf.x.copy(), kf.P.copy()
+    for bad, match in (([1.0, 2.0], "1 values"), ([np.inf], "infinite"), ("a", "real")):
+        with pytest.raises(ValueError, match=match):
+            kf.step(bad)
+    np.testing.assert_array_equal(kf.x, x)  # no prediction was made for a refused sample
+    np.testing.assert_array_equal(kf.P, P)
+    kf.step([2.0])
+    assert kf.x[0] != x[0]  # an accepted one predicts and updates
+
+
 def test_structured_rop_kernel_equals_generic_kernel_with_dropouts():
     from drill_env.estimation.rop_kf import rop_kf_run
 
