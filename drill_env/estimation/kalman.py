@@ -235,7 +235,46 @@ def observability_matrix(A: object, C: object) -> np.ndarray:
 # ---------------------------------------------------------------------------------------------------------------
 
 
-class KalmanFilter:
+class KernelSteps:
+    """``predict`` / ``update`` / ``step`` of a filter whose state ``_x`` (B, n) and covariance ``_P`` (B, n, n) the
+    compiled in-place kernels advance (:class:`KalmanFilter`, :class:`~drill_env.estimation.RopKalmanFilter`).
+    A subclass gives its model as :meth:`_model` = (F, Q, H, R) and checks a sample in :meth:`_measurement`
+    ((B, m), ValueError naming the filter); a refused sample changes nothing."""
+
+    _x: np.ndarray
+    _P: np.ndarray
+
+    def _model(self) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:  # pragma: no cover - abstract
+        raise NotImplementedError
+
+    def _measurement(self, y: object) -> np.ndarray:  # pragma: no cover - abstract
+        raise NotImplementedError
+
+    def predict(self) -> None:
+        """x̂(t|t−1) = A x̂ (41); P(t|t−1) = A P Aᵀ + Q (43) (A is ``F``)."""
+        F, Q, _, _ = self._model()
+        kf_predict_inplace(self._x, self._P, F, Q)
+
+    def update(self, y: object | None) -> None:
+        """Correct with the sample ``y`` (eqs. 42, 44–47, Joseph form); None or NaN entries skip."""
+        if y is not None:
+            self._correct(self._measurement(y))
+
+    def step(self, y: object | None) -> np.ndarray:
+        """Predict, then update with ``y``; returns a copy of x̂(t|t). ``y`` is checked before the prediction, so a
+        refused sample (ValueError) leaves the filter as it was."""
+        y_arr = None if y is None else self._measurement(y)
+        self.predict()
+        if y_arr is not None:
+            self._correct(y_arr)
+        return np.array(self._x[0] if self._x.shape[0] == 1 else self._x)
+
+    def _correct(self, y: np.ndarray) -> None:
+        _, _, H, R = self._model()
+        kf_update_inplace(self._x, self._P, y, H, R)
+
+
+class KalmanFilter(KernelSteps):
     """One linear Kalman filter over the compiled kernels, with filterpy-like attributes.
 
     Attributes (validated on assignment; mutating an array in place bypasses the check):
@@ -298,24 +337,8 @@ class KalmanFilter:
         )
         return arr.reshape(1, n)
 
-    def predict(self) -> None:
-        """x̂(t|t−1) = F x̂ (41), P(t|t−1) = F P Fᵀ + Q (43)."""
-        kf_predict_inplace(self._x, self._P, self._F, self._Q)
-
-    def update(self, y: object | None) -> None:
-        """Correct with measurement ``y`` (dim_z,) (eqs. 42, 44–47, Joseph form); None or NaN entries skip."""
-        if y is None:
-            return
-        kf_update_inplace(self._x, self._P, self._measurement(y), self._H, self._R)
-
-    def step(self, y: object | None) -> np.ndarray:
-        """Predict then update; returns a copy of the a-posteriori state x̂(t|t). A refused ``y`` (ValueError)
-        leaves the filter as it was: it is checked before the prediction."""
-        y_arr = None if y is None else self._measurement(y)
-        self.predict()
-        if y_arr is not None:
-            kf_update_inplace(self._x, self._P, y_arr, self._H, self._R)
-        return self.x.copy()
+    def _model(self) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+        return self._F, self._Q, self._H, self._R
 
     def steady_state_gain(self) -> SteadyState:
         """K∞, P∞ (a priori) and P(t|t) at steady state for the current F, H, Q, R (:func:`steady_state_gain`)."""

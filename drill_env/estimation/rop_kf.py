@@ -33,10 +33,9 @@ import numba
 import numpy as np
 
 from drill_env.estimation.kalman import (
+    KernelSteps,
     SteadyState,
-    kf_predict_inplace,
     kf_run,
-    kf_update_inplace,
     measurement,
     steady_state_gain,
     validate_model,
@@ -142,7 +141,7 @@ class _BatchView:
         dst[...] = arr.reshape(dst.shape) if arr.size == dst.size else arr
 
 
-class RopKalmanFilter:
+class RopKalmanFilter(KernelSteps):
     """The paper's ROP Kalman filter, for one string or a batch of ``n_envs`` independent ones.
 
     ``step(y)`` runs one prediction (41, 43) and one update (42, 44–47, Joseph form) and returns x̂(t|t);
@@ -213,30 +212,22 @@ class RopKalmanFilter:
         return float(v[0]) if self.n_envs == 1 else v
 
     # -- filtering --------------------------------------------------------------------------------------------
-    def _y(self, y: object) -> np.ndarray:
+    def _model(self) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+        return self.F, self.Q, self.H, self.R
+
+    def _measurement(self, y: object) -> np.ndarray:
+        """y = [MD̃, ΔL_dyn] (2,) of a single filter or (n_envs, 2), as the (n_envs, 2) the kernels take."""
         n, m = self.n_envs, N_MEAS
         shape = "have shape ({1},) or ({0}, {1}), got"
         arr = measurement("RopKalmanFilter.step", y, n * m, "real numbers [MD̃ m, ΔL_dyn m]", shape, n, m)
         return np.ascontiguousarray(arr.reshape(n, m))
 
-    def predict(self) -> None:
-        """x̂(t|t−1) = A x̂ (41); P(t|t−1) = A P Aᵀ + Q (43)."""
-        kf_predict_inplace(self._x, self._P, self.F, self.Q)
-
-    def update(self, y: object | None) -> None:
-        """Correct with y = [MD̃, ΔL_dyn] (42, 44–47); None or NaN entries skip."""
-        if y is None:
-            return
-        kf_update_inplace(self._x, self._P, self._y(y), self.H, self.R)
-
     def step(self, y: object | None) -> np.ndarray:
-        """Predict, then update with ``y``; returns a copy of x̂(t|t)."""
-        y_arr = None if y is None else self._y(y)  # validate before touching the state
-        self.predict()
-        if y_arr is not None:
-            kf_update_inplace(self._x, self._P, y_arr, self.H, self.R)
+        """Predict (41, 43), then update with y = [MD̃, ΔL_dyn] (42, 44–47); returns a copy of x̂(t|t). A refused
+        ``y`` (ValueError) leaves the filter as it was."""
+        out = super().step(y)
         self.t += 1
-        return self.x.copy()
+        return out
 
     def filter(
         self, ys: object, *, return_cov_diag: bool = False
