@@ -86,6 +86,13 @@ def test_references_recomputed_on_a_subset_of_seeds() -> None:
             np.testing.assert_allclose(got[n], want, rtol=1e-9, err_msg=n)
 
 
+def test_deviated_constant_best_reference_recomputed_on_one_seed() -> None:
+    """The deviated task's stored constant_best on one evaluation seed (its oracle and the rest: -m slow)."""
+    t = _with_references("deviated")
+    got = _recompute(t, ("constant_best",), t.eval_seeds[:1])
+    np.testing.assert_allclose(got["constant_best"], t.per_seed["constant_best"][:1], rtol=1e-9)
+
+
 @pytest.mark.slow
 @pytest.mark.parametrize("name", NAMES)
 def test_references_recomputed_in_full(name: str) -> None:
