@@ -143,12 +143,10 @@ def wall_friction(config: DrillingEnvConfig) -> tuple[float, float]:
     ws = config.well_string
     if ws.trajectory is None:
         return 0.0, 0.0
-    kw = {
-        "friction_factor": float(config.wellbore.friction_open),
-        "mud_density_kg_per_m3": config.mud_density_kg_per_m3,
-    }
-    rot = torque_drag(ws.trajectory, ws, operation="rotating_off_bottom", **kw)
-    slide = torque_drag(ws.trajectory, ws, operation="trip_in", **kw)
+    mu, rho = float(config.wellbore.friction_open), config.mud_density_kg_per_m3
+    rot = torque_drag(ws.trajectory, ws, operation="rotating_off_bottom", friction_factor=mu,
+                      mud_density_kg_per_m3=rho)  # fmt: skip
+    slide = torque_drag(ws.trajectory, ws, operation="trip_in", friction_factor=mu, mud_density_kg_per_m3=rho)
     return rot.surface_torque_nm / 1e3, max(rot.hookload_n - slide.hookload_n, 0.0) / 1e3
 
 

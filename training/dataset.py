@@ -129,8 +129,19 @@ def _collect(
     """Run the episodes through Minari's DataCollector and create the dataset (under MINARI_DATASETS_PATH)."""
     import gymnasium as gym
     import minari
+    from minari.data_collector.callbacks import StepDataCallback
 
-    env = minari.DataCollector(gym.make(env_id, **(env_kwargs or {})), record_infos=True)
+    class SameInfoKeys(StepDataCallback):
+        """Drops ``TimeLimit.truncated``: rl_zoo3, once imported in the process, patches gymnasium's TimeLimit to
+        add it on the last step only, and Minari refuses infos whose keys change within an episode."""
+
+        def __call__(self, env: Any, obs: Any, info: dict[str, Any], **kw: Any) -> Any:
+            info = {k: v for k, v in info.items() if k != "TimeLimit.truncated"}
+            return super().__call__(env, obs, info, **kw)
+
+    env = minari.DataCollector(
+        gym.make(env_id, **(env_kwargs or {})), step_data_callback=SameInfoKeys, record_infos=True
+    )
     agent = spec.factory(env.unwrapped.config)
     t0 = time.perf_counter()
     steps, returns = 0, []

@@ -105,9 +105,8 @@ def _build(factory: Any, dt_s: float) -> Any:
 
     try:
         # a class's __init__ (an Observer's __new__ takes *args and would hide it)
-        p = inspect.signature(factory.__init__ if isinstance(factory, type) else factory).parameters.get(
-            "dt_s"
-        )
+        target: Any = factory
+        p = inspect.signature(target.__init__ if isinstance(factory, type) else target).parameters.get("dt_s")
     except (TypeError, ValueError):  # no signature to read (a builtin): call it as it is
         p = None
     if p is not None and p.default is inspect.Parameter.empty and p.kind != inspect.Parameter.POSITIONAL_ONLY:
