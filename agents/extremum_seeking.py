@@ -93,9 +93,8 @@ class ExtremumSeekingAgent(BaselineAgent):
         self.rop_scale = float(rop_scale_m_per_h)
         self.constraint = constraint
         self.guards = guards_for(guards, self.config)  # thresholds left None read from the config
-        if (
-            penalty_threshold is None
-        ):  # the guard's threshold / 2: 1.0 / 2 is exactly 0.5 (the former default)
+        # None: the guard's threshold / 2 (1.0 / 2 is exactly 0.5, the former default)
+        if penalty_threshold is None:
             ss = float(self.guards.stick_slip_std_knm)  # type: ignore[arg-type]
             penalty_threshold = ss / 2.0 if constraint == "stick_slip" else 0.5
         self.penalty_weight, self.penalty_threshold = float(penalty_weight), float(penalty_threshold)

@@ -98,9 +98,11 @@ def _is_factory(value: Any) -> bool:
     return isinstance(value, type) or (callable(value) and not hasattr(value, "step"))
 
 
-def _build(factory: Any, dt_s: float) -> Any:
-    """``factory()``, or ``factory(dt_s=dt_s)`` when it takes a ``dt_s`` without a default (an observer class
-    written the registry's way, ``__init__(self, dt_s, ...)``): built at the sensors' period."""
+def _maker(factory: Any, dt_s: float) -> Any:
+    """A no-argument callable building one observer: ``factory`` itself, or ``factory(dt_s=dt_s)`` when it takes a
+    ``dt_s`` without a default (an observer class written the registry's way, ``__init__(self, dt_s, ...)``):
+    built at the sensors' period. The signature is read once, not once per env."""
+    import functools
     import inspect
 
     try:
@@ -110,8 +112,8 @@ def _build(factory: Any, dt_s: float) -> Any:
     except (TypeError, ValueError):  # no signature to read (a builtin): call it as it is
         p = None
     if p is not None and p.default is inspect.Parameter.empty and p.kind != inspect.Parameter.POSITIONAL_ONLY:
-        return factory(dt_s=dt_s)
-    return factory()
+        return functools.partial(factory, dt_s=dt_s)
+    return factory
 
 
 @nb.njit(cache=True, inline="always")
@@ -185,7 +187,8 @@ class ObserverBank:
             self.name = entry.label
             self.observers = [entry.build(dt_s) for _ in range(n_envs)]
         elif _is_factory(estimator):
-            self.observers = [_build(estimator, dt_s) for _ in range(n_envs)]
+            make = _maker(estimator, dt_s)
+            self.observers = [make() for _ in range(n_envs)]
             check_estimator(self.observers[0])
             self.name = getattr(self.observers[0], "name", type(self.observers[0]).__name__)
         else:

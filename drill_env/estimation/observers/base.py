@@ -113,16 +113,14 @@ def parse_measurement(owner: str, y: object) -> tuple[float, float]:
         return math.nan, math.nan
     if type(y) is np.ndarray and y.dtype == np.float64 and y.shape == (N_MEAS,):  # the sources' own rows
         y1, y2 = float(y[0]), float(y[1])
-        if math.isinf(y1) or math.isinf(y2):
-            raise ValueError(f"{owner}.step: y must be finite or NaN (missing), got an infinite value")
-        return y1, y2
-    try:
-        arr = np.asarray(y, dtype=np.float64)
-    except (TypeError, ValueError):
-        raise ValueError(f"{owner}.step: y must be [MD̃ m, ΔL_dyn m] (two real numbers) or None") from None
-    if arr.size != N_MEAS:
-        raise ValueError(f"{owner}.step: y must have 2 values [MD̃ m, ΔL_dyn m], got shape {arr.shape}")
-    y1, y2 = float(arr.flat[0]), float(arr.flat[1])
+    else:
+        try:
+            arr = np.asarray(y, dtype=np.float64)
+        except (TypeError, ValueError):
+            raise ValueError(f"{owner}.step: y must be [MD̃ m, ΔL_dyn m] (two real numbers) or None") from None
+        if arr.size != N_MEAS:
+            raise ValueError(f"{owner}.step: y must have 2 values [MD̃ m, ΔL_dyn m], got shape {arr.shape}")
+        y1, y2 = float(arr.flat[0]), float(arr.flat[1])
     if math.isinf(y1) or math.isinf(y2):
         raise ValueError(f"{owner}.step: y must be finite or NaN (missing), got an infinite value")
     return y1, y2
