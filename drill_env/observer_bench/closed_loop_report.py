@@ -400,7 +400,7 @@ def _regret_vs_rmse_figure(
 
     from drill_env.render.figures import plt_figure
 
-    fig, axes = plt_figure(1, len(ctrl), figsize=(5.2 * len(ctrl) + 2.2, 4.4))
+    fig, axes = plt_figure(1, len(ctrl), figsize=(5.2 * len(ctrl) + 2.2, 4.4), sharex=True, sharey=True)
     markers = "osD^v<>pPX*hH"
     for i, c in enumerate(ctrl):
         ax = axes[0, i]
