@@ -52,6 +52,20 @@ _SPECIAL_M = 2  # measurement dimension of the paper's ROP model (eq. 40)
 
 
 @numba.njit(cache=True, inline="always")
+def _sym_plus_abt(P, base, A, B, n, k):  # pragma: no cover - compiled
+    """``P = base + A Bᵀ`` for a result known to be symmetric: the upper triangle summed in the order base, then
+    A[i, 0] B[j, 0], A[i, 1] B[j, 1], …, and mirrored (exactly symmetric). ``P`` must not alias ``A`` or ``B``.
+    The last step of (43) and of the Joseph-form update."""
+    for i in range(n):
+        for j in range(i, n):
+            s = base[i, j]
+            for a in range(k):
+                s += A[i, a] * B[j, a]
+            P[i, j] = s
+            P[j, i] = s
+
+
+@numba.njit(cache=True, inline="always")
 def _predict_one(x, P, F, Q, xt, T, n):  # pragma: no cover - compiled
     """Prediction for one element, in place: eqs. (41) and (43). ``xt`` (n,), ``T`` (n, n) are scratch."""
     # (41) x̂(t|t−1) = A x̂(t−1|t−1)   (B u = 0, eq. 37)
@@ -62,20 +76,14 @@ def _predict_one(x, P, F, Q, xt, T, n):  # pragma: no cover - compiled
         xt[i] = s
     for i in range(n):
         x[i] = xt[i]
-    # (43) P(t|t−1) = A P Aᵀ + Q, built on the upper triangle and mirrored (exactly symmetric)
+    # (43) P(t|t−1) = A P Aᵀ + Q = Q + (A P) Aᵀ, built on the upper triangle and mirrored (exactly symmetric)
     for i in range(n):
         for j in range(n):
             s = 0.0
             for k in range(n):
                 s += F[i, k] * P[k, j]
             T[i, j] = s
-    for i in range(n):
-        for j in range(i, n):
-            s = Q[i, j]
-            for k in range(n):
-                s += T[i, k] * F[j, k]
-            P[i, j] = s
-            P[j, i] = s
+    _sym_plus_abt(P, Q, T, F, n, n)
 
 
 @numba.njit(cache=True, inline="always")
@@ -176,13 +184,7 @@ def _correct(x, P, sc, n, m):  # pragma: no cover - compiled
             for k in range(n):
                 s -= M[i, k] * Hm[a, k]
             W[i, a] = s
-    for i in range(n):
-        for j in range(i, n):
-            s = M[i, j]
-            for a in range(m):
-                s += W[i, a] * K[j, a]
-            P[i, j] = s
-            P[j, i] = s
+    _sym_plus_abt(P, M, W, K, n, m)
 
 
 @numba.njit(cache=True, inline="always")
@@ -227,25 +229,32 @@ def _scratch(n, m):  # pragma: no cover - compiled
 
 
 @numba.njit(cache=True)
-def _check_predict_shapes(x, P, F, Q):  # pragma: no cover - compiled
+def _check_matrix(A, rows, cols, message):  # pragma: no cover - compiled
+    if A.shape[0] != rows or A.shape[1] != cols:
+        raise ValueError(message)
+
+
+@numba.njit(cache=True)
+def _check_state(x, P):  # pragma: no cover - compiled
+    """The state dimension n of x (B, n), after checking that P is (B, n, n)."""
     n = x.shape[1]
     if P.shape[0] != x.shape[0] or P.shape[1] != n or P.shape[2] != n:
         raise ValueError("P must have shape (B, n, n) with B, n from x (B, n)")
-    if F.shape[0] != n or F.shape[1] != n:
-        raise ValueError("F must have shape (n, n) with n from x (B, n)")
-    if Q.shape[0] != n or Q.shape[1] != n:
-        raise ValueError("Q must have shape (n, n) with n from x (B, n)")
+    return n
+
+
+@numba.njit(cache=True)
+def _check_predict_shapes(x, P, F, Q):  # pragma: no cover - compiled
+    n = _check_state(x, P)
+    _check_matrix(F, n, n, "F must have shape (n, n) with n from x (B, n)")
+    _check_matrix(Q, n, n, "Q must have shape (n, n) with n from x (B, n)")
 
 
 @numba.njit(cache=True)
 def _check_update_shapes(x, P, m, H, R):  # pragma: no cover - compiled
-    n = x.shape[1]
-    if P.shape[0] != x.shape[0] or P.shape[1] != n or P.shape[2] != n:
-        raise ValueError("P must have shape (B, n, n) with B, n from x (B, n)")
-    if H.shape[0] != m or H.shape[1] != n:
-        raise ValueError("H must have shape (m, n) with m from y and n from x")
-    if R.shape[0] != m or R.shape[1] != m:
-        raise ValueError("R must have shape (m, m) with m from y")
+    n = _check_state(x, P)
+    _check_matrix(H, m, n, "H must have shape (m, n) with m from y and n from x")
+    _check_matrix(R, m, m, "R must have shape (m, m) with m from y")
 
 
 # ---------------------------------------------------------------------------------------------------------------

@@ -333,27 +333,25 @@ def _store(x, P, s, c):  # pragma: no cover - compiled
 
 
 @numba.njit(cache=True, inline="always")
+def _apply_a(v0, v1, v2, v3, dt):  # pragma: no cover - compiled
+    """A v for the paper's A = I + Δt e₁e₀ᵀ − Δt e₂e₃ᵀ (eq. 34 discretised): (v₀, v₁ + Δt v₀, v₂ − Δt v₃, v₃)."""
+    return v0, v1 + dt * v0, v2 - dt * v3, v3
+
+
+@numba.njit(cache=True, inline="always")
 def _predict(s, c, q, dt):  # pragma: no cover - compiled
-    """(41) x̂(t|t−1) = A x̂ and (43) P(t|t−1) = A P Aᵀ + Q: row 1 += dt row 0, row 2 −= dt row 3, then the same on
-    the columns, then + Q (in this order: the numbers of the array form, bit for bit)."""
-    x0, x1, x2, x3 = s.x0, s.x1 + dt * s.x0, s.x2 - dt * s.x3, s.x3
+    """(41) x̂(t|t−1) = A x̂ and (43) P(t|t−1) = A P Aᵀ + Q: A on every column of P, then on every row of A P,
+    then + Q (in this order: the numbers of the array form, bit for bit)."""
+    x0, x1, x2, x3 = _apply_a(s.x0, s.x1, s.x2, s.x3, dt)
     p00, p01, p02, p03, p10, p11, p12, p13, p20, p21, p22, p23, p30, p31, p32, p33 = c
-    p10 += dt * p00
-    p20 -= dt * p30
-    p11 += dt * p01
-    p21 -= dt * p31
-    p12 += dt * p02
-    p22 -= dt * p32
-    p13 += dt * p03
-    p23 -= dt * p33
-    p01 += dt * p00
-    p02 -= dt * p03
-    p11 += dt * p10
-    p12 -= dt * p13
-    p21 += dt * p20
-    p22 -= dt * p23
-    p31 += dt * p30
-    p32 -= dt * p33
+    p00, p10, p20, p30 = _apply_a(p00, p10, p20, p30, dt)  # A P, column by column
+    p01, p11, p21, p31 = _apply_a(p01, p11, p21, p31, dt)
+    p02, p12, p22, p32 = _apply_a(p02, p12, p22, p32, dt)
+    p03, p13, p23, p33 = _apply_a(p03, p13, p23, p33, dt)
+    p00, p01, p02, p03 = _apply_a(p00, p01, p02, p03, dt)  # (A P) Aᵀ, row by row
+    p10, p11, p12, p13 = _apply_a(p10, p11, p12, p13, dt)
+    p20, p21, p22, p23 = _apply_a(p20, p21, p22, p23, dt)
+    p30, p31, p32, p33 = _apply_a(p30, p31, p32, p33, dt)
     return X4(x0, x1, x2, x3), M4(
         p00 + q.p00, p01 + q.p01, p02 + q.p02, p03 + q.p03, p10 + q.p10, p11 + q.p11, p12 + q.p12, p13 + q.p13,
         p20 + q.p20, p21 + q.p21, p22 + q.p22, p23 + q.p23, p30 + q.p30, p31 + q.p31, p32 + q.p32, p33 + q.p33,
@@ -386,39 +384,38 @@ def _correct4(s, c, r, y1, y2):  # pragma: no cover - compiled
     e2 = y2 - s.x2
     xn = X4(s.x0 + (k00 * e1 + k01 * e2), s.x1 + (k10 * e1 + k11 * e2), s.x2 + (k20 * e1 + k21 * e2),
             s.x3 + (k30 * e1 + k31 * e2))  # fmt: skip
-    # Joseph form: M = (I − K C) P = P − K (P Cᵀ)ᵀ; P = M + (K R − M Cᵀ) Kᵀ (upper triangle, mirrored)
-    m00 = p00 - k00 * h00 - k01 * h01
-    m01 = p01 - k00 * h10 - k01 * h11
-    m02 = p02 - k00 * h20 - k01 * h21
-    m03 = p03 - k00 * h30 - k01 * h31
-    m11 = p11 - k10 * h10 - k11 * h11
-    m12 = p12 - k10 * h20 - k11 * h21
-    m13 = p13 - k10 * h30 - k11 * h31
-    m21 = p21 - k20 * h10 - k21 * h11
-    m22 = p22 - k20 * h20 - k21 * h21
-    m23 = p23 - k20 * h30 - k21 * h31
-    m31 = p31 - k30 * h10 - k31 * h11
-    m32 = p32 - k30 * h20 - k31 * h21
-    m33 = p33 - k30 * h30 - k31 * h31
-    w00 = k00 * r00 + k01 * r01 - (m01 - m02)
-    w01 = k00 * r01 + k01 * r11 - m02
-    w10 = k10 * r00 + k11 * r01 - (m11 - m12)
-    w11 = k10 * r01 + k11 * r11 - m12
-    w20 = k20 * r00 + k21 * r01 - (m21 - m22)
-    w21 = k20 * r01 + k21 * r11 - m22
-    w30 = k30 * r00 + k31 * r01 - (m31 - m32)
-    w31 = k30 * r01 + k31 * r11 - m32
-    q00 = m00 + w00 * k00 + w01 * k01
-    q01 = m01 + w00 * k10 + w01 * k11
-    q02 = m02 + w00 * k20 + w01 * k21
-    q03 = m03 + w00 * k30 + w01 * k31
-    q11 = m11 + w10 * k10 + w11 * k11
-    q12 = m12 + w10 * k20 + w11 * k21
-    q13 = m13 + w10 * k30 + w11 * k31
-    q22 = m22 + w20 * k20 + w21 * k21
-    q23 = m23 + w20 * k30 + w21 * k31
-    q33 = m33 + w30 * k30 + w31 * k31
+    # Joseph form: M = (I − K C) P = P − K (P Cᵀ)ᵀ; P = M + (K R − M Cᵀ) Kᵀ (upper triangle, mirrored), row by
+    # row (the entries of P and M that no later line reads are not computed: 0.0 stands in for them)
+    hc0, hc1 = (h00, h10, h20, h30), (h01, h11, h21, h31)  # the columns of P Cᵀ
+    kc0, kc1 = (k00, k10, k20, k30), (k01, k11, k21, k31)  # the columns of K
+    m00, m01, m02, m03 = _rank2((p00, p01, p02, p03), -k00, hc0, -k01, hc1)
+    _, m11, m12, m13 = _rank2((0.0, p11, p12, p13), -k10, hc0, -k11, hc1)
+    _, m21, m22, m23 = _rank2((0.0, p21, p22, p23), -k20, hc0, -k21, hc1)
+    _, m31, m32, m33 = _rank2((0.0, p31, p32, p33), -k30, hc0, -k31, hc1)
+    w00, w01 = _kr_minus_mct(k00, k01, r, m01, m02)  # W = K R − M Cᵀ, row by row
+    w10, w11 = _kr_minus_mct(k10, k11, r, m11, m12)
+    w20, w21 = _kr_minus_mct(k20, k21, r, m21, m22)
+    w30, w31 = _kr_minus_mct(k30, k31, r, m31, m32)
+    q00, q01, q02, q03 = _rank2((m00, m01, m02, m03), w00, kc0, w01, kc1)
+    _, q11, q12, q13 = _rank2((0.0, m11, m12, m13), w10, kc0, w11, kc1)
+    _, _, q22, q23 = _rank2((0.0, 0.0, m22, m23), w20, kc0, w21, kc1)
+    _, _, _, q33 = _rank2((0.0, 0.0, 0.0, m33), w30, kc0, w31, kc1)
     return True, xn, M4(q00, q01, q02, q03, q01, q11, q12, q13, q02, q12, q22, q23, q03, q13, q23, q33)
+
+
+@numba.njit(cache=True, inline="always")
+def _rank2(v, a, u, b, w):  # pragma: no cover - compiled
+    """The row ``v + a u + b w`` (4-tuples), each entry summed as (v + a u) + b w: a row of M = P − K (P Cᵀ)ᵀ
+    (a, b = −K's row) or of P(t|t) = M + W Kᵀ (a, b = W's row) in the Joseph form."""
+    return (v[0] + a * u[0] + b * w[0], v[1] + a * u[1] + b * w[1], v[2] + a * u[2] + b * w[2],
+            v[3] + a * u[3] + b * w[3])  # fmt: skip
+
+
+@numba.njit(cache=True, inline="always")
+def _kr_minus_mct(ka, kb, r, m1, m2):  # pragma: no cover - compiled
+    """A row of W = K R − M Cᵀ for C = [[0, 1, −1, 0], [0, 0, 1, 0]]: K's row (ka, kb), R = (R₀₀, R₀₁, R₁₁), M's
+    entries m₁, m₂ of that row."""
+    return ka * r[0] + kb * r[1] - (m1 - m2), ka * r[1] + kb * r[2] - m2
 
 
 @numba.njit(cache=True)
