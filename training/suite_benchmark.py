@@ -114,6 +114,47 @@ def train_and_evaluate(
     return rec
 
 
+def _suite_worker(a: tuple[Any, ...]) -> dict[str, Any]:
+    run, out, version, eval_points, hp, n_eval_seeds = a
+    return train_and_evaluate(
+        run, Path(out), version, eval_points=eval_points, hp=hp, n_eval_seeds=n_eval_seeds
+    )
+
+
+def run_all(
+    runs: Sequence[SuiteRun], out: Path, version: str, *, jobs: int = 1, eval_points: int = 6,
+    hp: dict[str, Any] | None = None, n_eval_seeds: int | None = None,
+) -> list[dict[str, Any]]:  # fmt: skip
+    """Steps 1–3 for every run, ``jobs`` at once (a spawned process pool, one numba and one torch thread per
+    run, as ``training.benchmark --jobs``); the records in the plan's order whatever order they finish in."""
+    args = [(r, str(out), version, eval_points, hp, n_eval_seeds) for r in runs]
+    if jobs <= 1 or len(runs) <= 1:
+        return [_suite_worker(a) for a in args]
+    import multiprocessing as mp
+    import os
+    from concurrent.futures import as_completed
+
+    from drill_env.parallel import process_pool
+    from training.benchmark_train import watch_parent
+
+    old = os.environ.get("NUMBA_NUM_THREADS")
+    os.environ["NUMBA_NUM_THREADS"] = "1"  # inherited by the spawned workers
+    done: dict[int, dict[str, Any]] = {}
+    try:
+        with process_pool(
+            jobs, mp_context=mp.get_context("spawn"), initializer=watch_parent, initargs=(os.getpid(),)
+        ) as pool:
+            futs = {pool.submit(_suite_worker, a): i for i, a in enumerate(args)}
+            for f in as_completed(futs):
+                done[futs[f]] = f.result()
+    finally:
+        if old is None:
+            os.environ.pop("NUMBA_NUM_THREADS", None)
+        else:
+            os.environ["NUMBA_NUM_THREADS"] = old
+    return [done[i] for i in range(len(runs))]
+
+
 def _fmt(v: tuple[float, float, float], digits: int = 2) -> str:
     return f"{v[0]:.{digits}f} [{v[1]:.{digits}f}, {v[2]:.{digits}f}]"
 
@@ -222,8 +263,8 @@ def markdown(s: dict[str, Any], version: str, command: str, n_seeds: int) -> str
 
 def run_suite(args: Any, argv: Sequence[str] | None = None) -> int:
     """``python -m training.benchmark --suite VERSION`` (module docstring), from :mod:`training.benchmark`'s
-    parsed arguments (``--algos --seeds --tasks --timesteps --out --phase --eval-points --hp --bootstrap-reps
-    --results-md``, ``--eval-seeds`` to score on the first N evaluation seeds only)."""
+    parsed arguments (``--algos --seeds --tasks --timesteps --out --phase --jobs --eval-points --hp
+    --bootstrap-reps --results-md``, ``--eval-seeds`` to score on the first N evaluation seeds only)."""
     from drill_env.atomicio import write_json, write_text
     from drill_env.suite import VERSIONS, task, tasks
     from training.benchmark import parse_hp, parse_timesteps
@@ -253,14 +294,12 @@ def run_suite(args: Any, argv: Sequence[str] | None = None) -> int:
     with (out / "command.txt").open("a") as fh:
         fh.write(cmd + "\n")
     hp = parse_hp(args.hp)
-    records = []
-    for r in runs:
-        rec_path = out / "runs" / r.folder / "suite_eval.json"
-        if "train" in args.phase or "eval" in args.phase:
-            records.append(train_and_evaluate(r, out, version, eval_points=args.eval_points, hp=hp,
-                                              n_eval_seeds=n_eval))  # fmt: skip
-        elif rec_path.is_file():
-            records.append(json.loads(rec_path.read_text()))
+    if "train" in args.phase or "eval" in args.phase:
+        records = run_all(runs, out, version, jobs=getattr(args, "jobs", 1), eval_points=args.eval_points,
+                          hp=hp, n_eval_seeds=n_eval)  # fmt: skip
+    else:
+        paths = [out / "runs" / r.folder / "suite_eval.json" for r in runs]
+        records = [json.loads(p.read_text()) for p in paths if p.is_file()]
     if "report" in args.phase:
         if not records:
             raise ValueError(f"no evaluated runs in {out}/runs: run the train and eval phases first")
