@@ -100,3 +100,16 @@ def test_suite_report_from_records() -> None:
     assert s["budget"]["total_cpu_h"] == pytest.approx((12 * 11.0 + 12 * 1.0) / 3600)
     text = markdown(s, "v1", "python -m training.benchmark --suite v1 …", 3)
     assert "| `default` | 0.55 [" in text and "CPU-hours in all" in text and "## Closing note" in text
+
+
+def test_suite_jobs_give_the_sequential_records(tmp_path: Path) -> None:
+    """``--jobs 2`` (a spawned pool) trains and scores the same runs as one at a time: the same returns, in the
+    plan's order."""
+    from training.suite_benchmark import plan, run_all
+
+    runs = plan(["ppo"], ["default"], 2, {"ppo": 1024})
+    hp = {"ppo": {"n_steps": 16, "batch_size": 256}}
+    seq = run_all(runs, tmp_path / "seq", "v1", jobs=1, eval_points=1, hp=hp, n_eval_seeds=2)
+    par = run_all(runs, tmp_path / "par", "v1", jobs=2, eval_points=1, hp=hp, n_eval_seeds=2)
+    assert [r["seed"] for r in par] == [0, 1000]
+    assert [r["return"] for r in par] == [r["return"] for r in seq]
