@@ -15,7 +15,11 @@ For every algorithm (``--algos``, default PPO and SAC), every task of the suite 
    references (``task.normalised``: 0 = ``random``, 1 = ``oracle``); IQM with the hierarchical-bootstrap 95 %
    interval (:mod:`training.bench_stats`: training seeds, then evaluation seeds) per task and pooled over tasks,
    P(agent > constant_best) and the paired difference against ``constant_best`` on the same seeds; the compute
-   budget (CPU seconds of every training and evaluation, ``time.process_time``) and its total in CPU-hours.
+   budget (CPU seconds of every training and evaluation, ``time.process_time``) and its total in CPU-hours;
+5. **learning curves** (:mod:`training.suite_figures`): the validation scores EvalCallback measured while
+   training, normalised alike, drawn per task (``suite_<version>_learning_curves.png`` in ``--figure-dir``, else
+   the folder; ``--no-figures`` for none), with how much they move between evaluations and where the selected
+   checkpoint lies, and the test of issue 19's moonshot (IQM ≥ 0.85 on ``random`` and P(> constant_best) ≥ 0.9).
 
 A run folder with a finished ``suite_eval.json`` is reused, so re-running the command only does what is missing;
 ``--phase report`` rebuilds the report from the folder. ``DIR/suite_report.md`` is the report
@@ -25,6 +29,7 @@ A run folder with a finished ``suite_eval.json`` is reused, so re-running the co
 from __future__ import annotations
 
 import json
+import os
 import shlex
 import sys
 import time
@@ -131,7 +136,6 @@ def run_all(
     if jobs <= 1 or len(runs) <= 1:
         return [_suite_worker(a) for a in args]
     import multiprocessing as mp
-    import os
     from concurrent.futures import as_completed
 
     from drill_env.parallel import process_pool
@@ -173,7 +177,7 @@ def summarise(records: Sequence[dict[str, Any]], version: str, reps: int = 2000)
     for n in names:
         t = task(n, version)
         rows = {a: [r for r in records if r["algo"] == a and r["task"] == n] for a in algos}
-        seeds = rows[algos[0]][0]["eval_seeds"]
+        seeds = next(rs for rs in rows.values() if rs)[0]["eval_seeds"]
         idx = [t.eval_seeds.index(s) for s in seeds]
         base[n] = np.asarray(t.normalised(np.asarray(t.per_seed["constant_best"])[idx]))
         refs[n] = {k: float(np.mean(np.asarray(t.normalised(np.asarray(t.per_seed[k])[idx]))))
@@ -209,8 +213,55 @@ def summarise(records: Sequence[dict[str, Any]], version: str, reps: int = 2000)
     return out
 
 
-def markdown(s: dict[str, Any], version: str, command: str, n_seeds: int) -> str:
-    """The report (RESULTS.md) of :func:`summarise`'s numbers."""
+MOONSHOT = {
+    "task": "random",
+    "iqm": 0.85,
+    "poi": 0.9,
+}  # issue 19 item 6: IQM >= 0.85, P(> constant_best) >= 0.9
+
+
+def learning_section(s: dict[str, Any], figure: str | None) -> list[str]:
+    """The report's section on the learning curves (:mod:`training.suite_figures`) and the moonshot's test."""
+    L = ["\n## Learning curves and what limits the learners\n"]
+    if figure:
+        L.append(f"![learning curves on the validation seeds]({figure})\n")
+    learning = s.get("learning", {})
+    if learning:
+        L.append("How the validation score (normalised) moves while training: the median over training seeds of "
+                 "the largest drop between two consecutive evaluations, and the fraction of runs whose best "
+                 "evaluation (the selected checkpoint) is the last one.\n")  # fmt: skip
+        L.append("| task | " + " | ".join(f"{a.upper()} largest drop | {a.upper()} best is last" for a in s["algos"])
+                 + " |")  # fmt: skip
+        L.append("|---" * (1 + 2 * len(s["algos"])) + "|")
+        for n in s["tasks"]:
+            cells = []
+            for a in s["algos"]:
+                v = learning.get(n, {}).get(a)
+                cells += (
+                    ["—", "—"]
+                    if v is None
+                    else [f"{v['median_largest_drop']:.2f}", f"{v['best_is_last']:.2f}"]
+                )
+            L.append(f"| `{n}` | " + " | ".join(cells) + " |")
+    m = MOONSHOT
+    rows = []
+    for a in s["algos"]:
+        r = s["per_task"][a].get(m["task"])
+        if r is None:
+            continue
+        ok = r["iqm"][0] >= m["iqm"] and r["poi_vs_constant_best"][0] >= m["poi"]
+        rows.append(f"{a.upper()}: IQM {r['iqm'][0]:.2f}, P(> constant_best) {r['poi_vs_constant_best'][0]:.2f}: "
+                    + ("reached" if ok else "not reached"))  # fmt: skip
+    if rows:
+        L.append(f"\nThe moonshot (issue 19, item 6: on `{m['task']}`, IQM normalised ≥ {m['iqm']} and P(agent > "
+                 f"constant_best) ≥ {m['poi']}): " + "; ".join(rows) + ". (`extremum_seeking_mse` is not a "
+                 "reference of the suite, so it is not compared here.)\n")  # fmt: skip
+    return L
+
+
+def markdown(s: dict[str, Any], version: str, command: str, n_seeds: int, figure: str | None = None) -> str:
+    """The report (RESULTS.md) of :func:`summarise`'s numbers; ``figure``: the learning-curve figure's path
+    relative to the report."""
     from drill_env.suite import task
 
     algos, names, b = s["algos"], s["tasks"], s["budget"]
@@ -251,6 +302,7 @@ def markdown(s: dict[str, Any], version: str, command: str, n_seeds: int) -> str
         o = s["overall"][a]
         L.append(f"| {a.upper()} | {_fmt(o['iqm'])} | {_fmt(o['poi_vs_constant_best'])} |")
     L.append(f"| constant_best | {_fmt(s['overall']['constant_best']['iqm'])} | — |")
+    L += learning_section(s, figure)
     L.append("\n## Closing note\n")
     L.append(
         "Per-task normalised IQM: "
@@ -304,10 +356,21 @@ def run_suite(args: Any, argv: Sequence[str] | None = None) -> int:
         if not records:
             raise ValueError(f"no evaluated runs in {out}/runs: run the train and eval phases first")
         s = summarise(records, version, reps=args.bootstrap_reps)
-        text = markdown(s, version, cmd, args.seeds)
+        fig = None
+        if not getattr(args, "no_figures", False):
+            from training import suite_figures
+
+            cv = suite_figures.curves(out, records, version)
+            s["learning"] = {n: {a: suite_figures.instability(c) for a, c in per.items() if len(c["runs"])}
+                             for n, per in cv.items()}  # fmt: skip
+            if cv:
+                fig_dir = Path(getattr(args, "figure_dir", None) or out)
+                fig_dir.mkdir(parents=True, exist_ok=True)
+                fig = suite_figures.figure({n: cv[n] for n in s["tasks"] if n in cv},
+                                           fig_dir / f"suite_{version}_learning_curves.png", version)  # fmt: skip
         write_json(out / "suite_scores.json", s, indent=1)
-        write_text(out / "suite_report.md", text)
-        if args.results_md:
-            write_text(Path(args.results_md), text)
+        for dest in [out / "suite_report.md", *([Path(args.results_md)] if args.results_md else [])]:
+            rel = None if fig is None else os.path.relpath(fig.resolve(), dest.resolve().parent)
+            write_text(dest, markdown(s, version, cmd, args.seeds, figure=rel))
         print(f"report: {out / 'suite_report.md'}" + (f" and {args.results_md}" if args.results_md else ""))
     return 0

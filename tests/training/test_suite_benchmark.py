@@ -113,3 +113,46 @@ def test_suite_jobs_give_the_sequential_records(tmp_path: Path) -> None:
     par = run_all(runs, tmp_path / "par", "v1", jobs=2, eval_points=1, hp=hp, n_eval_seeds=2)
     assert [r["seed"] for r in par] == [0, 1000]
     assert [r["return"] for r in par] == [r["return"] for r in seq]
+
+
+def test_suite_learning_curves_and_moonshot(tmp_path: Path) -> None:
+    """The learning-curve numbers from made-up EvalCallback files: the normalised curves, the largest drop between
+    consecutive evaluations, whether the best is the last; the figure is written; the moonshot line says
+    reached / not reached from the IQM and P(improvement)."""
+    from training import suite_figures
+    from training.suite_benchmark import learning_section, markdown, summarise
+
+    t = task("default")
+    ref = t.reference
+    frac = {
+        0: [0.2, 0.6, 0.4, 0.9],
+        1000: [0.1, 0.5, 0.7, 0.8],
+    }  # seed 0 drops 0.2, ends best; seed 1000 ends best
+    recs = []
+    for seed, fs in frac.items():
+        folder = tmp_path / "runs" / f"ppo_default_s{seed}" / "eval"
+        folder.mkdir(parents=True)
+        vals = ref["random"] + np.asarray(fs) * (ref["oracle"] - ref["random"])
+        np.savez(folder / "evaluations.npz", timesteps=np.array([25, 50, 75, 100]),
+                 results=np.repeat(vals[:, None], 8, axis=1), ep_lengths=np.ones((4, 8)))  # fmt: skip
+        recs.append({"algo": "ppo", "task": "default", "seed": seed, "timesteps": 100, "eval_seeds":
+                     list(t.eval_seeds), "return": (vals[-1] + np.zeros(8)).tolist(), "train_cpu_s": 1.0,
+                     "eval_cpu_s": 1.0})  # fmt: skip
+    cv = suite_figures.curves(tmp_path, recs, "v1")
+    c = cv["default"]["ppo"]
+    np.testing.assert_allclose(c["runs"], np.array(list(frac.values())), atol=1e-9)
+    st = suite_figures.instability(c)
+    assert st["median_largest_drop"] == pytest.approx(np.median([0.2, 0.0]))
+    assert st["best_is_last"] == 1.0
+    png = suite_figures.figure(cv, tmp_path / "lc.png", "v1")
+    assert png.stat().st_size > 10_000
+    s = summarise(recs, "v1", reps=100)
+    s["learning"] = {"default": {"ppo": st}}
+    text = markdown(s, "v1", "cmd", 2, figure="lc.png")
+    assert (
+        "![learning curves on the validation seeds](lc.png)" in text and "| `default` | 0.10 | 1.00 |" in text
+    )
+    s["per_task"]["ppo"]["random"] = {"iqm": (0.9, 0.8, 1.0), "poi_vs_constant_best": (0.95, 0.9, 1.0)}
+    assert "PPO: IQM 0.90, P(> constant_best) 0.95: reached" in "".join(learning_section(s, None))
+    s["per_task"]["ppo"]["random"]["poi_vs_constant_best"] = (0.5, 0.2, 0.8)
+    assert "not reached" in "".join(learning_section(s, None))
