@@ -167,7 +167,12 @@ def run(
             folder = out / f"{name}_s{1000 * k}"
             rec = train_one(t, 1000 * k, timesteps, folder, constrained)
             ev = evaluate_run(t, folder / "model.zip")
-            res["runs"][folder.name] = {"algo": name, "seed": 1000 * k, "lambda": rec["lambda"], **ev}
+            hist = np.asarray([h["episode_cost"] for h in rec["history"]])
+            res["runs"][folder.name] = {
+                "algo": name, "seed": 1000 * k, "lambda": rec["lambda"], **ev,
+                "train_over_budget": float(np.mean(hist > t.cost_budget)) if hist.size else float("nan"),
+                "train_episode_cost": float(np.mean(hist)) if hist.size else float("nan"),
+            }  # fmt: skip
             log(f"{folder.name}: lambda {rec['lambda']:.3f}, " + ", ".join(
                 f"{m} {np.mean(v):.2f}" for m, v in ev.items()))  # fmt: skip
             write_json(out / "safe_rl.json", res, indent=1)
@@ -188,22 +193,27 @@ def publish(res: dict[str, Any], path: Path, command: str) -> Path:
             "PPO-Lagrangian" if name == "ppo_lagrangian" else "PPO (unconstrained)", len(runs),
             float(np.mean([r["metres_drilled"] for r in runs])), float(np.mean(cost)),
             float(np.mean(cost > res["cost_budget"])), float(np.mean([r["return"] for r in runs])),
-            float(np.mean([r["lambda"] for r in runs])),
+            float(np.mean([r["lambda"] for r in runs])), float(np.mean([r["train_episode_cost"] for r in runs])),
+            float(np.mean([r["train_over_budget"] for r in runs])),
         ])  # fmt: skip
     cols = ["agent", "training seeds", "footage [m]", "episode cost", "episodes over budget",
-            "return", "final λ"]  # fmt: skip
+            "return", "final λ", "training episode cost", "training rollouts over budget"]  # fmt: skip
     per_run = [[r["algo"], r["seed"], float(np.mean(r["metres_drilled"])), float(np.mean(r["cost"])),
-                float(np.mean(r["return"])), float(r["lambda"])] for r in res["runs"].values()]  # fmt: skip
+                float(np.mean(r["return"])), float(r["lambda"]), r["train_episode_cost"], r["train_over_budget"]]
+               for r in res["runs"].values()]  # fmt: skip
     return record(
         path, name="safe_rl", command=command, method="deterministic",
         values={"task": res["task"], "cost_budget": res["cost_budget"], "timesteps": res["timesteps"],
                 "n_eval_seeds": int(np.asarray(next(iter(res["runs"].values()))["cost"]).size)},
         formats={"cost_budget": ".0f", "timesteps": ",.0f"},
-        tables={"agents": table(cols, rows, [None, ".0f", ".1f", ".1f", ".2f", ".2f", ".2f"]),
-                "runs": table(["algo", "seed", "footage [m]", "episode cost", "return", "final λ"], per_run,
-                              [None, ".0f", ".2f", ".2f", ".3f", ".3f"])},
+        tables={"agents": table(cols, rows, [None, ".0f", ".1f", ".1f", ".2f", ".2f", ".2f", ".1f", ".2f"]),
+                "runs": table(["algo", "seed", "footage [m]", "episode cost", "return", "final λ",
+                               "training episode cost", "training rollouts over budget"], per_run,
+                              [None, ".0f", ".2f", ".2f", ".3f", ".3f", ".1f", ".2f"])},
         notes="means over training seeds and the task's evaluation seeds; cost = steps with stick-slip above the "
-        "limit, torque over the limit or the bit off bottom (info['cost'])",
+        "limit, torque over the limit or the bit off bottom (info['cost']); training columns: the mean episode "
+        "cost of each rollout's finished episodes (stochastic policy, while learning) averaged over the run, and "
+        "the fraction of rollouts whose mean was over the budget",
     )  # fmt: skip
 
 

@@ -79,9 +79,22 @@ def test_published_table_is_the_mean_of_its_runs() -> None:
         algo = "ppo_lagrangian" if row[0] == "PPO-Lagrangian" else "ppo"
         mine = [r for r in runs if r[0] == algo]
         assert row[1] == len(mine) == 3
-        for j, k in ((2, 2), (3, 3), (5, 4), (6, 5)):  # footage, cost, return, final lambda
+        # footage, cost, return, final lambda, training episode cost, training rollouts over budget
+        for j, k in ((2, 2), (3, 3), (5, 4), (6, 5), (7, 6), (8, 7)):
             assert row[j] == pytest.approx(np.mean([r[k] for r in mine]), rel=1e-12)
         assert (row[6] > 0) == (algo == "ppo_lagrangian")  # lambda moves only when it is learned
+
+
+def test_published_result_is_what_docs_say() -> None:
+    """docs/rl.md's reading of the table: both within budget at evaluation; PPO-Lagrangian over budget in fewer
+    training rollouts and at a lower training episode cost; its footage within a few per cent of PPO's; λ > 0."""
+    rows = {r[0]: r for r in _published()["tables"]["agents"]["rows"]}
+    ppo, lag = rows["PPO (unconstrained)"], rows["PPO-Lagrangian"]
+    assert ppo[4] == 0.0 and lag[4] == 0.0  # episodes over budget at evaluation
+    assert lag[8] < ppo[8] and lag[7] < ppo[7]  # training: rollouts over budget, episode cost
+    assert abs(lag[2] / ppo[2] - 1.0) < 0.05  # footage
+    runs = [r for r in _published()["tables"]["runs"]["rows"] if r[0] == "ppo_lagrangian"]
+    assert all(r[5] > 0 for r in runs)
 
 
 @pytest.mark.slow
@@ -99,4 +112,4 @@ def test_published_runs_are_what_the_code_computes(tmp_path) -> None:  # type: i
         ev = evaluate_run(t, tmp_path / algo / "model.zip")
         want = next(r for r in pub["tables"]["runs"]["rows"] if r[0] == algo and r[1] == 0)
         got = [np.mean(ev["metres_drilled"]), np.mean(ev["cost"]), np.mean(ev["return"]), rec["lambda"]]
-        np.testing.assert_allclose(got, want[2:], rtol=1e-6, err_msg=algo)
+        np.testing.assert_allclose(got, want[2:6], rtol=1e-6, err_msg=algo)
