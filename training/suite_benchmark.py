@@ -273,6 +273,9 @@ def markdown(s: dict[str, Any], version: str, command: str, n_seeds: int, figure
          "stored references, (score − random) / (oracle − random): 0 is `random`, 1 the `oracle`. Models are "
          "selected on the task's validation seeds and scored on its evaluation seeds (disjoint). Intervals: 95 % "
          "hierarchical bootstrap (training seeds, then evaluation seeds; `training/bench_stats.py`).\n"]  # fmt: skip
+    if s.get("provenance"):
+        L.append(s["provenance"] + " Every number below is recomputed from the runs' records (the JSON file of "
+                 "this report's name beside it) by `tests/training/test_suite_results.py`.\n")  # fmt: skip
     L.append("## Compute budget\n")
     L.append(
         "Training budgets: "
@@ -317,7 +320,6 @@ def run_suite(args: Any, argv: Sequence[str] | None = None) -> int:
     """``python -m training.benchmark --suite VERSION`` (module docstring), from :mod:`training.benchmark`'s
     parsed arguments (``--algos --seeds --tasks --timesteps --out --phase --jobs --eval-points --hp
     --bootstrap-reps --results-md``, ``--eval-seeds`` to score on the first N evaluation seeds only)."""
-    from drill_env.atomicio import write_json, write_text
     from drill_env.suite import VERSIONS, task, tasks
     from training.benchmark import parse_hp, parse_timesteps
 
@@ -353,24 +355,42 @@ def run_suite(args: Any, argv: Sequence[str] | None = None) -> int:
         paths = [out / "runs" / r.folder / "suite_eval.json" for r in runs]
         records = [json.loads(p.read_text()) for p in paths if p.is_file()]
     if "report" in args.phase:
-        if not records:
-            raise ValueError(f"no evaluated runs in {out}/runs: run the train and eval phases first")
-        s = summarise(records, version, reps=args.bootstrap_reps)
-        fig = None
-        if not getattr(args, "no_figures", False):
-            from training import suite_figures
-
-            cv = suite_figures.curves(out, records, version)
-            s["learning"] = {n: {a: suite_figures.instability(c) for a, c in per.items() if len(c["runs"])}
-                             for n, per in cv.items()}  # fmt: skip
-            if cv:
-                fig_dir = Path(getattr(args, "figure_dir", None) or out)
-                fig_dir.mkdir(parents=True, exist_ok=True)
-                fig = suite_figures.figure({n: cv[n] for n in s["tasks"] if n in cv},
-                                           fig_dir / f"suite_{version}_learning_curves.png", version)  # fmt: skip
-        write_json(out / "suite_scores.json", s, indent=1)
-        for dest in [out / "suite_report.md", *([Path(args.results_md)] if args.results_md else [])]:
-            rel = None if fig is None else os.path.relpath(fig.resolve(), dest.resolve().parent)
-            write_text(dest, markdown(s, version, cmd, args.seeds, figure=rel))
+        write_report(args, out, version, cmd, records)
         print(f"report: {out / 'suite_report.md'}" + (f" and {args.results_md}" if args.results_md else ""))
     return 0
+
+
+def write_report(args: Any, out: Path, version: str, cmd: str, records: list[dict[str, Any]]) -> None:
+    """Step 4 and 5 (module docstring): the scores, the learning curves and the report into ``out`` and
+    ``--results-md``, each report with a JSON file of its name beside it (the records, the curves and the scores:
+    what ``tests/training/test_suite_results.py`` recomputes the report from)."""
+    from drill_env.atomicio import write_json, write_text
+    from training.benchmark_report import provenance
+
+    if not records:
+        raise ValueError(f"no evaluated runs in {out}/runs: run the train and eval phases first")
+    s = summarise(records, version, reps=args.bootstrap_reps)
+    fig, curves_json = None, {}
+    if not getattr(args, "no_figures", False):
+        from training import suite_figures
+
+        cv = suite_figures.curves(out, records, version)
+        curves_json = {n: {a: {**c, "steps": np.asarray(c["steps"]).tolist(),
+                               "runs": np.asarray(c["runs"]).tolist()} for a, c in per.items()}
+                       for n, per in cv.items()}  # fmt: skip
+        s["learning"] = {n: {a: suite_figures.instability(c) for a, c in per.items() if len(c["runs"])}
+                         for n, per in cv.items()}  # fmt: skip
+        if cv:
+            fig_dir = Path(getattr(args, "figure_dir", None) or out)
+            fig_dir.mkdir(parents=True, exist_ok=True)
+            fig = suite_figures.figure({n: cv[n] for n in s["tasks"] if n in cv},
+                                       fig_dir / f"suite_{version}_learning_curves.png", version)  # fmt: skip
+    s["provenance"] = provenance(out)
+    write_json(out / "suite_scores.json", s, indent=1)
+    for dest in [out / "suite_report.md", *([Path(args.results_md)] if args.results_md else [])]:
+        rel = None if fig is None else os.path.relpath(fig.resolve(), dest.resolve().parent)
+        write_text(dest, markdown(s, version, cmd, args.seeds, figure=rel))
+        # beside the report: what a test needs to recompute every number of it
+        write_json(dest.with_suffix(".json"), {"version": version, "command": cmd, "n_seeds": args.seeds,
+                                               "figure": rel, "bootstrap_reps": args.bootstrap_reps,
+                                               "records": records, "curves": curves_json, "scores": s}, indent=1)  # fmt: skip

@@ -98,7 +98,8 @@ def figure(cv: dict[str, dict[str, dict[str, Any]]], path: Path, version: str) -
         ax.set_xlabel("fraction of the run's budget", fontsize=9)
     for ax in axes[:, 0]:
         ax.set_ylabel("normalised validation score", fontsize=9)
-    handles, labels = [], []
+    handles: list[Any] = []
+    labels: list[str] = []
     for ax in axes.flat[: len(names)]:
         for h, lab in zip(*ax.get_legend_handles_labels()):
             if lab.split(" ")[0] not in [x.split(" ")[0] for x in labels]:
