@@ -243,6 +243,7 @@ def learning_section(s: dict[str, Any], figure: str | None) -> list[str]:
                     else [f"{v['median_largest_drop']:.2f}", f"{v['best_is_last']:.2f}"]
                 )
             L.append(f"| `{n}` | " + " | ".join(cells) + " |")
+    L += _limits(s)
     m = MOONSHOT
     rows = []
     for a in s["algos"]:
@@ -257,6 +258,32 @@ def learning_section(s: dict[str, Any], figure: str | None) -> list[str]:
                  f"constant_best) ≥ {m['poi']}): " + "; ".join(rows) + ". (`extremum_seeking_mse` is not a "
                  "reference of the suite, so it is not compared here.)\n")  # fmt: skip
     return L
+
+
+def _limits(s: dict[str, Any]) -> list[str]:
+    """What the numbers say limits the learners: the room constant_best leaves below the oracle, the learning
+    curves' instability, and where each algorithm falls short of constant_best."""
+    names, algos = s["tasks"], s["algos"]
+    room = {n: 1.0 - s["references"][n]["constant_best"] for n in names}
+    tight = min(room, key=lambda n: room[n])
+    med = float(np.median(list(room.values())))
+    L = [f"\nWhat limits the learners, read from these numbers. Headroom: `constant_best` leaves a median "
+         f"{med:.2f} of the normalised scale below the oracle (least on `{tight}`, {room[tight]:.2f})"
+         + (", so beating it is a matter of a few hundredths on most tasks." if med <= 0.1 else ".")]  # fmt: skip
+    learning = s.get("learning", {})
+    for a in algos:
+        per = s["per_task"][a]
+        behind = [n for n in names if n in per and per[n]["poi_vs_constant_best"][0] < 0.5]
+        drops = [v[a]["median_largest_drop"] for v in learning.values() if a in v]
+        last = [v[a]["best_is_last"] for v in learning.values() if a in v]
+        text = f" {a.upper()}: behind `constant_best` (P < 0.5) on {len(behind)} of {len(per)} tasks"
+        text += (" (" + ", ".join(f"`{n}`" for n in behind) + ")") if behind else ""
+        if drops:
+            text += (f"; its validation score falls by a median {float(np.median(drops)):.2f} between two "
+                     f"consecutive evaluations and its best checkpoint is the last in {float(np.mean(last)):.0%} "
+                     "of runs")  # fmt: skip
+        L.append(text + ".")
+    return ["".join(L) + "\n"]
 
 
 def markdown(s: dict[str, Any], version: str, command: str, n_seeds: int, figure: str | None = None) -> str:
