@@ -8,5 +8,6 @@
   CSV / Markdown tables with 95 % intervals, estimator-induced regret, figures.
 * :mod:`training.cli` — the ``drill-env train`` and ``drill-env evaluate`` sub-commands.
 
-Results on the default scenario: ``training/RESULTS.md``.
+Results: the task suite v1, ``training/RESULTS.md`` (:mod:`training.suite_benchmark`); learned agents against
+the classical baselines by footage rate on ``default`` and ``random``, ``training/RESULTS_footage.md``.
 """

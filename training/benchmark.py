@@ -35,7 +35,8 @@ only does what is missing):
    * the harness's paired comparison: per held-out seed, learned agent minus the best classical baseline in
      true ROP [m/h], mean ± 95 % t-interval over (training seed, held-out seed) pairs, and per training seed.
 
-``--results-md PATH`` also writes the report there (``training/RESULTS.md``).
+``--results-md PATH`` also writes the report there (``training/RESULTS_footage.md``; with ``--suite``,
+``training/RESULTS.md``).
 """
 
 from __future__ import annotations

@@ -18,6 +18,7 @@ import numpy as np
 from drill_env.atomicio import savefig
 
 _COLOURS = {"ppo": "#1f77b4", "sac": "#d62728"}
+Y_FLOOR = -0.3  # the panels' lowest y (a lower score is written in the panel instead)
 
 
 def curves(
@@ -88,6 +89,11 @@ def figure(cv: dict[str, dict[str, dict[str, Any]]], path: Path, version: str) -
             cb = c.get("constant_best_validation", cb)
         if cb is not None:
             ax.axhline(cb, color="#8c564b", ls=(0, (6, 2)), lw=1.2, label="constant_best")
+        lows = [float(np.min(c["runs"])) for c in cv[n].values() if len(c["runs"])]
+        if lows and min(lows) < Y_FLOOR:  # one seed's bad evaluation would squash the rest: cut, and say so
+            ax.set_ylim(bottom=Y_FLOOR, top=1.05)
+            ax.text(0.02, 0.03, f"axis cut at {Y_FLOOR}; lowest {min(lows):.2f}", transform=ax.transAxes,
+                    fontsize=7, color="#555555")  # fmt: skip
         ax.axhline(1.0, color="black", ls=(0, (1, 1.5)), lw=1.0, label="oracle")
         ax.set_title(f"{n}", fontsize=10)
         ax.grid(alpha=0.3)

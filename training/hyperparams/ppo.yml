@@ -5,7 +5,7 @@
 # 64 envs x 256 steps = 16384 samples per update; observation and reward normalisation (VecNormalize).
 # gamma 0.999 (a ~1000 s horizon, so bit wear-out minutes ahead still costs; episode: 1800 steps) and a linearly
 # decaying learning rate: with gamma 0.995 or a constant rate the policy peaks after ~0.5M steps and then drifts to
-# greedier setpoints that wear the bit out sooner (training/RESULTS.md). ~4.5 min on 2 CPU cores.
+# greedier setpoints that wear the bit out sooner (training/RESULTS_footage.md). ~4.5 min on 2 CPU cores.
 drill_env/RopControl-v0: &ppo_default
   n_envs: 64
   n_timesteps: 1500000
