@@ -325,6 +325,16 @@ def markdown(s: dict[str, Any], version: str, command: str, n_seeds: int, figure
         hard = " (estimation-hard)" if task(n, version).estimation_hard else ""
         L.append(f"| `{n}`{hard} | " + " | ".join(cells) + f" | {s['references'][n]['constant_best']:.2f} | "
                  + " | ".join(poi) + " |")  # fmt: skip
+    L.append("\n## Paired difference against constant_best\n")
+    L.append("Mean normalised score minus `constant_best`'s on the same evaluation seeds, with its 95 % hierarchical-"
+             "bootstrap interval: unlike the IQM, the mean keeps every training seed, so a seed that learned a poor "
+             "policy pulls it down.\n")  # fmt: skip
+    L.append("| task | " + " | ".join(f"{a.upper()} − constant_best [95 % CI]" for a in algos) + " |")
+    L.append("|---" * (1 + len(algos)) + "|")
+    for n in names:
+        cells = [_fmt(s["per_task"][a][n]["diff_vs_constant_best"], 3) if n in s["per_task"][a] else "—"
+                 for a in algos]  # fmt: skip
+        L.append(f"| `{n}` | " + " | ".join(cells) + " |")
     L.append("\n## Aggregated over tasks\n")
     L.append("| agent | IQM normalised [95 % CI] | P(agent > constant_best) [95 % CI] |")
     L.append("|---|---|---|")
