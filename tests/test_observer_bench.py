@@ -318,3 +318,25 @@ def test_benchmark_killed_mid_grid_recomputes_only_the_missing_tasks(tmp_path, m
     benchmark_observers(ref, **kw)
     for name in ("runs.csv", "leaderboard.csv", "leaderboard_overall.csv"):
         assert _csv_rows(out / name) == _csv_rows(ref / name), name
+
+
+def test_accuracy_vs_cost_log_axes_read_in_plain_numbers() -> None:
+    """The accuracy-vs-cost figure's log axes are labelled 2, 5, 10, 20, … (not 2×10¹), minor ticks unlabelled."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    from drill_env.observer_bench.report import plain_log_ticks
+
+    fig, ax = plt.subplots()
+    ax.scatter([1.5, 9.0, 80.0], [0.8, 3.0, 2000.0])
+    ax.set(xscale="log", yscale="log")
+    plain_log_ticks(ax)
+    fig.canvas.draw()
+    xs = [t.get_text() for t in ax.get_xticklabels() if t.get_text()]
+    ys = [t.get_text() for t in ax.get_yticklabels() if t.get_text()]
+    plt.close(fig)
+    assert {"2", "5", "10", "20", "50"} <= set(xs) and {"1", "10", "100", "1,000"} <= set(ys)
+    assert not any("10^" in s or "times" in s or "×" in s for s in xs + ys)
+    assert not [t.get_text() for t in ax.get_xminorticklabels() if t.get_text()]

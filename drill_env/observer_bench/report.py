@@ -7,6 +7,7 @@ import math
 from collections import defaultdict
 from collections.abc import Sequence
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 
@@ -259,6 +260,16 @@ def summary_paragraph(agg: Sequence[dict], ov: Sequence[dict], config: dict) -> 
     return " ".join(parts)
 
 
+def plain_log_ticks(ax: Any) -> None:
+    """Log axes labelled 1, 2, 5, 10, 20, 50, … in plain numbers (not 2×10¹), minor ticks unlabelled."""
+    from matplotlib.ticker import FuncFormatter, LogLocator, NullFormatter
+
+    for axis in (ax.xaxis, ax.yaxis):
+        axis.set_major_locator(LogLocator(base=10.0, subs=(1.0, 2.0, 5.0)))
+        axis.set_major_formatter(FuncFormatter(lambda v, _pos: f"{v:,.10g}"))
+        axis.set_minor_formatter(NullFormatter())
+
+
 def write_figures(out: Path, rows: Sequence[dict], agg: Sequence[dict], ov: Sequence[dict]) -> list[str]:
     """``rop_rmse_heatmap.png``, ``accuracy_vs_cost.png`` and ``traces_<scenario>.png``; returns the names."""
     from drill_env.render.figures import plt_figure
@@ -305,6 +316,7 @@ def write_figures(out: Path, rows: Sequence[dict], agg: Sequence[dict], ov: Sequ
         xscale="log", yscale="log", xlabel="cost [µs/step]", ylabel="ROP RMSE / best causal (geometric mean)"
     )
     ax.set_title("Accuracy vs cost (lower left is better)")
+    plain_log_ticks(ax)
     ax.grid(True, which="both", alpha=0.3)
     ax.legend(loc="upper left", bbox_to_anchor=(1.02, 1.0), fontsize=8, title="ranked by accuracy")
     save_figure(fig, out, "accuracy_vs_cost.png", written)
