@@ -29,11 +29,13 @@ def curves(
     by the task's references (which are on the evaluation seeds: an approximation on the validation seeds, as in
     the figure's label). Runs without an evaluation file are left out."""
     from drill_env.suite import _references, task
+    from training.suite_benchmark import SEED_STRIDE, SuiteRun
 
     stored = _references(version)
     res: dict[str, dict[str, dict[str, Any]]] = {}
     for r in records:
-        f = out / "runs" / f"{r['algo']}_{r['task']}_s{r['seed']}" / "eval" / "evaluations.npz"
+        run = SuiteRun(r["algo"], r["task"], int(r["seed"]) // SEED_STRIDE, int(r["timesteps"]))
+        f = out / "runs" / run.folder / "eval" / "evaluations.npz"
         if not f.is_file():
             continue
         t = task(r["task"], version)
