@@ -56,9 +56,14 @@ def main() -> int:
     p.add_argument("--seeds", type=int, default=5)
     p.add_argument("--eval-points", type=int, default=6)
     args = p.parse_args()
+    import os
+
     from drill_env.suite import tasks
     from training.suite_benchmark import DEFAULT_TIMESTEPS
 
+    load_start = os.getloadavg()[
+        0
+    ]  # the machine's load, stated with the figures (CPU time still moves with it)
     lumped = [t.name for t in tasks("v1") if t.name != "deviated"]
     per_step: dict[tuple[str, str], float] = {}
     ev: dict[tuple[str, str], float] = {}
@@ -91,7 +96,8 @@ def main() -> int:
             tables={"runs": table(["algo", "task", "steps per run", "CPU per env step [ms]",
                                    "8-episode evaluation [CPU s]", "one run [CPU min]"], rows,
                                   [None, None, ",.0f", ".3f", ".1f", ".1f"])},
-            notes="lumped tasks cost as default (the same lumped model); CPU time, this machine under load",
+            notes="lumped tasks cost as default (the same lumped model); CPU time on this machine, 1-minute load "
+            f"average {load_start:.1f} at the start of the measurement",
         )  # fmt: skip
         print(f"published: {args.results}")
     return 0
