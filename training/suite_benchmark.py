@@ -21,13 +21,15 @@ For every algorithm (``--algos``, default PPO and SAC), every task of the suite 
    the folder; ``--no-figures`` for none), with how much they move between evaluations and where the selected
    checkpoint lies, and the test of issue 19's moonshot (IQM ≥ 0.85 on ``random`` and P(> constant_best) ≥ 0.9).
 
-A run folder with a finished ``suite_eval.json`` is reused, so re-running the command only does what is missing;
+``--frame-stack K`` trains and scores the agents on the last K observations (VecFrameStack; an agent named
+``<algo>_fs<K>``, its own runs and rows). A run folder with a finished ``suite_eval.json`` is reused, so re-running the command only does what is missing;
 ``--phase report`` rebuilds the report from the folder. ``DIR/suite_report.md`` is the report
 (``--results-md PATH`` also writes it there), ``DIR/suite_scores.json`` the numbers.
 """
 
 from __future__ import annotations
 
+import functools
 import json
 import os
 import shlex
@@ -51,26 +53,40 @@ class SuiteRun:
     task: str
     seed_index: int
     timesteps: int
+    frame_stack: int = 1  # > 1: the policy sees the last k observations (VecFrameStack; ``--frame-stack``)
 
     @property
     def seed(self) -> int:
         return SEED_STRIDE * self.seed_index
 
     @property
+    def label(self) -> str:
+        """The agent's name in the records and the report: the algorithm, ``_fs<k>`` with frame stacking."""
+        return self.algo + (f"_fs{self.frame_stack}" if self.frame_stack > 1 else "")
+
+    @property
     def folder(self) -> str:
-        return f"{self.algo}_{self.task}_s{self.seed}"
+        return f"{self.label}_{self.task}_s{self.seed}"
 
 
 def plan(
-    algos: Sequence[str], task_names: Sequence[str], n_seeds: int, timesteps: dict[str, int]
-) -> list[SuiteRun]:
+    algos: Sequence[str], task_names: Sequence[str], n_seeds: int, timesteps: dict[str, int],
+    frame_stack: int = 1,
+) -> list[SuiteRun]:  # fmt: skip
     """Every (training seed, algorithm, task), seed-major (a run stopped early has every pair on the same seeds)."""
     for a in algos:
         if a not in SUITE_ALGOS:
             raise ValueError(f"--algos for a suite must be among {SUITE_ALGOS}, got {a!r}")
     if n_seeds < 1:
         raise ValueError(f"--seeds must be >= 1, got {n_seeds}")
-    return [SuiteRun(a, t, k, timesteps[a]) for k in range(n_seeds) for a in algos for t in task_names]
+    if frame_stack < 1:
+        raise ValueError(f"--frame-stack must be >= 1, got {frame_stack}")
+    return [
+        SuiteRun(a, t, k, timesteps[a], frame_stack)
+        for k in range(n_seeds)
+        for a in algos
+        for t in task_names
+    ]
 
 
 def train_and_evaluate(
@@ -81,6 +97,7 @@ def train_and_evaluate(
     from agents import SB3Agent
     from drill_env.atomicio import write_json
     from drill_env.suite import task
+    from training.benchmark_models import train_variant, variant_spec
     from training.evaluate import run_episodes
     from training.train import train
 
@@ -93,21 +110,24 @@ def train_and_evaluate(
             return rec
     seeds = list(t.eval_seeds if n_eval_seeds is None else t.eval_seeds[:n_eval_seeds])
     c0 = time.process_time()
-    res = train(
+    trainer = train if run.frame_stack == 1 else functools.partial(train_variant, frame_stack=run.frame_stack)
+    res = trainer(
         run.algo, t.env_id, seed=run.seed, timesteps=run.timesteps, out=folder, env_kwargs=dict(t.kwargs),
         eval_freq=max(run.timesteps // max(eval_points, 1), 1), n_eval_episodes=len(t.validation_seeds),
         eval_seed=t.validation_seeds[0], checkpoint_freq=max(run.timesteps // 4, 1), keep_checkpoints=1,
         progress=False, resume=(folder / "config.yml").exists(), overrides=dict((hp or {}).get(run.algo, {})),
-        command=f"training.benchmark --suite {version}: {run.algo} on {run.task}, seed {run.seed}",
+        command=f"training.benchmark --suite {version}: {run.label} on {run.task}, seed {run.seed}",
     )  # fmt: skip
     c1 = time.process_time()
     best = folder / "eval" / "best_model.zip"
     model = best if best.is_file() else folder / "model.zip"
-    agent = SB3Agent.load(model)
+    agent = (SB3Agent.load(model) if run.frame_stack == 1
+             else variant_spec(run.label, model, run.algo, run.frame_stack).factory(None))  # fmt: skip
     per = run_episodes(agent, t.env_id, seeds, env_kwargs=dict(t.kwargs), record=False).per_episode
     c2 = time.process_time()
     rec = {
-        "algo": run.algo, "task": run.task, "seed": run.seed, "timesteps_asked": run.timesteps,
+        "algo": run.label, "task": run.task, "seed": run.seed, "timesteps_asked": run.timesteps,
+        **({"frame_stack": run.frame_stack} if run.frame_stack > 1 else {}),
         "timesteps": int(res.timesteps), "selected": "validation best" if model == best else "final",
         "eval_seeds": seeds, "return": [float(x) for x in per["return"]],
         "metres_drilled": [float(x) for x in per["metres_drilled"]],
@@ -356,7 +376,7 @@ def markdown(s: dict[str, Any], version: str, command: str, n_seeds: int, figure
 def run_suite(args: Any, argv: Sequence[str] | None = None) -> int:
     """``python -m training.benchmark --suite VERSION`` (module docstring), from :mod:`training.benchmark`'s
     parsed arguments (``--algos --seeds --tasks --timesteps --out --phase --jobs --eval-points --hp
-    --bootstrap-reps --results-md``, ``--eval-seeds`` to score on the first N evaluation seeds only)."""
+    --frame-stack --bootstrap-reps --results-md --figure-dir --no-figures``, ``--eval-seeds`` to score on the first N evaluation seeds only)."""
     from drill_env.suite import VERSIONS, task, tasks
     from training.benchmark import parse_hp, parse_timesteps
 
@@ -377,7 +397,7 @@ def run_suite(args: Any, argv: Sequence[str] | None = None) -> int:
     algos = list(args.algos)
     steps = (parse_timesteps(args.timesteps, algos) if args.timesteps
              else {a: DEFAULT_TIMESTEPS[a] for a in algos if a in DEFAULT_TIMESTEPS})  # fmt: skip
-    runs = plan(algos, names, args.seeds, steps)
+    runs = plan(algos, names, args.seeds, steps, frame_stack=getattr(args, "frame_stack", 1))
     n_eval = None if args.eval_seeds is None else int(args.eval_seeds)
     out = Path(args.out)
     out.mkdir(parents=True, exist_ok=True)

@@ -34,7 +34,9 @@ def curves(
     stored = _references(version)
     res: dict[str, dict[str, dict[str, Any]]] = {}
     for r in records:
-        run = SuiteRun(r["algo"], r["task"], int(r["seed"]) // SEED_STRIDE, int(r["timesteps"]))
+        k = int(r.get("frame_stack", 1))
+        base = r["algo"].removesuffix(f"_fs{k}") if k > 1 else r["algo"]
+        run = SuiteRun(base, r["task"], int(r["seed"]) // SEED_STRIDE, int(r["timesteps"]), k)
         f = out / "runs" / run.folder / "eval" / "evaluations.npz"
         if not f.is_file():
             continue

@@ -156,3 +156,27 @@ def test_suite_learning_curves_and_moonshot(tmp_path: Path) -> None:
     assert "PPO: IQM 0.90, P(> constant_best) 0.95: reached" in "".join(learning_section(s, None))
     s["per_task"]["ppo"]["random"]["poi_vs_constant_best"] = (0.5, 0.2, 0.8)
     assert "not reached" in "".join(learning_section(s, None))
+
+
+def test_suite_frame_stack_run_is_its_own_agent(tmp_path: Path) -> None:
+    """``--frame-stack 3``: the runs are named ``ppo_fs3`` (their own folders and rows), trained on stacked
+    observations and scored by an agent that stacks them too; the learning curves find their folders."""
+    from training import suite_figures
+    from training.suite_benchmark import plan, run_all
+
+    runs = plan(["ppo"], ["default"], 1, {"ppo": 1024}, frame_stack=3)
+    assert [r.folder for r in runs] == ["ppo_fs3_default_s0"] and runs[0].label == "ppo_fs3"
+    hp = {"ppo": {"n_steps": 16, "batch_size": 256}}
+    (rec,) = run_all(runs, tmp_path, "v1", jobs=1, eval_points=1, hp=hp, n_eval_seeds=2)
+    assert rec["algo"] == "ppo_fs3" and rec["frame_stack"] == 3 and len(rec["return"]) == 2
+    assert np.all(np.isfinite(rec["return"]))
+    from stable_baselines3 import PPO
+
+    model = PPO.load(tmp_path / "runs" / "ppo_fs3_default_s0" / "model.zip", device="cpu")
+    env = task("default").make()
+    assert model.observation_space.shape[0] == 3 * env.observation_space.shape[0]
+    env.close()
+    cv = suite_figures.curves(tmp_path, [rec], "v1")
+    assert cv["default"]["ppo_fs3"]["runs"].shape == (1, 1)
+    with pytest.raises(ValueError, match="--frame-stack must be >= 1"):
+        plan(["ppo"], ["default"], 1, {"ppo": 1024}, frame_stack=0)
