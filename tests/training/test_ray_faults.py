@@ -117,15 +117,18 @@ def _trial_pids() -> list[int]:
 
 
 def test_a_killed_tune_trial_resumes_from_its_checkpoint(local_ray, tmp_path: Path) -> None:
-    """One trial of 1024 steps reporting (with a checkpoint) every 256; its process is SIGKILLed as soon as the
-    first checkpoint is stored. Tune restarts it (FailureConfig), it resumes from that checkpoint and finishes."""
+    """One trial of 2048 steps reporting (with a checkpoint) every 256; its process is SIGKILLed as soon as the
+    first checkpoint is stored and Tune's driver has recorded its report. Tune restarts it (FailureConfig), it
+    resumes from that checkpoint and finishes. (The checkpoint's folder appears about 0.2 s before the driver's
+    ``result.json``: a kill inside that window restarts the trial from scratch, as Tune has no checkpoint of it
+    yet; the kill waits for both.)"""
     import threading
 
     from training.tune import search
 
     space = tmp_path / "space.yml"
     space.write_text(
-        "algo: ppo\nenv: drill_env/RopControl-v0\ntimesteps: 1024\nn_envs: 2\neval_freq: 256\neval_episodes: 1\n"
+        "algo: ppo\nenv: drill_env/RopControl-v0\ntimesteps: 2048\nn_envs: 2\neval_freq: 256\neval_episodes: 1\n"
         "scheduler: {type: fifo}\nhyperparams: {n_steps: 64, batch_size: 64, n_epochs: 1}\n"
     )
     out = tmp_path / "tune"
@@ -134,14 +137,17 @@ def test_a_killed_tune_trial_resumes_from_its_checkpoint(local_ray, tmp_path: Pa
     def killer() -> None:
         t0 = time.monotonic()
         while time.monotonic() - t0 < 900:
-            if list((out / "tune").glob("*/checkpoint_000000")):
+            found = list((out / "tune").glob("*/checkpoint_000000"))
+            reported = [c for c in found if (c.parent / "result.json").is_file()
+                        and (c.parent / "result.json").stat().st_size > 0]  # fmt: skip
+            if reported:
                 pids = _trial_pids()
                 if pids:
                     log["pid"] = pids[0]
                     os.kill(pids[0], signal.SIGKILL)
                     log["t_kill"] = time.monotonic()
                 return
-            time.sleep(0.2)
+            time.sleep(0.05)
 
     th = threading.Thread(target=killer, daemon=True)
     th.start()
@@ -149,7 +155,7 @@ def test_a_killed_tune_trial_resumes_from_its_checkpoint(local_ray, tmp_path: Pa
     th.join(timeout=5)
     assert "pid" in log, "the trial process was not found to kill"
     (row,) = rows
-    assert row["error"] == "" and row["timesteps"] == 1024 and not row["stopped_early"]
+    assert row["error"] == "" and row["timesteps"] == 2048 and not row["stopped_early"]
     run = Path(row["path"]) / "run"
     cfg = yaml.safe_load((run / "config.yml").read_text())
     assert (
@@ -157,7 +163,7 @@ def test_a_killed_tune_trial_resumes_from_its_checkpoint(local_ray, tmp_path: Pa
     )  # from a reported checkpoint
     import json
 
-    assert json.loads((run / "summary.json").read_text())["timesteps"] == 1024
+    assert json.loads((run / "summary.json").read_text())["timesteps"] == 2048
     assert (run / "model.zip").is_file()
 
 
@@ -170,7 +176,7 @@ def test_a_search_whose_driver_is_killed_resumes_with_resume(tmp_path: Path) -> 
 
     space = tmp_path / "space.yml"
     space.write_text(
-        "algo: ppo\nenv: drill_env/RopControl-v0\ntimesteps: 1024\nn_envs: 2\neval_freq: 256\neval_episodes: 1\n"
+        "algo: ppo\nenv: drill_env/RopControl-v0\ntimesteps: 2048\nn_envs: 2\neval_freq: 256\neval_episodes: 1\n"
         "scheduler: {type: fifo}\nhyperparams: {n_steps: 64, batch_size: 64, n_epochs: 1}\n"
     )
     out = tmp_path / "tune"
@@ -192,4 +198,4 @@ def test_a_search_whose_driver_is_killed_resumes_with_resume(tmp_path: Path) -> 
     assert cfg["resumes"] and cfg["resumes"][-1]["from_timesteps"] >= 256
     import json
 
-    assert json.loads((run / "summary.json").read_text())["timesteps"] == 1024
+    assert json.loads((run / "summary.json").read_text())["timesteps"] == 2048
