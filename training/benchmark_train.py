@@ -8,7 +8,7 @@ import json
 import os
 import socket
 import time
-from collections.abc import Sequence
+from collections.abc import Iterator, Sequence
 from pathlib import Path
 from typing import Any
 
@@ -177,6 +177,14 @@ def train_all(
         for spec, a in zip(todo, args):
             record(spec, train_one(*a))
         return results
+    for i, r in pool_map(_train_worker, args, jobs):
+        record(todo[i], r)
+    return results
+
+
+def pool_map(fn: Any, args: Sequence[Any], jobs: int) -> Iterator[tuple[int, Any]]:
+    """``(i, fn(args[i]))`` as the calls finish, ``jobs`` at once in a spawned process pool whose workers run one
+    numba thread each and exit when this process goes (:func:`watch_parent`); ``fn`` must be importable."""
     import multiprocessing as mp
     from concurrent.futures import as_completed
 
@@ -188,12 +196,11 @@ def train_all(
         with process_pool(
             jobs, mp_context=mp.get_context("spawn"), initializer=watch_parent, initargs=(os.getpid(),)
         ) as pool:
-            futs = {pool.submit(_train_worker, a): spec for spec, a in zip(todo, args)}
+            futs = {pool.submit(fn, a): i for i, a in enumerate(args)}
             for f in as_completed(futs):
-                record(futs[f], f.result())
+                yield futs[f], f.result()
     finally:
         if old is None:
             os.environ.pop("NUMBA_NUM_THREADS", None)
         else:
             os.environ["NUMBA_NUM_THREADS"] = old
-    return results

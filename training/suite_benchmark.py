@@ -89,6 +89,15 @@ def plan(
     ]
 
 
+def finished_record(run: SuiteRun, out: Path) -> dict[str, Any] | None:
+    """The run's ``suite_eval.json`` if it was finished at this budget, else None."""
+    done = out / "runs" / run.folder / "suite_eval.json"
+    if not done.is_file():
+        return None
+    rec: dict[str, Any] = json.loads(done.read_text())
+    return rec if rec.get("timesteps_asked") == run.timesteps else None
+
+
 def train_and_evaluate(
     run: SuiteRun, out: Path, version: str, *, eval_points: int = 6, hp: dict[str, Any] | None = None,
     n_eval_seeds: int | None = None, log: Any = print,
@@ -104,10 +113,9 @@ def train_and_evaluate(
     t = task(run.task, version)
     folder = out / "runs" / run.folder
     done = folder / "suite_eval.json"
-    if done.is_file():
-        rec = json.loads(done.read_text())
-        if rec.get("timesteps_asked") == run.timesteps:
-            return rec
+    rec = finished_record(run, out)
+    if rec is not None:
+        return rec
     seeds = list(t.eval_seeds if n_eval_seeds is None else t.eval_seeds[:n_eval_seeds])
     c0 = time.process_time()
     trainer = train if run.frame_stack == 1 else functools.partial(train_variant, frame_stack=run.frame_stack)
@@ -150,32 +158,22 @@ def run_all(
     runs: Sequence[SuiteRun], out: Path, version: str, *, jobs: int = 1, eval_points: int = 6,
     hp: dict[str, Any] | None = None, n_eval_seeds: int | None = None,
 ) -> list[dict[str, Any]]:  # fmt: skip
-    """Steps 1–3 for every run, ``jobs`` at once (a spawned process pool, one numba and one torch thread per
-    run, as ``training.benchmark --jobs``); the records in the plan's order whatever order they finish in."""
-    args = [(r, str(out), version, eval_points, hp, n_eval_seeds) for r in runs]
-    if jobs <= 1 or len(runs) <= 1:
-        return [_suite_worker(a) for a in args]
-    import multiprocessing as mp
-    from concurrent.futures import as_completed
+    """Steps 1–3 for every run, ``jobs`` at once (:func:`training.benchmark_train.pool_map`, one numba and one
+    torch thread per run, as ``training.benchmark --jobs``); the records in the plan's order whatever order they
+    finish in. Finished runs are read here, not sent to the pool."""
+    from training.benchmark_train import pool_map
 
-    from drill_env.parallel import process_pool
-    from training.benchmark_train import watch_parent
-
-    old = os.environ.get("NUMBA_NUM_THREADS")
-    os.environ["NUMBA_NUM_THREADS"] = "1"  # inherited by the spawned workers
     done: dict[int, dict[str, Any]] = {}
-    try:
-        with process_pool(
-            jobs, mp_context=mp.get_context("spawn"), initializer=watch_parent, initargs=(os.getpid(),)
-        ) as pool:
-            futs = {pool.submit(_suite_worker, a): i for i, a in enumerate(args)}
-            for f in as_completed(futs):
-                done[futs[f]] = f.result()
-    finally:
-        if old is None:
-            os.environ.pop("NUMBA_NUM_THREADS", None)
-        else:
-            os.environ["NUMBA_NUM_THREADS"] = old
+    for i, r in enumerate(runs):
+        rec = finished_record(r, out)
+        if rec is not None:
+            done[i] = rec
+    todo = [i for i in range(len(runs)) if i not in done]
+    args = [(runs[i], str(out), version, eval_points, hp, n_eval_seeds) for i in todo]
+    if jobs <= 1 or len(args) <= 1:
+        done.update({i: _suite_worker(a) for i, a in zip(todo, args)})
+    else:
+        done.update({todo[k]: rec for k, rec in pool_map(_suite_worker, args, jobs)})
     return [done[i] for i in range(len(runs))]
 
 

@@ -12,7 +12,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from drill_env.suite import task
+from drill_env.suite import task, tasks
 
 ROOT = Path(__file__).resolve().parents[2]
 MD, JS = ROOT / "training" / "RESULTS.md", ROOT / "training" / "RESULTS.json"
@@ -22,20 +22,19 @@ def _stored() -> dict:
     return json.loads(JS.read_text())
 
 
-def _close(a: object, b: object) -> None:
-    """Equal numbers (to 1e-12 relative) in the same nested structure."""
+def _mismatches(a: object, b: object, where: str = "") -> list[str]:
+    """Where the nested structures ``a`` and ``b`` differ (numbers to 1e-12 relative); empty when they agree."""
     if isinstance(a, dict):
-        assert isinstance(b, dict) and set(a) == set(b), (sorted(a), sorted(b) if isinstance(b, dict) else b)
-        for k in a:
-            _close(a[k], b[k])
-    elif isinstance(a, list | tuple):
-        assert isinstance(b, list | tuple) and len(a) == len(b)
-        for x, y in zip(a, b):
-            _close(x, y)
-    elif isinstance(a, float):
-        assert b == pytest.approx(a, rel=1e-12, abs=1e-12)
-    else:
-        assert a == b
+        if not isinstance(b, dict) or set(a) != set(b):
+            return [f"{where}: keys {sorted(a)} vs {sorted(b) if isinstance(b, dict) else b!r}"]
+        return [m for k in a for m in _mismatches(a[k], b[k], f"{where}/{k}")]
+    if isinstance(a, list | tuple):
+        if not isinstance(b, list | tuple) or len(a) != len(b):
+            return [f"{where}: {a!r} vs {b!r}"]
+        return [m for i, (x, y) in enumerate(zip(a, b)) for m in _mismatches(x, y, f"{where}[{i}]")]
+    if isinstance(a, float):
+        return [] if b == pytest.approx(a, rel=1e-12, abs=1e-12) else [f"{where}: {a!r} vs {b!r}"]
+    return [] if a == b else [f"{where}: {a!r} vs {b!r}"]
 
 
 def test_scores_are_recomputed_from_the_records() -> None:
@@ -45,7 +44,7 @@ def test_scores_are_recomputed_from_the_records() -> None:
     s = summarise(st["records"], st["version"], reps=st["bootstrap_reps"])
     s = json.loads(json.dumps(s))  # tuples as the JSON has them
     stored = {k: v for k, v in st["scores"].items() if k not in ("learning", "provenance")}
-    _close(stored, s)
+    assert stored["per_task"] and _mismatches(stored, s) == []
 
 
 def test_records_are_the_suite_protocol() -> None:
@@ -55,7 +54,7 @@ def test_records_are_the_suite_protocol() -> None:
     recs = st["records"]
     budget = st["scores"]["budget"]["timesteps"]
     names = {r["task"] for r in recs}
-    assert names == {t.name for t in __import__("drill_env.suite", fromlist=["tasks"]).tasks("v1")}
+    assert names == {t.name for t in tasks("v1")}
     for r in recs:
         t = task(r["task"], st["version"])
         assert r["eval_seeds"] == list(t.eval_seeds) and len(r["return"]) == len(t.eval_seeds)
@@ -79,7 +78,7 @@ def test_learning_table_is_the_stored_curves() -> None:
     for n, per in st["curves"].items():
         for a, c in per.items():
             got = instability({"runs": np.asarray(c["runs"])})
-            _close(st["scores"]["learning"][n][a], got)
+            assert _mismatches(st["scores"]["learning"][n][a], got) == []
             assert np.asarray(c["runs"]).shape[0] == 5
 
 
