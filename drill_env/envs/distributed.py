@@ -64,9 +64,9 @@ class DistributedString:
         self.elong_ref = np.zeros(n_envs)  # [m] integrated strain at the reference state (the reset's)
         self.pump_drilling = np.zeros(n_envs)  # [m³/s] each env's scenario pump rate while drilling
         self.pump = np.zeros(n_envs)  # [m³/s] this step's
-        # the batch laid out env-innermost (drill_env.rig.loop_distributed_soa: the same results, faster with
-        # wellbore friction); False: the scalar loop for every batch
-        self.soa = True
+        # the batch laid out env-innermost (drill_env.rig.loop_distributed_soa: the same results): None where it
+        # pays (distributed_soa.MIN_BATCH envs or more), True for every batch of more than one, False never
+        self.soa: bool | None = None
         self._blocked_grid: DistGrid | None = None  # self.grid in blocks of envs, rebuilt after set_geometry
 
     def free_rotating_hookload_n(
@@ -170,15 +170,12 @@ class DistributedString:
         kernel(loop, state, self.arrays(), self.grid, true_buf, meas, sensors)
 
     def _use_soa(self, parallel: bool) -> bool:
-        """The env-innermost loop: serial, more than one env, one element count, wellbore friction (measured:
-        drag-free the scalar loop is faster, benchmarks/bench_distributed.py)."""
-        return (
-            self.soa
-            and not parallel
-            and self.params.size > 1
-            and bool(np.any(self.grid.mu > 0.0))
-            and distributed_soa.soa_flags(self.params) is not None
-        )
+        """The env-innermost loop: serial, one element count, and ``soa`` True with more than one env or None with
+        at least ``distributed_soa.MIN_BATCH`` (measured: smaller batches are faster on the scalar loop,
+        benchmarks/bench_distributed.py)."""
+        b = self.params.size
+        wanted = b >= distributed_soa.MIN_BATCH if self.soa is None else (self.soa and b > 1)
+        return wanted and not parallel and distributed_soa.soa_flags(self.params) is not None
 
     def _advance_soa(self, loop: np.ndarray, state: np.ndarray, true_buf: np.ndarray, sensors: Any,
                      meas: np.ndarray) -> None:  # fmt: skip

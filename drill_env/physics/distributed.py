@@ -385,9 +385,9 @@ def step_batch_distributed(
         record_every: record every k-th substep (0: none).
         parallel: one thread per string (numba ``prange``); same results as serial.
         soa: the batch laid out env-innermost (:mod:`~drill_env.physics.distributed_soa`, bit for bit the same
-            results): None (default) where it applies and pays (B > 1, wellbore friction, no records, serial, one
-            element count; drag-free it is slower than the scalar path, benchmarks/bench_distributed.py), False
-            never, True wherever it applies.
+            results): None (default) where it applies and pays (B ≥ ``distributed_soa.MIN_BATCH``, no records,
+            serial, one element count; smaller batches are faster on the scalar path,
+            benchmarks/bench_distributed.py), False never, True wherever it applies.
 
     Returns:
         records (B, n_steps // record_every, 11) in the order of :data:`REC_FIELDS`.
@@ -408,12 +408,12 @@ def step_batch_distributed(
         [arr(rock_energy_pa), arr(top_speed_m_per_s), arr(rotary_speed_rad_per_s), arr(q)], axis=1
     )
     st = (state.u, state.v, state.phi, state.omega, state.surf, state.rec)
-    auto = soa is None and b > 1 and bool(np.any(grid.mu > 0.0))  # measured: faster with wellbore friction
+    from drill_env.physics import distributed_soa as sa
+
+    auto = soa is None and b >= sa.MIN_BATCH
     if (
         (auto or soa) and record_every == 0 and not parallel
     ):  # the batch laid out env-innermost (same results)
-        from drill_env.physics import distributed_soa as sa
-
         flags = sa.soa_flags(params)
         if flags is not None:
             bw = sa.block_width(b)

@@ -71,6 +71,10 @@ class SoaOut(NamedTuple):
 
 
 BLOCK = 64  # envs per block at most (measured: fewer per block cost more per env than the cache misses save)
+# the smallest batch for which this layout is the default (benchmarks/bench_distributed.py, one core, drag-free and
+# J-well alike: B = 2 is 3-4x slower than the scalar path, padded to a block of 8; B = 8 about equal; B = 16
+# 1.2-1.7x faster; B = 64 2.5-3x)
+MIN_BATCH = 16
 
 
 def block_width(n: int) -> int:
@@ -180,57 +184,73 @@ def _interior(g, nd, w, x, n, stribeck):
             om[k, b] = wt
 
 
-@nb.njit(cache=True, inline="always")
-def _inertia(w, k, b):
-    return NodeInertia(w[WK.dt_m, k, b], w[WK.dt_i, k, b], w[WK.m_dt, k, b], w[WK.j_dtr, k, b])
+@nb.njit(cache=True)
+def _bit_nodes(params, g, nd, surf, w, x, out, old, n):
+    """The bit node of every string (``substep_c``): its wellbore friction, then the bit–rock law; (x_old, φ_old)
+    into ``old``, WOB and TOB into ``out``. Every array is bound once, before the loop over the strings: the loop
+    body touches only their elements. (With the arrays unpacked from their tuples inside the loop, each string's
+    iteration made dozens of reference-count increments and decrements, and the bit nodes cost about as much as
+    all the elements of the J-well's 134-element strings; benchmarks/bench_distributed.py.)"""
+    u, v, phi, om = nd.u, nd.v, nd.phi, nd.om
+    ten, tor, hl, nrm = w[WK.ten], w[WK.tor], w[WK.hl], w[WK.nrm]
+    dt_m, dt_i, m_dt, j_dtr = w[WK.dt_m], w[WK.dt_i], w[WK.m_dt], w[WK.j_dtr]
+    grav, cam, ctm, n_static, mu, r = g.grav, g.cam, g.ctm, g.n_static, g.mu, g.r
+    v_tops, om_tops, eps, lo, pm, inv_h = x.v_top, x.om_top, x.eps, x.lo, x.pm, x.inv_h
+    wob, tob = out.wob, out.tob
+    for b in range(old.shape[1]):
+        p = params[b]
+        f = -ten[n - 1, b] + grav[n, b] + hl[n, b] - cam[n, b] * (v[n, b] - v_tops[b])
+        t = tor[n - 1, b] - ctm[n, b] * (om[n, b] - om_tops[b])
+        c = n_static[n, b] + nrm[n - 1, b]
+        if c > 0.0:
+            trial = NodeMotion(v[n, b] + dt_m[n, b] * f, om[n, b] + dt_i[n, b] * t)
+            _, _, fa, tq = contact_friction_c(NodeMotion(v[n, b], om[n, b]), trial, mu[n, b] * c,
+                                              WallContact(p.static_ratio, p.v_stribeck, r[n, b]),
+                                              NodeInertia(dt_m[n, b], dt_i[n, b], m_dt[n, b], j_dtr[n, b]))  # fmt: skip
+            f += fa
+            t += tq
+        x_old, ph_old = u[n, b], phi[n, b]
+        d_n = x_old - surface_below(surf[b], lo[b], ph_old, pm[b], inv_h[b])  # paper eq. 20 (rock memory)
+        v_new, om_new, wob[b], tob[b] = _bit_contact(
+            p, eps[b], d_n, f, t, NodeMotion(v[n, b], om[n, b]), dt_m[n, b], dt_i[n, b]
+        )
+        v[n, b] = v_new
+        om[n, b] = om_new
+        old[0, b], old[1, b] = x_old, ph_old
 
 
-@nb.njit(cache=True, inline="always")
-def _bit_node(p, g, nd, surf, w, x, b, n):
-    """The bit node of string ``b`` (``substep_c``): its wellbore friction, then the bit–rock law; returns
-    (x_old, φ_old, wob, tob)."""
-    u, v, phi, om = nd
-    v_top, om_top = x.v_top[b], x.om_top[b]
-    f = -w[WK.ten, n - 1, b] + g.grav[n, b] + w[WK.hl, n, b] - g.cam[n, b] * (v[n, b] - v_top)
-    t = w[WK.tor, n - 1, b] - g.ctm[n, b] * (om[n, b] - om_top)
-    c = g.n_static[n, b] + w[WK.nrm, n - 1, b]
-    if c > 0.0:
-        trial = NodeMotion(v[n, b] + w[WK.dt_m, n, b] * f, om[n, b] + w[WK.dt_i, n, b] * t)
-        _, _, fa, tq = contact_friction_c(NodeMotion(v[n, b], om[n, b]), trial, g.mu[n, b] * c,
-                                          WallContact(p.static_ratio, p.v_stribeck, g.r[n, b]),
-                                          _inertia(w, n, b))  # fmt: skip
-        f += fa
-        t += tq
-    x_old, ph_old = u[n, b], phi[n, b]
-    d_n = x_old - surface_below(surf[b], x.lo[b], ph_old, x.pm[b], x.inv_h[b])  # paper eq. 20 (rock memory)
-    v_new, om_new, wob, tob = _bit_contact(
-        p, x.eps[b], d_n, f, t, NodeMotion(v[n, b], om[n, b]), w[WK.dt_m, n, b], w[WK.dt_i, n, b]
-    )
-    v[n, b] = v_new
-    om[n, b] = om_new
-    return x_old, ph_old, wob, tob
-
-
-@nb.njit(cache=True, inline="always")
-def _top_loads_soa(p, g, nd, hl0, v_top, om_top, b):
-    """``distributed._top_loads`` of string ``b``: (hook load [N], surface torque [N·m])."""
-    u, v, phi, om = nd
-    ten0 = g.ka[0, b] * (u[1, b] - u[0, b]) + g.ca[0, b] * (v[1, b] - v_top)
-    tor0 = g.kt[0, b] * (phi[0, b] - phi[1, b]) + g.ct[0, b] * (om_top - om[1, b])
-    c0 = g.n_static[0, b]
-    if p.normal_mode == NF_DYNAMIC:
-        c0 += 0.5 * g.ds[0, b] * normal_force_c(ten0, g.k_lat[0, b], g.k_hi[0, b], g.w_sin[0, b])
-    fa0 = 0.0
-    tq0 = 0.0
-    if c0 > 0.0:
-        r0 = g.r[0, b]
-        sp = math.sqrt(v_top * v_top + r0 * r0 * om_top * om_top)
-        if sp > 0.0:
-            cap = g.mu[0, b] * c0
-            fa0 = -cap * v_top / sp
-            tq0 = -cap * r0 * r0 * om_top / sp
-    hook = ten0 + g.grav[0, b] + hl0 + fa0 + p.block_weight
-    return hook, tor0 - tq0
+@nb.njit(cache=True)
+def _string_ends(params, g, nd, surf, x, out, old, hl, n):
+    """After the nodes moved: each string's rock-surface memory carved by its bit (paper eq. 20, from the bit's
+    (x_old, φ_old) in ``old``) and its top loads, ``distributed._top_loads`` (hook load and surface torque into
+    ``out``); ``hl``: the hydraulic load row. Arrays bound before the loop, as in :func:`_bit_nodes`."""
+    u, v, phi, om = nd.u, nd.v, nd.phi, nd.om
+    ka, ca, kt, ct, n_static, r, mu, grav = g.ka, g.ca, g.kt, g.ct, g.n_static, g.r, g.mu, g.grav
+    ds, k_lat, k_hi, w_sin = g.ds, g.k_lat, g.k_hi, g.w_sin
+    v_tops, om_tops, lo, pm, h, inv_h = x.v_top, x.om_top, x.lo, x.pm, x.h, x.inv_h
+    hook, torque = out.hook, out.torque
+    for b in range(old.shape[1]):
+        p = params[b]
+        lo[b], pm[b] = write_surface(
+            surf[b], lo[b], pm[b], old[1, b], old[0, b], phi[n, b], u[n, b], h[b], inv_h[b]
+        )
+        v_top, om_top = v_tops[b], om_tops[b]
+        ten0 = ka[0, b] * (u[1, b] - u[0, b]) + ca[0, b] * (v[1, b] - v_top)
+        tor0 = kt[0, b] * (phi[0, b] - phi[1, b]) + ct[0, b] * (om_top - om[1, b])
+        c0 = n_static[0, b]
+        if p.normal_mode == NF_DYNAMIC:
+            c0 += 0.5 * ds[0, b] * normal_force_c(ten0, k_lat[0, b], k_hi[0, b], w_sin[0, b])
+        fa0 = 0.0
+        tq0 = 0.0
+        if c0 > 0.0:
+            r0 = r[0, b]
+            sp = math.sqrt(v_top * v_top + r0 * r0 * om_top * om_top)
+            if sp > 0.0:
+                cap = mu[0, b] * c0
+                fa0 = -cap * v_top / sp
+                tq0 = -cap * r0 * r0 * om_top / sp
+        hook[b] = ten0 + grav[0, b] + hl[0, b] + fa0 + p.block_weight
+        torque[b] = tor0 - tq0
 
 
 @nb.njit(cache=True)
@@ -247,27 +267,22 @@ def substep_soa_c(params, g, nd, surf, w, x, out, dt, flags):
     u, v, phi, om = nd
     n = params[0].n_el
     nb_ = u.shape[1]
+    v_top, om_top = x.v_top, x.om_top
     for b in range(nb_):
-        v[0, b] = x.v_top[b]
-        om[0, b] = x.om_top[b]
+        v[0, b] = v_top[b]
+        om[0, b] = om_top[b]
     _element_loads(g, nd, w, n, dyn)
     if stribeck:
         _interior(g, nd, w, x, n, True)
     else:
         _interior(g, nd, w, x, n, False)
     old = np.empty((2, nb_))
-    for b in range(nb_):
-        old[0, b], old[1, b], out.wob[b], out.tob[b] = _bit_node(params[b], g, nd, surf, w, x, b, n)
+    _bit_nodes(params, g, nd, surf, w, x, out, old, n)
     for k in range(n + 1):
         for b in range(nb_):
             u[k, b] += dt * v[k, b]
             phi[k, b] += dt * om[k, b]
-    for b in range(nb_):
-        x.lo[b], x.pm[b] = write_surface(surf[b], x.lo[b], x.pm[b], old[1, b], old[0, b], phi[n, b], u[n, b],
-                                         x.h[b], x.inv_h[b])  # fmt: skip
-        out.hook[b], out.torque[b] = _top_loads_soa(
-            params[b], g, nd, w[WK.hl, 0, b], x.v_top[b], x.om_top[b], b
-        )
+    _string_ends(params, g, nd, surf, x, out, old, w[WK.hl], n)
 
 
 @nb.njit(cache=True, inline="always")

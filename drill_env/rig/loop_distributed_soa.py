@@ -73,14 +73,15 @@ def _rigs(o, state, i0, m, qs, xb, ob, tmp):
     :class:`~drill_env.rig.loop.RigLocals` into ``qs``, the top boundary into ``xb``, and into ``tmp`` what the
     statistics need (string torque and hook load at the top before the substep, WOB_surface, saturated)."""
     dt = o.dt
+    v_top, om_top, torque, hook = xb.v_top, xb.om_top, ob.torque, ob.hook  # bound once, outside the loop
     for j in range(m):
         es = state[i0 + j]
         r = es.rig
         alpha = dt / r.ad_filter_s if r.ad_filter_s > dt else 1.0
-        t_string, hl = ob.torque[j], ob.hook[j]
+        t_string, hl = torque[j], hook[j]
         q, sat, w_surf = rig_substep(o, r, es.rig_state, qs[j], t_string, hl, alpha, dt)
         qs[j] = q
-        xb.v_top[j], xb.om_top[j] = q.v_top, q.om_top
+        v_top[j], om_top[j] = q.v_top, q.om_top
         tmp[0, j], tmp[1, j], tmp[2, j], tmp[3, j] = t_string, hl, w_surf, sat
 
 
@@ -96,14 +97,16 @@ def _block_period(o, state, pp, blk, true_out, meas_out, sensors, i0, m):
     qs = [load_rig(state[i0 + j].rig_state) for j in range(m)]
     sums = [sums_start() for _ in range(m)]
     tmp = np.empty((4, m))
+    om, wob, tob = nd.om, ob.wob, ob.tob  # bound once, outside the loops
     for k in range(o.n_samples):
         for _ in range(o.substeps):
             _rigs(o, state, i0, m, qs, xb, ob, tmp)
             substep_soa_c(pp, gb, nd, sb, wb, xb, ob, dt, flags)
             for j in range(m):
                 q = qs[j]
-                sx = Substep(nd.om[n, j], ob.wob[j], ob.tob[j], tmp[0, j], tmp[1, j], tmp[2, j], q.v_top,
-                             tmp[3, j] != 0.0)  # fmt: skip
+                sx = Substep(
+                    om[n, j], wob[j], tob[j], tmp[0, j], tmp[1, j], tmp[2, j], q.v_top, tmp[3, j] != 0.0
+                )
                 sums[j] = sums_add(sums[j], sx, pp[j].bit.radius, dt)
         for j in range(m):
             i, q = i0 + j, qs[j]

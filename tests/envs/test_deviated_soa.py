@@ -38,3 +38,17 @@ def test_soa_loop_equals_scalar_loop_bit_for_bit() -> None:
     assert s0.S.tobytes() == s1.S.tobytes()
     for f in ("u", "v", "phi", "omega", "surf"):
         np.testing.assert_array_equal(getattr(s0.dist.state, f), getattr(s1.dist.state, f), err_msg=f)
+
+
+def test_the_layout_is_chosen_by_batch_size_by_default() -> None:
+    from drill_env.physics.distributed_soa import MIN_BATCH
+
+    for b, expected in ((3, False), (MIN_BATCH, True)):
+        env = gym.make_vec(ENV_ID, num_envs=b, vectorization_mode="vector_entry_point", num_threads=1)
+        dist = env.unwrapped.sim.dist
+        assert dist.soa is None
+        assert dist._use_soa(False) is expected, b
+        assert not dist._use_soa(True)  # threaded: the scalar loop, one string per thread
+        dist.soa = False
+        assert not dist._use_soa(False)
+        env.close()
