@@ -21,7 +21,10 @@ With ``--extended`` (what issue 22's refactor of tables, records and kernels tou
 * ``sense_rig_64``: ``SensorBank.sense`` with the rig preset, 64 envs × 100 samples, samples/s;
 * ``ukf_step`` / ``pf_step``: one observer's ``step(y)`` (UKF; particle filter), steps/s;
 * ``distributed_1``: ``step_batch_distributed``, one 1,200 m string in 30 m elements, element-substeps/s;
-* ``wob_series``: ``correct_wob_series`` on 200 hook loads (paper Table 1 string), corrections/s.
+* ``wob_series``: ``correct_wob_series`` on 200 hook loads (paper Table 1 string), corrections/s;
+* ``distributed_jwell_64``: ``step_batch_distributed``, 64 J-well strings (134 elements, wellbore friction) on
+  the batch's default layout, element-substeps/s;
+* ``deviated_vector64``: the vector env of 64 ``RopControlDeviated-v0`` (one thread), env-steps/s.
 """
 
 from __future__ import annotations
@@ -142,6 +145,29 @@ if EXTENDED:
     dkw = dict(rock_energy_pa=np.array([60e6]), top_speed_m_per_s=np.array([0.01]),
                rotary_speed_rad_per_s=np.array([10.0]), dt_s=2e-3, n_steps=2000)
     out["distributed_1"] = m.n_elements * 2000 / med(lambda: step_batch_distributed(dst, dpar, grid, **dkw))
+    from drill_env.params.geometry import physics_d5_string
+    from drill_env.physics.distributed_params import DistributedConfig, j_well_trajectory
+    from drill_env.physics.wellbore_friction import Wellbore
+    mj = build_distributed(physics_d5_string(3800.0, 200.0, trajectory=j_well_trajectory()),
+                           wellbore=Wellbore(friction_cased=0.25, friction_open=0.25),
+                           config=DistributedConfig(element_length_m=30.0))
+    jst = DistributedState.for_models([mj] * 64)
+    for i in range(64):
+        set_steady_state(jst, i, mj, top_speed_m_per_s=20.0 / 3600.0, rotary_speed_rad_per_s=12.0,
+                         rock_energy_pa=60e6)
+        jst.u[i, mj.n_elements] += 1e-5 * (1 + i / 64)
+    jpar, jgrid = stack_models([mj] * 64)
+    jkw = dict(rock_energy_pa=np.full(64, 60e6), top_speed_m_per_s=np.full(64, 20.0 / 3600.0),
+               rotary_speed_rad_per_s=np.full(64, 12.0), dt_s=2e-3, n_steps=1000)
+    out["distributed_jwell_64"] = 64 * mj.n_elements * 1000 / med(
+        lambda: step_batch_distributed(jst, jpar, jgrid, **jkw))
+    vd = gym.make_vec("drill_env/RopControlDeviated-v0", num_envs=64, vectorization_mode="vector_entry_point",
+                      num_threads=1)
+    vd.reset(seed=0)
+    def run_vd():
+        for _ in range(3):
+            vd.step(acts)
+    out["deviated_vector64"] = 64 * 3 / med(run_vd)
     from drill_env.physics.wob_correction import correct_wob_series
     hl = np.linspace(2.0e6, 2.2e6, 200)
     out["wob_series"] = 200 / med(lambda: correct_wob_series(hl))
@@ -189,7 +215,8 @@ def main() -> None:
         units.update({"env_rig1hz": "steps/s", "env_deviated": "steps/s", "env_alpha_beta": "steps/s",
                       "env_ukf": "steps/s", "vector_rig1hz_64": "env-steps/s", "kf_run_64": "updates/s",
                       "rop_kf_64": "updates/s", "sense_rig_64": "samples/s", "ukf_step": "steps/s",
-                      "pf_step": "steps/s", "distributed_1": "element-substeps/s", "wob_series": "corrections/s"})  # fmt: skip
+                      "pf_step": "steps/s", "distributed_1": "element-substeps/s", "wob_series": "corrections/s",
+                      "distributed_jwell_64": "element-substeps/s", "deviated_vector64": "env-steps/s"})  # fmt: skip
     for key, unit in units.items():
         b = statistics.median(x[key] for x in runs["baseline"])
         n = statistics.median(x[key] for x in runs["new"])

@@ -430,7 +430,7 @@ def rop_kf_run(x0, P0, dt, Q, R, y, out_x, store):  # pragma: no cover - compile
             raise ValueError("Kalman update: innovation covariance S = C P Cᵀ + R is not positive definite")
 
 
-@numba.njit(cache=True)
+@numba.njit(cache=True, error_model="numpy")
 def _rop_kf_one(x, P, model, yb, out, scratch):  # pragma: no cover - compiled
     """Filter b of :func:`rop_kf_run` over its T samples ``yb`` (T, 2) with ``model`` = (Δt, Q, R, H), x (4,) and
     P (4, 4) held in registers between samples (the same operations in the same order as the array form they

@@ -173,7 +173,7 @@ def _node_inertia(w, k):
     return NodeInertia(w[WK.dt_m, k], w[WK.dt_i, k], w[WK.m_dt, k], w[WK.j_dtr, k])
 
 
-@nb.njit(cache=True)
+@nb.njit(cache=True, error_model="numpy")
 def substep_c(p, g: DistGrid, i: int, u, v, phi, om, surf, w, x) -> SubstepOut:
     """Advance string ``i`` by one substep: its node rows ``u, v, phi, om`` (length N + 1) and memory ``surf`` in
     place (the arrays are passed one by one: unpacked from a tuple at each substep they would cost a reference

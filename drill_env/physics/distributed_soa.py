@@ -184,7 +184,7 @@ def _interior(g, nd, w, x, n, stribeck):
             om[k, b] = wt
 
 
-@nb.njit(cache=True)
+@nb.njit(cache=True, error_model="numpy")
 def _bit_nodes(params, g, nd, surf, w, x, out, old, n):
     """The bit node of every string (``substep_c``): its wellbore friction, then the bit–rock law; (x_old, φ_old)
     into ``old``, WOB and TOB into ``out``. Every array is bound once, before the loop over the strings: the loop
@@ -219,7 +219,7 @@ def _bit_nodes(params, g, nd, surf, w, x, out, old, n):
         old[0, b], old[1, b] = x_old, ph_old
 
 
-@nb.njit(cache=True)
+@nb.njit(cache=True, error_model="numpy")
 def _string_ends(params, g, nd, surf, x, out, old, hl, n):
     """After the nodes moved: each string's rock-surface memory carved by its bit (paper eq. 20, from the bit's
     (x_old, φ_old) in ``old``) and its top loads, ``distributed._top_loads`` (hook load and surface torque into
@@ -253,7 +253,7 @@ def _string_ends(params, g, nd, surf, x, out, old, hl, n):
         torque[b] = tor0 - tq0
 
 
-@nb.njit(cache=True)
+@nb.njit(cache=True, error_model="numpy")
 def substep_soa_c(params, g, nd, surf, w, x, out, dt, flags):
     """Advance B strings of the same element count by one substep (module docstring).
 

@@ -196,7 +196,7 @@ def _record(r, s):
     )  # fmt: skip
 
 
-@nb.njit(cache=True)
+@nb.njit(cache=True, error_model="numpy")
 def _run_batch(params, inputs, states, surf, steps, rec):
     """Advance B independent strings by ``n_steps`` substeps with ``inputs`` (B, 4) = (ε [Pa], V_top [m/s], Ω_top
     [rad/s], W_0 [N]) per string and ``steps`` = (dt [s], n_steps, record_every); after every
@@ -383,7 +383,7 @@ def simulate_lumped(
     )
 
 
-@nb.njit(cache=True)
+@nb.njit(cache=True, error_model="numpy")
 def _run_schedule(params, eps_seq, v_top_seq, om_top_seq, wob_seq, states, surf, dt, substeps, rec):
     """One string (``params[0]``, ``states[0]``, memory ``surf``) driven by piecewise-constant inputs, one value per interval of
     ``substeps`` substeps; ``rec`` (K,) of SCHEDULE_DTYPE gets the state and the interval-mean bit velocity at

@@ -362,7 +362,7 @@ def true_now(state, ids, out):
         sample_true(out[j], es.params, load_state(es.string), g.om_top, g.v_top)
 
 
-@nb.njit(cache=True)
+@nb.njit(cache=True, error_model="numpy")
 def advance_rig(i, o, state, surf, true_out, meas_out, sensors, plan, fast):
     """Advance string ``i`` by one control period in place (module docstring); arguments as :func:`control_step`,
     ``fast`` a compile-time constant (only one of the two sensing functions is compiled in)."""
@@ -415,7 +415,7 @@ def _make_control_step(fast: bool, parallel: bool):
     """The control-step kernel for a sensor suite (``fast``: every channel on the fast path) over numba's threads
     (``parallel``) or one after the other: strings are independent, so the results are the same."""
 
-    @nb.njit(cache=True, parallel=parallel)
+    @nb.njit(cache=True, parallel=parallel, error_model="numpy")
     def control_step(o, state, surf, true_out, meas_out, sensors, plan):
         """Advance B strings by one control period in place (module docstring).
 

@@ -76,7 +76,7 @@ def true_now_distributed(dist, state, ids, out):
         )
 
 
-@nb.njit(cache=True)
+@nb.njit(cache=True, error_model="numpy")
 def _advance(i, o, state, dist, grid, true_out, meas_out, sensors):
     """Advance distributed string ``i`` by one control period in place (module docstring)."""
     chp, chs, sen, draws, lmask, buf = sensors
@@ -127,7 +127,7 @@ def _advance(i, o, state, dist, grid, true_out, meas_out, sensors):
 
 
 def _make_control_step_distributed(parallel: bool):
-    @nb.njit(cache=True, parallel=parallel)
+    @nb.njit(cache=True, parallel=parallel, error_model="numpy")
     def control_step_distributed(o, state, dist, grid, true_out, meas_out, sensors):
         """Advance B distributed strings by one control period in place (module docstring), serially or over
         numba's threads (``parallel``: the same results, strings are independent).

@@ -67,7 +67,7 @@ def _setup(state, dist, nd, sp, x, out, bw):
         )
 
 
-@nb.njit(cache=True)
+@nb.njit(cache=True, error_model="numpy")
 def _rigs(o, state, i0, m, qs, xb, ob, tmp):
     """Top drive and autodriller of the ``m`` real envs of a block (first env ``i0``) for one substep: their new
     :class:`~drill_env.rig.loop.RigLocals` into ``qs``, the top boundary into ``xb``, and into ``tmp`` what the
@@ -85,7 +85,7 @@ def _rigs(o, state, i0, m, qs, xb, ob, tmp):
         tmp[0, j], tmp[1, j], tmp[2, j], tmp[3, j] = t_string, hl, w_surf, sat
 
 
-@nb.njit(cache=True)
+@nb.njit(cache=True, error_model="numpy")
 def _block_period(o, state, pp, blk, true_out, meas_out, sensors, i0, m):
     """One control period of block ``blk`` (:func:`~drill_env.physics.distributed_soa.soa_block`'s tuple) of the
     ``m`` real envs from ``i0``."""

@@ -360,7 +360,7 @@ def _reading_event(p, st, draws, b, missing):
     return missing, stale
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def _sense_channel(p, st, draws, buf, b, c, g, logger_gap, sc, true_value):
     """One sample of one channel with the whole error model (delay, hysteresis, slow reading period, drift, gaps,
     dropouts, hold): its parameters ``p`` (CHANNEL_PARAM_DTYPE) and state ``st`` (CHANNEL_STATE_DTYPE, advanced);
