@@ -196,6 +196,10 @@ def main() -> None:
     ap.add_argument(
         "--extended", action="store_true", help="also the measurements of the module docstring's list"
     )
+    ap.add_argument(
+        "--results", default=None, help="write the table as a drill_env.published file (docs/results/…)"
+    )
+    ap.add_argument("--label", default="", help="with --results: what the baseline is, for the table's note")
     a = ap.parse_args()
     trees = {"baseline": a.baseline.resolve(), "new": a.new.resolve()}
     caches = {k: Path(f"/tmp/drill_env_bench_cache_{k}") for k in trees}
@@ -217,10 +221,31 @@ def main() -> None:
                       "rop_kf_64": "updates/s", "sense_rig_64": "samples/s", "ukf_step": "steps/s",
                       "pf_step": "steps/s", "distributed_1": "element-substeps/s", "wob_series": "corrections/s",
                       "distributed_jwell_64": "element-substeps/s", "deviated_vector64": "env-steps/s"})  # fmt: skip
+    rows, values = [], {}
     for key, unit in units.items():
         b = statistics.median(x[key] for x in runs["baseline"])
         n = statistics.median(x[key] for x in runs["new"])
         print(f"{key:<14} {b:>14,.0f} {n:>14,.0f} {n / b:>13.2f}   {unit}")
+        rows.append([key, b, n, n / b, unit])
+        values[key] = n / b
+    if a.results:
+        sys.path.insert(0, str(trees["new"]))
+        from drill_env.published import record, table
+
+        cmd = (
+            f"python benchmarks/compare_versions.py --baseline <{a.label or 'baseline'}> --rounds {a.rounds}"
+        )
+        cmd += (" --extended" if a.extended else "") + f" --results {a.results}"
+        tab = table(
+            ["measurement", "baseline", "new", "new / baseline", "unit"],
+            rows,
+            [None, ",.0f", ",.0f", ".2f", None],
+        )
+        record(a.results, name=Path(a.results).stem, command=cmd, method="cpu", values=values,
+               formats=dict.fromkeys(values, ".2f"), tables={"versions": tab},
+               notes=f"baseline: {a.label or a.baseline}; medians of {a.rounds} interleaved rounds, a fresh process per "
+               "tree and round, one core")  # fmt: skip
+        print(f"results written to {a.results}")
 
 
 if __name__ == "__main__":
