@@ -259,9 +259,11 @@ def tables(results: str | None = None) -> None:
         print(f"results written to {results}")
 
 
-def drillsim(path: str) -> None:
+def drillsim(path: str, results: str | None = None, repeats: int = 3) -> None:
     """Time drillsim's ``driver.main_driver(sheet, out, "stribeck", save_pickle=False)`` (RK45, max step 1 ms) on
-    its Vertical_BHA and Inclined_BHA sheets (60 s simulated each) in a subprocess, then ours on Inclined_BHA."""
+    its Vertical_BHA and Inclined_BHA sheets (60 s simulated each) in a subprocess, then ours on Inclined_BHA (the
+    case tests/physics/test_distributed_stickslip.py compares with drillsim's stick-slip): CPU time of the run
+    (``time.process_time`` inside drillsim's process; ours after a compiling run), medians of ``repeats``."""
     root = Path(path)
     pkg = root / "drillsim-main"
     if not (pkg / "drillsim").exists():
@@ -269,24 +271,50 @@ def drillsim(path: str) -> None:
         return
     import tempfile
 
+    theirs: dict[str, float] = {}
     for case in ("Vertical_BHA", "Inclined_BHA"):
         sheet = root / "Tests" / "Test Cases" / case / "Input" / "EM_drill_sim_input_sheet.xlsx"
-        with tempfile.TemporaryDirectory() as out:
-            code = ("import time; from drillsim.driver import main_driver; t = time.perf_counter(); "
-                    f"main_driver(r'{sheet}', r'{out}', 'stribeck', save_pickle=False); "
-                    "print(time.perf_counter() - t)")  # fmt: skip
-            res = subprocess.run([sys.executable, "-c", code], cwd=pkg, capture_output=True, text=True)
-        last = res.stdout.strip().splitlines()[-1:] or ["?"]
-        print(f"drillsim {case}: rc {res.returncode}, {last[0]} s for 60 s simulated", res.stderr[-300:])
+        runs = []
+        for _ in range(repeats):
+            with tempfile.TemporaryDirectory() as out:
+                code = ("import time; from drillsim.driver import main_driver; t = time.process_time(); "
+                        f"main_driver(r'{sheet}', r'{out}', 'stribeck', save_pickle=False); "
+                        "print(time.process_time() - t)")  # fmt: skip
+                res = subprocess.run([sys.executable, "-c", code], cwd=pkg, capture_output=True, text=True)
+            if res.returncode != 0:
+                raise SystemExit(f"drillsim {case} failed (rc {res.returncode}): {res.stderr[-500:]}")
+            runs.append(float(res.stdout.strip().splitlines()[-1]))
+        theirs[case] = statistics.median(runs)
+        print(f"drillsim {case}: {theirs[case]:.2f} s CPU for 60 s simulated (median of {repeats})")
     from test_distributed_stickslip import _bit_rpm_series, drillsim_inclined_bha
 
     m = drillsim_inclined_bha()
     _bit_rpm_series(m, 2.0)  # compile
-    t0 = time.perf_counter()
-    _bit_rpm_series(m)
-    print(
-        f"ours Inclined_BHA ({m.n_elements} elements, dt 2 ms): {time.perf_counter() - t0:.3f} s for 60 s simulated"
-    )
+
+    def ours_once() -> float:
+        t0 = time.process_time()
+        _bit_rpm_series(m)
+        return time.process_time() - t0
+
+    ours = statistics.median(ours_once() for _ in range(repeats))
+    ratio = theirs["Inclined_BHA"] / ours
+    print(f"ours Inclined_BHA ({m.n_elements} elements, dt 2 ms): {ours:.4f} s CPU for 60 s simulated; "
+          f"drillsim / ours {ratio:,.0f}x")  # fmt: skip
+    if results:
+        from drill_env.published import record, table
+
+        rows = [["drillsim, Vertical_BHA (RK45, max step 1 ms)", theirs["Vertical_BHA"], 60.0 / theirs["Vertical_BHA"]],
+                ["drillsim, Inclined_BHA (RK45, max step 1 ms)", theirs["Inclined_BHA"], 60.0 / theirs["Inclined_BHA"]],
+                [f"drill_env, Inclined_BHA ({m.n_elements} elements, dt 2 ms)", ours, 60.0 / ours]]  # fmt: skip
+        tab = table(
+            ["simulator, case", "CPU s for 60 s simulated", "× real time"], rows, [None, ".3g", ",.1f"]
+        )
+        record(results, name="drillsim_speed", method="cpu", values={"inclined_ratio": ratio},
+               formats={"inclined_ratio": ",.0f"}, tables={"speed": tab},
+               command=f"python benchmarks/bench_distributed.py --no-speed --drillsim <checkout> --drillsim-results {results}",
+               notes=f"drillsim: Open-Source-Drilling-Community/Dixit-Drillstring-Model-2023 (f64a43c), its own sheets, "
+               f"'stribeck' friction; CPU time, medians of {repeats} runs")  # fmt: skip
+        print(f"results written to {results}")
 
 
 def main() -> None:
@@ -301,6 +329,9 @@ def main() -> None:
     ap.add_argument(
         "--drillsim", default="", help="path of a drillsim checkout (Dixit-Drillstring-Model-2023)"
     )
+    ap.add_argument(
+        "--drillsim-results", default=None, help="with --drillsim: write its table (drill_env.published)"
+    )
     a = ap.parse_args()
     print(machine())
     if not a.no_speed:
@@ -308,7 +339,7 @@ def main() -> None:
     if a.tables:
         tables(a.results)
     if a.drillsim:
-        drillsim(a.drillsim)
+        drillsim(a.drillsim, a.drillsim_results)
     print(f"(RPM constant check: 40 rpm = {40 * RPM:.4f} rad/s)")
 
 
