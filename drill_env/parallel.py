@@ -65,12 +65,18 @@ def process_pool(max_workers: int, **kwargs: Any) -> Iterator[Any]:
         yield pool
     except BaseException:
         procs = list(getattr(pool, "_processes", {}).values())
+        manager = getattr(pool, "_executor_manager_thread", None)  # shutdown() drops the reference
         pool.shutdown(wait=False, cancel_futures=True)
         for proc in procs:
             if proc.is_alive():
                 proc.terminate()
         for proc in procs:
             proc.join(timeout=5.0)
+        # and the executor's management thread, so that it has closed its wake-up pipe before the interpreter
+        # exits: otherwise the executor's exit hook may write to that pipe while the thread closes it, and a
+        # "Bad file descriptor" traceback follows the one-line message (seen once under a loaded CI run)
+        if manager is not None:
+            manager.join(timeout=5.0)
         raise
     pool.shutdown(wait=True)
 

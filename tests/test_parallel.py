@@ -113,3 +113,25 @@ def test_start_up_is_retried_and_its_remains_ended(capsys) -> None:
         start_with_retries(never, lambda: None, attempts=2, wait_s=0.0)
     assert len(tries) == 2
     assert is_startup_failure(TimeoutError()) and not is_startup_failure(ValueError("bad cell"))
+
+
+def test_an_interrupted_pool_is_stopped_with_its_manager_thread() -> None:
+    """Ctrl-C inside ``process_pool``: the workers are terminated and the executor's management thread has ended
+    (its wake-up pipe closed) before the interrupt propagates, so the interpreter's exit hook for executors finds
+    nothing to wake (writing to that pipe while the thread closed it printed a traceback after the CLI's one-line
+    message, tests/test_cli_first_hour.py)."""
+    import time
+
+    from drill_env.parallel import process_pool
+
+    seen = {}
+    with pytest.raises(KeyboardInterrupt):
+        with process_pool(1) as pool:
+            pool.submit(time.sleep, 30.0)
+            time.sleep(0.5)  # the worker has started
+            seen["manager"], seen["wakeup"] = pool._executor_manager_thread, pool._executor_manager_thread_wakeup
+            seen["procs"] = list(pool._processes.values())
+            raise KeyboardInterrupt
+    assert seen["manager"] is not None and not seen["manager"].is_alive()
+    assert seen["wakeup"]._closed
+    assert seen["procs"] and not any(p.is_alive() for p in seen["procs"])
