@@ -129,7 +129,10 @@ def test_an_interrupted_pool_is_stopped_with_its_manager_thread() -> None:
         with process_pool(1) as pool:
             pool.submit(time.sleep, 30.0)
             time.sleep(0.5)  # the worker has started
-            seen["manager"], seen["wakeup"] = pool._executor_manager_thread, pool._executor_manager_thread_wakeup
+            seen["manager"], seen["wakeup"] = (
+                pool._executor_manager_thread,
+                pool._executor_manager_thread_wakeup,
+            )
             seen["procs"] = list(pool._processes.values())
             raise KeyboardInterrupt
     assert seen["manager"] is not None and not seen["manager"].is_alive()
