@@ -259,6 +259,14 @@ def tables(results: str | None = None) -> None:
         print(f"results written to {results}")
 
 
+def _commit_of(root: Path) -> str:
+    """`` (<short hash>)`` of a git checkout at ``root``, or nothing when it is not one."""
+    r = subprocess.run(
+        ["git", "-C", str(root), "rev-parse", "--short", "HEAD"], capture_output=True, text=True
+    )
+    return f" ({r.stdout.strip()})" if r.returncode == 0 and r.stdout.strip() else ""
+
+
 def drillsim(path: str, results: str | None = None, repeats: int = 3) -> None:
     """Time drillsim's ``driver.main_driver(sheet, out, "stribeck", save_pickle=False)`` (RK45, max step 1 ms) on
     its Vertical_BHA and Inclined_BHA sheets (60 s simulated each) in a subprocess, then ours on Inclined_BHA (the
@@ -312,8 +320,8 @@ def drillsim(path: str, results: str | None = None, repeats: int = 3) -> None:
         record(results, name="drillsim_speed", method="cpu", values={"inclined_ratio": ratio},
                formats={"inclined_ratio": ",.0f"}, tables={"speed": tab},
                command=f"python benchmarks/bench_distributed.py --no-speed --drillsim <checkout> --drillsim-results {results}",
-               notes=f"drillsim: Open-Source-Drilling-Community/Dixit-Drillstring-Model-2023 (f64a43c), its own sheets, "
-               f"'stribeck' friction; CPU time, medians of {repeats} runs")  # fmt: skip
+               notes=f"drillsim: Open-Source-Drilling-Community/Dixit-Drillstring-Model-2023{_commit_of(root)}, its own "
+               f"sheets, 'stribeck' friction; CPU time, medians of {repeats} runs")  # fmt: skip
         print(f"results written to {results}")
 
 
